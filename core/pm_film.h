@@ -1,0 +1,35 @@
+/* pm_film.h — the image being rendered: a float RGB buffer per layer ("beauty" is layer 0,
+ * then the integrator's component layers such as "direct" or "caustic"). A film may cover only
+ * a region of the full image (farm tiles): pixel (x, y) of the region is (x0 + x, y0 + y) of
+ * the full image, so random streams keyed by full-image pixel index do not depend on the
+ * region. Owns its buffers. */
+#ifndef PM_FILM_H
+#define PM_FILM_H
+
+#include <stdint.h>
+
+#include "pm_error.h"
+
+enum { PM_MAX_LAYERS = 8, PM_LAYER_NAME_LEN = 32 };
+
+typedef struct {
+    int full_width, full_height;          /* display window */
+    int x0, y0, width, height;            /* data window (region) */
+    int nlayers;
+    char layer_names[PM_MAX_LAYERS][PM_LAYER_NAME_LEN];
+    float *layers[PM_MAX_LAYERS];         /* width * height * 3 floats each, row 0 = top */
+    /* metadata written into output files: key/value strings */
+    int nmeta;
+    char meta_keys[32][64];
+    char meta_values[32][512];
+} pm_film;
+
+pm_status pm_film_init(pm_film *f, int full_w, int full_h, int x0, int y0, int w, int h,
+                       const char *const *layer_names, int nlayers, pm_error *err);
+void pm_film_free(pm_film *f);
+/* Index of a layer by name, or -1. */
+int pm_film_layer(const pm_film *f, const char *name);
+void pm_film_set_meta(pm_film *f, const char *key, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+const char *pm_film_get_meta(const pm_film *f, const char *key);
+
+#endif

@@ -1,0 +1,63 @@
+/* pm_integrator.h — the interface every integrator implements (core/integrators/*.c) and the
+ * context the render driver hands it. An integrator estimates the radiance arriving along a
+ * camera ray, split into its component layers (out[0] is beauty; out[1..] the components named
+ * in `layers`, which must sum to beauty when the integrator says so).
+ *
+ * Adding an integrator is one file defining a pm_integrator_type and one line in
+ * core/integrators/registry.c. */
+#ifndef PM_INTEGRATOR_H
+#define PM_INTEGRATOR_H
+
+#include "pm_light.h"
+#include "pm_render.h"
+#include "pm_rng.h"
+#include "pm_scene.h"
+
+/* Per-thread state: counters summed after the render (no atomics on the hot path). */
+typedef struct {
+    pm_ray_counts rays;
+    uint64_t pad[5]; /* keep threads' counters on separate cache lines */
+} pm_thread_ctx;
+
+typedef struct pm_render_ctx {
+    const pm_scene *scene;
+    const pm_camera *camera;
+    const pm_render_settings *settings;
+    pm_render_job *job;             /* for stats/decisions during prepare */
+    pm_pool *pool;
+    void *data;                     /* the integrator's own prepared state */
+    unsigned scene_flags;           /* union of material lobe flags present in the scene */
+} pm_render_ctx;
+
+typedef struct pm_integrator_type {
+    const char *name;
+    const char *doc;
+    const char *const *layers;  /* NULL-terminated component layer names (not incl. beauty) */
+    pm_status (*prepare)(pm_render_ctx *rc, pm_error *err); /* optional */
+    void (*li)(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out);
+    void (*cleanup)(pm_render_ctx *rc);                   /* optional */
+} pm_integrator_type;
+
+const pm_integrator_type *pm_integrator_find(const char *name);
+
+/* ---- Shared helpers for integrators (core/integrators/common.c) ---- */
+
+/* Shading frame at a hit for a given outgoing world direction: flips the frame for two-sided
+ * non-transmissive materials so wo is on the +z side. */
+typedef struct {
+    pm_frame frame;
+    float3 wo_local;
+    pm_shading_ctx sctx;
+    bool flipped;
+} pm_shade;
+void pm_shade_init(pm_shade *sh, const pm_hit *hit, float3 wo_world);
+
+/* Next-event estimation at a hit: sample one light by power (nshadow times for area lights,
+ * once for delta lights), with MIS against BSDF sampling when mis is true. Returns reflected
+ * radiance toward wo. */
+rgb pm_estimate_direct(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *hit,
+                       const pm_shade *sh, int nshadow, bool mis);
+/* Emitted radiance seen at hit from direction -d (d is the ray direction). */
+rgb pm_hit_emission(const pm_scene *scene, const pm_hit *hit, float3 d);
+
+#endif

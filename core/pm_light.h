@@ -1,0 +1,54 @@
+/* pm_light.h — light sources as the integrators and the photon tracer see them. Each light can
+ * be sampled from a shading point (next-event estimation), sampled for emission (photon and
+ * light tracing), evaluated where a ray hits it, and reports its power. The built scene owns
+ * the lights and a distribution over them by power. */
+#ifndef PM_LIGHT_H
+#define PM_LIGHT_H
+
+#include <stdbool.h>
+
+#include "pm_math.h"
+#include "pm_rng.h"
+#include "pm_scene.h"
+
+typedef struct pm_light pm_light;
+
+typedef struct {
+    float3 wi;      /* unit direction from the shading point toward the light */
+    float dist;     /* distance to the sampled point (INFINITY for directional) */
+    float3 p;       /* sampled point on the light (for visibility) */
+    rgb li;         /* radiance (or, for delta lights, irradiance-like term) arriving along -wi */
+    float pdf;      /* solid-angle density; for delta lights 1 */
+    bool delta;     /* point, spot, directional: cannot be hit by BSDF sampling */
+} pm_light_li_sample;
+
+typedef struct {
+    float3 p;       /* emission origin */
+    float3 n;       /* surface normal at origin (zero vector for point-like lights) */
+    float3 dir;     /* emission direction */
+    rgb weight;     /* Le · |cos| / (pdf_pos · pdf_dir): the flux carried per sample */
+} pm_light_le_sample;
+
+int pm_scene_nlights(const pm_scene *s);
+const pm_light *pm_scene_light(const pm_scene *s, int i);
+/* Choose a light in proportion to power; returns its index and probability. */
+int pm_scene_sample_light(const pm_scene *s, float u, float *pmf);
+float pm_scene_light_pmf(const pm_scene *s, int i);
+/* Total emitted power (W, RGB). */
+rgb pm_scene_total_power(const pm_scene *s);
+
+pm_light_type pm_light_get_type(const pm_light *l);
+bool pm_light_is_delta(const pm_light *l);
+rgb pm_light_power(const pm_light *l);
+
+/* Sample a direction toward the light from point p with normal n (n may be zero). */
+bool pm_light_sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sample *out);
+/* Solid-angle density of pm_light_sample_li producing direction wi that hits the light at
+ * point q with light normal nq (for MIS when a BSDF-sampled ray hits the light). */
+float pm_light_pdf_li(const pm_light *l, float3 p, float3 wi, float3 q, float3 nq);
+/* Radiance leaving the light at point q (normal nq) in direction w (pointing away). */
+rgb pm_light_le(const pm_light *l, float3 q, float3 nq, float3 w);
+/* Sample an emitted ray: u1 for the position, u2 for the direction. */
+bool pm_light_sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_float2 u2, pm_light_le_sample *out);
+
+#endif

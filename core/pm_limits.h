@@ -1,0 +1,27 @@
+/* pm_limits.h — every limit on what input may ask for, in one place, each with its reason.
+ * The daemon may lower them at run time (its own options); nothing may raise them past what
+ * the arithmetic below is checked for. */
+#ifndef PM_LIMITS_H
+#define PM_LIMITS_H
+
+/* Image side: 16384 keeps width*height*layers*3*4 bytes within size_t on any host and far
+ * beyond any teaching render. */
+#define PM_MAX_IMAGE_SIDE 16384
+/* Pixels: 64 Mpixel (~6 GB of float layers at 8 layers). */
+#define PM_MAX_PIXELS (64LL * 1024 * 1024)
+/* Samples per pixel. */
+#define PM_MAX_SPP (1 << 20)
+/* Stored photons per map: 16 bytes each plus tree; 2e8 = 3.2 GB. */
+#define PM_MAX_PHOTONS 200000000ULL
+/* Scene document size and JSON nesting (jansson recursion and our own walk). */
+#define PM_MAX_SCENE_BYTES (16 * 1024 * 1024)
+#define PM_MAX_JSON_DEPTH 64
+/* Counts per scene. */
+#define PM_MAX_SHAPES 100000
+#define PM_MAX_MATERIALS 4096
+#define PM_MAX_LIGHTS 4096
+/* Triangles per mesh file and mesh file size. */
+#define PM_MAX_MESH_TRIANGLES 20000000u
+#define PM_MAX_MESH_BYTES (512LL * 1024 * 1024)
+
+#endif

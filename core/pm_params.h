@@ -1,0 +1,49 @@
+/* pm_params.h — parameter tables. Each component (a BSDF, a light, a shape, the render
+ * settings) describes its parameters once: name, kind, where it is stored, default, range and a
+ * one-line doc. proto/ drives JSON validation, defaults, the JSON Schema and the format docs from
+ * these tables, so adding a parameter is one table line. core/ never sees JSON. */
+#ifndef PM_PARAMS_H
+#define PM_PARAMS_H
+
+#include <stddef.h>
+
+typedef enum {
+    PM_P_FLOAT,   /* float, checked against [min, max] */
+    PM_P_INT,     /* int, checked against [min, max] */
+    PM_P_RGB,     /* three floats, each in [min, max] */
+    PM_P_VEC3,    /* three floats (a position or direction), each finite and |v| <= max */
+    PM_P_DIR3,    /* three floats, a non-zero direction (stored normalised) */
+    PM_P_BOOL,    /* bool (stored as int) */
+    PM_P_ENUM,    /* one of the strings in enum_values (stored as int index) */
+    PM_P_STRING,  /* string (stored as char[PM_PARAM_STRLEN]) */
+    PM_P_U64      /* non-negative integer up to 2^53 (stored as uint64_t) */
+} pm_param_kind;
+
+enum { PM_PARAM_STRLEN = 256 };
+
+/* Flags. */
+enum {
+    PM_PF_REQUIRED = 1,     /* must be given */
+    PM_PF_MIN_EXCL = 2,     /* value must be > min instead of >= min */
+    PM_PF_AUTO = 4          /* absent means "choose from the scene"; stored as default < 0 */
+};
+
+typedef struct {
+    const char *name;
+    pm_param_kind kind;
+    size_t offset;                   /* byte offset in the component's parameter struct */
+    double def[3];                   /* default value(s) */
+    double min, max;                 /* range (for RGB: each channel) */
+    unsigned flags;
+    const char *const *enum_values;  /* NULL-terminated, for PM_P_ENUM */
+    const char *doc;
+} pm_param;
+
+/* A table ends with an entry whose name is NULL. */
+#define PM_PARAM_END {NULL, PM_P_FLOAT, 0, {0, 0, 0}, 0, 0, 0, NULL, NULL}
+
+/* Write every default of a table into dst (the component's parameter struct). */
+void pm_params_set_defaults(const pm_param *table, void *dst);
+const pm_param *pm_params_find(const pm_param *table, const char *name);
+
+#endif

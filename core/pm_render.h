@@ -1,0 +1,114 @@
+/* pm_render.h — one render: settings, progress, statistics, and the driver that runs an
+ * integrator over the film's tiles on the thread pool. This is the single entry point used by
+ * the local CLI and the daemon alike. */
+#ifndef PM_RENDER_H
+#define PM_RENDER_H
+
+#include <stdatomic.h>
+#include <stdint.h>
+
+#include "pm_camera.h"
+#include "pm_error.h"
+#include "pm_film.h"
+#include "pm_params.h"
+#include "pm_pool.h"
+#include "pm_scene.h"
+
+enum { PM_ENVELOPE_SPHERE = 0, PM_ENVELOPE_DISC = 1 };
+enum { PM_FILTER_NONE = 0, PM_FILTER_CONE = 1, PM_FILTER_GAUSS = 2, PM_FILTER_SIMPSON = 3 };
+
+typedef struct {
+    uint64_t global;          /* target number of stored global photons */
+    uint64_t caustic;         /* target number of stored caustic photons */
+    int estimate;             /* photons per global radiance estimate */
+    int caustic_estimate;     /* photons per caustic estimate */
+    float max_radius;         /* global lookup radius (< 0: chosen from the scene) */
+    float caustic_max_radius; /* caustic lookup radius (< 0: chosen from the scene) */
+    int envelope;             /* PM_ENVELOPE_* */
+    int filter;               /* PM_FILTER_* */
+    float cone_k;             /* cone filter constant k >= 1 */
+    int max_depth;            /* safety bound on photon path length */
+    uint64_t max_emitted;     /* safety bound on emitted photons */
+} pm_photon_settings;
+
+typedef struct {
+    char integrator[32];
+    int spp;
+    uint64_t seed;
+    int max_depth;
+    int rr_depth;         /* path depth after which Russian roulette starts */
+    int shadow_rays;      /* shadow rays per area light at each shading point (direct, photonmap) */
+    int threads;          /* 0: all cores */
+    int tile_size;
+    pm_photon_settings photons;
+    int fg_rays;          /* final-gather rays per shading point */
+    /* region of the full image to render; x1 <= 0 means the whole image */
+    int region_x0, region_y0, region_x1, region_y1;
+} pm_render_settings;
+
+/* The render settings table (names may be dotted: "photons.global"). */
+const pm_param *pm_render_params(void);
+void pm_render_settings_default(pm_render_settings *rs);
+
+/* Phases a render goes through (reported in progress). */
+typedef enum { PM_PHASE_QUEUED = 0, PM_PHASE_PHOTONS, PM_PHASE_PREPROCESS, PM_PHASE_RENDERING, PM_PHASE_WRITING, PM_PHASE_DONE } pm_phase;
+const char *pm_phase_name(pm_phase p);
+
+/* Written by the render, read by anyone (e.g. an HTTP thread) at any time. */
+typedef struct {
+    atomic_int cancel;          /* set non-zero to stop the render */
+    atomic_int phase;           /* pm_phase */
+    atomic_llong tiles_done, tiles_total;
+    atomic_llong photons_stored, photons_target;
+    atomic_llong phase_start_ns;
+    unsigned char *tile_done_map; /* optional: tiles_total bytes, set to 1 when a tile finishes */
+} pm_progress;
+
+enum { PM_MAX_DECISIONS = 16 };
+
+typedef struct {
+    double photons_s, preprocess_s, render_s, total_s;
+    uint64_t nan_samples;         /* NaN/Inf samples discarded */
+    uint64_t negative_samples;    /* samples with a negative channel discarded */
+    pm_ray_counts rays;
+    uint64_t samples;
+    uint64_t photons_emitted, photons_global, photons_caustic;
+    float global_radius, caustic_radius; /* the radii used */
+    int ndecisions;
+    char decisions[PM_MAX_DECISIONS][160];  /* "skipped caustic map: no specular surface" */
+} pm_render_stats;
+
+void pm_stats_decide(pm_render_stats *st, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+struct pm_photon_maps; /* core/photon/: immutable, shareable between renders of one scene */
+
+typedef struct {
+    const pm_scene *scene;
+    pm_render_settings settings;
+    pm_pool *pool;
+    pm_progress *progress;             /* optional */
+    /* Photon maps: if non-NULL on entry they are used (a cache hit); otherwise an integrator
+     * that needs them builds them and leaves them here for the caller to keep or free. */
+    struct pm_photon_maps *maps;
+    pm_film film;                       /* filled by pm_render_run */
+    pm_render_stats stats;
+} pm_render_job;
+
+/* Runs the whole render. Returns PM_OK, PM_ERR_CANCELLED, or an error. The film is allocated
+ * by this call (free with pm_film_free) and carries metadata. */
+pm_status pm_render_run(pm_render_job *job, pm_error *err);
+
+/* Names of the registered integrators (NULL-terminated) and their component layers. */
+const char *const *pm_integrator_names(void);
+bool pm_integrator_exists(const char *name);
+
+static inline int64_t pm_now_ns(void);
+#include <time.h>
+static inline int64_t pm_now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+}
+
+#endif

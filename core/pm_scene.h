@@ -1,0 +1,173 @@
+/* pm_scene.h — the scene: a plain description (filled by proto/ from JSON, or by tests in C)
+ * and the built form used by rendering (Embree scene, materials, lights with a power CDF).
+ *
+ * Ownership: pm_scene_desc owns its arrays (free with pm_scene_desc_free). pm_scene_build copies
+ * what it needs, so the description can be freed afterwards. The built scene is immutable and
+ * shared by all render threads. */
+#ifndef PM_SCENE_H
+#define PM_SCENE_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "pm_bsdf.h"
+#include "pm_error.h"
+#include "pm_math.h"
+#include "pm_params.h"
+
+typedef enum {
+    PM_SHAPE_SPHERE,
+    PM_SHAPE_QUAD,
+    PM_SHAPE_BOX,
+    PM_SHAPE_DISK,
+    PM_SHAPE_CYLINDER,
+    PM_SHAPE_MESH,
+    PM_SHAPE_TYPE_COUNT
+} pm_shape_type;
+
+/* Triangle mesh data (owned). */
+typedef struct {
+    uint32_t nverts, ntris;
+    float3 *p;       /* nverts positions */
+    float3 *n;       /* nverts shading normals, or NULL */
+    pm_float2 *uv;   /* nverts texture coordinates, or NULL */
+    uint32_t *idx;   /* 3 * ntris vertex indices */
+} pm_mesh;
+
+/* Parameters of every shape kind (one struct; each kind's table names the fields it uses). */
+typedef struct {
+    float3 center;              /* sphere, disk */
+    float radius;               /* sphere, disk, cylinder */
+    float3 origin, edge1, edge2;/* quad */
+    float3 min, max;            /* box */
+    float3 normal;              /* disk */
+    float3 p0, p1;              /* cylinder axis end points */
+    int capped;                 /* cylinder: closed by two disks */
+    char file[PM_PARAM_STRLEN]; /* mesh: path relative to the scene file */
+    char material[PM_NAME_LEN];
+    /* transform (applied to the shape) */
+    float3 translate, rotate_deg, scale;
+    int has_transform;
+} pm_shape_params;
+
+typedef struct {
+    pm_shape_type type;
+    pm_shape_params prm;
+    int material;        /* index into materials, or -1 for the black back of a light */
+    int light;           /* index of the area light this shape is, or -1 */
+    pm_mesh *mesh;       /* meshes (owned), and the triangulation of quads/boxes is built later */
+} pm_shape_desc;
+
+typedef enum {
+    PM_LIGHT_AREA,       /* a quad emitting on its front side (edge1 × edge2) */
+    PM_LIGHT_SPHERE,     /* a sphere emitting outwards */
+    PM_LIGHT_POINT,
+    PM_LIGHT_SPOT,
+    PM_LIGHT_DIRECTIONAL,
+    PM_LIGHT_TYPE_COUNT
+} pm_light_type;
+
+typedef struct {
+    rgb radiance;         /* area, sphere */
+    rgb intensity;        /* point, spot (W/sr) */
+    rgb irradiance;       /* directional (W/m² perpendicular to the direction) */
+    float3 position;      /* point, spot */
+    float3 direction;     /* spot, directional: the direction light travels */
+    float inner_deg, outer_deg; /* spot cone half-angles */
+    float3 center;        /* sphere light */
+    float radius;
+    float3 origin, edge1, edge2; /* area light quad */
+} pm_light_params;
+
+typedef struct {
+    pm_light_type type;
+    pm_light_params prm;
+    int shape;            /* for area/sphere lights: index of the emitting shape, set by build */
+} pm_light_desc;
+
+typedef struct {
+    float3 position, look_at, up;
+    float fov_y_deg;
+    float aperture_radius, focus_distance;
+} pm_camera_desc;
+
+typedef struct {
+    pm_material *materials;
+    int nmaterials;
+    pm_shape_desc *shapes;
+    int nshapes;
+    pm_light_desc *lights;
+    int nlights;
+    pm_camera_desc camera;
+    int width, height;
+} pm_scene_desc;
+
+void pm_scene_desc_free(pm_scene_desc *d);
+void pm_mesh_free(pm_mesh *m);
+/* Index of a material by name, or -1. */
+int pm_scene_desc_find_material(const pm_scene_desc *d, const char *name);
+
+/* Parameter tables per shape and light type (used by proto for validation and docs). */
+typedef struct {
+    const char *name;        /* JSON "type" */
+    pm_shape_type type;
+    const pm_param *params;
+    const char *doc;
+} pm_shape_kind;
+typedef struct {
+    const char *name;
+    pm_light_type type;
+    const pm_param *params;
+    const char *doc;
+} pm_light_kind;
+const pm_shape_kind *pm_shape_kinds(void);   /* terminated by name == NULL */
+const pm_light_kind *pm_light_kinds(void);
+const pm_param *pm_camera_params(void);
+
+/* ---- The built scene ---- */
+
+typedef struct pm_scene pm_scene;
+
+typedef struct {
+    float3 p;        /* hit point */
+    float3 ng;       /* geometric normal (unit, the shape's outward/front side) */
+    float3 ns;       /* shading normal (unit, same hemisphere as ng) */
+    pm_float2 uv;
+    float t;
+    int shape;       /* index into the built scene's shapes */
+    int prim;        /* primitive (triangle) index */
+    const pm_material *mat;  /* NULL for the black back of a light */
+    int light;       /* light index if the shape emits, else -1 */
+} pm_hit;
+
+typedef struct {
+    uint64_t primary_rays, shadow_rays, bounce_rays; /* incremented per thread, summed by render */
+} pm_ray_counts;
+
+/* Build: Embree geometry, triangulated quads/boxes, light tables. */
+pm_status pm_scene_build(const pm_scene_desc *d, pm_scene **out, pm_error *err);
+void pm_scene_free(pm_scene *s);
+
+bool pm_scene_intersect(const pm_scene *s, float3 o, float3 dir, float tmax, pm_hit *hit);
+bool pm_scene_occluded(const pm_scene *s, float3 o, float3 dir, float tmax);
+/* A ray origin just off the surface at hit, on the side that dir points to. */
+float3 pm_scene_spawn(const pm_scene *s, const pm_hit *hit, float3 dir);
+/* True if the segment from hit (spawned toward target) to target is unblocked. target_eps is how
+ * much to stop short of the target (use pm_scene_eps at the target). */
+bool pm_scene_visible(const pm_scene *s, const pm_hit *hit, float3 target, bool target_on_surface);
+/* Absolute offset used at a point p (scale aware). */
+float pm_scene_eps(const pm_scene *s, float3 p);
+
+/* Scene facts. */
+void pm_scene_bounds(const pm_scene *s, float3 *lo, float3 *hi);
+float pm_scene_radius(const pm_scene *s);   /* bounding-sphere radius */
+float3 pm_scene_center(const pm_scene *s);
+int pm_scene_nshapes(const pm_scene *s);
+int pm_scene_nmaterials(const pm_scene *s);
+const pm_material *pm_scene_material(const pm_scene *s, int i);
+const pm_camera_desc *pm_scene_camera(const pm_scene *s);
+void pm_scene_image_size(const pm_scene *s, int *w, int *h);
+/* Number of degenerate primitives skipped at build (zero-area triangles, etc.). */
+int pm_scene_skipped_primitives(const pm_scene *s);
+
+#endif

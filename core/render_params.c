@@ -1,0 +1,56 @@
+/* render_params.c — the render settings table: every key of a job's "render" object, its
+ * default, range and doc. Defaults marked auto are chosen from the scene by the integrator and
+ * reported in the render's decisions. */
+#include <stdio.h>
+#include <string.h>
+
+#include "pm_render.h"
+
+#define RP(f) offsetof(pm_render_settings, f)
+#define PP(f) offsetof(pm_render_settings, photons) + offsetof(pm_photon_settings, f)
+
+static const char *const envelopes[] = {"sphere", "disc", NULL};
+static const char *const filters[] = {"none", "cone", "gauss", "simpson", NULL};
+
+static const pm_param render_params[] = {
+    {"integrator", PM_P_STRING, RP(integrator), {0, 0, 0}, 0, 0, 0, NULL,
+     "direct | path | photonmap-direct | photonmap (default path)"},
+    {"spp", PM_P_INT, RP(spp), {16, 0, 0}, 1, 1 << 20, 0, NULL, "samples per pixel"},
+    {"seed", PM_P_U64, RP(seed), {1, 0, 0}, 0, 9007199254740992.0, 0, NULL, "random seed"},
+    {"max_depth", PM_P_INT, RP(max_depth), {16, 0, 0}, 1, 1024, 0, NULL, "maximum path length (bounces)"},
+    {"rr_depth", PM_P_INT, RP(rr_depth), {3, 0, 0}, 1, 1024, 0, NULL, "bounces before Russian roulette starts"},
+    {"shadow_rays", PM_P_INT, RP(shadow_rays), {1, 0, 0}, 1, 4096, 0, NULL,
+     "shadow rays per area light and shading point (direct, photonmap)"},
+    {"threads", PM_P_INT, RP(threads), {0, 0, 0}, 0, 1024, 0, NULL, "render threads (0 = all cores)"},
+    {"tile_size", PM_P_INT, RP(tile_size), {32, 0, 0}, 4, 1024, 0, NULL, "tile edge in pixels"},
+    {"photons.global", PM_P_U64, PP(global), {200000, 0, 0}, 0, 1e9, 0, NULL, "stored global photons (target)"},
+    {"photons.caustic", PM_P_U64, PP(caustic), {100000, 0, 0}, 0, 1e9, 0, NULL, "stored caustic photons (target)"},
+    {"photons.estimate", PM_P_INT, PP(estimate), {100, 0, 0}, 1, 100000, 0, NULL, "photons per global estimate"},
+    {"photons.caustic_estimate", PM_P_INT, PP(caustic_estimate), {50, 0, 0}, 1, 100000, 0, NULL,
+     "photons per caustic estimate"},
+    {"photons.max_radius", PM_P_FLOAT, PP(max_radius), {-1, 0, 0}, 0, 1e9, PM_PF_AUTO | PM_PF_MIN_EXCL, NULL,
+     "global lookup radius (default: from scene size and photon count)"},
+    {"photons.caustic_max_radius", PM_P_FLOAT, PP(caustic_max_radius), {-1, 0, 0}, 0, 1e9,
+     PM_PF_AUTO | PM_PF_MIN_EXCL, NULL, "caustic lookup radius (default: from scene size and photon count)"},
+    {"photons.envelope", PM_P_ENUM, PP(envelope), {1, 0, 0}, 0, 1, 0, envelopes,
+     "estimate region: sphere or disc (flattened along the normal)"},
+    {"photons.filter", PM_P_ENUM, PP(filter), {0, 0, 0}, 0, 3, 0, filters, "density kernel"},
+    {"photons.cone_k", PM_P_FLOAT, PP(cone_k), {1.1, 0, 0}, 1, 100, 0, NULL, "cone filter constant k >= 1"},
+    {"photons.max_depth", PM_P_INT, PP(max_depth), {64, 0, 0}, 1, 1024, 0, NULL, "safety bound on photon bounces"},
+    {"photons.max_emitted", PM_P_U64, PP(max_emitted), {0, 0, 0}, 0, 1e11, 0, NULL,
+     "safety bound on emitted photons (0 = 100 x the stored targets)"},
+    {"final_gather.rays", PM_P_INT, RP(fg_rays), {64, 0, 0}, 1, 65536, 0, NULL, "final-gather rays per shading point"},
+    {"region.x0", PM_P_INT, RP(region_x0), {0, 0, 0}, 0, 1 << 20, 0, NULL, "region left (pixels, inclusive)"},
+    {"region.y0", PM_P_INT, RP(region_y0), {0, 0, 0}, 0, 1 << 20, 0, NULL, "region top (inclusive)"},
+    {"region.x1", PM_P_INT, RP(region_x1), {0, 0, 0}, 0, 1 << 20, 0, NULL, "region right (exclusive; 0 = full width)"},
+    {"region.y1", PM_P_INT, RP(region_y1), {0, 0, 0}, 0, 1 << 20, 0, NULL, "region bottom (exclusive)"},
+    PM_PARAM_END};
+
+const pm_param *pm_render_params(void) { return render_params; }
+
+void pm_render_settings_default(pm_render_settings *rs)
+{
+    memset(rs, 0, sizeof *rs);
+    pm_params_set_defaults(render_params, rs);
+    snprintf(rs->integrator, sizeof rs->integrator, "path");
+}

@@ -1,0 +1,124 @@
+/* scene_desc.c — the scene description's parameter tables (shapes, lights, camera) and its
+ * destructor. The tables are the contract of the JSON scene format (see proto/scene.md). */
+#include <stdlib.h>
+#include <string.h>
+
+#include "pm_scene.h"
+
+#define SP(f) offsetof(pm_shape_params, f)
+#define LP(f) offsetof(pm_light_params, f)
+#define CP(f) offsetof(pm_camera_desc, f)
+#define BIG 1e7
+#define REQ PM_PF_REQUIRED
+
+/* Keys every shape accepts besides its own (material, transform.*). */
+#define SHAPE_COMMON                                                                                      \
+    {"material", PM_P_STRING, SP(material), {0, 0, 0}, 0, 0, REQ, NULL, "name of an entry in \"materials\""}, \
+    {"transform.translate", PM_P_VEC3, SP(translate), {0, 0, 0}, -BIG, BIG, 0, NULL, "translation"},       \
+    {"transform.rotate_deg", PM_P_VEC3, SP(rotate_deg), {0, 0, 0}, -3600, 3600, 0, NULL,                 \
+     "rotation about x, then y, then z (degrees)"},                                                       \
+    {"transform.scale", PM_P_VEC3, SP(scale), {1, 1, 1}, -BIG, BIG, 0, NULL,                             \
+     "scale (a number or [x, y, z]); applied first"}
+
+static const pm_param sphere_params[] = {
+    {"center", PM_P_VEC3, SP(center), {0, 0, 0}, -BIG, BIG, REQ, NULL, "centre"},
+    {"radius", PM_P_FLOAT, SP(radius), {1, 0, 0}, 0, BIG, REQ | PM_PF_MIN_EXCL, NULL, "radius"},
+    SHAPE_COMMON, PM_PARAM_END};
+static const pm_param quad_params[] = {
+    {"origin", PM_P_VEC3, SP(origin), {0, 0, 0}, -BIG, BIG, REQ, NULL, "one corner"},
+    {"edge1", PM_P_VEC3, SP(edge1), {1, 0, 0}, -BIG, BIG, REQ, NULL, "first edge; the normal is edge1 × edge2"},
+    {"edge2", PM_P_VEC3, SP(edge2), {0, 1, 0}, -BIG, BIG, REQ, NULL, "second edge"},
+    SHAPE_COMMON, PM_PARAM_END};
+static const pm_param box_params[] = {
+    {"min", PM_P_VEC3, SP(min), {0, 0, 0}, -BIG, BIG, REQ, NULL, "lower corner (before the transform)"},
+    {"max", PM_P_VEC3, SP(max), {1, 1, 1}, -BIG, BIG, REQ, NULL, "upper corner; each component > min"},
+    SHAPE_COMMON, PM_PARAM_END};
+static const pm_param disk_params[] = {
+    {"center", PM_P_VEC3, SP(center), {0, 0, 0}, -BIG, BIG, REQ, NULL, "centre"},
+    {"normal", PM_P_DIR3, SP(normal), {0, 1, 0}, -BIG, BIG, REQ, NULL, "front-side normal"},
+    {"radius", PM_P_FLOAT, SP(radius), {1, 0, 0}, 0, BIG, REQ | PM_PF_MIN_EXCL, NULL, "radius"},
+    SHAPE_COMMON, PM_PARAM_END};
+static const pm_param cylinder_params[] = {
+    {"p0", PM_P_VEC3, SP(p0), {0, 0, 0}, -BIG, BIG, REQ, NULL, "centre of the base"},
+    {"p1", PM_P_VEC3, SP(p1), {0, 1, 0}, -BIG, BIG, REQ, NULL, "centre of the top (≠ p0)"},
+    {"radius", PM_P_FLOAT, SP(radius), {1, 0, 0}, 0, BIG, REQ | PM_PF_MIN_EXCL, NULL, "radius"},
+    {"capped", PM_P_BOOL, SP(capped), {1, 0, 0}, 0, 1, 0, NULL, "close both ends with disks"},
+    SHAPE_COMMON, PM_PARAM_END};
+static const pm_param mesh_params[] = {
+    {"file", PM_P_STRING, SP(file), {0, 0, 0}, 0, 0, REQ, NULL,
+     "OBJ/PLY/glTF/... file relative to the scene file's directory (may not leave it)"},
+    SHAPE_COMMON, PM_PARAM_END};
+
+static const pm_shape_kind shape_kinds[] = {
+    {"sphere", PM_SHAPE_SPHERE, sphere_params, "a sphere"},
+    {"quad", PM_SHAPE_QUAD, quad_params, "a parallelogram origin + s·edge1 + t·edge2, s,t in [0,1]"},
+    {"box", PM_SHAPE_BOX, box_params, "an axis-aligned box (then transformed)"},
+    {"disk", PM_SHAPE_DISK, disk_params, "a flat disc"},
+    {"cylinder", PM_SHAPE_CYLINDER, cylinder_params, "a cylinder between p0 and p1"},
+    {"mesh", PM_SHAPE_MESH, mesh_params, "a triangle mesh loaded with assimp"},
+    {NULL, 0, NULL, NULL}};
+
+#define RAD_MAX 1e9
+static const pm_param area_params[] = {
+    {"shape.type", PM_P_STRING, 0, {0, 0, 0}, 0, 0, REQ, NULL, "\"quad\" (the emitting shape)"},
+    {"shape.origin", PM_P_VEC3, LP(origin), {0, 0, 0}, -BIG, BIG, REQ, NULL, "quad corner"},
+    {"shape.edge1", PM_P_VEC3, LP(edge1), {1, 0, 0}, -BIG, BIG, REQ, NULL, "quad edge; emits toward edge1 × edge2"},
+    {"shape.edge2", PM_P_VEC3, LP(edge2), {0, 0, 1}, -BIG, BIG, REQ, NULL, "quad edge"},
+    {"radiance", PM_P_RGB, LP(radiance), {1, 1, 1}, 0, RAD_MAX, REQ, NULL, "emitted radiance (W/(m²·sr))"},
+    PM_PARAM_END};
+static const pm_param sphere_light_params[] = {
+    {"center", PM_P_VEC3, LP(center), {0, 0, 0}, -BIG, BIG, REQ, NULL, "centre"},
+    {"radius", PM_P_FLOAT, LP(radius), {1, 0, 0}, 0, BIG, REQ | PM_PF_MIN_EXCL, NULL, "radius"},
+    {"radiance", PM_P_RGB, LP(radiance), {1, 1, 1}, 0, RAD_MAX, REQ, NULL, "emitted radiance"},
+    PM_PARAM_END};
+static const pm_param point_params[] = {
+    {"position", PM_P_VEC3, LP(position), {0, 0, 0}, -BIG, BIG, REQ, NULL, "position"},
+    {"intensity", PM_P_RGB, LP(intensity), {1, 1, 1}, 0, 1e15, REQ, NULL, "radiant intensity (W/sr)"},
+    PM_PARAM_END};
+
+static const pm_light_kind light_kinds[] = {
+    {"area", PM_LIGHT_AREA, area_params, "a one-sided rectangular area light (visible to camera rays)"},
+    {"sphere", PM_LIGHT_SPHERE, sphere_light_params, "a spherical area light"},
+    {"point", PM_LIGHT_POINT, point_params, "an isotropic point light"},
+    {NULL, 0, NULL, NULL}};
+
+static const pm_param camera_params[] = {
+    {"position", PM_P_VEC3, CP(position), {0, 0, 0}, -BIG, BIG, REQ, NULL, "eye position"},
+    {"look_at", PM_P_VEC3, CP(look_at), {0, 0, 1}, -BIG, BIG, REQ, NULL, "point looked at (≠ position)"},
+    {"up", PM_P_VEC3, CP(up), {0, 1, 0}, -BIG, BIG, 0, NULL, "up vector (not parallel to the view)"},
+    {"fov_y_deg", PM_P_FLOAT, CP(fov_y_deg), {40, 0, 0}, 0, 179, PM_PF_MIN_EXCL, NULL, "full vertical field of view"},
+    {"aperture_radius", PM_P_FLOAT, CP(aperture_radius), {0, 0, 0}, 0, BIG, 0, NULL, "thin-lens radius (0 = pinhole)"},
+    {"focus_distance", PM_P_FLOAT, CP(focus_distance), {1, 0, 0}, 0, BIG, PM_PF_MIN_EXCL, NULL,
+     "distance of the plane in focus (default: |look_at - position|)"},
+    PM_PARAM_END};
+
+const pm_shape_kind *pm_shape_kinds(void) { return shape_kinds; }
+const pm_light_kind *pm_light_kinds(void) { return light_kinds; }
+const pm_param *pm_camera_params(void) { return camera_params; }
+
+void pm_mesh_free(pm_mesh *m)
+{
+    if (!m) return;
+    free(m->p);
+    free(m->n);
+    free(m->uv);
+    free(m->idx);
+    free(m);
+}
+
+void pm_scene_desc_free(pm_scene_desc *d)
+{
+    if (!d) return;
+    for (int i = 0; i < d->nshapes; i++) pm_mesh_free(d->shapes[i].mesh);
+    free(d->shapes);
+    free(d->materials);
+    free(d->lights);
+    memset(d, 0, sizeof *d);
+}
+
+int pm_scene_desc_find_material(const pm_scene_desc *d, const char *name)
+{
+    for (int i = 0; i < d->nmaterials; i++)
+        if (strcmp(d->materials[i].name, name) == 0) return i;
+    return -1;
+}
