@@ -1,4 +1,4 @@
-/* pm_integrator.h — the interface every integrator implements (core/integrators/*.c) and the
+/* pm_integrator.h — the interface every integrator implements (core/integrators/ files) and the
  * context the render driver hands it. An integrator estimates the radiance arriving along a
  * camera ray, split into its component layers (out[0] is beauty; out[1..] the components named
  * in `layers`, which must sum to beauty when the integrator says so).
@@ -16,7 +16,8 @@
 /* Per-thread state: counters summed after the render (no atomics on the hot path). */
 typedef struct {
     pm_ray_counts rays;
-    uint64_t pad[5]; /* keep threads' counters on separate cache lines */
+    int index;       /* 0 .. pool size - 1: indexes per-thread scratch an integrator keeps */
+    uint64_t pad[4]; /* keep threads' counters on separate cache lines */
 } pm_thread_ctx;
 
 typedef struct pm_render_ctx {
@@ -59,5 +60,17 @@ rgb pm_estimate_direct(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s
                        const pm_shade *sh, int nshadow, bool mis);
 /* Emitted radiance seen at hit from direction -d (d is the ray direction). */
 rgb pm_hit_emission(const pm_scene *scene, const pm_hit *hit, float3 d);
+/* Density with which pm_estimate_direct would have sampled direction wi from p toward the
+ * point on_light of light `light` (solid angle), for MIS of BSDF-sampled hits on lights. */
+float pm_direct_light_pdf(const pm_scene *scene, int light, float3 p, float3 wi, const pm_hit *on_light);
+
+/* Scenes with at most this many lights sample every light at every shading point. */
+#define PM_LIGHT_LOOP_MAX 8
+
+/* Component layers shared by the integrators (classified by the eye path; see docs):
+ * direct = E L + E N L; caustic = E N S+ L; indirect = E N S* N ... L; specular = E S+ ...
+ * where N is a non-delta scattering event and S a delta (specular) one. */
+enum { PM_LAYER_BEAUTY = 0, PM_LAYER_DIRECT = 1, PM_LAYER_SPECULAR = 2, PM_LAYER_CAUSTIC = 3, PM_LAYER_INDIRECT = 4 };
+extern const char *const pm_component_layers[]; /* {"direct","specular","caustic","indirect",NULL} */
 
 #endif

@@ -81,6 +81,9 @@ typedef struct {
 void pm_stats_decide(pm_render_stats *st, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
 struct pm_photon_maps; /* core/photon/: immutable, shareable between renders of one scene */
+/* Free maps built by a render (NULL is fine); their memory footprint in bytes. */
+void pm_photon_maps_free(struct pm_photon_maps *m);
+size_t pm_photon_maps_bytes(const struct pm_photon_maps *m);
 
 typedef struct {
     const pm_scene *scene;
@@ -90,7 +93,10 @@ typedef struct {
     /* Photon maps: if non-NULL on entry they are used (a cache hit); otherwise an integrator
      * that needs them builds them and leaves them here for the caller to keep or free. */
     struct pm_photon_maps *maps;
-    pm_film film;                       /* filled by pm_render_run */
+    /* Filled by pm_render_run. The film is allocated before the RENDERING phase starts and
+     * each pixel is written once, when it is finished, so another thread may read it for a
+     * preview while the phase is RENDERING (unfinished pixels read as 0). */
+    pm_film film;
     pm_render_stats stats;
 } pm_render_job;
 

@@ -6,6 +6,7 @@
 
 #include <jansson.h>
 #include <stddef.h>
+#include <stdio.h>
 
 #include "pm_error.h"
 #include "pm_render.h"
@@ -40,5 +41,34 @@ void pm_proto_view_key(const pm_scene_desc *desc, const pm_render_settings *rs, 
 
 /* Read a whole file (malloc'ed, NUL-terminated). */
 pm_status pm_read_file(const char *path, char **text, size_t *len, size_t max_len, pm_error *err);
+
+/* ---- Building blocks (also used by server/ and clients/) ---- */
+
+/* Validate one JSON object against a parameter table and store the values into dst (dst_size
+ * bytes; defaults are NOT written: call pm_params_set_defaults first). path names the object in
+ * errors ("shapes[3]"). extra_keys (NULL-terminated, or NULL) are top-level keys the caller
+ * handles itself (e.g. "type"). Dotted names are nested objects; unknown keys are errors.
+ * Selector parameters (strings named "type" or "x.type") are checked to be strings but not
+ * stored: the caller reads them from the JSON. */
+pm_status pm_proto_apply_params(const json_t *obj, const pm_param *table, void *dst, size_t dst_size,
+                                const char *path, const char *const *extra_keys, pm_error *err);
+/* True for a selector parameter (see above). */
+int pm_proto_param_is_selector(const pm_param *p);
+/* Bytes available for a PM_P_STRING parameter in its struct (including the NUL). */
+size_t pm_proto_string_capacity(const pm_param *table, const pm_param *p, size_t dst_size);
+/* The "image" object's table (width, height stored in pm_scene_desc). */
+const pm_param *pm_proto_image_params(void);
+
+/* Resolve a file named in a scene (rel) against base_dir: rel must be relative, without ".."
+ * components, and after realpath() inside realpath(base_dir). out gets the resolved path.
+ * field names the JSON place for errors. */
+pm_status pm_proto_resolve_path(const char *base_dir, const char *rel, char *out, size_t out_len, const char *field,
+                                pm_error *err);
+
+/* The scene format as a JSON Schema (draft 2020-12), generated from the tables
+ * (proto/scene.schema.json is its output). */
+void pm_proto_write_schema(FILE *f);
+/* The parameter reference of proto/scene.md (Markdown tables), generated from the tables. */
+void pm_proto_write_docs(FILE *f);
 
 #endif

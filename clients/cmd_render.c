@@ -1,0 +1,204 @@
+/* cmd_render.c — `photon render`: parse and validate a scene file (with --set overrides),
+ * render it locally on all cores with the same core path the daemon uses, write EXR (and
+ * optionally PNG), and print a summary. */
+#include <getopt.h>
+#include <libgen.h>
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "pm_image_io.h"
+#include "pm_proto.h"
+
+enum { MAX_SETS = 256 };
+
+typedef struct {
+    const char *scene, *out_exr, *out_png;
+    const char *sets[MAX_SETS];
+    int nsets;
+    char extra[8][128]; /* --spp etc. turned into render.* assignments */
+    int nextra;
+    int quiet, half;
+    float exposure;
+} render_args;
+
+static int usage(void)
+{
+    fprintf(stderr, "usage: photon render SCENE.json -o OUT.exr [--png OUT.png] [--integrator NAME] [--spp N]\n"
+                    "                     [--threads N] [--seed N] [--set key.path=value]... [--exposure STOPS]\n"
+                    "                     [--half] [--quiet]\n");
+    return PM_EXIT_USAGE;
+}
+
+static int add_extra(render_args *a, const char *key, const char *value)
+{
+    if (a->nextra >= 8) return -1;
+    snprintf(a->extra[a->nextra++], sizeof a->extra[0], "render.%s=%s", key, value);
+    return 0;
+}
+
+static int parse_args(int argc, char **argv, render_args *a)
+{
+    static const struct option opts[] = {
+        {"output", required_argument, NULL, 'o'}, {"png", required_argument, NULL, 'p'},
+        {"integrator", required_argument, NULL, 'i'}, {"spp", required_argument, NULL, 's'},
+        {"threads", required_argument, NULL, 't'}, {"seed", required_argument, NULL, 'S'},
+        {"set", required_argument, NULL, 'k'}, {"quiet", no_argument, NULL, 'q'},
+        {"exposure", required_argument, NULL, 'e'}, {"half", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0}};
+    memset(a, 0, sizeof *a);
+    optind = 1;
+    int c;
+    while ((c = getopt_long(argc, argv, "o:q", opts, NULL)) != -1) {
+        switch (c) {
+        case 'o': a->out_exr = optarg; break;
+        case 'p': a->out_png = optarg; break;
+        case 'i': add_extra(a, "integrator", optarg); break;
+        case 's': add_extra(a, "spp", optarg); break;
+        case 't': add_extra(a, "threads", optarg); break;
+        case 'S': add_extra(a, "seed", optarg); break;
+        case 'k':
+            if (a->nsets >= MAX_SETS) {
+                fprintf(stderr, "photon: too many --set options (max %d)\n", MAX_SETS);
+                return -1;
+            }
+            a->sets[a->nsets++] = optarg;
+            break;
+        case 'q': a->quiet = 1; break;
+        case 'h': a->half = 1; break;
+        case 'e': {
+            char *end;
+            a->exposure = strtof(optarg, &end);
+            if (*end || a->exposure < -64 || a->exposure > 64) {
+                fprintf(stderr, "photon: --exposure: must be a number of stops in [-64, 64]\n");
+                return -1;
+            }
+            break;
+        }
+        default: return -1;
+        }
+    }
+    if (optind != argc - 1) return -1;
+    a->scene = argv[optind];
+    if (!a->out_exr && !a->out_png) {
+        fprintf(stderr, "photon: render: give -o OUT.exr and/or --png OUT.png\n");
+        return -1;
+    }
+    return 0;
+}
+
+/* Load the scene document, apply overrides, validate into desc/rs. */
+static pm_status load_scene(const render_args *a, pm_scene_desc *desc, pm_render_settings *rs, pm_error *err)
+{
+    char *text = NULL;
+    size_t len = 0;
+    pm_status st = pm_read_file(a->scene, &text, &len, PM_MAX_SCENE_BYTES, err);
+    if (st != PM_OK) return st;
+    json_error_t jerr;
+    json_t *root = json_loadb(text, len, JSON_REJECT_DUPLICATES, &jerr);
+    free(text);
+    if (!root) return pm_error_set(err, PM_ERR_INVALID, "", "%s: line %d column %d: %s", a->scene, jerr.line, jerr.column, jerr.text);
+    for (int i = 0; i < a->nsets && st == PM_OK; i++) st = pm_proto_set_override(root, a->sets[i], err);
+    for (int i = 0; i < a->nextra && st == PM_OK; i++) st = pm_proto_set_override(root, a->extra[i], err);
+    if (st == PM_OK) {
+        char path[PATH_MAX];
+        const char *base = ".";
+        if (realpath(a->scene, path)) base = dirname(path);
+        st = pm_proto_scene_from_json(root, base, desc, rs, err);
+    }
+    json_decref(root);
+    if (st == PM_OK) st = pm_proto_check_render(rs, desc, err);
+    return st;
+}
+
+static void print_summary(const pm_render_job *job, const pm_render_settings *rs)
+{
+    const pm_render_stats *s = &job->stats;
+    double secs = s->render_s > 0 ? s->render_s : 1e-9;
+    uint64_t rays = s->rays.primary_rays + s->rays.shadow_rays + s->rays.bounce_rays;
+    printf("rendered %dx%d with %s, %d spp, seed %llu\n", job->film.width, job->film.height, rs->integrator, rs->spp,
+           (unsigned long long)rs->seed);
+    printf("time: total %.3f s (photons %.3f s, preprocess %.3f s, render %.3f s)\n", s->total_s, s->photons_s,
+           s->preprocess_s, s->render_s);
+    printf("rays: %.3g/s (primary %.3g/s, shadow %.3g/s, bounce %.3g/s); samples %.3g/s\n", rays / secs,
+           s->rays.primary_rays / secs, s->rays.shadow_rays / secs, s->rays.bounce_rays / secs, s->samples / secs);
+    if (s->photons_emitted)
+        printf("photons: emitted %llu, stored global %llu, caustic %llu\n", (unsigned long long)s->photons_emitted,
+               (unsigned long long)s->photons_global, (unsigned long long)s->photons_caustic);
+    printf("nan/inf samples: %llu, negative samples: %llu\n", (unsigned long long)s->nan_samples,
+           (unsigned long long)s->negative_samples);
+    for (int i = 0; i < s->ndecisions; i++) printf("decision: %s\n", s->decisions[i]);
+}
+
+int pm_cmd_render(int argc, char **argv)
+{
+    render_args a;
+    if (parse_args(argc, argv, &a) != 0) return usage();
+    pm_error err;
+    pm_error_clear(&err);
+    pm_scene_desc desc;
+    memset(&desc, 0, sizeof desc);
+    pm_render_settings rs;
+    pm_status st = load_scene(&a, &desc, &rs, &err);
+    if (st != PM_OK) {
+        pm_cli_print_error(&err);
+        pm_scene_desc_free(&desc);
+        return pm_cli_exit_code(st);
+    }
+    char photon_key[65], view_key[65];
+    pm_proto_photon_key(&desc, &rs, photon_key);
+    pm_proto_view_key(&desc, &rs, view_key);
+
+    pm_scene *scene = NULL;
+    st = pm_scene_build(&desc, &scene, &err);
+    pm_scene_desc_free(&desc);
+    if (st != PM_OK) {
+        pm_cli_print_error(&err);
+        return pm_cli_exit_code(st);
+    }
+    pm_pool *pool = pm_pool_new(rs.threads);
+    if (!pool) {
+        fprintf(stderr, "photon: cannot start render threads\n");
+        pm_scene_free(scene);
+        return PM_EXIT_FAILED;
+    }
+    static pm_progress progress;
+    pm_render_job job;
+    memset(&job, 0, sizeof job);
+    job.scene = scene;
+    job.settings = rs;
+    job.pool = pool;
+    job.progress = &progress;
+    atomic_store(&progress.phase_start_ns, pm_now_ns());
+    pm_cli_progress *cp = pm_cli_progress_start(&progress, a.quiet);
+    st = pm_render_run(&job, &err);
+    pm_cli_progress_stop(cp);
+    int rc = PM_EXIT_OK;
+    if (st != PM_OK) {
+        pm_cli_print_error(&err);
+        rc = pm_cli_exit_code(st);
+        goto out;
+    }
+    pm_film_set_meta(&job.film, "photon_key", "%s", photon_key);
+    pm_film_set_meta(&job.film, "view_key", "%s", view_key);
+    pm_film_set_meta(&job.film, "scene_file", "%s", a.scene);
+    if (a.out_exr && (st = pm_exr_write(a.out_exr, &job.film, a.half, &err)) != PM_OK) {
+        pm_cli_print_error(&err);
+        rc = PM_EXIT_FAILED;
+        goto out;
+    }
+    if (a.out_png && (st = pm_png_write(a.out_png, &job.film, 0, a.exposure, &err)) != PM_OK) {
+        pm_cli_print_error(&err);
+        rc = PM_EXIT_FAILED;
+        goto out;
+    }
+    if (!a.quiet) print_summary(&job, &rs);
+out:
+    pm_film_free(&job.film);
+    pm_photon_maps_free(job.maps);
+    pm_pool_free(pool);
+    pm_scene_free(scene);
+    return rc;
+}

@@ -1,0 +1,36 @@
+/* main.c — `photon`: the command-line entry point; dispatches to the subcommands. */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: photon COMMAND [options]\n"
+            "\n"
+            "commands:\n"
+            "  render SCENE.json -o OUT.exr [--png OUT.png] [--integrator NAME] [--spp N]\n"
+            "         [--threads N] [--seed N] [--set key.path=value]... [--quiet]\n"
+            "                      render locally, without a daemon\n"
+            "  integrators         list the integrators\n"
+            "\n"
+            "exit codes: 0 ok, 1 failed, 2 usage or invalid input, 3 regression threshold exceeded\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2 || strcmp(argv[1], "-h") == 0 || strcmp(argv[1], "--help") == 0) {
+        usage(argc < 2 ? stderr : stdout);
+        return argc < 2 ? PM_EXIT_USAGE : PM_EXIT_OK;
+    }
+    const char *cmd = argv[1];
+    if (strcmp(cmd, "render") == 0) return pm_cmd_render(argc - 1, argv + 1);
+    if (strcmp(cmd, "integrators") == 0) {
+        for (const char *const *n = pm_integrator_names(); *n; n++) printf("%s\n", *n);
+        return PM_EXIT_OK;
+    }
+    fprintf(stderr, "photon: unknown command \"%s\"\n", cmd);
+    usage(stderr);
+    return PM_EXIT_USAGE;
+}

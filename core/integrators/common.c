@@ -1,0 +1,102 @@
+/* common.c — pieces every integrator shares: the shading frame at a hit (two-sided handling),
+ * emitted radiance at a hit, and next-event estimation of direct light with optional multiple
+ * importance sampling.
+ *
+ * Light selection: with at most PM_LIGHT_LOOP_MAX lights every light is sampled at every
+ * shading point (no selection noise); with more, one light is picked by power per shadow
+ * ray. pm_direct_light_pdf() matches whichever strategy is used, for MIS. */
+#include "../scene_internal.h"
+#include "pm_integrator.h"
+
+void pm_shade_init(pm_shade *sh, const pm_hit *hit, float3 wo_world)
+{
+    float3 n = hit->ns;
+    sh->flipped = false;
+    bool transmissive = hit->mat && (pm_material_flags(hit->mat) & PM_BSDF_TRANSMISSION);
+    /* Two-sided surfaces: shade the side the viewer is on. Transmissive ones keep their
+     * orientation, since inside and outside differ. */
+    if (!transmissive && f3_dot(wo_world, hit->ng) < 0.0f) {
+        n = f3_neg(n);
+        sh->flipped = true;
+    }
+    sh->frame = pm_frame_from_normal(n);
+    sh->wo_local = pm_frame_to_local(&sh->frame, wo_world);
+    sh->sctx.uv = hit->uv;
+}
+
+rgb pm_hit_emission(const pm_scene *scene, const pm_hit *hit, float3 d)
+{
+    rgb le = f3s(0.0f);
+    float3 w = f3_neg(d);
+    if (hit->light >= 0) le = pm_light_le(&scene->lights[hit->light], hit->p, hit->ng, w);
+    if (hit->mat && !f3_is_zero(hit->mat->emission) && f3_dot(w, hit->ng) > 0.0f) le = f3_add(le, hit->mat->emission);
+    return le;
+}
+
+float pm_direct_light_pdf(const pm_scene *scene, int light, float3 p, float3 wi, const pm_hit *on_light)
+{
+    const pm_light *l = &scene->lights[light];
+    float pdf = pm_light_pdf_li(l, p, wi, on_light->p, on_light->ng);
+    if (scene->nlights > PM_LIGHT_LOOP_MAX) pdf *= scene->light_pmf[light];
+    return pdf;
+}
+
+static rgb one_light_sample(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_light *l, pm_float2 u, const pm_hit *hit,
+                            const pm_shade *sh, bool mis, float light_scale)
+{
+    pm_light_li_sample ls;
+    if (!pm_light_sample_li(l, hit->p, u, &ls)) return f3s(0.0f);
+    if (f3_is_zero(ls.li)) return f3s(0.0f);
+    float3 wi = pm_frame_to_local(&sh->frame, ls.wi);
+    rgb f = hit->mat->type->eval(hit->mat->params, &sh->sctx, sh->wo_local, wi);
+    if (f3_is_zero(f)) return f3s(0.0f);
+    /* Light leaking through a two-sided surface: the geometric side must match too. */
+    float side_o = f3_dot(pm_frame_to_world(&sh->frame, sh->wo_local), hit->ng);
+    float side_i = f3_dot(ls.wi, hit->ng);
+    bool transmit = (wi.z < 0.0f) != (sh->wo_local.z < 0.0f);
+    if (!transmit && side_o * side_i <= 0.0f) return f3s(0.0f);
+    tc->rays.shadow_rays++;
+    if (!pm_scene_visible(rc->scene, hit, ls.p, !ls.delta)) return f3s(0.0f);
+    float pdf_light = ls.pdf * light_scale;
+    float w = 1.0f;
+    if (mis && !ls.delta) {
+        float pdf_bsdf = hit->mat->type->pdf(hit->mat->params, &sh->sctx, sh->wo_local, wi);
+        w = pm_power_heuristic(pdf_light, pdf_bsdf);
+    }
+    return f3_scale(f3_mul(f, ls.li), fabsf(wi.z) * w / pdf_light);
+}
+
+rgb pm_estimate_direct(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *hit, const pm_shade *sh,
+                       int nshadow, bool mis)
+{
+    const pm_scene *scene = rc->scene;
+    rgb sum = f3s(0.0f);
+    if (!hit->mat || scene->nlights == 0) return sum;
+    if (nshadow < 1) nshadow = 1;
+    if (scene->nlights <= PM_LIGHT_LOOP_MAX) {
+        for (int i = 0; i < scene->nlights; i++) {
+            const pm_light *l = &scene->lights[i];
+            if (pm_light_is_delta(l)) { /* one shadow ray is exact for a delta light */
+                sum = f3_add(sum, one_light_sample(rc, tc, l, pm_next2(s), hit, sh, false, 1.0f));
+                continue;
+            }
+            /* N shadow rays for an area light: a stratified child stream keeps them well spread. */
+            pm_sampler cs = pm_sampler_child(s, PM_DOMAIN_GATHER, 0);
+            rgb acc = f3s(0.0f);
+            for (int k = 0; k < nshadow; k++) {
+                cs.index = (uint32_t)k;
+                cs.dim = 0;
+                acc = f3_add(acc, one_light_sample(rc, tc, l, pm_next2(&cs), hit, sh, mis, 1.0f));
+            }
+            sum = f3_add(sum, f3_scale(acc, 1.0f / (float)nshadow));
+        }
+        return sum;
+    }
+    for (int k = 0; k < nshadow; k++) {
+        float pmf;
+        int li = pm_scene_sample_light(scene, pm_next1(s), &pmf);
+        if (li < 0 || pmf <= 0.0f) continue;
+        sum = f3_add(sum, one_light_sample(rc, tc, &scene->lights[li], pm_next2(s), hit, sh, mis, pmf));
+    }
+    return f3_scale(sum, 1.0f / (float)nshadow);
+}

@@ -1,0 +1,93 @@
+/* path.c — unidirectional path tracing: BSDF importance sampling, next-event estimation with
+ * multiple importance sampling (power heuristic), Russian roulette after rr_depth bounces.
+ * Contributions are split into the component layers by the eye path's scattering events. */
+#include "../scene_internal.h"
+#include "pm_integrator.h"
+
+/* Layer of a contribution at vertex k (1-based) given the path's history. */
+typedef struct {
+    bool first_delta;      /* x1 scattered by a delta lobe: everything is "specular" */
+    bool nondelta_after;   /* some vertex x2..x(k-1) was non-delta */
+} path_class;
+
+static int layer_for_nee(const path_class *pc, int k)
+{
+    if (pc->first_delta) return PM_LAYER_SPECULAR;
+    return k == 1 ? PM_LAYER_DIRECT : PM_LAYER_INDIRECT;
+}
+static int layer_for_emission(const path_class *pc, int k)
+{
+    if (k == 1) return PM_LAYER_DIRECT;
+    if (pc->first_delta) return PM_LAYER_SPECULAR;
+    if (k == 2) return PM_LAYER_DIRECT;
+    return pc->nondelta_after ? PM_LAYER_INDIRECT : PM_LAYER_CAUSTIC;
+}
+
+static inline void add(rgb *out, int layer, rgb c)
+{
+    out[0] = f3_add(out[0], c);
+    out[layer] = f3_add(out[layer], c);
+}
+
+static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out)
+{
+    const pm_scene *scene = rc->scene;
+    const pm_render_settings *rs = rc->settings;
+    rgb beta = f3s(1.0f);
+    bool prev_delta = true;
+    float prev_pdf = 0.0f;
+    float3 prev_p = o;
+    path_class pc = {false, false};
+    for (int k = 1; k <= rs->max_depth + 1; k++) {
+        pm_hit hit;
+        if (k == 1) tc->rays.primary_rays++;
+        else tc->rays.bounce_rays++;
+        if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) break;
+        rgb le = pm_hit_emission(scene, &hit, d);
+        if (!f3_is_zero(le)) {
+            float w = 1.0f;
+            if (!prev_delta && hit.light >= 0) {
+                float pdf_l = pm_direct_light_pdf(scene, hit.light, prev_p, d, &hit);
+                w = pm_power_heuristic(prev_pdf, pdf_l);
+            }
+            add(out, layer_for_emission(&pc, k), f3_scale(f3_mul(beta, le), w));
+        }
+        if (!hit.mat || k > rs->max_depth) break;
+        pm_shade sh;
+        pm_shade_init(&sh, &hit, f3_neg(d));
+        unsigned flags = pm_material_flags(hit.mat);
+        if (flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) {
+            rgb ld = pm_estimate_direct(rc, tc, s, &hit, &sh, 1, true);
+            add(out, layer_for_nee(&pc, k), f3_mul(beta, ld));
+        }
+        pm_bsdf_sample bs;
+        float u1 = pm_next1(s);
+        pm_float2 u2 = pm_next2(s);
+        if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) break;
+        bool delta = (bs.lobe & PM_BSDF_SPECULAR) != 0;
+        if (k == 1) pc.first_delta = delta;
+        else if (!delta) pc.nondelta_after = true;
+        beta = f3_mul(beta, bs.weight);
+        if (f3_is_zero(beta)) break;
+        float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
+        prev_delta = delta;
+        prev_pdf = bs.pdf;
+        prev_p = hit.p;
+        if (k >= rs->rr_depth) {
+            float q = fminf(0.95f, f3_maxc(beta));
+            if (pm_next1(s) >= q) break;
+            beta = f3_scale(beta, 1.0f / q);
+        }
+        o = pm_scene_spawn(scene, &hit, wi);
+        d = wi;
+    }
+}
+
+const pm_integrator_type pm_integrator_path = {
+    "path",
+    "path tracing with next-event estimation, MIS and Russian roulette (unbiased reference)",
+    pm_component_layers,
+    NULL,
+    li,
+    NULL,
+};

@@ -1,0 +1,112 @@
+/* photon_common.c — scene analysis, map building/reuse and the BSDF-weighted estimate for
+ * the photon-map integrators. */
+#include <stdlib.h>
+
+#include "../scene_internal.h"
+#include "photon_common.h"
+
+typedef struct {
+    const pm_material *mat;
+    const pm_shade *sh;
+} brdf_ctx;
+
+static rgb brdf(void *ctx, float3 wi_world)
+{
+    const brdf_ctx *b = ctx;
+    float3 wi = pm_frame_to_local(&b->sh->frame, wi_world);
+    return b->mat->type->eval(b->mat->params, &b->sh->sctx, b->sh->wo_local, wi);
+}
+
+rgb pm_pm_estimate(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_map *map, int k, float radius,
+                   const pm_hit *hit, const pm_shade *sh)
+{
+    const pm_pm_data *d = rc->data;
+    const pm_photon_settings *ps = &rc->settings->photons;
+    brdf_ctx b = {hit->mat, sh};
+    float3 n = sh->frame.n;
+    float3 wo = pm_frame_to_world(&sh->frame, sh->wo_local);
+    return pm_photon_estimate(map, hit->p, n, wo, k, radius, ps->envelope, ps->filter, ps->cone_k, brdf, &b,
+                              &d->scratch[tc->index]);
+}
+
+pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
+{
+    const pm_scene *scene = rc->scene;
+    pm_render_job *job = rc->job;
+    pm_render_stats *st = &job->stats;
+    const pm_photon_settings *ps = &rc->settings->photons;
+    pm_pm_data *d = calloc(1, sizeof *d);
+    if (!d) return pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
+    rc->data = d;
+
+    /* What does this scene need? */
+    bool any_nondelta = false, any_delta = false, any_transmission = false;
+    for (int i = 0; i < scene->nmaterials; i++) {
+        unsigned f = pm_material_flags(&scene->materials[i]);
+        if (f & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) any_nondelta = true;
+        if (f & PM_BSDF_SPECULAR) any_delta = true;
+        if (f & PM_BSDF_TRANSMISSION) any_transmission = true;
+    }
+    rgb power = pm_scene_total_power(scene);
+    bool black = f3_is_zero(power);
+    d->use_global = any_nondelta && !black && ps->global > 0;
+    /* The caustic map is built whenever the scene can have caustics, whichever integrator
+     * asks, so cached maps (keyed without the integrator) always carry what any job needs. */
+    bool build_caustic = any_delta && any_nondelta && !black && ps->caustic > 0;
+    d->use_caustic = want_caustic && build_caustic;
+    if (black) pm_stats_decide(st, "skipped photon tracing: the lights emit no power");
+    else if (!any_nondelta) pm_stats_decide(st, "skipped photon maps: no diffuse or glossy surface can store photons");
+    if (want_caustic && !any_delta) pm_stats_decide(st, "skipped caustic map: no specular surface");
+    if (!any_transmission) pm_stats_decide(st, "no refraction handling: no dielectric in the scene");
+    for (int i = 0; i < scene->nlights; i++)
+        if (pm_light_is_delta(&scene->lights[i])) {
+            pm_stats_decide(st, "one shadow ray for delta lights (point/spot/directional)");
+            break;
+        }
+
+    if ((d->use_global || d->use_caustic) && !job->maps) {
+        if (job->progress) {
+            atomic_store(&job->progress->phase_start_ns, pm_now_ns());
+            atomic_store(&job->progress->phase, PM_PHASE_PHOTONS);
+        }
+        pm_photon_needs needs = {d->use_global, build_caustic};
+        int64_t t0 = pm_now_ns();
+        pm_status s = pm_photon_maps_build(scene, ps, rc->settings->seed, needs, rc->pool, job->progress, &job->maps, err);
+        st->photons_s = (double)(pm_now_ns() - t0) * 1e-9;
+        if (s != PM_OK) return s;
+    }
+    d->maps = job->maps;
+    if (d->maps) {
+        if (!d->maps->global) d->use_global = false;
+        if (!d->maps->caustic) d->use_caustic = false;
+        else if (!want_caustic) pm_stats_decide(st, "caustic map built for the cache but not used by this integrator");
+        st->photons_emitted = d->maps->emitted;
+        st->photons_global = d->maps->global ? pm_photon_map_count(d->maps->global) : 0;
+        st->photons_caustic = d->maps->caustic ? pm_photon_map_count(d->maps->caustic) : 0;
+        st->global_radius = d->maps->global_radius;
+        st->caustic_radius = d->maps->caustic_radius;
+        if (d->use_global) pm_stats_decide(st, "global lookup radius %.4g (%s)", d->maps->global_radius,
+                                           ps->max_radius > 0 ? "given" : "from scene area and photon count");
+        if (d->use_caustic) pm_stats_decide(st, "caustic lookup radius %.4g (%s)", d->maps->caustic_radius,
+                                            ps->caustic_max_radius > 0 ? "given" : "from scene area and photon count");
+    }
+    int kmax = ps->estimate > ps->caustic_estimate ? ps->estimate : ps->caustic_estimate;
+    d->nscratch = pm_pool_size(rc->pool);
+    d->scratch = calloc((size_t)d->nscratch, sizeof *d->scratch);
+    if (!d->scratch) return pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
+    for (int i = 0; i < d->nscratch; i++) {
+        pm_status s = pm_knn_scratch_init(&d->scratch[i], kmax, err);
+        if (s != PM_OK) return s;
+    }
+    return PM_OK;
+}
+
+void pm_pm_cleanup(pm_render_ctx *rc)
+{
+    pm_pm_data *d = rc->data;
+    if (!d) return;
+    for (int i = 0; i < d->nscratch; i++) pm_knn_scratch_release(&d->scratch[i]);
+    free(d->scratch);
+    free(d);
+    rc->data = NULL;
+}

@@ -1,0 +1,26 @@
+/* photon_common.h — what the photon-map integrators share: the scene analysis that decides
+ * which maps are needed (and records why anything is skipped), building or reusing the maps,
+ * per-thread k-NN scratch, and the radiance estimate at a hit with the hit's BSDF. */
+#ifndef PM_PHOTON_COMMON_H
+#define PM_PHOTON_COMMON_H
+
+#include "../photon/pm_photon_trace.h"
+#include "pm_integrator.h"
+
+typedef struct {
+    struct pm_photon_maps *maps;   /* borrowed from the job (job->maps) */
+    pm_knn_scratch *scratch;       /* one per pool thread */
+    int nscratch;
+    bool use_global, use_caustic;
+} pm_pm_data;
+
+/* want_caustic: the integrator uses a separate caustic map. Builds the maps into
+ * rc->job->maps unless the job already carries them (a cache hit). */
+pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err);
+void pm_pm_cleanup(pm_render_ctx *rc);
+
+/* Reflected radiance at hit toward wo from a photon map, with the hit's BSDF. */
+rgb pm_pm_estimate(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_map *map, int k, float radius,
+                   const pm_hit *hit, const pm_shade *sh);
+
+#endif

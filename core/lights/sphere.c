@@ -1,0 +1,74 @@
+/* sphere.c — the spherical area light: uniform radiance leaving a sphere. From outside, point
+ * sampling picks a direction uniformly in the cone the sphere subtends (lower variance than
+ * area sampling); emission is a uniform surface point and a cosine-weighted direction. */
+#include "../scene_internal.h"
+
+/* 1 - cos θmax and sin² θmax of the cone the sphere subtends from p, in double precision so
+ * tiny or distant lights keep their solid angle. Returns false if p is inside the sphere. */
+static bool cone(const pm_light *l, float3 p, double *one_minus_cos, double *sin2, double *dist_c)
+{
+    double dx = (double)l->prm.center.x - p.x, dy = (double)l->prm.center.y - p.y, dz = (double)l->prm.center.z - p.z;
+    double d2 = dx * dx + dy * dy + dz * dz, r = l->prm.radius;
+    if (d2 <= r * r) return false;
+    *sin2 = r * r / d2;
+    double cos_max = sqrt(1.0 - *sin2);
+    *one_minus_cos = *sin2 / (1.0 + cos_max);
+    *dist_c = sqrt(d2);
+    return true;
+}
+
+static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sample *out)
+{
+    double omc, sin2, dc;
+    if (!cone(l, p, &omc, &sin2, &dc)) return false; /* inside the light: nothing sampled */
+    float3 wc = f3_scale(f3_sub(l->prm.center, p), (float)(1.0 / dc));
+    pm_frame f = pm_frame_from_normal(wc);
+    /* cos θ = 1 - u·(1 - cos θmax), computed through sin² θ to keep precision. */
+    double one_minus_cos_t = u.u * omc;
+    double sin2_t = one_minus_cos_t * (2.0 - one_minus_cos_t);
+    double sin_t = sqrt(fmax(0.0, sin2_t)), cos_t = 1.0 - one_minus_cos_t;
+    double phi = 2.0 * M_PI * u.v;
+    float3 local = f3((float)(sin_t * cos(phi)), (float)(sin_t * sin(phi)), (float)cos_t);
+    float3 wi = f3_norm(pm_frame_to_world(&f, local));
+    /* Distance to the near intersection with the sphere along wi. */
+    double r = l->prm.radius;
+    double b = dc * cos_t;
+    double disc = r * r - dc * dc * sin2_t;
+    double t = b - sqrt(fmax(0.0, disc));
+    out->wi = wi;
+    out->dist = (float)t;
+    out->p = f3_madd(p, wi, (float)t);
+    out->li = l->prm.radiance;
+    out->pdf = (float)(1.0 / (2.0 * M_PI * omc));
+    out->delta = false;
+    return isfinite(out->pdf) && out->pdf > 0.0f && t > 0.0;
+}
+
+static float pdf_li(const pm_light *l, float3 p, float3 wi, float3 q, float3 nq)
+{
+    double omc, sin2, dc;
+    if (!cone(l, p, &omc, &sin2, &dc)) return 0.0f;
+    return (float)(1.0 / (2.0 * M_PI * omc));
+}
+
+static rgb le(const pm_light *l, float3 q, float3 nq, float3 w)
+{
+    return f3_dot(w, nq) > 0.0f ? l->prm.radiance : f3s(0.0f);
+}
+
+static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_float2 u2, pm_light_le_sample *out)
+{
+    float3 n = pm_sample_uniform_sphere(u1);
+    out->p = f3_madd(l->prm.center, n, l->prm.radius);
+    out->n = n;
+    pm_frame f = pm_frame_from_normal(n);
+    float3 local = pm_sample_cosine_hemisphere(u2);
+    if (local.z <= 0.0f) return false;
+    out->dir = pm_frame_to_world(&f, local);
+    out->weight = f3_scale(l->prm.radiance, l->area * PM_PI);
+    return true;
+}
+
+static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(l->prm.radiance, l->area * PM_PI); }
+
+const pm_light_ops pm_sphere_light_ops = {false, sample_li, pdf_li, le, sample_le, power};

@@ -1,0 +1,73 @@
+/* photon_record.c — encoders of the 20-byte photon record (pm_photon_map.h): shared-exponent
+ * RGBE power and the 2-byte (theta, phi) direction. Decoders are inline in the header.
+ * Encoding runs once per stored photon, so it favours exactness over speed (double maths). */
+#include <math.h>
+
+#include "pm_photon_map.h"
+
+/* Ward's RGBE (Graphics Gems II, "Real pixels") but rounding to nearest instead of truncating,
+ * so the decoder uses the mantissa itself (no +0.5) and the largest channel's relative error
+ * is at most 0.5/128. */
+void pm_rgbe_encode(rgb c, uint8_t out[4])
+{
+    double v[3] = {c.x, c.y, c.z};
+    double m = 0.0;
+    for (int i = 0; i < 3; i++) {
+        if (!(v[i] > 0.0)) v[i] = 0.0; /* negative and NaN */
+        if (v[i] > 3.4e38) v[i] = 3.4e38; /* +inf */
+        if (v[i] > m) m = v[i];
+    }
+    out[0] = out[1] = out[2] = out[3] = 0;
+    if (m <= 0.0) return;
+    int e;
+    (void)frexp(m, &e);             /* m = f 2^e, f in [0.5, 1) */
+    double scale = ldexp(1.0, 8 - e); /* m * scale in [128, 256) */
+    if (floor(m * scale + 0.5) >= 256.0) { /* rounding carried into the exponent */
+        e++;
+        scale *= 0.5;
+    }
+    if (e < -127) return; /* below the format: black */
+    if (e > 127) {        /* above it: saturate */
+        e = 127;
+        scale = ldexp(1.0, 8 - e);
+    }
+    for (int i = 0; i < 3; i++) {
+        double q = floor(v[i] * scale + 0.5);
+        out[i] = (uint8_t)(q > 255.0 ? 255.0 : q);
+    }
+    out[3] = (uint8_t)(e + 128);
+}
+
+/* theta = acos(z) in [0, pi] and phi = atan2(y, x) in [-pi, pi], each cut into 256 equal bins;
+ * the decoder returns the bin centre (photon_dir_table.c). */
+void pm_dir_encode(float3 w, uint8_t *theta, uint8_t *phi)
+{
+    double x = w.x, y = w.y, z = w.z;
+    double len = sqrt(x * x + y * y + z * z);
+    if (!(len > 0.0) || !isfinite(len)) {
+        *theta = 0;
+        *phi = 0;
+        return;
+    }
+    z /= len;
+    if (z > 1.0) z = 1.0;
+    if (z < -1.0) z = -1.0;
+    double t = acos(z) * (256.0 / M_PI);
+    double p = (atan2(y, x) + M_PI) * (256.0 / (2.0 * M_PI));
+    int ti = (int)t, pi = (int)p;
+    *theta = (uint8_t)(ti > 255 ? 255 : ti);
+    *phi = (uint8_t)(pi & 255); /* phi = pi wraps onto bin 0, the same meridian */
+}
+
+pm_photon pm_photon_make(float3 pos, rgb power, float3 wi, unsigned flags)
+{
+    pm_photon p;
+    p.pos[0] = pos.x;
+    p.pos[1] = pos.y;
+    p.pos[2] = pos.z;
+    pm_rgbe_encode(power, p.rgbe);
+    pm_dir_encode(wi, &p.theta, &p.phi);
+    p.flags = (uint8_t)(flags & PM_PHOTON_USER_MASK);
+    p.spare = 0;
+    return p;
+}

@@ -1,0 +1,314 @@
+/* photon_trace.c — the photon pass (see pm_photon_trace.h). Photons are traced in rounds of
+ * batches; each batch covers consecutive emission indices and fills its own buffers, and after
+ * each round the buffers are appended in index order until the stored-photon targets are met.
+ * A map holds every photon of the emitted paths 0 .. E-1, where E is the first emission count
+ * at which the map reached its target, and each photon's power is divided by that E. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "../scene_internal.h"
+#include "pm_integrator.h"
+#include "pm_photon_trace.h"
+
+enum { BATCH = 2048 };
+
+typedef struct {
+    float pos[3];
+    rgb flux;
+    float3 wi;
+    uint32_t flags;
+    uint32_t emit;   /* emission index */
+} raw_photon;
+
+typedef struct {
+    raw_photon *v;
+    size_t n, cap;
+} raw_vec;
+
+typedef struct {
+    raw_vec global, caustic;
+    uint64_t traced;
+} batch_out;
+
+typedef struct {
+    const pm_scene *scene;
+    const pm_photon_settings *ps;
+    uint64_t seed;
+    uint64_t first;       /* emission index of the round's first photon */
+    uint64_t limit;       /* emission indices stop here */
+    bool want_global, want_caustic;
+    batch_out *out;
+    int failed;
+} round_ctx;
+
+static int vec_push(raw_vec *v, const raw_photon *p)
+{
+    if (v->n == v->cap) {
+        size_t cap = v->cap ? v->cap * 2 : 1024;
+        raw_photon *nv = realloc(v->v, cap * sizeof *nv);
+        if (!nv) return -1;
+        v->v = nv;
+        v->cap = cap;
+    }
+    v->v[v->n++] = *p;
+    return 0;
+}
+
+/* Trace emitted photon i; store into b. */
+static int trace_one(const round_ctx *rc, uint64_t i, batch_out *b)
+{
+    const pm_scene *scene = rc->scene;
+    pm_sampler s = pm_sampler_make(rc->seed, PM_DOMAIN_PHOTON, 0, (uint32_t)i);
+    float pmf;
+    int li = pm_scene_sample_light(scene, pm_next1(&s), &pmf);
+    if (li < 0 || pmf <= 0.0f) return 0;
+    const pm_light *l = &scene->lights[li];
+    pm_light_le_sample le;
+    pm_float2 u1 = pm_next2(&s), u2 = pm_next2(&s);
+    if (!pm_light_sample_le(l, scene, u1, u2, &le)) return 0;
+    rgb flux = f3_scale(le.weight, 1.0f / pmf);
+    float3 o = le.p, d = le.dir;
+    if (!f3_is_zero(le.n)) o = f3_madd(o, le.n, pm_scene_eps(scene, o));
+    int nspec = 0;
+    bool specular_path = true;
+    for (int depth = 0; depth < rc->ps->max_depth; depth++) {
+        pm_hit hit;
+        if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) break;
+        if (!hit.mat) break; /* the black back of a light absorbs */
+        unsigned flags = pm_material_flags(hit.mat);
+        if (flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) {
+            raw_photon p = {{hit.p.x, hit.p.y, hit.p.z}, flux, f3_neg(d), 0, (uint32_t)(i - rc->first)};
+            bool caustic = specular_path && nspec > 0;
+            if (depth == 0) p.flags |= PM_PHOTON_DIRECT;
+            if (caustic) p.flags |= PM_PHOTON_CAUSTIC;
+            if (rc->want_global && vec_push(&b->global, &p)) return -1;
+            if (rc->want_caustic && caustic && vec_push(&b->caustic, &p)) return -1;
+        }
+        pm_shade sh;
+        pm_shade_init(&sh, &hit, f3_neg(d));
+        pm_bsdf_sample bs;
+        float su = pm_next1(&s);
+        pm_float2 su2 = pm_next2(&s);
+        if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, su, su2, &bs)) break;
+        rgb w = bs.weight;
+        /* Photons carry flux: undo the 1/η² radiance compression of refraction. */
+        if (bs.lobe & PM_BSDF_TRANSMISSION) w = f3_scale(w, bs.eta * bs.eta);
+        bool delta = (bs.lobe & PM_BSDF_SPECULAR) != 0;
+        specular_path = specular_path && delta;
+        if (delta) nspec++;
+        /* Only caustic photons still wanted: a path that left the specular chain is done. */
+        if (!rc->want_global && !specular_path) break;
+        /* Russian roulette relative to the photon's power keeps stored powers nearly equal:
+         * survive with q = max(Φ·w)/max(Φ) and scale by w/q (Jensen 2001). */
+        rgb nf = f3_mul(flux, w);
+        float mf = f3_maxc(flux);
+        float q = mf > 0.0f ? fminf(1.0f, f3_maxc(nf) / mf) : 0.0f;
+        if (!(q > 0.0f) || pm_next1(&s) >= q) break;
+        flux = f3_scale(nf, 1.0f / q);
+        float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
+        o = pm_scene_spawn(scene, &hit, wi);
+        d = wi;
+    }
+    return 0;
+}
+
+static void trace_batch(void *ctx, int64_t item, int thread_index)
+{
+    round_ctx *rc = ctx;
+    batch_out *b = &rc->out[item];
+    uint64_t start = rc->first + (uint64_t)item * BATCH;
+    for (uint64_t k = 0; k < BATCH; k++) {
+        uint64_t i = start + k;
+        if (i >= rc->limit) break;
+        if (trace_one(rc, i, b) != 0) {
+            rc->failed = 1;
+            return;
+        }
+        b->traced++;
+    }
+}
+
+float pm_scene_surface_area(const pm_scene *s)
+{
+    double a = 0.0;
+    for (int i = 0; i < s->nshapes; i++)
+        if (s->shapes[i].material >= 0) a += s->shapes[i].area;
+    return (float)a;
+}
+
+/* Append photons of emission index < stop from v to dst (in order). */
+static int append_until(raw_vec *dst, const raw_vec *v, uint64_t first, uint64_t stop)
+{
+    for (size_t k = 0; k < v->n; k++) {
+        if (first + v->v[k].emit >= stop) break;
+        if (vec_push(dst, &v->v[k])) return -1;
+    }
+    return 0;
+}
+
+/* Walk this round's batches in order; find the emission index at which the target is met and
+ * append everything before it. Returns the stop index (limit if the target was not met). */
+static uint64_t merge_round(raw_vec *dst, batch_out *out, int nbatches, uint64_t first, uint64_t limit, uint64_t target,
+                            bool caustic, int *fail)
+{
+    uint64_t stop = limit;
+    size_t have = dst->n;
+    for (int bi = 0; bi < nbatches && stop == limit; bi++) {
+        const raw_vec *v = caustic ? &out[bi].caustic : &out[bi].global;
+        if (have + v->n < target) {
+            have += v->n;
+            continue;
+        }
+        /* The target is reached inside this batch: at photon index target - have - 1. */
+        const raw_photon *p = &v->v[target - have - 1];
+        stop = first + p->emit + 1;
+    }
+    for (int bi = 0; bi < nbatches; bi++) {
+        const raw_vec *v = caustic ? &out[bi].caustic : &out[bi].global;
+        if (append_until(dst, v, first, stop)) *fail = 1;
+    }
+    return stop;
+}
+
+static pm_photon_map *finish_map(raw_vec *v, uint64_t emitted, int nthreads)
+{
+    pm_photon *ph = malloc((v->n ? v->n : 1) * sizeof *ph);
+    if (!ph) return NULL;
+    float inv = emitted ? 1.0f / (float)emitted : 0.0f;
+    for (size_t k = 0; k < v->n; k++) {
+        const raw_photon *r = &v->v[k];
+        ph[k] = pm_photon_make(f3(r->pos[0], r->pos[1], r->pos[2]), f3_scale(r->flux, inv), r->wi, r->flags);
+    }
+    pm_photon_map *m = pm_photon_map_build_threads(ph, v->n, nthreads);
+    free(ph);
+    return m;
+}
+
+void pm_photon_maps_free(struct pm_photon_maps *m)
+{
+    if (!m) return;
+    pm_photon_map_free(m->global);
+    pm_photon_map_free(m->caustic);
+    free(m);
+}
+
+size_t pm_photon_maps_bytes(const struct pm_photon_maps *m)
+{
+    if (!m) return 0;
+    return sizeof *m + (m->global ? pm_photon_map_bytes(m->global) : 0) + (m->caustic ? pm_photon_map_bytes(m->caustic) : 0);
+}
+
+static float default_radius(const pm_scene *scene, int k, uint64_t n)
+{
+    /* If the photons were spread evenly over every surface, a disc holding k of them would
+     * have radius sqrt(k·A/(π n)); twice that bounds the search in sparse regions. */
+    float A = pm_scene_surface_area(scene);
+    if (n == 0 || !(A > 0.0f)) return pm_scene_radius(scene) * 0.1f;
+    float r = 2.0f * sqrtf((float)k * A / (PM_PI * (float)n));
+    return fminf(r, pm_scene_radius(scene) * 0.5f);
+}
+
+pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *ps, uint64_t seed, pm_photon_needs needs,
+                               pm_pool *pool, pm_progress *progress, struct pm_photon_maps **out, pm_error *err)
+{
+    *out = NULL;
+    int64_t t0 = pm_now_ns();
+    struct pm_photon_maps *m = calloc(1, sizeof *m);
+    if (!m) return pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
+    uint64_t tg = needs.global ? ps->global : 0, tc = needs.caustic ? ps->caustic : 0;
+    uint64_t max_emit = ps->max_emitted ? ps->max_emitted : 200 * (tg > tc ? tg : tc) + 100000;
+    if (max_emit > 0xfffffff0ULL) max_emit = 0xfffffff0ULL; /* 32-bit photon streams */
+    raw_vec gv = {0}, cv = {0};
+    bool gdone = tg == 0, cdone = tc == 0;
+    uint64_t eg = 0, ec = 0, emitted = 0;
+    int nthreads = pm_pool_size(pool);
+    int nbatches = nthreads * 8;
+    batch_out *bo = calloc((size_t)nbatches, sizeof *bo);
+    pm_status st = PM_OK;
+    if (!bo) {
+        st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
+        goto fail;
+    }
+    if (progress) {
+        atomic_store(&progress->photons_target, (long long)(tg + tc));
+        atomic_store(&progress->photons_stored, 0);
+    }
+    while ((!gdone || !cdone) && emitted < max_emit) {
+        if (progress && atomic_load(&progress->cancel)) {
+            st = pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
+            goto fail;
+        }
+        round_ctx rc = {scene, ps, seed, emitted, max_emit, !gdone, !cdone, bo, 0};
+        uint64_t span = (uint64_t)nbatches * BATCH;
+        if (rc.limit > emitted + span) rc.limit = emitted + span;
+        int nb = (int)((rc.limit - emitted + BATCH - 1) / BATCH);
+        for (int b = 0; b < nb; b++) {
+            bo[b].global.n = bo[b].caustic.n = 0;
+            bo[b].traced = 0;
+        }
+        pm_pool_run(pool, nb, trace_batch, &rc, progress ? (const volatile int *)&progress->cancel : NULL);
+        if (rc.failed) {
+            st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory while tracing photons");
+            goto fail;
+        }
+        int fail = 0;
+        if (!gdone) {
+            uint64_t stop = merge_round(&gv, bo, nb, emitted, rc.limit, tg, false, &fail);
+            if (stop < rc.limit || gv.n >= tg) gdone = true;
+            eg = stop;
+        }
+        if (!cdone) {
+            uint64_t stop = merge_round(&cv, bo, nb, emitted, rc.limit, tc, true, &fail);
+            if (stop < rc.limit || cv.n >= tc) cdone = true;
+            ec = stop;
+        }
+        if (fail) {
+            st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory while storing photons");
+            goto fail;
+        }
+        emitted = rc.limit;
+        if (progress) atomic_store(&progress->photons_stored, (long long)(gv.n + cv.n));
+    }
+    m->emitted = emitted;
+    m->emitted_global = eg;
+    m->emitted_caustic = ec;
+    m->trace_s = (double)(pm_now_ns() - t0) * 1e-9;
+    int64_t t1 = pm_now_ns();
+    if (needs.global) {
+        m->global = finish_map(&gv, eg, nthreads);
+        if (!m->global) {
+            st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory building the global photon map");
+            goto fail;
+        }
+    }
+    if (needs.caustic) {
+        m->caustic = finish_map(&cv, ec, nthreads);
+        if (!m->caustic) {
+            st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory building the caustic photon map");
+            goto fail;
+        }
+    }
+    m->build_s = (double)(pm_now_ns() - t1) * 1e-9;
+    m->global_radius = ps->max_radius > 0.0f ? ps->max_radius : default_radius(scene, ps->estimate, gv.n);
+    m->caustic_radius = ps->caustic_max_radius > 0.0f ? ps->caustic_max_radius : default_radius(scene, ps->caustic_estimate, cv.n);
+    for (int b = 0; b < nbatches; b++) {
+        free(bo[b].global.v);
+        free(bo[b].caustic.v);
+    }
+    free(bo);
+    free(gv.v);
+    free(cv.v);
+    *out = m;
+    return PM_OK;
+fail:
+    if (bo)
+        for (int b = 0; b < nbatches; b++) {
+            free(bo[b].global.v);
+            free(bo[b].caustic.v);
+        }
+    free(bo);
+    free(gv.v);
+    free(cv.v);
+    pm_photon_maps_free(m);
+    return st;
+}

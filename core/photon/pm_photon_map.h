@@ -1,0 +1,185 @@
+/* pm_photon_map.h — the photon record, the photon map (a left-balanced kd-tree stored as an
+ * implicit heap-ordered array, Jensen 2001 ch. 6) and the density estimates built on it.
+ * Owns: the 20-byte photon layout and its codecs, the tree build, k-nearest-neighbour and
+ * fixed-radius queries, and the radiance / irradiance estimate with envelopes and filters.
+ * Photon tracing (who makes photons) lives elsewhere and only uses this interface.
+ *
+ * Everything here is allocation-free after build: queries use a caller-owned pm_knn_scratch
+ * (one per thread), and a built map is immutable, so any number of threads may query it. */
+#ifndef PM_PHOTON_MAP_H
+#define PM_PHOTON_MAP_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "pm_error.h"
+#include "pm_math.h"
+
+/* ---------------------------------------------------------------------------------------
+ * Photon record, 20 bytes, 4-byte aligned:
+ *   offset  0  float pos[3]   position, world space (exact; stored as given)
+ *   offset 12  uint8 rgbe[4]  power (flux, W) as Ward's shared-exponent RGBE:
+ *                             channel = mantissa * 2^(e - 136), mantissa rounded to nearest;
+ *                             the largest channel keeps >= 7 significant bits (relative
+ *                             error <= 1/256 ~ 0.4%); a channel much smaller than the largest
+ *                             has an absolute error <= max/512 (shared exponent). e = 0: black.
+ *   offset 16  uint8 theta    incoming direction, theta = acos(w.z) quantised to 256 bins
+ *   offset 17  uint8 phi      phi = atan2(w.y, w.x) quantised to 256 bins (decode: bin centre;
+ *                             angle error <= ~0.8 degrees)
+ *   offset 18  uint8 flags    bits 0-1: kd split axis (written by the build);
+ *                             bits 2-7: PM_PHOTON_* flags below (kept by the build)
+ *   offset 19  uint8 spare    free for the tracer (e.g. a light index for shadow photons)
+ * The direction w stored is the direction the photon came FROM: a unit vector pointing away
+ * from the surface on the lit side (= -ray direction at the hit). */
+typedef struct {
+    float pos[3];
+    uint8_t rgbe[4];
+    uint8_t theta, phi;
+    uint8_t flags;
+    uint8_t spare;
+} pm_photon;
+
+_Static_assert(sizeof(pm_photon) <= 20, "photon record must stay within 20 bytes");
+
+enum {
+    PM_PHOTON_AXIS_MASK = 0x03, /* kd split axis 0/1/2; owned by the build */
+    PM_PHOTON_CAUSTIC = 0x04,   /* path L S+ D */
+    PM_PHOTON_DIRECT = 0x08,    /* first hit after leaving the light */
+    PM_PHOTON_SHADOW = 0x10,    /* shadow photon (Jensen & Christensen 1995) */
+    PM_PHOTON_USER_MASK = 0xfc  /* bits the build preserves */
+};
+
+/* RGBE with round-to-nearest. Negative, NaN and zero channels encode as 0; values above the
+ * format's range (~1.7e38) saturate; below ~1e-38 flush to black. */
+void pm_rgbe_encode(rgb c, uint8_t out[4]);
+static inline rgb pm_rgbe_decode(const uint8_t in[4])
+{
+    if (in[3] == 0) return f3s(0.0f);
+    /* 2^(e-136) built from bits when it is a normal float (e >= 10), else via ldexpf. */
+    float s;
+    if (in[3] >= 10) {
+        uint32_t bits = (uint32_t)(in[3] - 9) << 23;
+        memcpy(&s, &bits, sizeof s);
+    } else {
+        s = ldexpf(1.0f, (int)in[3] - 136);
+    }
+    return f3((float)in[0] * s, (float)in[1] * s, (float)in[2] * s);
+}
+
+/* Direction codec (unit vector in, unit vector out). Decoding is four table lookups. */
+void pm_dir_encode(float3 w, uint8_t *theta, uint8_t *phi);
+extern const float pm_dir_cos_theta[256], pm_dir_sin_theta[256]; /* photon_dir_table.c */
+extern const float pm_dir_cos_phi[256], pm_dir_sin_phi[256];
+static inline float3 pm_dir_decode(uint8_t theta, uint8_t phi)
+{
+    float st = pm_dir_sin_theta[theta];
+    return f3(st * pm_dir_cos_phi[phi], st * pm_dir_sin_phi[phi], pm_dir_cos_theta[theta]);
+}
+
+/* Fill a record. wi: direction the photon came from (normalised here); flags: PM_PHOTON_*. */
+pm_photon pm_photon_make(float3 pos, rgb power, float3 wi, unsigned flags);
+static inline float3 pm_photon_pos(const pm_photon *p) { return f3(p->pos[0], p->pos[1], p->pos[2]); }
+static inline rgb pm_photon_power(const pm_photon *p) { return pm_rgbe_decode(p->rgbe); }
+static inline float3 pm_photon_dir(const pm_photon *p) { return pm_dir_decode(p->theta, p->phi); }
+
+/* ---------------------------------------------------------------------------------------
+ * Photon map: immutable after build. The build copies the photons into heap order (node i has
+ * children 2i+1, 2i+2; the tree is complete and left-balanced), splitting each subtree at the
+ * median along its axis of largest extent. O(n log n), no recursion, deterministic: the same
+ * input array always gives a byte-identical tree, for any thread count. Photons with a
+ * non-finite position are dropped. Returns NULL only if memory runs out or n exceeds
+ * PM_PHOTON_MAP_MAX. */
+typedef struct pm_photon_map pm_photon_map;
+
+#define PM_PHOTON_MAP_MAX 0x7ffffff0u /* node indices stay 32-bit */
+
+pm_photon_map *pm_photon_map_build(const pm_photon *photons, size_t n);
+/* Same tree, built on up to nthreads pthreads (the top of the tree is split into independent
+ * subtrees). nthreads <= 1 builds on the calling thread. */
+pm_photon_map *pm_photon_map_build_threads(const pm_photon *photons, size_t n, int nthreads);
+void pm_photon_map_free(pm_photon_map *m);
+size_t pm_photon_map_count(const pm_photon_map *m);
+size_t pm_photon_map_bytes(const pm_photon_map *m);
+/* The photons in heap order (count of them); query results index this array. */
+const pm_photon *pm_photon_map_photons(const pm_photon_map *m);
+/* Bounding box of the stored photons (lo > hi when the map is empty). */
+void pm_photon_map_bounds(const pm_photon_map *m, float3 *lo, float3 *hi);
+
+/* ---------------------------------------------------------------------------------------
+ * Query scratch: one per thread, allocated once for the largest k it will be asked for.
+ * After a query, heap[1..count] hold the found photons (unordered): index into
+ * pm_photon_map_photons() and the squared distance used for ranking (for the disc envelope
+ * the squared envelope distance, see below). r2 is the squared radius of the region the
+ * photons were counted in: the farthest photon's when k were found, else max_radius^2 (the
+ * whole ball was searched, so that is the area a density estimate must divide by). */
+typedef struct {
+    float d2;
+    uint32_t index;
+} pm_knn_entry;
+
+typedef struct {
+    int kmax;
+    int count;
+    float r2;
+    pm_knn_entry *heap; /* kmax + 1 entries, heap[0] unused */
+} pm_knn_scratch;
+
+pm_status pm_knn_scratch_init(pm_knn_scratch *s, int kmax, pm_error *err);
+void pm_knn_scratch_release(pm_knn_scratch *s);
+
+/* The k nearest photons to x with |p - x| < max_radius (k is clamped to s->kmax). Returns the
+ * number found; *r2 (optional) receives s->r2. */
+int pm_photon_map_knn(const pm_photon_map *m, float3 x, int k, float max_radius, pm_knn_scratch *s,
+                      float *r2);
+
+/* The k nearest photons that can light the surface at x with unit normal n: photons arriving
+ * from behind (w_p . n <= 0) are skipped, and envelope PM_ENVELOPE_DISC ranks by the disc
+ * distance described below instead of the 3D distance (PM_ENVELOPE_SPHERE: 3D distance). */
+int pm_photon_map_knn_surface(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius,
+                              int envelope, pm_knn_scratch *s, float *r2);
+
+/* The disc envelope is a flat cylinder: radius r in the tangent plane, half-thickness
+ * PM_DISC_THICKNESS * r along the normal. Its distance is max(t, |h| / PM_DISC_THICKNESS), t the
+ * in-plane distance and h the distance along n. A flat cylinder rather than an ellipsoid
+ * because an ellipsoid rejects photons near its rim as soon as the surface curves (a sphere of
+ * radius 3r already loses ~30% of the disc), while the cylinder accepts the whole disc of any
+ * surface whose curvature radius is >= r / (2 * PM_DISC_THICKNESS) and still cuts the photons
+ * of a perpendicular wall at a corner to a band of height PM_DISC_THICKNESS * r. */
+#define PM_DISC_THICKNESS 0.2f
+
+/* Fixed-radius query: fn(ctx, photon, index, d2) for each photon with |p - x|^2 < radius^2, in
+ * tree order. Returns the number of calls. For progressive photon mapping. */
+typedef void (*pm_photon_visit_fn)(void *ctx, const pm_photon *p, uint32_t index, float d2);
+size_t pm_photon_map_range(const pm_photon_map *m, float3 x, float radius, pm_photon_visit_fn fn,
+                           void *ctx);
+
+/* ---------------------------------------------------------------------------------------
+ * Density estimates (Jensen 2001 eq. 7.6):
+ *   L_r(x, wo) ~= sum_p f(w_p) dPhi_p W(d_p / r) / (c_W pi r^2)
+ * over the k nearest photons found by pm_photon_map_knn_surface, r^2 = s->r2, d_p the 3D
+ * distance (sphere envelope) or in-plane distance (disc envelope), and c_W the exact integral
+ * of W over the unit disc divided by pi, so a uniform photon density gives exact irradiance
+ * with every filter:
+ *   PM_FILTER_NONE    W = 1                                         c = 1
+ *   PM_FILTER_CONE    W = 1 - t / k        (k = cone_k >= 1)        c = 1 - 2 / (3k)
+ *   PM_FILTER_GAUSS   W = a (1 - (1 - e^(-b t^2 / 2)) / (1 - e^(-b)))  a = 0.918, b = 1.953,
+ *                     c = a (1 - (1 - 2 (1 - e^(-b/2)) / b) / (1 - e^(-b))) ~= 0.531
+ *   PM_FILTER_SIMPSON W = 3 (1 - t^2)^2                             c = 1
+ * with t = d_p / r. envelope is PM_ENVELOPE_* and filter PM_FILTER_* (core/pm_render.h);
+ * unknown values fall back to sphere / none. n is the shading normal; if wo . n < 0 the normal
+ * is flipped so photons on wo's side are gathered. f(ctx, wi) is the BRDF for the fixed wo
+ * (ctx knows wo), wi the photon's incoming direction; f == NULL returns irradiance E (W/m^2)
+ * instead of radiance. On return s->count and s->r2 tell how many photons and what radius
+ * were used. */
+typedef rgb (*pm_brdf_fn)(void *ctx, float3 wi_world);
+rgb pm_photon_estimate(const pm_photon_map *m, float3 x, float3 n, float3 wo, int k, float max_radius,
+                       int envelope, int filter, float cone_k, pm_brdf_fn f, void *ctx,
+                       pm_knn_scratch *s);
+/* Irradiance only (for precomputed irradiance, Christensen 1999): same as f == NULL, no wo. */
+rgb pm_photon_irradiance(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius, int envelope,
+                         int filter, float cone_k, pm_knn_scratch *s);
+/* c_W above (exposed for tests and for integrators that splat with the same kernels). */
+float pm_filter_normalisation(int filter, float cone_k);
+
+#endif

@@ -1,0 +1,40 @@
+/* pm_photon_trace.h — the photon pass: emission from every light in proportion to power,
+ * tracing with Russian roulette that keeps stored photon powers nearly equal, storage at
+ * non-specular hits into the global map (all photons) and the caustic map (paths L S+ D).
+ * The result, pm_photon_maps, depends only on the scene's geometry, materials, lights, the
+ * photon settings and the seed — never the camera — so it is what the daemon caches.
+ *
+ * Determinism: emitted photon i always uses random stream i (an Owen-scrambled Sobol
+ * sequence over the photon index, so emission is stratified); photons are traced in batches
+ * of consecutive indices and concatenated in index order, so the maps are identical for any
+ * thread count. */
+#ifndef PM_PHOTON_TRACE_H
+#define PM_PHOTON_TRACE_H
+
+#include "pm_photon_map.h"
+#include "pm_pool.h"
+#include "pm_render.h"
+#include "pm_scene.h"
+
+struct pm_photon_maps {
+    pm_photon_map *global;     /* NULL when not needed */
+    pm_photon_map *caustic;    /* NULL when not needed */
+    uint64_t emitted;          /* photons emitted in total */
+    uint64_t emitted_global;   /* emitted paths whose photons are in the global map */
+    uint64_t emitted_caustic;
+    float global_radius;       /* lookup radii resolved from the settings and the scene */
+    float caustic_radius;
+    double trace_s, build_s;
+};
+
+typedef struct {
+    bool global, caustic;      /* which maps to build */
+} pm_photon_needs;
+
+pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *ps, uint64_t seed, pm_photon_needs needs,
+                               pm_pool *pool, pm_progress *progress, struct pm_photon_maps **out, pm_error *err);
+
+/* Total surface area of the scene's shapes (for default lookup radii). */
+float pm_scene_surface_area(const pm_scene *s);
+
+#endif

@@ -1,0 +1,79 @@
+/* scene_internal.h — the built scene's private layout, shared by scene.c, shapes/ and lights/.
+ * Not part of the public interface. */
+#ifndef PM_SCENE_INTERNAL_H
+#define PM_SCENE_INTERNAL_H
+
+#include <embree3/rtcore.h>
+
+#include "pm_light.h"
+#include "pm_sampling.h"
+#include "pm_scene.h"
+
+typedef struct {
+    pm_shape_type type;     /* SPHERE, DISK, CYLINDER analytic; everything else is triangles */
+    int material;           /* index, or -1: black (back of a light) */
+    int light;              /* area light index, or -1 */
+    /* analytic shapes (double precision for robust intersection) */
+    double center[3];
+    double radius;
+    double axis[3];         /* disk normal / cylinder unit axis */
+    double height;          /* cylinder */
+    int capped;
+    pm_frame frame;         /* disk/cylinder local frame (n = axis) */
+    /* triangles (quads, boxes, meshes after the transform) */
+    uint32_t ntris, nverts;
+    float3 *p;
+    float3 *n;              /* optional shading normals */
+    pm_float2 *uv;          /* optional */
+    uint32_t *idx;
+    float area;             /* total surface area */
+} pm_shape;
+
+typedef struct pm_light_ops pm_light_ops;
+
+struct pm_light {
+    pm_light_type type;
+    const pm_light_ops *ops;
+    pm_light_params prm;
+    int shape;              /* emitting shape for area/sphere lights, else -1 */
+    float3 normal;          /* area: unit normal */
+    float area;
+    rgb power;
+    /* spot: precomputed cosines and frame */
+    float cos_inner, cos_outer;
+    pm_frame frame;
+};
+
+struct pm_light_ops {
+    bool delta;
+    bool (*sample_li)(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sample *out);
+    float (*pdf_li)(const pm_light *l, float3 p, float3 wi, float3 q, float3 nq);
+    rgb (*le)(const pm_light *l, float3 q, float3 nq, float3 w);
+    bool (*sample_le)(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_float2 u2, pm_light_le_sample *out);
+    rgb (*power)(const pm_light *l, const pm_scene *s);
+};
+
+/* Light types (core/lights/). init fills derived fields from prm; 0 on success. */
+extern const pm_light_ops pm_area_light_ops, pm_sphere_light_ops, pm_point_light_ops;
+
+struct pm_scene {
+    RTCDevice device;
+    RTCScene rtc;
+    pm_shape *shapes;
+    int nshapes;
+    pm_material *materials;
+    int nmaterials;
+    pm_light *lights;
+    int nlights;
+    pm_distrib1d light_distrib;
+    float *light_pmf;
+    float3 lo, hi, center;
+    float radius;
+    float eps_rel;          /* relative ray offset */
+    float extent;           /* max(|lo|,|hi|) scale for offsets */
+    pm_camera_desc camera;
+    int width, height;
+    int skipped;
+};
+
+#endif

@@ -1,0 +1,175 @@
+/* hash.c — the two canonical keys of a job (SHA-256, nettle). They hash the validated C structs,
+ * never the JSON text, so key order, whitespace and number spelling (1e5 vs 100000) do not
+ * matter. Every value is written field by field through the parameter tables (name, then a
+ * little-endian fixed-size value), so padding and stale bytes never enter, and a new table
+ * parameter is covered without a change here.
+ *   photon_key: materials, shapes (incl. mesh arrays and transforms), lights, photons.*, seed.
+ *   view_key:   camera, image size, every other render setting. */
+#include <nettle/sha2.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "pm_proto.h"
+
+typedef struct sha256_ctx hctx;
+
+static void h_bytes(hctx *c, const void *p, size_t n) { sha256_update(c, n, p); }
+
+static void h_u64(hctx *c, uint64_t v)
+{
+    uint8_t b[8];
+    for (int i = 0; i < 8; i++) b[i] = (uint8_t)(v >> (8 * i));
+    h_bytes(c, b, 8);
+}
+
+static void h_f32(hctx *c, float f)
+{
+    if (f == 0.0f) f = 0.0f; /* -0 == +0 */
+    uint32_t u;
+    memcpy(&u, &f, 4);
+    h_u64(c, u);
+}
+
+static void h_str(hctx *c, const char *s, size_t cap)
+{
+    size_t n = strnlen(s, cap);
+    h_u64(c, n);
+    h_bytes(c, s, n);
+}
+
+static void h_f3(hctx *c, float3 v)
+{
+    h_f32(c, v.x);
+    h_f32(c, v.y);
+    h_f32(c, v.z);
+}
+
+static void h_param(hctx *c, const pm_param *table, const pm_param *p, const void *base, size_t size)
+{
+    if (pm_proto_param_is_selector(p)) return; /* not stored */
+    const unsigned char *v = (const unsigned char *)base + p->offset;
+    h_str(c, p->name, PM_PARAM_STRLEN);
+    switch (p->kind) {
+    case PM_P_FLOAT: h_f32(c, *(const float *)v); break;
+    case PM_P_INT:
+    case PM_P_BOOL:
+    case PM_P_ENUM: h_u64(c, (uint64_t)(int64_t) * (const int *)v); break;
+    case PM_P_U64: h_u64(c, *(const uint64_t *)v); break;
+    case PM_P_RGB:
+    case PM_P_VEC3:
+    case PM_P_DIR3:
+        for (int i = 0; i < 3; i++) h_f32(c, ((const float *)v)[i]);
+        break;
+    case PM_P_STRING: h_str(c, (const char *)v, pm_proto_string_capacity(table, p, size)); break;
+    }
+}
+
+static void h_table(hctx *c, const pm_param *t, const void *base, size_t size)
+{
+    for (const pm_param *p = t; p->name; p++) h_param(c, t, p, base, size);
+}
+
+static const pm_shape_kind *shape_kind(pm_shape_type t)
+{
+    for (const pm_shape_kind *k = pm_shape_kinds(); k->name; k++)
+        if (k->type == t) return k;
+    return NULL;
+}
+
+static const pm_light_kind *light_kind(pm_light_type t)
+{
+    for (const pm_light_kind *k = pm_light_kinds(); k->name; k++)
+        if (k->type == t) return k;
+    return NULL;
+}
+
+static void h_mesh(hctx *c, const pm_mesh *m)
+{
+    if (!m) {
+        h_u64(c, 0);
+        return;
+    }
+    /* Bulk arrays as stored: IEEE floats and u32 in host order (little-endian on every
+     * platform we build for). */
+    h_u64(c, 1);
+    h_u64(c, m->nverts);
+    h_u64(c, m->ntris);
+    h_bytes(c, m->p, (size_t)m->nverts * sizeof *m->p);
+    h_u64(c, m->n != NULL);
+    if (m->n) h_bytes(c, m->n, (size_t)m->nverts * sizeof *m->n);
+    h_u64(c, m->uv != NULL);
+    if (m->uv) h_bytes(c, m->uv, (size_t)m->nverts * sizeof *m->uv);
+    h_bytes(c, m->idx, (size_t)m->ntris * 3 * sizeof *m->idx);
+}
+
+static int is_photon_setting(const pm_param *p)
+{
+    return strncmp(p->name, "photons.", 8) == 0 || strcmp(p->name, "seed") == 0;
+}
+
+static void finish(hctx *c, char out[65])
+{
+    uint8_t d[SHA256_DIGEST_SIZE];
+    sha256_digest(c, sizeof d, d);
+    static const char hex[] = "0123456789abcdef";
+    for (int i = 0; i < SHA256_DIGEST_SIZE; i++) {
+        out[2 * i] = hex[d[i] >> 4];
+        out[2 * i + 1] = hex[d[i] & 15];
+    }
+    out[64] = '\0';
+}
+
+void pm_proto_photon_key(const pm_scene_desc *desc, const pm_render_settings *rs, char out[65])
+{
+    hctx c;
+    sha256_init(&c);
+    h_str(&c, "photond photon_key v1", 64);
+
+    h_u64(&c, (uint64_t)desc->nmaterials);
+    for (int i = 0; i < desc->nmaterials; i++) {
+        const pm_material *m = &desc->materials[i];
+        h_str(&c, m->name, sizeof m->name);
+        h_str(&c, m->type ? m->type->name : "", 64);
+        if (m->type) h_table(&c, m->type->params, m->params, sizeof m->params);
+        h_f3(&c, m->emission);
+    }
+
+    h_u64(&c, (uint64_t)desc->nshapes);
+    for (int i = 0; i < desc->nshapes; i++) {
+        const pm_shape_desc *s = &desc->shapes[i];
+        const pm_shape_kind *k = shape_kind(s->type);
+        h_str(&c, k ? k->name : "", 64);
+        if (k) h_table(&c, k->params, &s->prm, sizeof s->prm);
+        h_u64(&c, (uint64_t)(int64_t)s->prm.has_transform);
+        h_u64(&c, (uint64_t)(int64_t)s->material);
+        h_u64(&c, (uint64_t)(int64_t)s->light);
+        h_mesh(&c, s->mesh);
+    }
+
+    h_u64(&c, (uint64_t)desc->nlights);
+    for (int i = 0; i < desc->nlights; i++) {
+        const pm_light_desc *l = &desc->lights[i];
+        const pm_light_kind *k = light_kind(l->type);
+        h_str(&c, k ? k->name : "", 64);
+        if (k) h_table(&c, k->params, &l->prm, sizeof l->prm);
+    }
+
+    const pm_param *rt = pm_render_params();
+    for (const pm_param *p = rt; p->name; p++)
+        if (is_photon_setting(p)) h_param(&c, rt, p, rs, sizeof *rs);
+    finish(&c, out);
+}
+
+void pm_proto_view_key(const pm_scene_desc *desc, const pm_render_settings *rs, char out[65])
+{
+    hctx c;
+    sha256_init(&c);
+    h_str(&c, "photond view_key v1", 64);
+    h_table(&c, pm_camera_params(), &desc->camera, sizeof desc->camera);
+    h_u64(&c, (uint64_t)(int64_t)desc->width);
+    h_u64(&c, (uint64_t)(int64_t)desc->height);
+    const pm_param *rt = pm_render_params();
+    for (const pm_param *p = rt; p->name; p++)
+        if (!is_photon_setting(p)) h_param(&c, rt, p, rs, sizeof *rs);
+    finish(&c, out);
+}

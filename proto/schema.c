@@ -1,0 +1,152 @@
+/* schema.c — the scene format as a JSON Schema (draft 2020-12), generated from the same
+ * parameter tables that drive validation, so the schema cannot drift from the parser.
+ * proto/scene.schema.json is this output (tests/unit/test_proto.c checks they agree). The schema
+ * covers what a schema can say; cross-field rules (look_at ≠ position, quad area, ...) are only
+ * in the validator and proto/scene.md. */
+#include <string.h>
+
+#include "pm_proto.h"
+
+/* Integer-valued limits print as integers, everything else as reals. */
+static json_t *num(double v, int integer)
+{
+    if (integer && v == (double)(long long)v) return json_integer((json_int_t)v);
+    return json_real(v);
+}
+
+static json_t *number_schema(const pm_param *p, int integer)
+{
+    json_t *s = json_pack("{s:s}", "type", integer ? "integer" : "number");
+    json_object_set_new(s, (p->flags & PM_PF_MIN_EXCL) ? "exclusiveMinimum" : "minimum", num(p->min, integer));
+    json_object_set_new(s, "maximum", num(p->max, integer));
+    return s;
+}
+
+static json_t *param_schema(const pm_param *table, const pm_param *p, size_t size, const char *selector_const)
+{
+    json_t *s = NULL;
+    int auto_default = (p->flags & PM_PF_AUTO) != 0, has_default = !(p->flags & PM_PF_REQUIRED) && !auto_default;
+    switch (p->kind) {
+    case PM_P_FLOAT:
+    case PM_P_INT:
+    case PM_P_U64:
+        s = number_schema(p, p->kind != PM_P_FLOAT);
+        if (has_default) json_object_set_new(s, "default", num(p->def[0], p->kind != PM_P_FLOAT));
+        break;
+    case PM_P_RGB:
+    case PM_P_VEC3:
+    case PM_P_DIR3: {
+        json_t *item = number_schema(p, 0);
+        json_t *arr = json_pack("{s:s, s:o, s:i, s:i}", "type", "array", "items", item, "minItems", 3, "maxItems", 3);
+        size_t n = strlen(p->name);
+        if (p->kind == PM_P_VEC3 && n >= 5 && strcmp(p->name + n - 5, "scale") == 0)
+            s = json_pack("{s:[o, o]}", "anyOf", number_schema(p, 0), arr);
+        else
+            s = arr;
+        if (has_default)
+            json_object_set_new(s, "default", json_pack("[f, f, f]", p->def[0], p->def[1], p->def[2]));
+        break;
+    }
+    case PM_P_BOOL:
+        s = json_pack("{s:s}", "type", "boolean");
+        if (has_default) json_object_set_new(s, "default", json_boolean(p->def[0] != 0));
+        break;
+    case PM_P_ENUM: {
+        json_t *vals = json_array();
+        for (int i = 0; p->enum_values && p->enum_values[i]; i++) json_array_append_new(vals, json_string(p->enum_values[i]));
+        s = json_pack("{s:o}", "enum", vals);
+        if (has_default && p->enum_values) json_object_set_new(s, "default", json_string(p->enum_values[(int)p->def[0]]));
+        break;
+    }
+    case PM_P_STRING:
+        if (pm_proto_param_is_selector(p) && selector_const) {
+            s = json_pack("{s:s}", "const", selector_const);
+        } else {
+            size_t cap = pm_proto_string_capacity(table, p, size);
+            s = json_pack("{s:s, s:i, s:I}", "type", "string", "minLength", 1, "maxLength", (json_int_t)(cap ? cap - 1 : 0));
+        }
+        break;
+    }
+    if (p->doc) json_object_set_new(s, "description", json_string(p->doc));
+    return s;
+}
+
+/* The object for the params under prefix ("" or "transform."); nested groups recurse. */
+static json_t *object_schema(const pm_param *table, const char *prefix, size_t size, const char *type_name,
+                             const char *doc)
+{
+    json_t *props = json_object(), *req = json_array();
+    size_t plen = strlen(prefix);
+    if (type_name) {
+        json_object_set_new(props, "type", json_pack("{s:s}", "const", type_name));
+        json_array_append_new(req, json_string("type"));
+    }
+    for (const pm_param *p = table; p->name; p++) {
+        if (strncmp(p->name, prefix, plen) != 0) continue;
+        const char *rest = p->name + plen;
+        const char *dot = strchr(rest, '.');
+        if (!dot) {
+            /* A light's "shape.type" selector: only quads for now (see scene_parse.c). */
+            json_object_set_new(props, rest, param_schema(table, p, size, "quad"));
+            if (p->flags & PM_PF_REQUIRED) json_array_append_new(req, json_string(rest));
+            continue;
+        }
+        char group[PM_PARAM_STRLEN], sub[2 * PM_PARAM_STRLEN + 2];
+        size_t k = (size_t)(dot - rest);
+        if (k >= sizeof group) continue;
+        memcpy(group, rest, k);
+        group[k] = '\0';
+        if (json_object_get(props, group)) continue;
+        snprintf(sub, sizeof sub, "%.*s%s.", (int)plen, prefix, group);
+        json_object_set_new(props, group, object_schema(table, sub, size, NULL, NULL));
+        /* The group is required if anything in it is. */
+        for (const pm_param *q = p; q->name; q++)
+            if (strncmp(q->name, sub, strlen(sub)) == 0 && (q->flags & PM_PF_REQUIRED)) {
+                json_array_append_new(req, json_string(group));
+                break;
+            }
+    }
+    json_t *s = json_pack("{s:s, s:o, s:b}", "type", "object", "properties", props, "additionalProperties", 0);
+    if (json_array_size(req)) json_object_set_new(s, "required", req);
+    else json_decref(req);
+    if (doc) json_object_set_new(s, "description", json_string(doc));
+    return s;
+}
+
+void pm_proto_write_schema(FILE *f)
+{
+    json_t *mats = json_array(), *shapes = json_array(), *lights = json_array();
+    const pm_bsdf_type *const *all = pm_bsdf_all();
+    for (int i = 0; all[i]; i++)
+        json_array_append_new(mats, object_schema(all[i]->params, "", PM_MATERIAL_PARAM_BYTES, all[i]->name, all[i]->doc));
+    for (const pm_shape_kind *k = pm_shape_kinds(); k->name; k++)
+        json_array_append_new(shapes, object_schema(k->params, "", sizeof(pm_shape_params), k->name, k->doc));
+    for (const pm_light_kind *k = pm_light_kinds(); k->name; k++)
+        json_array_append_new(lights, object_schema(k->params, "", sizeof(pm_light_params), k->name, k->doc));
+
+    char name_pattern[64];
+    snprintf(name_pattern, sizeof name_pattern, "^[A-Za-z0-9_-]{1,%d}$", PM_NAME_LEN - 1);
+    json_t *props = json_object();
+    json_object_set_new(props, "$schema", json_pack("{s:s}", "type", "string"));
+    json_object_set_new(props, "description", json_pack("{s:s, s:s}", "type", "string", "description", "free text"));
+    json_object_set_new(props, "camera", object_schema(pm_camera_params(), "", sizeof(pm_camera_desc), NULL, "the pinhole or thin-lens camera"));
+    json_object_set_new(props, "image", object_schema(pm_proto_image_params(), "", sizeof(pm_scene_desc), NULL, "image size"));
+    json_object_set_new(props, "materials",
+                        json_pack("{s:s, s:i, s:{s:s}, s:{s:o}, s:s}", "type", "object", "maxProperties", PM_MAX_MATERIALS,
+                                  "propertyNames", "pattern", name_pattern, "additionalProperties", "oneOf", mats,
+                                  "description", "named materials, referenced by shapes"));
+    json_object_set_new(props, "shapes",
+                        json_pack("{s:s, s:i, s:{s:o}}", "type", "array", "maxItems", PM_MAX_SHAPES, "items", "oneOf", shapes));
+    json_object_set_new(props, "lights",
+                        json_pack("{s:s, s:i, s:i, s:{s:o}}", "type", "array", "minItems", 1, "maxItems", PM_MAX_LIGHTS,
+                                  "items", "oneOf", lights));
+    json_object_set_new(props, "render", object_schema(pm_render_params(), "", sizeof(pm_render_settings), NULL,
+                                                       "render settings (also accepted in a job's \"render\" object)"));
+    json_t *root = json_pack("{s:s, s:s, s:s, s:s, s:o, s:[s, s], s:b}", "$schema",
+                             "https://json-schema.org/draft/2020-12/schema", "$id", "photond/scene.schema.json", "title",
+                             "photond scene", "type", "object", "properties", props, "required", "camera", "lights",
+                             "additionalProperties", 0);
+    json_dumpf(root, f, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(9));
+    fputc('\n', f);
+    json_decref(root);
+}

@@ -1,0 +1,33 @@
+/* config.h — the daemon's run-time configuration (filled from the command line by main.c,
+ * read by every other server module; immutable once the daemon runs). */
+#ifndef PM_SRV_CONFIG_H
+#define PM_SRV_CONFIG_H
+
+#include <limits.h>
+#include <stddef.h>
+
+enum { PM_NODE_LEN = 33, PM_TOKEN_LEN = 512 };
+
+typedef struct {
+    char listen[64];           /* address to bind (default 127.0.0.1) */
+    int port;                  /* 0: any free port (logged) */
+    int threads;               /* render threads, <= 0: all cores */
+    int nice;                  /* nice value of the render threads (0: unchanged) */
+    char data_dir[PATH_MAX];   /* jobs/ID/ live below it */
+    char scenes_dir[PATH_MAX]; /* bundled scenes/*.json */
+    size_t cache_bytes;        /* photon-map cache budget */
+    char token[PM_TOKEN_LEN];  /* bearer token ("" = no auth) */
+    int max_queue;             /* queued jobs accepted before 429 */
+    size_t max_body;           /* request body limit (bytes) */
+    size_t max_job_bytes;      /* estimated memory budget of one job */
+    char node[PM_NODE_LEN];    /* optional job-id prefix ("" = none) */
+    unsigned max_connections, per_ip_connections, conn_timeout_s;
+    size_t conn_memory;        /* MHD per-connection memory pool */
+} pm_daemon_config;
+
+/* The configuration, set once by main before any thread starts. */
+extern pm_daemon_config pm_cfg;
+
+#define PM_DAEMON_VERSION "0.1.0"
+
+#endif

@@ -1,0 +1,189 @@
+/* json_out.c — builds the job status, summary and error JSON objects (jansson). The same
+ * status object is served by GET /v1/jobs/ID and persisted as status.json, so what a client
+ * sees after a restart is what it saw before. */
+#include "json_out.h"
+
+#include <stdio.h>
+#include <string.h>
+
+#include "fsutil.h"
+
+static json_t *time_or_null(int64_t ms)
+{
+    if (ms <= 0)
+        return json_null();
+    char buf[40];
+    pm_iso8601(ms, buf, sizeof buf);
+    return json_string(buf);
+}
+
+static const char *cache_name(pm_cache_use c)
+{
+    return c == PM_CACHE_HIT ? "hit" : c == PM_CACHE_MISS ? "miss" : "none";
+}
+
+static const char *phase_of(const pm_job *j)
+{
+    switch (j->state) {
+    case PM_JOB_QUEUED: return "queued";
+    case PM_JOB_DONE: return "done";
+    default: return pm_phase_name((pm_phase)atomic_load(&j->progress.phase));
+    }
+}
+
+double pm_job_fraction(const pm_job *j, double *eta_s)
+{
+    *eta_s = -1;
+    if (j->state == PM_JOB_DONE) {
+        *eta_s = 0;
+        return 1.0;
+    }
+    if (j->state != PM_JOB_RUNNING)
+        return 0.0;
+    int phase = atomic_load(&j->progress.phase);
+    double f = 0;
+    if (phase == PM_PHASE_PHOTONS) {
+        long long t = atomic_load(&j->progress.photons_target);
+        long long s = atomic_load(&j->progress.photons_stored);
+        f = t > 0 ? (double)s / (double)t : 0;
+    } else if (phase == PM_PHASE_RENDERING) {
+        long long t = atomic_load(&j->progress.tiles_total);
+        long long d = atomic_load(&j->progress.tiles_done);
+        f = t > 0 ? (double)d / (double)t : 0;
+    } else if (phase >= PM_PHASE_WRITING) {
+        f = 1;
+    }
+    if (f > 1)
+        f = 1;
+    long long start = atomic_load(&j->progress.phase_start_ns);
+    if (f > 0 && start > 0 && phase == PM_PHASE_RENDERING) {
+        double el = (double)(pm_now_ns() - start) * 1e-9;
+        *eta_s = el * (1 - f) / f;
+    }
+    return f;
+}
+
+static json_t *stats_json(const pm_job *j)
+{
+    json_t *st = json_object();
+    json_object_set_new(st, "photon_cache", json_string(cache_name(j->photon_cache)));
+    json_t *ph = json_object();
+    json_object_set_new(ph, "emitted", json_integer((json_int_t)j->stats.photons_emitted));
+    json_object_set_new(ph, "global", json_integer((json_int_t)j->stats.photons_global));
+    json_object_set_new(ph, "caustic", json_integer((json_int_t)j->stats.photons_caustic));
+    json_object_set_new(st, "photons", ph);
+    json_t *sk = json_array();
+    int nd = j->stats.ndecisions < PM_MAX_DECISIONS ? j->stats.ndecisions : PM_MAX_DECISIONS;
+    for (int i = 0; i < nd; i++)
+        json_array_append_new(sk, json_string(j->stats.decisions[i]));
+    json_object_set_new(st, "skipped", sk);
+    json_t *tm = json_object();
+    json_object_set_new(tm, "photons_s", json_real(j->stats.photons_s));
+    json_object_set_new(tm, "preprocess_s", json_real(j->stats.preprocess_s));
+    json_object_set_new(tm, "render_s", json_real(j->stats.render_s));
+    json_object_set_new(tm, "total_s", json_real(j->stats.total_s));
+    json_object_set_new(st, "times", tm);
+    json_object_set_new(st, "nan_samples", json_integer((json_int_t)j->stats.nan_samples));
+    json_object_set_new(st, "negative_samples", json_integer((json_int_t)j->stats.negative_samples));
+    json_object_set_new(st, "samples", json_integer((json_int_t)j->stats.samples));
+    return st;
+}
+
+static json_t *outputs_json(unsigned o)
+{
+    json_t *a = json_array();
+    if (o & PM_OUT_EXR)
+        json_array_append_new(a, json_string("exr"));
+    if (o & PM_OUT_PNG)
+        json_array_append_new(a, json_string("png"));
+    return a;
+}
+
+json_t *pm_job_json(const pm_job *j, int queue_position, int persist)
+{
+    json_t *o = json_object();
+    json_object_set_new(o, "id", json_string(j->id));
+    json_object_set_new(o, "state", json_string(pm_job_state_name(j)));
+    json_object_set_new(o, "priority", json_integer(j->priority));
+    json_object_set_new(o, "scene_name", j->scene_name[0] ? json_string(j->scene_name) : json_null());
+    json_object_set_new(o, "integrator", json_string(j->integrator));
+    json_object_set_new(o, "image", json_pack("{s:i,s:i}", "width", j->width, "height", j->height));
+    json_object_set_new(o, "outputs", outputs_json(j->outputs));
+
+    double eta;
+    double f = pm_job_fraction(j, &eta);
+    json_t *pr = json_object();
+    json_object_set_new(pr, "phase", json_string(phase_of(j)));
+    json_object_set_new(pr, "fraction", json_real(f));
+    json_object_set_new(pr, "tiles_done", json_integer(atomic_load(&j->progress.tiles_done)));
+    json_object_set_new(pr, "tiles_total", json_integer(atomic_load(&j->progress.tiles_total)));
+    json_object_set_new(pr, "photons_stored", json_integer(atomic_load(&j->progress.photons_stored)));
+    json_object_set_new(pr, "photons_target", json_integer(atomic_load(&j->progress.photons_target)));
+    json_object_set_new(pr, "eta_s", eta >= 0 ? json_real(eta) : json_null());
+    if (queue_position >= 0)
+        json_object_set_new(pr, "queue_position", json_integer(queue_position));
+    json_object_set_new(o, "progress", pr);
+
+    json_object_set_new(o, "created", time_or_null(j->created_ms));
+    json_object_set_new(o, "started", time_or_null(j->started_ms));
+    json_object_set_new(o, "finished", time_or_null(j->finished_ms));
+    json_object_set_new(o, "stats", j->has_stats || j->state == PM_JOB_RUNNING ? stats_json(j) : json_null());
+    if (j->has_error)
+        json_object_set_new(o, "error",
+                            json_pack("{s:s,s:s,s:s?}", "code", pm_status_name(j->error.code), "message",
+                                      j->error.message, "field", j->error.field[0] ? j->error.field : NULL));
+    else
+        json_object_set_new(o, "error", json_null());
+
+    json_t *links = json_object();
+    char buf[160];
+    snprintf(buf, sizeof buf, "/v1/jobs/%s", j->id);
+    json_object_set_new(links, "self", json_string(buf));
+    if (j->outputs & PM_OUT_EXR) {
+        snprintf(buf, sizeof buf, "/v1/jobs/%s/result.exr", j->id);
+        json_object_set_new(links, "result_exr", json_string(buf));
+    }
+    if (j->outputs & PM_OUT_PNG) {
+        snprintf(buf, sizeof buf, "/v1/jobs/%s/result.png", j->id);
+        json_object_set_new(links, "result_png", json_string(buf));
+    }
+    snprintf(buf, sizeof buf, "/v1/jobs/%s/preview.png", j->id);
+    json_object_set_new(links, "preview", json_string(buf));
+    json_object_set_new(o, "links", links);
+
+    if (persist) {
+        json_t *in = json_object();
+        json_object_set_new(in, "seq", json_integer((json_int_t)j->seq));
+        json_object_set_new(in, "created_ms", json_integer(j->created_ms));
+        json_object_set_new(in, "started_ms", json_integer(j->started_ms));
+        json_object_set_new(in, "finished_ms", json_integer(j->finished_ms));
+        json_object_set_new(in, "est_bytes", json_integer((json_int_t)j->est_bytes));
+        json_object_set_new(in, "phase", json_integer(atomic_load(&j->progress.phase)));
+        json_object_set_new(in, "has_stats", json_boolean(j->has_stats));
+        json_object_set_new(in, "error_code", json_integer(j->error.code));
+        json_object_set_new(in, "preprocess_s", json_real(j->stats.preprocess_s));
+        json_object_set_new(o, "internal", in);
+    }
+    return o;
+}
+
+json_t *pm_job_summary_json(const pm_job *j)
+{
+    double eta;
+    double f = pm_job_fraction(j, &eta);
+    json_t *o = json_pack("{s:s,s:s,s:i,s:s,s:f}", "id", j->id, "state", pm_job_state_name(j), "priority",
+                          j->priority, "integrator", j->integrator, "fraction", f);
+    json_object_set_new(o, "scene_name", j->scene_name[0] ? json_string(j->scene_name) : json_null());
+    json_object_set_new(o, "created", time_or_null(j->created_ms));
+    json_object_set_new(o, "finished", time_or_null(j->finished_ms));
+    return o;
+}
+
+json_t *pm_error_json(const char *code, const char *message, const char *field)
+{
+    json_t *e = json_object();
+    json_object_set_new(e, "code", json_string(code ? code : "error"));
+    json_object_set_new(e, "message", json_string(message ? message : ""));
+    json_object_set_new(e, "field", field && field[0] ? json_string(field) : json_null());
+    return json_pack("{s:o}", "error", e);
+}

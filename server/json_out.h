@@ -1,0 +1,21 @@
+/* json_out.h — the JSON documents the daemon sends: a job's status (also persisted as
+ * status.json), a job summary for lists, and error bodies. */
+#ifndef PM_SRV_JSON_OUT_H
+#define PM_SRV_JSON_OUT_H
+
+#include <jansson.h>
+
+#include "jobs.h"
+#include "pm_error.h"
+
+/* Full status of a job. Call with the job store locked. queue_position < 0 when not queued.
+ * With persist, adds the internal fields status.json needs for recovery. */
+json_t *pm_job_json(const pm_job *j, int queue_position, int persist);
+/* Short form for GET /v1/jobs. Call with the store locked. */
+json_t *pm_job_summary_json(const pm_job *j);
+/* {"error": {"code", "message", "field"}} */
+json_t *pm_error_json(const char *code, const char *message, const char *field);
+/* Progress fraction (0..1) of the job's current phase, and ETA in seconds (< 0 unknown). */
+double pm_job_fraction(const pm_job *j, double *eta_s);
+
+#endif

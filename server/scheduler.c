@@ -1,0 +1,216 @@
+/* scheduler.c — runs jobs one at a time: spec -> scene -> (cached) photon maps -> pm_render_run
+ * on the shared pool -> result files -> final state. Owns the render thread pool, created on
+ * this thread after lowering its priority (--nice), so render threads inherit the lower
+ * priority and HTTP threads stay responsive while every core renders. */
+#include "scheduler.h"
+
+#include <limits.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include "cache.h"
+#include "config.h"
+#include "jobs.h"
+#include "log.h"
+#include "metrics.h"
+#include "pm_image_io.h"
+#include "pm_proto.h"
+#include "spec.h"
+
+static pthread_t thread;
+static pm_pool *pool;
+static bool started;
+
+static pm_status load_spec(pm_job *j, pm_spec *sp, pm_error *err)
+{
+    char path[PATH_MAX];
+    pm_job_path(j, "spec.json", path, sizeof path);
+    json_error_t jerr;
+    json_t *root = json_load_file(path, 0, &jerr);
+    if (!root)
+        return pm_error_set(err, PM_ERR_IO, NULL, "cannot read the job's spec %s: %s", path, jerr.text);
+    pm_status s = pm_spec_resolve(root, sp, err);
+    json_decref(root);
+    return s;
+}
+
+static pm_status write_outputs(pm_job *j, pm_render_job *rj, pm_error *err)
+{
+    char path[PATH_MAX];
+    pm_status s = PM_OK;
+    if (j->outputs & PM_OUT_EXR) {
+        pm_job_path(j, "result.exr", path, sizeof path);
+        s = pm_exr_write(path, &rj->film, 0, err);
+    }
+    if (s == PM_OK && (j->outputs & PM_OUT_PNG)) {
+        pm_job_path(j, "result.png", path, sizeof path);
+        s = pm_png_write(path, &rj->film, 0, 0.0f, err);
+    }
+    return s;
+}
+
+static void run_job(pm_job *j)
+{
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    pm_spec sp;
+    pm_scene *scene = NULL;
+    pm_cache_ref *ref = NULL;
+    pm_render_job *rj = NULL;
+    pm_status st = load_spec(j, &sp, &err);
+    if (st != PM_OK)
+        goto end;
+    char key[160], pk[65], vk[65];
+    pm_proto_photon_key(&sp.desc, &sp.rs, pk);
+    pm_proto_view_key(&sp.desc, &sp.rs, vk);
+    snprintf(key, sizeof key, "%s", pk);
+    /* maps are specific to the integrator that built them (it decides which maps exist) */
+    size_t kl = strlen(key);
+    snprintf(key + kl, sizeof key - kl, "/%s", sp.rs.integrator);
+    st = pm_scene_build(&sp.desc, &scene, &err);
+    pm_render_settings rs = sp.rs;
+    pm_spec_free(&sp);
+    if (st != PM_OK)
+        goto end;
+
+    rj = calloc(1, sizeof *rj);
+    if (!rj) {
+        st = pm_error_set(&err, PM_ERR_NOMEM, NULL, "out of memory");
+        goto end;
+    }
+    rj->scene = scene;
+    rj->settings = rs;
+    rj->pool = pool;
+    rj->progress = &j->progress;
+    if (pm_integrator_uses_photons(rs.integrator)) {
+        ref = pm_cache_get(key);
+        rj->maps = pm_cache_maps(ref);
+    }
+    pm_jobs_lock();
+    j->photon_cache = ref ? PM_CACHE_HIT : PM_CACHE_NONE;
+    pm_jobs_unlock();
+    if (atomic_load(&j->progress.cancel)) {
+        st = pm_error_set(&err, PM_ERR_CANCELLED, NULL, "cancelled before the render started");
+        goto end;
+    }
+    atomic_store(&j->progress.phase_start_ns, pm_now_ns());
+    pthread_mutex_lock(&j->film_mu);
+    j->rj = rj;
+    pthread_mutex_unlock(&j->film_mu);
+    pm_jobs_notify();
+
+    st = pm_render_run(rj, &err);
+
+    pthread_mutex_lock(&j->film_mu);
+    j->rj = NULL;
+    pthread_mutex_unlock(&j->film_mu);
+
+    /* photon maps: cached ones stay with the cache; new ones go into it on success */
+    pm_cache_use use = PM_CACHE_NONE;
+    if (ref) {
+        use = PM_CACHE_HIT;
+        if (rj->maps != pm_cache_maps(ref))
+            pm_photon_maps_free(rj->maps); /* the integrator built its own anyway */
+    } else if (rj->maps) {
+        use = PM_CACHE_MISS;
+        if (st == PM_OK)
+            ref = pm_cache_put(key, rj->maps);
+        else
+            pm_photon_maps_free(rj->maps);
+    }
+    rj->maps = NULL;
+    pm_jobs_lock();
+    j->photon_cache = use;
+    j->stats = rj->stats;
+    j->has_stats = true;
+    pm_jobs_unlock();
+    pm_metrics_job_finished(rj->stats.total_s > 0 ? rj->stats.total_s : rj->stats.photons_s + rj->stats.render_s,
+                            rj->stats.photons_emitted, st == PM_OK ? rj->stats.samples : 0);
+    if (st == PM_OK) {
+        pm_film_set_meta(&rj->film, "photon_key", "%s", pk);
+        pm_film_set_meta(&rj->film, "view_key", "%s", vk);
+        pm_film_set_meta(&rj->film, "photond_job", "%s", j->id);
+        atomic_store(&j->progress.phase, PM_PHASE_WRITING);
+        pm_jobs_notify();
+        st = write_outputs(j, rj, &err);
+        if (st == PM_OK)
+            atomic_store(&j->progress.phase, PM_PHASE_DONE);
+    }
+end:
+    if (rj) {
+        pm_film_free(&rj->film);
+        free(rj);
+    }
+    pm_cache_release(ref);
+    pm_scene_free(scene);
+    bool shutting = pm_jobs_shutting_down();
+    pm_jobs_lock();
+    bool user_cancel = j->cancel_requested;
+    pm_jobs_unlock();
+    if (st == PM_OK)
+        pm_jobs_finish(j, PM_JOB_DONE, NULL);
+    else if (st == PM_ERR_CANCELLED && shutting && !user_cancel)
+        pm_jobs_requeue_on_disk(j);
+    else if (st == PM_ERR_CANCELLED)
+        pm_jobs_finish(j, PM_JOB_CANCELLED, NULL);
+    else
+        pm_jobs_finish(j, PM_JOB_FAILED, &err);
+}
+
+static void *sched_main(void *arg)
+{
+    (void)arg;
+    if (pm_cfg.nice > 0) {
+        /* per-thread on Linux; the pool's threads inherit it from this thread */
+        pid_t tid = (pid_t)syscall(SYS_gettid);
+        if (setpriority(PRIO_PROCESS, (id_t)tid, pm_cfg.nice) != 0)
+            pm_log("scheduler: cannot lower render priority (nice %d)", pm_cfg.nice);
+    }
+    pool = pm_pool_new(pm_cfg.threads);
+    if (!pool) {
+        pm_log("scheduler: cannot start the render thread pool; no job will run");
+        return NULL;
+    }
+    pm_log("scheduler: %d render threads", pm_pool_size(pool));
+    pm_job *j;
+    while ((j = pm_jobs_next()))
+        run_job(j);
+    pm_pool_free(pool);
+    pool = NULL;
+    return NULL;
+}
+
+pm_status pm_sched_start(pm_error *err)
+{
+    if (pthread_create(&thread, NULL, sched_main, NULL) != 0)
+        return pm_error_set(err, PM_ERR_INTERNAL, NULL, "cannot start the scheduler thread");
+    started = true;
+    return PM_OK;
+}
+
+void pm_sched_join(void)
+{
+    if (started)
+        pthread_join(thread, NULL);
+    started = false;
+}
+
+pm_status pm_sched_preview(pm_job *j, unsigned char **png, size_t *len, pm_error *err)
+{
+    pm_status s;
+    pthread_mutex_lock(&j->film_mu);
+    pm_render_job *rj = j->rj;
+    int phase = atomic_load(&j->progress.phase);
+    /* the film exists from the RENDERING phase on; a cancelled render frees it */
+    if (!rj || phase < PM_PHASE_RENDERING || atomic_load(&j->progress.cancel) || !rj->film.layers[0])
+        s = pm_error_set(err, PM_ERR_NOT_FOUND, NULL, "no film to preview (the render phase has not started, or the job ended)");
+    else
+        s = pm_png_encode(&rj->film, 0, 0.0f, png, len, err);
+    pthread_mutex_unlock(&j->film_mu);
+    return s;
+}
