@@ -20,5 +20,6 @@ pm_cli_progress *pm_cli_progress_start(pm_progress *p, int quiet);
 void pm_cli_progress_stop(pm_cli_progress *cp);
 
 int pm_cmd_render(int argc, char **argv);
+int pm_cmd_diff(int argc, char **argv);
 
 #endif

@@ -13,6 +13,9 @@ static void usage(FILE *f)
             "  render SCENE.json -o OUT.exr [--png OUT.png] [--integrator NAME] [--spp N]\n"
             "         [--threads N] [--seed N] [--set key.path=value]... [--quiet]\n"
             "                      render locally, without a daemon\n"
+            "  diff A B [--layer NAME] [--max-rmse X] [--max-relmse X] [--max-pixel-fail F]\n"
+            "       [--tolerance T] [--diff-png OUT.png] [--json]\n"
+            "                      compare an image with a reference (exit 3 over a threshold)\n"
             "  integrators         list the integrators\n"
             "\n"
             "exit codes: 0 ok, 1 failed, 2 usage or invalid input, 3 regression threshold exceeded\n");
@@ -26,6 +29,7 @@ int main(int argc, char **argv)
     }
     const char *cmd = argv[1];
     if (strcmp(cmd, "render") == 0) return pm_cmd_render(argc - 1, argv + 1);
+    if (strcmp(cmd, "diff") == 0) return pm_cmd_diff(argc - 1, argv + 1);
     if (strcmp(cmd, "integrators") == 0) {
         for (const char *const *n = pm_integrator_names(); *n; n++) printf("%s\n", *n);
         return PM_EXIT_OK;

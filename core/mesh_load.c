@@ -121,8 +121,8 @@ static pm_status walk(walk_ctx *w, const struct aiNode *node, const struct aiMat
             if (!am->mNormals) w->all_normals = 0;
             if (am->mTextureCoords[0]) w->any_uv = 1;
             if (w->ntris > PM_MAX_MESH_TRIANGLES || w->nverts > 3ull * PM_MAX_MESH_TRIANGLES)
-                return pm_error_set(w->err, PM_ERR_TOO_LARGE, "", "mesh has more than %u triangles (or 3x as many vertices)",
-                                    PM_MAX_MESH_TRIANGLES);
+                return pm_error_set(w->err, PM_ERR_TOO_LARGE, "",
+                                    "mesh has more than %u triangles (or 3x as many vertices)", PM_MAX_MESH_TRIANGLES);
         } else {
             pm_status st = fill_mesh(w, am, &x);
             if (st != PM_OK) return st;
@@ -149,7 +149,24 @@ pm_status pm_mesh_load(const char *path, pm_mesh **out, pm_error *err)
 
     const struct aiScene *sc =
         aiImportFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
-    if (!sc) return pm_error_set(err, PM_ERR_INVALID, "", "mesh file cannot be imported: %s", aiGetErrorString());
+    if (!sc) {
+        /* assimp's message names the full path; keep only the file name (the daemon's
+         * directory layout is nobody's business). */
+        char msg[256];
+        const char *e = aiGetErrorString(), *base = strrchr(path, '/');
+        base = base ? base + 1 : path;
+        size_t plen = strlen(path), k = 0;
+        while (*e && k + 1 < sizeof msg) {
+            if (plen && strncmp(e, path, plen) == 0) {
+                for (const char *b = base; *b && k + 1 < sizeof msg; b++) msg[k++] = *b;
+                e += plen;
+            } else {
+                msg[k++] = *e++;
+            }
+        }
+        msg[k] = '\0';
+        return pm_error_set(err, PM_ERR_INVALID, "", "mesh file cannot be imported: %s", msg);
+    }
     pm_status st = PM_OK;
     pm_mesh *m = NULL;
     if ((sc->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !sc->mRootNode) {

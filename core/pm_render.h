@@ -29,6 +29,7 @@ typedef struct {
     float cone_k;             /* cone filter constant k >= 1 */
     int max_depth;            /* safety bound on photon path length */
     uint64_t max_emitted;     /* safety bound on emitted photons */
+    int irradiance_stride;    /* precomputed irradiance at every k-th global photon (0: off) */
 } pm_photon_settings;
 
 typedef struct {
@@ -42,6 +43,7 @@ typedef struct {
     int tile_size;
     pm_photon_settings photons;
     int fg_rays;          /* final-gather rays per shading point */
+    int fg_precomputed;   /* final-gather rays read precomputed irradiance where they can */
     /* region of the full image to render; x1 <= 0 means the whole image */
     int region_x0, region_y0, region_x1, region_y1;
 } pm_render_settings;

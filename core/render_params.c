@@ -39,7 +39,12 @@ static const pm_param render_params[] = {
     {"photons.max_depth", PM_P_INT, PP(max_depth), {64, 0, 0}, 1, 1024, 0, NULL, "safety bound on photon bounces"},
     {"photons.max_emitted", PM_P_U64, PP(max_emitted), {0, 0, 0}, 0, 1e11, 0, NULL,
      "safety bound on emitted photons (0 = 100 x the stored targets)"},
+    {"photons.irradiance_stride", PM_P_INT, PP(irradiance_stride), {4, 0, 0}, 0, 1000, 0, NULL,
+     "precompute irradiance at every k-th global photon (Christensen 1999); 0 = off"},
     {"final_gather.rays", PM_P_INT, RP(fg_rays), {64, 0, 0}, 1, 65536, 0, NULL, "final-gather rays per shading point"},
+    {"final_gather.precomputed", PM_P_BOOL, RP(fg_precomputed), {1, 0, 0}, 0, 1, 0, NULL,
+     "gather rays landing on diffuse surfaces read the precomputed irradiance (one lookup) "
+     "instead of a full radiance estimate"},
     {"region.x0", PM_P_INT, RP(region_x0), {0, 0, 0}, 0, 1 << 20, 0, NULL, "region left (pixels, inclusive)"},
     {"region.y0", PM_P_INT, RP(region_y0), {0, 0, 0}, 0, 1 << 20, 0, NULL, "region top (inclusive)"},
     {"region.x1", PM_P_INT, RP(region_x1), {0, 0, 0}, 0, 1 << 20, 0, NULL, "region right (exclusive; 0 = full width)"},

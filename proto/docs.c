@@ -6,37 +6,13 @@
 
 #include "pm_proto.h"
 
-/* Compact number: integers below 1e7 in full, else 1e9 style; 2^53 by name. */
-static void fmt_num(char *out, size_t n, double v)
-{
-    if (v == 9007199254740992.0) {
-        snprintf(out, n, "2^53");
-        return;
-    }
-    if (v == (double)(long long)v && v > -1e7 && v < 1e7) {
-        snprintf(out, n, "%lld", (long long)v);
-        return;
-    }
-    char tmp[48], *e;
-    snprintf(tmp, sizeof tmp, "%.6g", v);
-    if ((e = strchr(tmp, 'e')) != NULL) { /* 1e+07 -> 1e7 */
-        char *d = e + 1;
-        int neg = *d == '-';
-        if (*d == '+' || *d == '-') d++;
-        while (*d == '0' && d[1]) d++;
-        snprintf(out, n, "%.*se%s%s", (int)(e - tmp), tmp, neg ? "-" : "", d);
-    } else {
-        snprintf(out, n, "%s", tmp);
-    }
-}
-
 static const char *type_name(const pm_param *p)
 {
     size_t n = strlen(p->name);
     switch (p->kind) {
     case PM_P_FLOAT: return "number";
     case PM_P_INT: return "integer";
-    case PM_P_U64: return "integer (1e5 style allowed)";
+    case PM_P_U64: return "integer";
     case PM_P_RGB: return "[r, g, b]";
     case PM_P_VEC3: return (n >= 5 && strcmp(p->name + n - 5, "scale") == 0) ? "number or [x, y, z]" : "[x, y, z]";
     case PM_P_DIR3: return "direction [x, y, z]";
@@ -56,20 +32,29 @@ static void put_cell(FILE *f, const char *s)
     }
 }
 
-static void write_table(FILE *f, const pm_param *t, const char *selector)
+/* defs (optional, size bytes): a struct holding the real defaults, for strings whose default is
+ * set in code (render.integrator = "path"). */
+static void write_table(FILE *f, const pm_param *t, const char *selector, const void *defs, size_t size)
 {
     fprintf(f, "| key | type | default | range | description |\n|---|---|---|---|---|\n");
     for (const pm_param *p = t; p->name; p++) {
         char def[128], range[160], a[32], b[32], c[32];
         if (p->flags & PM_PF_REQUIRED) snprintf(def, sizeof def, "required");
-        else if (p->flags & PM_PF_AUTO) snprintf(def, sizeof def, "auto");
+        else if ((p->flags & PM_PF_AUTO) || (p->doc && strstr(p->doc, "(default:"))) snprintf(def, sizeof def, "auto");
         else if (p->kind == PM_P_RGB || p->kind == PM_P_VEC3 || p->kind == PM_P_DIR3) {
-            fmt_num(a, sizeof a, p->def[0]), fmt_num(b, sizeof b, p->def[1]), fmt_num(c, sizeof c, p->def[2]);
+            pm_proto_format_number(a, sizeof a, p->def[0]);
+            pm_proto_format_number(b, sizeof b, p->def[1]);
+            pm_proto_format_number(c, sizeof c, p->def[2]);
             snprintf(def, sizeof def, "[%s, %s, %s]", a, b, c);
         } else if (p->kind == PM_P_BOOL) snprintf(def, sizeof def, "%s", p->def[0] != 0 ? "true" : "false");
-        else if (p->kind == PM_P_ENUM && p->enum_values) snprintf(def, sizeof def, "\"%s\"", p->enum_values[(int)p->def[0]]);
+        else if (p->kind == PM_P_ENUM && p->enum_values)
+            snprintf(def, sizeof def, "\"%s\"", p->enum_values[(int)p->def[0]]);
+        else if (p->kind == PM_P_STRING && defs && !pm_proto_param_is_selector(p) &&
+                 ((const char *)defs + p->offset)[0])
+            snprintf(def, sizeof def, "\"%.*s\"", (int)pm_proto_string_capacity(t, p, size),
+                     (const char *)defs + p->offset);
         else if (p->kind == PM_P_STRING) snprintf(def, sizeof def, "—");
-        else fmt_num(def, sizeof def, p->def[0]);
+        else pm_proto_format_number(def, sizeof def, p->def[0]);
 
         if (p->kind == PM_P_STRING && pm_proto_param_is_selector(p)) snprintf(range, sizeof range, "\"%s\"", selector);
         else if (p->kind == PM_P_STRING || p->kind == PM_P_BOOL) snprintf(range, sizeof range, "—");
@@ -79,9 +64,11 @@ static void write_table(FILE *f, const pm_param *t, const char *selector)
             for (int i = 0; p->enum_values && p->enum_values[i] && len < sizeof range; i++)
                 len += (size_t)snprintf(range + len, sizeof range - len, "%s`%s`", i ? ", " : "", p->enum_values[i]);
         } else {
-            fmt_num(a, sizeof a, p->min), fmt_num(b, sizeof b, p->max);
-            snprintf(range, sizeof range, "%s%s%s, %s]", (p->kind == PM_P_RGB || p->kind == PM_P_VEC3 || p->kind == PM_P_DIR3) ? "each " : "",
-                     (p->flags & PM_PF_MIN_EXCL) ? "(" : "[", a, b);
+            pm_proto_format_number(a, sizeof a, p->min);
+            pm_proto_format_number(b, sizeof b, p->max);
+            int vec = p->kind == PM_P_RGB || p->kind == PM_P_VEC3 || p->kind == PM_P_DIR3;
+            snprintf(range, sizeof range, "%s%s%s, %s]", vec ? "each " : "", (p->flags & PM_PF_MIN_EXCL) ? "(" : "[", a,
+                     b);
         }
         fprintf(f, "| `%s` | %s | %s | %s | ", p->name, type_name(p), def, range);
         put_cell(f, p->doc);
@@ -93,25 +80,27 @@ static void write_table(FILE *f, const pm_param *t, const char *selector)
 void pm_proto_write_docs(FILE *f)
 {
     fprintf(f, "### camera\n\n");
-    write_table(f, pm_camera_params(), NULL);
+    write_table(f, pm_camera_params(), NULL, NULL, 0);
     fprintf(f, "### image\n\n");
-    write_table(f, pm_proto_image_params(), NULL);
+    write_table(f, pm_proto_image_params(), NULL, NULL, 0);
     fprintf(f, "### materials\n\nEach entry is `\"name\": {\"type\": T, ...}`.\n\n");
     const pm_bsdf_type *const *all = pm_bsdf_all();
     for (int i = 0; all[i]; i++) {
         fprintf(f, "#### material `%s` — %s\n\n", all[i]->name, all[i]->doc ? all[i]->doc : "");
-        write_table(f, all[i]->params, NULL);
+        write_table(f, all[i]->params, NULL, NULL, 0);
     }
     fprintf(f, "### shapes\n\nEach entry is `{\"type\": T, ...}`.\n\n");
     for (const pm_shape_kind *k = pm_shape_kinds(); k->name; k++) {
         fprintf(f, "#### shape `%s` — %s\n\n", k->name, k->doc ? k->doc : "");
-        write_table(f, k->params, NULL);
+        write_table(f, k->params, NULL, NULL, 0);
     }
     fprintf(f, "### lights\n\nEach entry is `{\"type\": T, ...}`.\n\n");
     for (const pm_light_kind *k = pm_light_kinds(); k->name; k++) {
         fprintf(f, "#### light `%s` — %s\n\n", k->name, k->doc ? k->doc : "");
-        write_table(f, k->params, "quad");
+        write_table(f, k->params, "quad", NULL, 0);
     }
     fprintf(f, "### render\n\n");
-    write_table(f, pm_render_params(), NULL);
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    write_table(f, pm_render_params(), NULL, &rs, sizeof rs);
 }

@@ -119,21 +119,47 @@ static pm_status check_keys(const json_t *obj, const pm_param *table, const char
     return PM_OK;
 }
 
+void pm_proto_format_number(char *out, size_t n, double v)
+{
+    if (v == 9007199254740992.0) {
+        snprintf(out, n, "2^53");
+        return;
+    }
+    if (v == (double)(long long)v && v > -1e7 && v < 1e7) {
+        snprintf(out, n, "%lld", (long long)v);
+        return;
+    }
+    char tmp[48], *e;
+    snprintf(tmp, sizeof tmp, "%.6g", v);
+    if ((e = strchr(tmp, 'e')) != NULL) { /* 1e+07 -> 1e7 */
+        char *d = e + 1;
+        int neg = *d == '-';
+        if (*d == '+' || *d == '-') d++;
+        while (*d == '0' && d[1]) d++;
+        snprintf(out, n, "%.*se%s%s", (int)(e - tmp), tmp, neg ? "-" : "", d);
+    } else {
+        snprintf(out, n, "%s", tmp);
+    }
+}
+
 /* Range check of one number; comp >= 0 names a vector component. */
 static pm_status check_range(const pm_param *p, double v, const char *path, int comp, pm_error *err)
 {
     int excl = (p->flags & PM_PF_MIN_EXCL) != 0;
-    int ok = (excl ? v > p->min : v >= p->min) && v <= p->max;
-    /* A value that is in range as a double but becomes the excluded minimum as a float
-     * (1e-50 > 0, but (float)1e-50 == 0) is rejected too. */
-    if (ok && excl && p->kind != PM_P_INT && p->kind != PM_P_U64 && (double)(float)v <= p->min) ok = 0;
-    if (ok) return PM_OK;
-    char what[48] = "";
+    /* A value above an excluded minimum as a double may still become it as a float
+     * ((float)1e-50 == 0): that is "too small" too. */
+    int is_float = p->kind != PM_P_INT && p->kind != PM_P_U64;
+    int too_small = excl ? (v <= p->min || (is_float && (double)(float)v <= p->min)) : v < p->min;
+    if (!too_small && v <= p->max) return PM_OK;
+    char what[48] = "", lo[32], hi[32], got[32];
     if (comp >= 0) snprintf(what, sizeof what, "component %d ", comp);
-    if (excl && v <= p->min)
-        return pm_error_set(err, PM_ERR_INVALID, path, "%s: %smust be > %g (got %g)", path, what, p->min, v);
-    return pm_error_set(err, PM_ERR_INVALID, path, "%s: %smust be in %c%g, %g] (got %g)", path, what, excl ? '(' : '[',
-                        p->min, p->max, v);
+    pm_proto_format_number(lo, sizeof lo, p->min);
+    pm_proto_format_number(hi, sizeof hi, p->max);
+    pm_proto_format_number(got, sizeof got, v);
+    if (excl && too_small)
+        return pm_error_set(err, PM_ERR_INVALID, path, "%s: %smust be > %s (got %s)", path, what, lo, got);
+    return pm_error_set(err, PM_ERR_INVALID, path, "%s: %smust be in %c%s, %s] (got %s)", path, what, excl ? '(' : '[',
+                        lo, hi, got);
 }
 
 static pm_status get_number(const json_t *v, const char *path, const char *what, double *out, pm_error *err)
@@ -155,7 +181,11 @@ static pm_status get_integer(const json_t *v, const char *path, double *out, pm_
     pm_status st = get_number(v, path, "", out, err);
     if (st != PM_OK) return st;
     if (*out != floor(*out))
-        return pm_error_set(err, PM_ERR_INVALID, path, "%s: must be an integer (got %g)", path, *out);
+    {
+        char got[32];
+        pm_proto_format_number(got, sizeof got, *out);
+        return pm_error_set(err, PM_ERR_INVALID, path, "%s: must be an integer (got %s)", path, got);
+    }
     return PM_OK;
 }
 

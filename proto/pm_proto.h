@@ -56,6 +56,9 @@ pm_status pm_proto_apply_params(const json_t *obj, const pm_param *table, void *
 int pm_proto_param_is_selector(const pm_param *p);
 /* Bytes available for a PM_P_STRING parameter in its struct (including the NUL). */
 size_t pm_proto_string_capacity(const pm_param *table, const pm_param *p, size_t dst_size);
+/* A number as errors and docs print it: integers below 1e7 in full (1048576), else compact
+ * (1e7, 2.5e-3), 2^53 by name. */
+void pm_proto_format_number(char *out, size_t n, double v);
 /* The "image" object's table (width, height stored in pm_scene_desc). */
 const pm_param *pm_proto_image_params(void);
 

@@ -52,9 +52,13 @@ static double sin_angle(float3 a, float3 b)
 
 static pm_status check_depth(const json_t *v, int depth, char *path, size_t len, pm_error *err)
 {
-    if (depth > PM_MAX_JSON_DEPTH)
-        return pm_error_set(err, PM_ERR_TOO_LARGE, path, "%s: nesting is deeper than %d levels", path[0] ? path : "(root)",
+    if (depth > PM_MAX_JSON_DEPTH) {
+        /* Name the place, shortened: the full path of a 65-level value is long. */
+        char where[104];
+        snprintf(where, sizeof where, "%.100s%s", path, strlen(path) > 100 ? "..." : "");
+        return pm_error_set(err, PM_ERR_TOO_LARGE, where, "%s: nesting is deeper than %d levels", where,
                             PM_MAX_JSON_DEPTH);
+    }
     size_t cap = PATH_LEN;
     if (json_is_object(v)) {
         const char *key;
@@ -230,8 +234,8 @@ static pm_status check_shape(const json_t *obj, pm_shape_desc *s, const char *pa
     char fpath[PATH_LEN];
     if (s->prm.has_transform && (p->scale.x == 0 || p->scale.y == 0 || p->scale.z == 0)) {
         path_cat(fpath, path, ".transform.scale");
-        return pm_error_set(err, PM_ERR_INVALID, fpath, "%s: must not have a zero component (the transform would be singular)",
-                            fpath);
+        return pm_error_set(err, PM_ERR_INVALID, fpath,
+                            "%s: must not have a zero component (the transform would be singular)", fpath);
     }
     switch (s->type) {
     case PM_SHAPE_QUAD: return check_quad(p->edge1, p->edge2, path, err);
@@ -252,11 +256,9 @@ static pm_status check_shape(const json_t *obj, pm_shape_desc *s, const char *pa
         path_cat(fpath, path, ".file");
         pm_status st = pm_proto_resolve_path(base_dir, p->file, real, sizeof real, fpath, err);
         if (st != PM_OK) return st;
-        if ((st = pm_mesh_load(real, &s->mesh, err)) != PM_OK) {
-            char msg[sizeof err->message];
-            snprintf(msg, sizeof msg, "%s", err->message);
-            return pm_error_set(err, st, fpath, "%s: cannot load \"%.100s\": %s", fpath, p->file, msg);
-        }
+        pm_error merr = {0};
+        if ((st = pm_mesh_load(real, &s->mesh, &merr)) != PM_OK)
+            return pm_error_set(err, st, fpath, "%s: cannot load \"%.100s\": %s", fpath, p->file, merr.message);
         return PM_OK;
     }
     default: return PM_OK;

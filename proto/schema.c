@@ -22,10 +22,14 @@ static json_t *number_schema(const pm_param *p, int integer)
     return s;
 }
 
-static json_t *param_schema(const pm_param *table, const pm_param *p, size_t size, const char *selector_const)
+static json_t *param_schema(const pm_param *table, const pm_param *p, size_t size, const char *selector_const,
+                            const void *defs)
 {
     json_t *s = NULL;
-    int auto_default = (p->flags & PM_PF_AUTO) != 0, has_default = !(p->flags & PM_PF_REQUIRED) && !auto_default;
+    /* AUTO parameters, and those whose doc says "(default: ...)", default to something
+     * derived from the scene: no fixed "default" in the schema. */
+    int auto_default = (p->flags & PM_PF_AUTO) != 0 || (p->doc && strstr(p->doc, "(default:"));
+    int has_default = !(p->flags & PM_PF_REQUIRED) && !auto_default;
     switch (p->kind) {
     case PM_P_FLOAT:
     case PM_P_INT:
@@ -53,7 +57,8 @@ static json_t *param_schema(const pm_param *table, const pm_param *p, size_t siz
         break;
     case PM_P_ENUM: {
         json_t *vals = json_array();
-        for (int i = 0; p->enum_values && p->enum_values[i]; i++) json_array_append_new(vals, json_string(p->enum_values[i]));
+        for (int i = 0; p->enum_values && p->enum_values[i]; i++)
+            json_array_append_new(vals, json_string(p->enum_values[i]));
         s = json_pack("{s:o}", "enum", vals);
         if (has_default && p->enum_values) json_object_set_new(s, "default", json_string(p->enum_values[(int)p->def[0]]));
         break;
@@ -63,7 +68,11 @@ static json_t *param_schema(const pm_param *table, const pm_param *p, size_t siz
             s = json_pack("{s:s}", "const", selector_const);
         } else {
             size_t cap = pm_proto_string_capacity(table, p, size);
-            s = json_pack("{s:s, s:i, s:I}", "type", "string", "minLength", 1, "maxLength", (json_int_t)(cap ? cap - 1 : 0));
+            s = json_pack("{s:s, s:i, s:I}", "type", "string", "minLength", 1, "maxLength",
+                          (json_int_t)(cap ? cap - 1 : 0));
+            const char *d = defs ? (const char *)defs + p->offset : NULL;
+            if (d && d[0] && !(p->flags & PM_PF_REQUIRED))
+                json_object_set_new(s, "default", json_stringn(d, strnlen(d, cap)));
         }
         break;
     }
@@ -73,7 +82,7 @@ static json_t *param_schema(const pm_param *table, const pm_param *p, size_t siz
 
 /* The object for the params under prefix ("" or "transform."); nested groups recurse. */
 static json_t *object_schema(const pm_param *table, const char *prefix, size_t size, const char *type_name,
-                             const char *doc)
+                             const char *doc, const void *defs)
 {
     json_t *props = json_object(), *req = json_array();
     size_t plen = strlen(prefix);
@@ -87,7 +96,7 @@ static json_t *object_schema(const pm_param *table, const char *prefix, size_t s
         const char *dot = strchr(rest, '.');
         if (!dot) {
             /* A light's "shape.type" selector: only quads for now (see scene_parse.c). */
-            json_object_set_new(props, rest, param_schema(table, p, size, "quad"));
+            json_object_set_new(props, rest, param_schema(table, p, size, "quad", defs));
             if (p->flags & PM_PF_REQUIRED) json_array_append_new(req, json_string(rest));
             continue;
         }
@@ -98,7 +107,7 @@ static json_t *object_schema(const pm_param *table, const char *prefix, size_t s
         group[k] = '\0';
         if (json_object_get(props, group)) continue;
         snprintf(sub, sizeof sub, "%.*s%s.", (int)plen, prefix, group);
-        json_object_set_new(props, group, object_schema(table, sub, size, NULL, NULL));
+        json_object_set_new(props, group, object_schema(table, sub, size, NULL, NULL, defs));
         /* The group is required if anything in it is. */
         for (const pm_param *q = p; q->name; q++)
             if (strncmp(q->name, sub, strlen(sub)) == 0 && (q->flags & PM_PF_REQUIRED)) {
@@ -118,30 +127,37 @@ void pm_proto_write_schema(FILE *f)
     json_t *mats = json_array(), *shapes = json_array(), *lights = json_array();
     const pm_bsdf_type *const *all = pm_bsdf_all();
     for (int i = 0; all[i]; i++)
-        json_array_append_new(mats, object_schema(all[i]->params, "", PM_MATERIAL_PARAM_BYTES, all[i]->name, all[i]->doc));
+        json_array_append_new(mats,
+                              object_schema(all[i]->params, "", PM_MATERIAL_PARAM_BYTES, all[i]->name, all[i]->doc, NULL));
     for (const pm_shape_kind *k = pm_shape_kinds(); k->name; k++)
-        json_array_append_new(shapes, object_schema(k->params, "", sizeof(pm_shape_params), k->name, k->doc));
+        json_array_append_new(shapes, object_schema(k->params, "", sizeof(pm_shape_params), k->name, k->doc, NULL));
     for (const pm_light_kind *k = pm_light_kinds(); k->name; k++)
-        json_array_append_new(lights, object_schema(k->params, "", sizeof(pm_light_params), k->name, k->doc));
+        json_array_append_new(lights, object_schema(k->params, "", sizeof(pm_light_params), k->name, k->doc, NULL));
 
     char name_pattern[64];
     snprintf(name_pattern, sizeof name_pattern, "^[A-Za-z0-9_-]{1,%d}$", PM_NAME_LEN - 1);
     json_t *props = json_object();
     json_object_set_new(props, "$schema", json_pack("{s:s}", "type", "string"));
     json_object_set_new(props, "description", json_pack("{s:s, s:s}", "type", "string", "description", "free text"));
-    json_object_set_new(props, "camera", object_schema(pm_camera_params(), "", sizeof(pm_camera_desc), NULL, "the pinhole or thin-lens camera"));
-    json_object_set_new(props, "image", object_schema(pm_proto_image_params(), "", sizeof(pm_scene_desc), NULL, "image size"));
+    json_object_set_new(props, "camera", object_schema(pm_camera_params(), "", sizeof(pm_camera_desc), NULL,
+                                                       "the pinhole or thin-lens camera", NULL));
+    json_object_set_new(props, "image",
+                        object_schema(pm_proto_image_params(), "", sizeof(pm_scene_desc), NULL, "image size", NULL));
     json_object_set_new(props, "materials",
                         json_pack("{s:s, s:i, s:{s:s}, s:{s:o}, s:s}", "type", "object", "maxProperties", PM_MAX_MATERIALS,
                                   "propertyNames", "pattern", name_pattern, "additionalProperties", "oneOf", mats,
                                   "description", "named materials, referenced by shapes"));
     json_object_set_new(props, "shapes",
-                        json_pack("{s:s, s:i, s:{s:o}}", "type", "array", "maxItems", PM_MAX_SHAPES, "items", "oneOf", shapes));
+                        json_pack("{s:s, s:i, s:{s:o}}", "type", "array", "maxItems", PM_MAX_SHAPES, "items", "oneOf",
+                                  shapes));
     json_object_set_new(props, "lights",
                         json_pack("{s:s, s:i, s:i, s:{s:o}}", "type", "array", "minItems", 1, "maxItems", PM_MAX_LIGHTS,
                                   "items", "oneOf", lights));
-    json_object_set_new(props, "render", object_schema(pm_render_params(), "", sizeof(pm_render_settings), NULL,
-                                                       "render settings (also accepted in a job's \"render\" object)"));
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    json_object_set_new(props, "render",
+                        object_schema(pm_render_params(), "", sizeof rs, NULL,
+                                      "render settings (also accepted in a job's \"render\" object)", &rs));
     json_t *root = json_pack("{s:s, s:s, s:s, s:s, s:o, s:[s, s], s:b}", "$schema",
                              "https://json-schema.org/draft/2020-12/schema", "$id", "photond/scene.schema.json", "title",
                              "photond scene", "type", "object", "properties", props, "required", "camera", "lights",

@@ -6,15 +6,16 @@
 #include <limits.h>
 #include <stddef.h>
 
-enum { PM_NODE_LEN = 33, PM_TOKEN_LEN = 512 };
+/* directories leave room below PATH_MAX for "/jobs/ID/file" */
+enum { PM_NODE_LEN = 33, PM_TOKEN_LEN = 512, PM_DIR_LEN = PATH_MAX - 512 };
 
 typedef struct {
     char listen[64];           /* address to bind (default 127.0.0.1) */
     int port;                  /* 0: any free port (logged) */
     int threads;               /* render threads, <= 0: all cores */
     int nice;                  /* nice value of the render threads (0: unchanged) */
-    char data_dir[PATH_MAX];   /* jobs/ID/ live below it */
-    char scenes_dir[PATH_MAX]; /* bundled scenes/*.json */
+    char data_dir[PM_DIR_LEN];   /* jobs/ID/ live below it */
+    char scenes_dir[PM_DIR_LEN]; /* bundled scenes: NAME.json each */
     size_t cache_bytes;        /* photon-map cache budget */
     char token[PM_TOKEN_LEN];  /* bearer token ("" = no auth) */
     int max_queue;             /* queued jobs accepted before 429 */

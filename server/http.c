@@ -9,6 +9,7 @@
 #include <fcntl.h>
 #include <limits.h>
 #include <math.h>
+#include <stdarg.h>
 #include <microhttpd.h>
 #include <netinet/in.h>
 #include <stdio.h>
@@ -36,6 +37,8 @@ static struct MHD_Daemon *daemon_;
 static int64_t start_ms;
 
 enum { BODY_NONE = 0, BODY_JOB };
+/* bytes past the body limit read and dropped before a connection is closed without an answer */
+#define DISCARD_MAX ((size_t)64 << 20)
 
 typedef struct {
     int64_t t0;
@@ -45,6 +48,7 @@ typedef struct {
     char *body;
     size_t len, cap;
     bool answered;        /* a response was queued early (limits) */
+    bool too_large;       /* the body passed the limit while being read */
     unsigned status;
 } req_ctx;
 
@@ -77,11 +81,19 @@ static enum MHD_Result send_text(struct MHD_Connection *c, req_ctx *rq, unsigned
     return send_response(c, rq, status, r);
 }
 
-/* Takes the reference to o. */
+/* Takes the reference to o. hdr/value: one extra response header (or NULL). */
+static enum MHD_Result send_json_h(struct MHD_Connection *c, req_ctx *rq, unsigned status, json_t *o,
+                                   const char *hdr, const char *value);
 static enum MHD_Result send_json(struct MHD_Connection *c, req_ctx *rq, unsigned status, json_t *o,
                                  const char *location)
 {
-    char *text = o ? json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER) : NULL;
+    return send_json_h(c, rq, status, o, location ? MHD_HTTP_HEADER_LOCATION : NULL, location);
+}
+
+static enum MHD_Result send_json_h(struct MHD_Connection *c, req_ctx *rq, unsigned status, json_t *o,
+                                   const char *hdr, const char *value)
+{
+    char *text = o ? json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(9)) : NULL;
     json_decref(o);
     if (!text) {
         static const char oom[] = "{\"error\":{\"code\":\"nomem\",\"message\":\"out of memory\",\"field\":null}}\n";
@@ -98,7 +110,16 @@ static enum MHD_Result send_json(struct MHD_Connection *c, req_ctx *rq, unsigned
         text[len++] = '\n';
         text[len] = 0;
     }
-    return send_text(c, rq, status, text, len, "application/json", location);
+    struct MHD_Response *r = MHD_create_response_from_buffer(len, text, MHD_RESPMEM_MUST_FREE);
+    if (!r) {
+        free(text);
+        return MHD_NO;
+    }
+    MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, "application/json");
+    MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
+    if (hdr)
+        MHD_add_response_header(r, hdr, value);
+    return send_response(c, rq, status, r);
 }
 
 static enum MHD_Result send_error(struct MHD_Connection *c, req_ctx *rq, unsigned status, const char *code,
@@ -123,19 +144,7 @@ static enum MHD_Result send_method_not_allowed(struct MHD_Connection *c, req_ctx
 {
     char msg[128];
     snprintf(msg, sizeof msg, "method %s is not allowed here (allowed: %s)", rq->method, allow);
-    json_t *o = pm_error_json("method_not_allowed", msg, NULL);
-    char *text = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER);
-    json_decref(o);
-    if (!text)
-        return MHD_NO;
-    struct MHD_Response *r = MHD_create_response_from_buffer(strlen(text), text, MHD_RESPMEM_MUST_FREE);
-    if (!r) {
-        free(text);
-        return MHD_NO;
-    }
-    MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, "application/json");
-    MHD_add_response_header(r, MHD_HTTP_HEADER_ALLOW, allow);
-    return send_response(c, rq, 405, r);
+    return send_json_h(c, rq, 405, pm_error_json("method_not_allowed", msg, NULL), MHD_HTTP_HEADER_ALLOW, allow);
 }
 
 static enum MHD_Result send_file(struct MHD_Connection *c, req_ctx *rq, const char *path, const char *ctype)
@@ -255,19 +264,8 @@ static enum MHD_Result h_submit(struct MHD_Connection *c, req_ctx *rq)
             double avg = pm_metrics_avg_job_seconds();
             char ra[32];
             snprintf(ra, sizeof ra, "%d", avg > 0 ? (int)fmin(3600, ceil(avg)) : 5);
-            json_t *o = pm_error_json(pm_http_code_for(&err), err.message, err.field);
-            char *text = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER);
-            json_decref(o);
-            if (!text)
-                return MHD_NO;
-            struct MHD_Response *r = MHD_create_response_from_buffer(strlen(text), text, MHD_RESPMEM_MUST_FREE);
-            if (!r) {
-                free(text);
-                return MHD_NO;
-            }
-            MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, "application/json");
-            MHD_add_response_header(r, MHD_HTTP_HEADER_RETRY_AFTER, ra);
-            return send_response(c, rq, 429, r);
+            return send_json_h(c, rq, 429, pm_error_json(pm_http_code_for(&err), err.message, err.field),
+                               MHD_HTTP_HEADER_RETRY_AFTER, ra);
         }
         if (err.code == PM_ERR_INTERNAL && pm_jobs_shutting_down())
             return send_error(c, rq, 503, "unavailable", NULL, "%s", err.message);
@@ -390,19 +388,9 @@ static bool auth_ok(struct MHD_Connection *c)
 
 static enum MHD_Result send_unauthorized(struct MHD_Connection *c, req_ctx *rq)
 {
-    json_t *o = pm_error_json("unauthorized", "this call needs \"Authorization: Bearer TOKEN\"", NULL);
-    char *text = json_dumps(o, JSON_INDENT(2) | JSON_PRESERVE_ORDER);
-    json_decref(o);
-    if (!text)
-        return MHD_NO;
-    struct MHD_Response *r = MHD_create_response_from_buffer(strlen(text), text, MHD_RESPMEM_MUST_FREE);
-    if (!r) {
-        free(text);
-        return MHD_NO;
-    }
-    MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, "application/json");
-    MHD_add_response_header(r, MHD_HTTP_HEADER_WWW_AUTHENTICATE, "Bearer realm=\"photond\"");
-    return send_response(c, rq, 401, r);
+    return send_json_h(c, rq, 401,
+                       pm_error_json("unauthorized", "this call needs \"Authorization: Bearer TOKEN\"", NULL),
+                       MHD_HTTP_HEADER_WWW_AUTHENTICATE, "Bearer realm=\"photond\"");
 }
 
 static enum MHD_Result route(struct MHD_Connection *c, req_ctx *rq)
@@ -489,13 +477,16 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
         *upload_data_size = 0;
         if (rq->answered || rq->body_kind != BODY_JOB)
             return MHD_YES; /* not ours to keep: discard */
-        if (rq->len + n > pm_cfg.max_body) {
-            /* no (or a lying) Content-Length: the limit holds while reading too */
+        if (rq->too_large || rq->len + n > pm_cfg.max_body) {
+            /* no Content-Length (chunked): the limit holds while reading too. MHD cannot answer in
+             * the middle of a body, so the rest is read and dropped, up to a bound past which the
+             * connection is simply closed. */
             free(rq->body);
             rq->body = NULL;
-            rq->len = rq->cap = 0;
-            return send_error(c, rq, 413, "too_large", NULL, "the body exceeds the limit of %zu bytes",
-                              pm_cfg.max_body);
+            rq->cap = 0;
+            rq->too_large = true;
+            rq->len += n;
+            return rq->len > pm_cfg.max_body + DISCARD_MAX ? MHD_NO : MHD_YES;
         }
         if (rq->len + n + 1 > rq->cap) {
             size_t cap = rq->cap ? rq->cap : 16384;
@@ -516,6 +507,8 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
     }
     if (rq->answered)
         return MHD_YES;
+    if (rq->too_large)
+        return send_error(c, rq, 413, "too_large", NULL, "the body exceeds the limit of %zu bytes", pm_cfg.max_body);
     return route(c, rq);
 }
 
@@ -569,11 +562,11 @@ pm_status pm_http_start(pm_error *err)
             return pm_error_set(err, PM_ERR_INVALID, "listen", "not an IPv4 address: %s", pm_cfg.listen);
     }
     daemon_ = MHD_start_daemon(
-        flags, (uint16_t)pm_cfg.port, NULL, NULL, on_request, NULL, MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&ss,
+        flags, (uint16_t)pm_cfg.port, NULL, NULL, on_request, NULL, MHD_OPTION_EXTERNAL_LOGGER, on_mhd_log, NULL,
+        MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&ss,
         MHD_OPTION_CONNECTION_LIMIT, pm_cfg.max_connections, MHD_OPTION_PER_IP_CONNECTION_LIMIT,
         pm_cfg.per_ip_connections, MHD_OPTION_CONNECTION_TIMEOUT, pm_cfg.conn_timeout_s,
         MHD_OPTION_CONNECTION_MEMORY_LIMIT, pm_cfg.conn_memory, MHD_OPTION_NOTIFY_COMPLETED, on_completed, NULL,
-        MHD_OPTION_EXTERNAL_LOGGER, on_mhd_log, NULL,
         /* no MHD_OPTION_CLIENT_DISCIPLINE_LVL before 0.9.77; this is its predecessor */
         MHD_OPTION_STRICT_FOR_CLIENT, (int)1, MHD_OPTION_LISTEN_BACKLOG_SIZE, (unsigned)128, MHD_OPTION_END);
     if (!daemon_)

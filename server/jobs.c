@@ -107,7 +107,7 @@ void pm_jobs_persist(pm_job *j)
     pthread_mutex_lock(&S.mu);
     json_t *o = pm_job_json(j, -1, 1);
     pthread_mutex_unlock(&S.mu);
-    char *text = json_dumps(o, JSON_INDENT(1) | JSON_SORT_KEYS);
+    char *text = json_dumps(o, JSON_INDENT(1) | JSON_SORT_KEYS | JSON_REAL_PRECISION(9));
     json_decref(o);
     char path[PATH_MAX];
     pm_job_path(j, "status.json", path, sizeof path);
@@ -257,7 +257,7 @@ static void clean_tmp(const char *dir)
     struct dirent *e;
     while ((e = readdir(d))) {
         if (strstr(e->d_name, ".tmp.")) {
-            char p[PATH_MAX];
+            char p[PATH_MAX + 256];
             snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
             unlink(p);
         }
@@ -270,7 +270,7 @@ static void recover_one(const char *name)
     char dir[PATH_MAX], path[PATH_MAX];
     snprintf(dir, sizeof dir, "%s/jobs/%s", pm_cfg.data_dir, name);
     clean_tmp(dir);
-    snprintf(path, sizeof path, "%s/status.json", dir);
+    snprintf(path, sizeof path, "%s/jobs/%s/status.json", pm_cfg.data_dir, name);
     json_error_t jerr;
     json_t *st = json_load_file(path, 0, &jerr);
     if (!st) {
@@ -396,10 +396,11 @@ static void make_id(char *out, size_t n)
     time_t t = (time_t)(ms / 1000);
     struct tm tm;
     gmtime_r(&t, &tm);
-    char ts[32];
-    strftime(ts, sizeof ts, "%Y%m%d-%H%M%S", &tm);
-    snprintf(out, n, "%s%s%s-%03d-%04u", pm_cfg.node, pm_cfg.node[0] ? "-" : "", ts, (int)(ms % 1000),
-             S.id_counter);
+    char ts[16];
+    if (strftime(ts, sizeof ts, "%Y%m%d-%H%M%S", &tm) == 0)
+        snprintf(ts, sizeof ts, "0");
+    snprintf(out, n, "%s%s%s-%03u-%04u", pm_cfg.node, pm_cfg.node[0] ? "-" : "", ts, (unsigned)(ms % 1000),
+             S.id_counter % 10000);
 }
 
 /* ---- submission ---- */

@@ -26,7 +26,7 @@ typedef enum {
 typedef enum { PM_CACHE_NONE = 0, PM_CACHE_HIT, PM_CACHE_MISS } pm_cache_use;
 
 enum { PM_OUT_EXR = 1, PM_OUT_PNG = 2 };
-enum { PM_JOB_ID_LEN = 64 };
+enum { PM_JOB_ID_LEN = 80 };
 
 typedef struct pm_job {
     char id[PM_JOB_ID_LEN];

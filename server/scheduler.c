@@ -130,7 +130,7 @@ static void run_job(pm_job *j)
     j->has_stats = true;
     pm_jobs_unlock();
     pm_metrics_job_finished(rj->stats.total_s > 0 ? rj->stats.total_s : rj->stats.photons_s + rj->stats.render_s,
-                            rj->stats.photons_emitted, st == PM_OK ? rj->stats.samples : 0);
+                            use == PM_CACHE_HIT ? 0 : rj->stats.photons_emitted, st == PM_OK ? rj->stats.samples : 0);
     if (st == PM_OK) {
         pm_film_set_meta(&rj->film, "photon_key", "%s", pk);
         pm_film_set_meta(&rj->film, "view_key", "%s", vk);

@@ -20,12 +20,16 @@ bool pm_integrator_uses_photons(const char *name) { return strncmp(name, "photon
 /* Prefix a proto error's field with where the scene sits in the request. */
 static void prefix_field(pm_error *err, const char *prefix)
 {
-    char f[sizeof err->field];
+    char f[sizeof err->field + 32];
     if (err->field[0])
         snprintf(f, sizeof f, "%s.%s", prefix, err->field);
     else
         snprintf(f, sizeof f, "%s", prefix);
-    memcpy(err->field, f, sizeof f);
+    size_t n = strlen(f);
+    if (n >= sizeof err->field)
+        n = sizeof err->field - 1;
+    memcpy(err->field, f, n);
+    err->field[n] = 0;
 }
 
 static pm_status check_outputs(const json_t *o, unsigned *out, pm_error *err)

@@ -29,6 +29,21 @@ rgb pm_pm_estimate(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_m
                               &d->scratch[tc->index]);
 }
 
+bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit *hit, const pm_shade *sh, rgb *out)
+{
+    const pm_pm_data *d = rc->data;
+    pm_knn_scratch *ks = &d->scratch[tc->index];
+    float3 n = sh->frame.n;
+    int found = pm_photon_map_knn_surface(d->maps->irradiance, hit->p, n, 1, d->maps->global_radius, PM_ENVELOPE_SPHERE, ks, NULL);
+    if (found < 1) return false;
+    const pm_photon *rec = &pm_photon_map_photons(d->maps->irradiance)[ks->heap[1].index];
+    if (f3_dot(pm_photon_dir(rec), n) < 0.9f) return false;
+    /* A diffuse BRDF is constant: evaluate it once (at normal incidence) and scale E. */
+    rgb f = hit->mat->type->eval(hit->mat->params, &sh->sctx, sh->wo_local, f3(0.0f, 0.0f, 1.0f));
+    *out = f3_mul(f, pm_photon_power(rec));
+    return true;
+}
+
 pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
 {
     const pm_scene *scene = rc->scene;
@@ -85,6 +100,9 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
         st->photons_caustic = d->maps->caustic ? pm_photon_map_count(d->maps->caustic) : 0;
         st->global_radius = d->maps->global_radius;
         st->caustic_radius = d->maps->caustic_radius;
+        if (d->maps->irradiance && rc->settings->fg_precomputed)
+            pm_stats_decide(st, "final gathering reads precomputed irradiance (%zu records, every %d-th photon)",
+                            pm_photon_map_count(d->maps->irradiance), ps->irradiance_stride);
         if (d->use_global) pm_stats_decide(st, "global lookup radius %.4g (%s)", d->maps->global_radius,
                                            ps->max_radius > 0 ? "given" : "from scene area and photon count");
         if (d->use_caustic) pm_stats_decide(st, "caustic lookup radius %.4g (%s)", d->maps->caustic_radius,

@@ -23,4 +23,8 @@ void pm_pm_cleanup(pm_render_ctx *rc);
 rgb pm_pm_estimate(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_map *map, int k, float radius,
                    const pm_hit *hit, const pm_shade *sh);
 
+/* Radiance toward wo at a diffuse hit from the nearest precomputed irradiance record whose
+ * normal agrees (cos > 0.9) within the global radius; false if there is none. */
+bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit *hit, const pm_shade *sh, rgb *out);
+
 #endif

@@ -5,7 +5,8 @@
  *   indirect final gathering: fg_rays stratified BSDF-sampled rays; each follows specular
  *            surfaces without counting emission (that is direct light or a caustic, both
  *            counted above) and, at the first non-specular hit y, takes the global map's
- *            estimate toward x1.
+ *            estimate toward x1 — or, on purely diffuse surfaces, the nearest precomputed
+ *            irradiance record with a matching normal (Christensen 1999), one lookup.
  * The layers direct, specular, caustic and indirect sum to beauty. */
 #include "../scene_internal.h"
 #include "photon_common.h"
@@ -28,8 +29,13 @@ static rgb gather_ray(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s,
         pm_shade sh;
         pm_shade_init(&sh, &hit, f3_neg(d));
         unsigned flags = pm_material_flags(hit.mat);
-        if (flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY))
+        if (flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) {
+            if (pd->maps->irradiance && rs->fg_precomputed && !(flags & PM_BSDF_GLOSSY)) {
+                rgb l;
+                if (pm_pm_precomputed(rc, tc, &hit, &sh, &l)) return f3_mul(beta, l);
+            }
             return f3_mul(beta, pm_pm_estimate(rc, tc, pd->maps->global, rs->photons.estimate, pd->maps->global_radius, &hit, &sh));
+        }
         pm_bsdf_sample bs;
         float u1 = pm_next1(s);
         pm_float2 u2 = pm_next2(s);

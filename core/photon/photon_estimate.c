@@ -46,7 +46,10 @@ static inline __attribute__((always_inline)) rgb gather(const pm_photon *ph, con
         if (disc) {
             float dx = p->pos[0] - x.x, dy = p->pos[1] - x.y, dz = p->pos[2] - x.z;
             float h = dx * n.x + dy * n.y + dz * n.z;
-            u2 = (dx * dx + dy * dy + dz * dz - h * h) * inv_r2;
+            u2 = pm_clampf((dx * dx + dy * dy + dz * dz - h * h) * inv_r2, 0.0f, 1.0f);
+            /* the lens: |h| <= r (PM_DISC_SLACK + PM_DISC_CURVATURE (t / r)^2) */
+            float lim = PM_DISC_SLACK + PM_DISC_CURVATURE * u2;
+            if (h * h * inv_r2 > lim * lim) continue;
         } else {
             u2 = s->heap[i].d2 * inv_r2;
         }

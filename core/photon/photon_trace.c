@@ -16,6 +16,7 @@ typedef struct {
     float pos[3];
     rgb flux;
     float3 wi;
+    float3 n;        /* surface normal on the side the photon arrived from */
     uint32_t flags;
     uint32_t emit;   /* emission index */
 } raw_photon;
@@ -77,7 +78,8 @@ static int trace_one(const round_ctx *rc, uint64_t i, batch_out *b)
         if (!hit.mat) break; /* the black back of a light absorbs */
         unsigned flags = pm_material_flags(hit.mat);
         if (flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) {
-            raw_photon p = {{hit.p.x, hit.p.y, hit.p.z}, flux, f3_neg(d), 0, (uint32_t)(i - rc->first)};
+            float3 n = f3_dot(d, hit.ns) < 0.0f ? hit.ns : f3_neg(hit.ns);
+            raw_photon p = {{hit.p.x, hit.p.y, hit.p.z}, flux, f3_neg(d), n, 0, (uint32_t)(i - rc->first)};
             bool caustic = specular_path && nspec > 0;
             if (depth == 0) p.flags |= PM_PHOTON_DIRECT;
             if (caustic) p.flags |= PM_PHOTON_CAUSTIC;
@@ -184,9 +186,58 @@ static pm_photon_map *finish_map(raw_vec *v, uint64_t emitted, int nthreads)
     return m;
 }
 
+/* Irradiance at every stride-th global photon, computed in parallel from the finished map. */
+typedef struct {
+    const pm_photon_map *global;
+    const raw_vec *raw;
+    int stride;
+    const pm_photon_settings *ps;
+    float radius;
+    pm_photon *out;
+    size_t n;
+    pm_knn_scratch *scratch;
+} irr_ctx;
+
+enum { IRR_CHUNK = 1024 };
+
+static void irradiance_chunk(void *ctx, int64_t item, int thread_index)
+{
+    irr_ctx *c = ctx;
+    for (size_t j = (size_t)item * IRR_CHUNK; j < c->n && j < (size_t)(item + 1) * IRR_CHUNK; j++) {
+        const raw_photon *r = &c->raw->v[j * (size_t)c->stride];
+        float3 x = f3(r->pos[0], r->pos[1], r->pos[2]);
+        rgb e = pm_photon_irradiance(c->global, x, r->n, c->ps->estimate, c->radius, c->ps->envelope, c->ps->filter,
+                                     c->ps->cone_k, &c->scratch[thread_index]);
+        c->out[j] = pm_photon_make(x, e, r->n, 0);
+    }
+}
+
+static pm_photon_map *build_irradiance(const pm_photon_map *global, const raw_vec *raw, const pm_photon_settings *ps,
+                                       float radius, pm_pool *pool)
+{
+    int stride = ps->irradiance_stride;
+    irr_ctx c = {global, raw, stride, ps, radius, NULL, raw->n / (size_t)stride, NULL};
+    int nt = pm_pool_size(pool);
+    c.out = malloc((c.n ? c.n : 1) * sizeof *c.out);
+    c.scratch = calloc((size_t)nt, sizeof *c.scratch);
+    pm_photon_map *m = NULL;
+    if (!c.out || !c.scratch) goto done;
+    for (int t = 0; t < nt; t++)
+        if (pm_knn_scratch_init(&c.scratch[t], ps->estimate, NULL) != PM_OK) goto done;
+    pm_pool_run(pool, (int64_t)((c.n + IRR_CHUNK - 1) / IRR_CHUNK), irradiance_chunk, &c, NULL);
+    m = pm_photon_map_build_threads(c.out, c.n, nt);
+done:
+    if (c.scratch)
+        for (int t = 0; t < nt; t++) pm_knn_scratch_release(&c.scratch[t]);
+    free(c.scratch);
+    free(c.out);
+    return m;
+}
+
 void pm_photon_maps_free(struct pm_photon_maps *m)
 {
     if (!m) return;
+    pm_photon_map_free(m->irradiance);
     pm_photon_map_free(m->global);
     pm_photon_map_free(m->caustic);
     free(m);
@@ -195,7 +246,8 @@ void pm_photon_maps_free(struct pm_photon_maps *m)
 size_t pm_photon_maps_bytes(const struct pm_photon_maps *m)
 {
     if (!m) return 0;
-    return sizeof *m + (m->global ? pm_photon_map_bytes(m->global) : 0) + (m->caustic ? pm_photon_map_bytes(m->caustic) : 0);
+    return sizeof *m + (m->global ? pm_photon_map_bytes(m->global) : 0) + (m->caustic ? pm_photon_map_bytes(m->caustic) : 0) +
+           (m->irradiance ? pm_photon_map_bytes(m->irradiance) : 0);
 }
 
 static float default_radius(const pm_scene *scene, int k, uint64_t n)
@@ -288,9 +340,17 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
             goto fail;
         }
     }
-    m->build_s = (double)(pm_now_ns() - t1) * 1e-9;
     m->global_radius = ps->max_radius > 0.0f ? ps->max_radius : default_radius(scene, ps->estimate, gv.n);
     m->caustic_radius = ps->caustic_max_radius > 0.0f ? ps->caustic_max_radius : default_radius(scene, ps->caustic_estimate, cv.n);
+    if (m->global && ps->irradiance_stride > 0) {
+        if (progress) atomic_store(&progress->phase, PM_PHASE_PREPROCESS);
+        m->irradiance = build_irradiance(m->global, &gv, ps, m->global_radius, pool);
+        if (!m->irradiance) {
+            st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory precomputing irradiance");
+            goto fail;
+        }
+    }
+    m->build_s = (double)(pm_now_ns() - t1) * 1e-9;
     for (int b = 0; b < nbatches; b++) {
         free(bo[b].global.v);
         free(bo[b].caustic.v);

@@ -139,13 +139,23 @@ int pm_photon_map_knn(const pm_photon_map *m, float3 x, int k, float max_radius,
 int pm_photon_map_knn_surface(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius,
                               int envelope, pm_knn_scratch *s, float *r2);
 
-/* The disc envelope is a flat cylinder: radius r in the tangent plane, half-thickness
- * PM_DISC_THICKNESS * r along the normal. Its distance is max(t, |h| / PM_DISC_THICKNESS), t the
- * in-plane distance and h the distance along n. A flat cylinder rather than an ellipsoid
- * because an ellipsoid rejects photons near its rim as soon as the surface curves (a sphere of
- * radius 3r already loses ~30% of the disc), while the cylinder accepts the whole disc of any
- * surface whose curvature radius is >= r / (2 * PM_DISC_THICKNESS) and still cuts the photons
- * of a perpendicular wall at a corner to a band of height PM_DISC_THICKNESS * r. */
+/* The disc envelope, for a point x with normal n; t is a photon's in-plane distance and h its
+ * distance along n, r the radius of the estimate.
+ * - Search: the k nearest in the flat-cylinder distance max(t, |h| / PM_DISC_THICKNESS), i.e.
+ *   a disc of radius r and half-thickness 0.2 r. Not an ellipsoid: an ellipsoid rejects photons
+ *   near its rim as soon as the surface curves (on a sphere of radius 3r it already loses ~30%
+ *   of the disc, a dark bias), while the cylinder holds the whole disc of any surface whose
+ *   curvature radius is >= r / (2 * 0.2) = 2.5 r.
+ * - Estimate (pm_photon_estimate / pm_photon_irradiance): of those, photons outside the lens
+ *   |h| <= r (PM_DISC_SLACK + PM_DISC_CURVATURE (t/r)^2) are dropped. The lens still holds any
+ *   surface of curvature radius >= 2.5 r (h ~ t^2 / (2 rho) <= 0.2 t^2 / r) and a plane tilted by
+ *   up to ~11 degrees, but near the centre it is thin, so a perpendicular wall at a corner,
+ *   whose photons sit at small t and large h, keeps only a thin sliver (the test measures the
+ *   leak falling from ~50% for the sphere to a few %). The lens is not a valid search metric
+ *   (its shape does not scale with r), hence the two steps. The area is always pi r^2 with r
+ *   measured in the tangent plane, and the filters weigh by t / r. */
+#define PM_DISC_SLACK 0.05f
+#define PM_DISC_CURVATURE 0.2f
 #define PM_DISC_THICKNESS 0.2f
 
 /* Fixed-radius query: fn(ctx, photon, index, d2) for each photon with |p - x|^2 < radius^2, in
@@ -157,7 +167,8 @@ size_t pm_photon_map_range(const pm_photon_map *m, float3 x, float radius, pm_ph
 /* ---------------------------------------------------------------------------------------
  * Density estimates (Jensen 2001 eq. 7.6):
  *   L_r(x, wo) ~= sum_p f(w_p) dPhi_p W(d_p / r) / (c_W pi r^2)
- * over the k nearest photons found by pm_photon_map_knn_surface, r^2 = s->r2, d_p the 3D
+ * over the k nearest photons found by pm_photon_map_knn_surface (for the disc, less those
+ * outside the lens above), r^2 = s->r2, d_p the 3D
  * distance (sphere envelope) or in-plane distance (disc envelope), and c_W the exact integral
  * of W over the unit disc divided by pi, so a uniform photon density gives exact irradiance
  * with every filter:

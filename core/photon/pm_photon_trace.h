@@ -19,6 +19,10 @@
 struct pm_photon_maps {
     pm_photon_map *global;     /* NULL when not needed */
     pm_photon_map *caustic;    /* NULL when not needed */
+    /* Precomputed irradiance (Christensen 1999): records at every k-th global photon, stored
+     * as photons whose power is the irradiance E (W/m²) and whose direction is the surface
+     * normal on the lit side. NULL when off. */
+    pm_photon_map *irradiance;
     uint64_t emitted;          /* photons emitted in total */
     uint64_t emitted_global;   /* emitted paths whose photons are in the global map */
     uint64_t emitted_caustic;

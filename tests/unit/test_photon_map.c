@@ -83,7 +83,9 @@ static void test_rgbe_roundtrip(void **state)
         for (int ch = 0; ch < 3; ch++) {
             double cv = f3_get(c, ch), dv = f3_get(d, ch);
             double abs_err = fabs(dv - cv);
-            assert_true(abs_err <= m / 256.0 * 1.0001); /* half a mantissa step of the largest */
+            /* half a mantissa step of the largest channel (m / 256; a hair more when rounding carried
+             * the largest channel into the next exponent) */
+            assert_true(abs_err <= m / 255.0);
             if (cv == m && abs_err / cv > worst_max) worst_max = abs_err / cv;
             if (cv >= 0.5 * m && abs_err / cv > worst_near) worst_near = abs_err / cv;
         }
@@ -682,9 +684,12 @@ static void test_corner_leak(void **state)
             ed += pm_photon_irradiance(m, x, f3(0, 0, 1), 500, 100.0f, PM_ENVELOPE_DISC, PM_FILTER_NONE, 1, &s).x / nq;
         }
         print_message("corner, %g from the wall: sphere E %.3f, disc E %.3f (exact 1)\n", deltas[i], es, ed);
-        assert_true(es - 1.0 > 0.08);            /* the sphere leaks the wall's light */
-        assert_true(fabs(ed - 1.0) < 0.4 * (es - 1.0)); /* the disc cuts most of it */
-        assert_true(fabs(ed - 1.0) < 0.06);
+        /* the sphere leaks the wall's light; the disc keeps a sliver of it (the price of
+         * accepting curved surfaces, see PM_DISC_CURVATURE) */
+        assert_true(es - 1.0 > 0.2);
+        assert_true(fabs(ed - 1.0) < 0.1);
+        assert_true(fabs(ed - 1.0) < 0.5 * (es - 1.0));
+        if (deltas[i] <= 4.0f) assert_true(fabs(ed - 1.0) < 0.2 * (es - 1.0));
     }
     pm_knn_scratch_release(&s);
     pm_photon_map_free(m);

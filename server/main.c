@@ -1,0 +1,208 @@
+/* main.c — photond: options, start-up (job store recovery, bundled scenes, cache, scheduler,
+ * HTTP) and the signal-driven shutdown: SIGTERM/SIGINT stop accepting, cancel the running render
+ * (it is re-queued on disk), persist state and exit 0. */
+#include <errno.h>
+#include <getopt.h>
+#include <limits.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "auth.h"
+#include "cache.h"
+#include "catalog.h"
+#include "config.h"
+#include "http.h"
+#include "jobs.h"
+#include "log.h"
+#include "pm_limits.h"
+#include "pm_render.h"
+#include "scheduler.h"
+
+pm_daemon_config pm_cfg;
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: photond [options]\n"
+            "  --listen ADDR            address to bind (default 127.0.0.1; loopback unless told otherwise)\n"
+            "  --port N                 TCP port (default 8080; 0 = any free port, logged)\n"
+            "  --threads N              render threads (default: all cores)\n"
+            "  --data-dir DIR           job store (default ./var; jobs live in DIR/jobs/ID/)\n"
+            "  --scenes DIR             bundled scenes, NAME.json each (default ./scenes)\n"
+            "  --cache-mb N             photon-map cache budget in MB (default 1024)\n"
+            "  --token-file FILE        require \"Authorization: Bearer TOKEN\" on /v1 (not /v1/health, /metrics)\n"
+            "  --max-queue N            queued jobs before 429 (default 64)\n"
+            "  --max-body-mb N          request body limit in MB (default 16)\n"
+            "  --max-job-mb N           per-job memory estimate budget in MB (default 8192)\n"
+            "  --node NAME              job-id prefix for a render farm ([A-Za-z0-9_], ids become NAME-...)\n"
+            "  --max-connections N      concurrent HTTP connections (default 256)\n"
+            "  --per-ip-connections N   concurrent connections per client address (default 128)\n"
+            "  --connection-timeout S   idle connection timeout in seconds (default 30)\n"
+            "  --nice N                 nice value of the render threads (default 5, 0 = unchanged)\n"
+            "  --version, --help\n");
+}
+
+static int parse_long(const char *opt, const char *s, long lo, long hi, long *out)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (errno || *end || end == s || v < lo || v > hi) {
+        fprintf(stderr, "photond: --%s must be an integer in [%ld, %ld], not \"%s\"\n", opt, lo, hi, s);
+        return 0;
+    }
+    *out = v;
+    return 1;
+}
+
+static int set_path(char *dst, size_t n, const char *opt, const char *s)
+{
+    if (strlen(s) == 0 || strlen(s) >= n - 64) {
+        fprintf(stderr, "photond: --%s: path empty or too long\n", opt);
+        return 0;
+    }
+    snprintf(dst, n, "%s", s);
+    size_t l = strlen(dst);
+    while (l > 1 && dst[l - 1] == '/')
+        dst[--l] = 0;
+    return 1;
+}
+
+static int node_ok(const char *s)
+{
+    size_t n = strlen(s);
+    if (n == 0 || n >= PM_NODE_LEN)
+        return 0;
+    for (size_t i = 0; i < n; i++) {
+        char c = s[i];
+        if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_'))
+            return 0;
+    }
+    return 1;
+}
+
+static int parse_args(int argc, char **argv, const char **token_file)
+{
+    snprintf(pm_cfg.listen, sizeof pm_cfg.listen, "127.0.0.1");
+    pm_cfg.port = 8080;
+    pm_cfg.threads = 0;
+    pm_cfg.nice = 5;
+    snprintf(pm_cfg.data_dir, sizeof pm_cfg.data_dir, "var");
+    snprintf(pm_cfg.scenes_dir, sizeof pm_cfg.scenes_dir, "scenes");
+    pm_cfg.cache_bytes = (size_t)1024 << 20;
+    pm_cfg.max_queue = 64;
+    pm_cfg.max_body = PM_MAX_SCENE_BYTES;
+    pm_cfg.max_job_bytes = (size_t)8192 << 20;
+    pm_cfg.max_connections = 256;
+    pm_cfg.per_ip_connections = 128;
+    pm_cfg.conn_timeout_s = 30;
+    pm_cfg.conn_memory = 64 * 1024;
+
+    enum { O_LISTEN = 256, O_PORT, O_THREADS, O_DATA, O_SCENES, O_CACHE, O_TOKEN, O_QUEUE, O_BODY, O_JOBMB, O_NODE,
+           O_CONNS, O_PERIP, O_TIMEOUT, O_NICE, O_VERSION, O_HELP };
+    static const struct option opts[] = {
+        {"listen", required_argument, NULL, O_LISTEN}, {"port", required_argument, NULL, O_PORT},
+        {"threads", required_argument, NULL, O_THREADS}, {"data-dir", required_argument, NULL, O_DATA},
+        {"scenes", required_argument, NULL, O_SCENES}, {"cache-mb", required_argument, NULL, O_CACHE},
+        {"token-file", required_argument, NULL, O_TOKEN}, {"max-queue", required_argument, NULL, O_QUEUE},
+        {"max-body-mb", required_argument, NULL, O_BODY}, {"max-job-mb", required_argument, NULL, O_JOBMB},
+        {"node", required_argument, NULL, O_NODE}, {"max-connections", required_argument, NULL, O_CONNS},
+        {"per-ip-connections", required_argument, NULL, O_PERIP},
+        {"connection-timeout", required_argument, NULL, O_TIMEOUT}, {"nice", required_argument, NULL, O_NICE},
+        {"version", no_argument, NULL, O_VERSION}, {"help", no_argument, NULL, O_HELP}, {NULL, 0, NULL, 0}};
+    int c;
+    long v;
+    while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
+        switch (c) {
+        case O_LISTEN:
+            if (strlen(optarg) >= sizeof pm_cfg.listen) {
+                fprintf(stderr, "photond: --listen: address too long\n");
+                return 0;
+            }
+            snprintf(pm_cfg.listen, sizeof pm_cfg.listen, "%s", optarg);
+            break;
+        case O_PORT: if (!parse_long("port", optarg, 0, 65535, &v)) return 0; pm_cfg.port = (int)v; break;
+        case O_THREADS: if (!parse_long("threads", optarg, 0, 1024, &v)) return 0; pm_cfg.threads = (int)v; break;
+        case O_DATA: if (!set_path(pm_cfg.data_dir, sizeof pm_cfg.data_dir, "data-dir", optarg)) return 0; break;
+        case O_SCENES: if (!set_path(pm_cfg.scenes_dir, sizeof pm_cfg.scenes_dir, "scenes", optarg)) return 0; break;
+        case O_CACHE: if (!parse_long("cache-mb", optarg, 0, 1L << 24, &v)) return 0; pm_cfg.cache_bytes = (size_t)v << 20; break;
+        case O_TOKEN: *token_file = optarg; break;
+        case O_QUEUE: if (!parse_long("max-queue", optarg, 1, 1000000, &v)) return 0; pm_cfg.max_queue = (int)v; break;
+        case O_BODY:
+            if (!parse_long("max-body-mb", optarg, 1, PM_MAX_SCENE_BYTES >> 20, &v)) return 0;
+            pm_cfg.max_body = (size_t)v << 20;
+            break;
+        case O_JOBMB: if (!parse_long("max-job-mb", optarg, 1, 1L << 24, &v)) return 0; pm_cfg.max_job_bytes = (size_t)v << 20; break;
+        case O_NODE:
+            if (!node_ok(optarg)) {
+                fprintf(stderr, "photond: --node must be 1..%d characters of [A-Za-z0-9_]\n", PM_NODE_LEN - 1);
+                return 0;
+            }
+            snprintf(pm_cfg.node, sizeof pm_cfg.node, "%s", optarg);
+            break;
+        case O_CONNS: if (!parse_long("max-connections", optarg, 1, 100000, &v)) return 0; pm_cfg.max_connections = (unsigned)v; break;
+        case O_PERIP: if (!parse_long("per-ip-connections", optarg, 1, 100000, &v)) return 0; pm_cfg.per_ip_connections = (unsigned)v; break;
+        case O_TIMEOUT: if (!parse_long("connection-timeout", optarg, 1, 86400, &v)) return 0; pm_cfg.conn_timeout_s = (unsigned)v; break;
+        case O_NICE: if (!parse_long("nice", optarg, 0, 19, &v)) return 0; pm_cfg.nice = (int)v; break;
+        case O_VERSION: printf("photond %s\n", PM_DAEMON_VERSION); exit(0);
+        case O_HELP: usage(stdout); exit(0);
+        default: usage(stderr); return 0;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "photond: unexpected argument \"%s\"\n", argv[optind]);
+        usage(stderr);
+        return 0;
+    }
+    return 1;
+}
+
+int main(int argc, char **argv)
+{
+    const char *token_file = NULL;
+    if (!parse_args(argc, argv, &token_file))
+        return 2;
+
+    /* every thread inherits this mask; the main thread takes the signals with sigwait */
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &set, NULL);
+    signal(SIGPIPE, SIG_IGN);
+
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    if (token_file && pm_auth_load(token_file, &err) != PM_OK) {
+        fprintf(stderr, "photond: --token-file: %s\n", err.message);
+        return 2;
+    }
+    pm_log("photond %s starting: data dir %s, scenes %s, cache %zu MB, queue %d%s", PM_DAEMON_VERSION,
+           pm_cfg.data_dir, pm_cfg.scenes_dir, pm_cfg.cache_bytes >> 20, pm_cfg.max_queue,
+           pm_auth_enabled() ? ", bearer auth on" : "");
+    pm_cache_init(pm_cfg.cache_bytes);
+    if (pm_catalog_load(pm_cfg.scenes_dir, &err) != PM_OK || pm_jobs_init(&err) != PM_OK) {
+        pm_log("fatal: %s", err.message);
+        return 1;
+    }
+    if (pm_sched_start(&err) != PM_OK || pm_http_start(&err) != PM_OK) {
+        pm_log("fatal: %s", err.message);
+        pm_jobs_shutdown();
+        pm_sched_join();
+        return 1;
+    }
+
+    int sig = 0;
+    sigwait(&set, &sig);
+    pm_log("%s: shutting down", sig == SIGINT ? "SIGINT" : "SIGTERM");
+    pm_http_quiesce();
+    pm_jobs_shutdown();
+    pm_jobs_interrupt_running();
+    pm_sched_join();
+    pm_http_stop();
+    pm_cache_clear();
+    pm_log("stopped");
+    return 0;
+}
