@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "pm_proto.h"
 
 static void usage(FILE *f)
 {
@@ -17,6 +18,8 @@ static void usage(FILE *f)
             "       [--tolerance T] [--diff-png OUT.png] [--json]\n"
             "                      compare an image with a reference (exit 3 over a threshold)\n"
             "  integrators         list the integrators\n"
+            "  schema              print the scene format's JSON Schema (proto/scene.schema.json)\n"
+            "  docs                print the parameter tables of proto/scene.md\n"
             "\n"
             "exit codes: 0 ok, 1 failed, 2 usage or invalid input, 3 regression threshold exceeded\n");
 }
@@ -30,6 +33,14 @@ int main(int argc, char **argv)
     const char *cmd = argv[1];
     if (strcmp(cmd, "render") == 0) return pm_cmd_render(argc - 1, argv + 1);
     if (strcmp(cmd, "diff") == 0) return pm_cmd_diff(argc - 1, argv + 1);
+    if (strcmp(cmd, "schema") == 0) {
+        pm_proto_write_schema(stdout);
+        return PM_EXIT_OK;
+    }
+    if (strcmp(cmd, "docs") == 0) {
+        pm_proto_write_docs(stdout);
+        return PM_EXIT_OK;
+    }
     if (strcmp(cmd, "integrators") == 0) {
         for (const char *const *n = pm_integrator_names(); *n; n++) printf("%s\n", *n);
         return PM_EXIT_OK;

@@ -53,7 +53,13 @@ typedef struct pm_bsdf_type {
     /* u1 picks a lobe, u2 the direction. Returns false if no direction was produced. */
     bool (*sample)(const void *params, const pm_shading_ctx *ctx, float3 wo, float u1, pm_float2 u2,
                    pm_bsdf_sample *out);
+    unsigned traits;  /* PM_BSDF_TRAIT_* */
 } pm_bsdf_type;
+
+/* Traits integrators may rely on. */
+enum {
+    PM_BSDF_TRAIT_LAMBERTIAN = 1 /* eval() is a constant albedo/π: irradiance determines radiance */
+};
 
 typedef struct pm_material {
     char name[PM_NAME_LEN];

@@ -26,6 +26,7 @@ typedef struct pm_render_ctx {
     const pm_render_settings *settings;
     pm_render_job *job;             /* for stats/decisions during prepare */
     pm_pool *pool;
+    pm_thread_ctx *threads;         /* one per pool thread (prepare may trace rays too) */
     void *data;                     /* the integrator's own prepared state */
     unsigned scene_flags;           /* union of material lobe flags present in the scene */
 } pm_render_ctx;

@@ -44,6 +44,14 @@ typedef struct {
     pm_photon_settings photons;
     int fg_rays;          /* final-gather rays per shading point */
     int fg_precomputed;   /* final-gather rays read precomputed irradiance where they can */
+    struct {
+        int enabled;      /* irradiance cache for the indirect term on Lambertian surfaces */
+        float a;          /* Ward's error bound */
+        int rays;         /* gather rays per record */
+        float min_px, max_px; /* validity radius clamp, in pixels */
+        int stride;       /* coarsest pixel stride of the fill */
+        int gradients;
+    } ic;
     /* region of the full image to render; x1 <= 0 means the whole image */
     int region_x0, region_y0, region_x1, region_y1;
 } pm_render_settings;

@@ -19,7 +19,8 @@ enum {
     PM_DOMAIN_GATHER = 3,
     PM_DOMAIN_TEST = 4,
     PM_DOMAIN_IMPORTON = 5,
-    PM_DOMAIN_PASS = 6
+    PM_DOMAIN_PASS = 6,
+    PM_DOMAIN_CACHE = 7
 };
 
 static inline uint64_t pm_mix64(uint64_t z)

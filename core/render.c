@@ -140,6 +140,7 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
     }
 
     for (int t = 0; t < nthreads; t++) threads[t].index = t;
+    rc.threads = threads;
     if (it->prepare) {
         int64_t t0 = pm_now_ns();
         st = it->prepare(&rc, err);

@@ -283,7 +283,7 @@ static void recover_one(const char *name)
         json_decref(st);
         return;
     }
-    snprintf(j->id, sizeof j->id, "%s", name);
+    memcpy(j->id, name, strlen(name) + 1); /* id_is_safe checked it fits */
     bool ok = job_from_status(j, st);
     json_decref(st);
     if (!ok) {
@@ -594,6 +594,11 @@ void pm_jobs_wait_change(pm_job *j, double timeout_s)
     struct timespec deadline, now, slice;
     deadline_after(&deadline, timeout_s);
     pthread_mutex_lock(&S.mu);
+    if (j->state == PM_JOB_DONE || j->state == PM_JOB_FAILED || j->state == PM_JOB_CANCELLED) {
+        /* nothing will change any more */
+        pthread_mutex_unlock(&S.mu);
+        return;
+    }
     int st0 = pm_job_reported_state(j);
     int ph0 = atomic_load(&j->progress.phase);
     while (!S.shutdown) {

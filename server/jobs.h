@@ -86,7 +86,8 @@ bool pm_jobs_cancel(pm_job *j);
 /* Shutdown: cancel the running job's render without marking it cancelled (it is re-queued). */
 void pm_jobs_interrupt_running(void);
 
-/* Long-poll: waits until the job's reported state or phase changes or timeout_s passes. */
+/* Long-poll: waits until the job's reported state or phase changes or timeout_s passes; returns at
+ * once for a finished job. */
 void pm_jobs_wait_change(pm_job *j, double timeout_s);
 
 /* For the scheduler: blocks until a job is queued (returns it, now RUNNING and persisted) or

@@ -54,5 +54,5 @@ static bool sample(const void *p, const pm_shading_ctx *ctx, float3 wo, float u1
 }
 
 const pm_bsdf_type pm_bsdf_dielectric = {
-    "dielectric", "smooth dielectric: Fresnel reflection and refraction", params, NULL, flags, eval, pdf, sample,
+    "dielectric", "smooth dielectric: Fresnel reflection and refraction", params, NULL, flags, eval, pdf, sample, 0,
 };

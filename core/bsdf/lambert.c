@@ -42,5 +42,5 @@ static bool sample(const void *p, const pm_shading_ctx *ctx, float3 wo, float u1
 }
 
 const pm_bsdf_type pm_bsdf_lambert = {
-    "lambert", "ideal diffuse (Lambertian) reflector", params, NULL, flags, eval, pdf, sample,
+    "lambert", "ideal diffuse (Lambertian) reflector", params, NULL, flags, eval, pdf, sample, PM_BSDF_TRAIT_LAMBERTIAN,
 };

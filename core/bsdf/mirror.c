@@ -44,5 +44,5 @@ static bool sample(const void *p, const pm_shading_ctx *ctx, float3 wo, float u1
 }
 
 const pm_bsdf_type pm_bsdf_mirror = {
-    "mirror", "perfect specular reflector (plain reflectance or conductor Fresnel)", params, NULL, flags, eval, pdf, sample,
+    "mirror", "perfect specular reflector (plain reflectance or conductor Fresnel)", params, NULL, flags, eval, pdf, sample, 0,
 };

@@ -125,6 +125,7 @@ void pm_pm_cleanup(pm_render_ctx *rc)
     if (!d) return;
     for (int i = 0; i < d->nscratch; i++) pm_knn_scratch_release(&d->scratch[i]);
     free(d->scratch);
+    pm_ic_free(d->ic);
     free(d);
     rc->data = NULL;
 }

@@ -5,6 +5,7 @@
 #define PM_PHOTON_COMMON_H
 
 #include "../photon/pm_photon_trace.h"
+#include "irradiance_cache.h"
 #include "pm_integrator.h"
 
 typedef struct {
@@ -12,6 +13,8 @@ typedef struct {
     pm_knn_scratch *scratch;       /* one per pool thread */
     int nscratch;
     bool use_global, use_caustic;
+    pm_irr_cache *ic;              /* photonmap's irradiance cache, or NULL */
+    pm_ic_settings ics;
 } pm_pm_data;
 
 /* want_caustic: the integrator uses a separate caustic map. Builds the maps into

@@ -11,10 +11,9 @@
 #include "../scene_internal.h"
 #include "photon_common.h"
 
-static pm_status prepare(pm_render_ctx *rc, pm_error *err) { return pm_pm_prepare(rc, true, err); }
-
-/* One final-gather ray from hit in world direction wi: radiance arriving from the global map. */
-static rgb gather_ray(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *from, float3 wi)
+/* One final-gather ray from hit in world direction wi: radiance arriving from the global map;
+ * *dist receives the distance to the first surface hit (INFINITY if none). */
+static rgb gather_ray(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *from, float3 wi, float *dist)
 {
     const pm_pm_data *pd = rc->data;
     const pm_scene *scene = rc->scene;
@@ -25,6 +24,7 @@ static rgb gather_ray(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s,
         pm_hit hit;
         tc->rays.bounce_rays++;
         if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) return f3s(0.0f);
+        if (depth == 0 && dist) *dist = hit.t;
         if (!hit.mat) return f3s(0.0f);
         pm_shade sh;
         pm_shade_init(&sh, &hit, f3_neg(d));
@@ -47,6 +47,42 @@ static rgb gather_ray(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s,
         d = w;
     }
     return f3s(0.0f);
+}
+
+static rgb ic_radiance(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *from, float3 wi, float *dist)
+{
+    return gather_ray(rc, tc, s, from, wi, dist);
+}
+
+static pm_status prepare(pm_render_ctx *rc, pm_error *err)
+{
+    pm_status st = pm_pm_prepare(rc, true, err);
+    if (st != PM_OK) return st;
+    pm_pm_data *d = rc->data;
+    const pm_render_settings *rs = rc->settings;
+    bool lambertian = false;
+    for (int i = 0; i < pm_scene_nmaterials(rc->scene); i++)
+        if (pm_ic_usable(pm_scene_material(rc->scene, i))) lambertian = true;
+    if (!rs->ic.enabled || !d->use_global) return PM_OK;
+    if (!lambertian) {
+        pm_stats_decide(&rc->job->stats, "no irradiance cache: no Lambertian surface");
+        return PM_OK;
+    }
+    d->ics = (pm_ic_settings){rs->ic.a, rs->ic.rays, rs->ic.min_px, rs->ic.max_px, rs->ic.stride, rs->ic.gradients != 0};
+    float3 lo, hi;
+    pm_scene_bounds(rc->scene, &lo, &hi);
+    d->ic = pm_ic_new(lo, hi);
+    if (!d->ic) return pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
+    pm_progress *pg = rc->job->progress;
+    if (pg) {
+        atomic_store(&pg->phase_start_ns, pm_now_ns());
+        atomic_store(&pg->phase, PM_PHASE_PREPROCESS);
+    }
+    st = pm_ic_fill(d->ic, rc, &d->ics, ic_radiance, rc->threads, pg ? (const volatile int *)&pg->cancel : NULL, err);
+    if (st != PM_OK) return st;
+    pm_stats_decide(&rc->job->stats, "irradiance cache: %zu records (a = %.3g, %d rays each%s)", pm_ic_count(d->ic),
+                    d->ics.a, d->ics.rays, d->ics.gradients ? ", gradients" : "");
+    return PM_OK;
 }
 
 static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out)
@@ -77,7 +113,12 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
             rgb lc = f3s(0.0f), lg = f3s(0.0f);
             if (pd->use_caustic)
                 lc = pm_pm_estimate(rc, tc, pd->maps->caustic, rs->photons.caustic_estimate, pd->maps->caustic_radius, &hit, &sh);
-            if (pd->use_global) {
+            rgb e_ic;
+            if (pd->use_global && pd->ic && pm_ic_usable(hit.mat) && pm_ic_lookup(pd->ic, pd->ics.a, hit.p, sh.frame.n, &e_ic)) {
+                /* Cached indirect irradiance: a Lambertian BRDF turns it into radiance. */
+                rgb f = hit.mat->type->eval(hit.mat->params, &sh.sctx, sh.wo_local, f3(0.0f, 0.0f, 1.0f));
+                lg = f3_mul(f, e_ic);
+            } else if (pd->use_global) {
                 /* Stratified final gathering: a child stream over the gather rays. */
                 pm_sampler gs = pm_sampler_child(s, PM_DOMAIN_GATHER, 0);
                 rgb acc = f3s(0.0f);
@@ -90,7 +131,7 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
                     if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) continue;
                     if (bs.lobe & PM_BSDF_SPECULAR) continue; /* delta lobes are traced as "specular" below */
                     float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
-                    acc = f3_add(acc, f3_mul(bs.weight, gather_ray(rc, tc, &gs, &hit, wi)));
+                    acc = f3_add(acc, f3_mul(bs.weight, gather_ray(rc, tc, &gs, &hit, wi, NULL)));
                 }
                 lg = f3_scale(acc, 1.0f / (float)rs->fg_rays);
             }

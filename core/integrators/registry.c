@@ -16,7 +16,8 @@ static const pm_integrator_type *const all[] = {
     NULL,
 };
 
-static const char *names[sizeof all / sizeof all[0]];
+static const char *const names[] = {"direct", "path", "photonmap-direct", "photonmap", NULL};
+_Static_assert(sizeof names == sizeof all, "names[] must list every integrator in all[]");
 
 const pm_integrator_type *pm_integrator_find(const char *name)
 {
@@ -27,8 +28,4 @@ const pm_integrator_type *pm_integrator_find(const char *name)
 
 bool pm_integrator_exists(const char *name) { return pm_integrator_find(name) != NULL; }
 
-const char *const *pm_integrator_names(void)
-{
-    for (int i = 0; all[i]; i++) names[i] = all[i]->name;
-    return names;
-}
+const char *const *pm_integrator_names(void) { return names; }

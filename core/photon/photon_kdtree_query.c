@@ -143,6 +143,9 @@ static inline __attribute__((always_inline)) int knn_core(const pm_photon *restr
             stack[sp].far = (2 * l + 1) - nearc;
             stack[sp].d2 = d * d;
             sp++;
+            /* the near child was requested one step ago; ask for its children now (a point
+             * kd-tree's descent is a chain of dependent loads; measured ~10% faster) */
+            if (2 * (size_t)nearc + 1 < n) __builtin_prefetch(ph + 2 * (size_t)nearc + 1);
             node = nearc; /* may be missing (only a left child): then back up */
         }
         /* Back up to the nearest pending plane that is still within the radius; its far

@@ -8,7 +8,7 @@
 set -u
 cd "$(dirname "$0")/../.." || exit 2
 ROOT=$PWD
-PHOTOND=$ROOT/bin/photond
+PHOTOND=${PHOTOND:-$ROOT/bin/photond}   # override to test another build (e.g. with sanitizers)
 PHOTON=$ROOT/bin/photon
 TMP=$(mktemp -d "${TMPDIR:-/tmp}/photond-test.XXXXXX")
 DATA=$TMP/data
@@ -74,8 +74,10 @@ req() {
     shift 2
     CODE=$(curl -s -X "$m" -o "$TMP/body" -D "$TMP/hdr" -w '%{http_code}' --max-time 20 "$@" "$BASE$p")
 }
-post_job() { # post_job JSON -> CODE, ID
-    req POST /v1/jobs -H 'Content-Type: application/json' --data-binary "$1"
+post_job() { # post_job JSON [curl args...] -> CODE, ID
+    local body=$1
+    shift
+    req POST /v1/jobs -H 'Content-Type: application/json' --data-binary "$body" "$@"
     ID=$(jget "$TMP/body" 'd["id"]')
 }
 state_of() { req GET "/v1/jobs/$1"; jget "$TMP/body" 'd["state"]'; }
@@ -222,7 +224,7 @@ req POST /v1/health
 check "405 on POST /v1/health" [ "$CODE" = 405 ]
 
 # ---- a long render: preview, 409, long-poll, 50 pollers, 429, cancel ----
-LONG='{"scene_name":"cornell-specular","render":{"spp":4096,"tile_size":16},"priority":5}'
+LONG='{"scene_name":"cornell-specular","render":{"spp":2048,"tile_size":8},"priority":5}'
 post_job "$LONG"
 LID=$ID
 st=$(wait_for "$LID" 30 rendering done failed)
@@ -278,9 +280,11 @@ check "job list newest first" python3 -c "import json,sys; j=json.load(open('$TM
 # cancel during rendering
 req DELETE "/v1/jobs/$LID"
 check "DELETE of a running job is accepted" [ "$CODE" = 202 ]
-t0=$SECONDS
+t0=$(date +%s.%N)
 st=$(wait_for "$LID" 5 cancelled done failed)
-check "running job cancelled within a second or two ($st, $((SECONDS - t0))s)" [ "$st" = cancelled ]
+el=$(python3 -c "print(round($(date +%s.%N)-$t0,2))")
+check "running job cancelled within a second ($st after ${el}s)" \
+    python3 -c "import sys; sys.exit(not ('$st' == 'cancelled' and $el < 1.5))"
 req DELETE "/v1/jobs/$FIRST_DONE"
 check "409 on DELETE of a done job" [ "$CODE" = 409 ]
 
@@ -342,8 +346,8 @@ req GET /v1/health
 check "/v1/health stays open" [ "$CODE" = 200 ]
 req GET /metrics
 check "/metrics stays open" [ "$CODE" = 200 ]
-req POST /v1/jobs $J -H 'Authorization: Bearer s3cret-token' \
-    --data-binary '{"scene_name":"cornell-empty","image":{"width":8,"height":8},"render":{"spp":1}}'
+post_job '{"scene_name":"cornell-empty","image":{"width":8,"height":8},"render":{"spp":1}}' \
+    -H 'Authorization: Bearer s3cret-token'
 check "node prefix in job ids ($ID)" [ "$CODE" = 202 -a "${ID#n1-}" != "$ID" ]
 kill -TERM "$PID"
 wait "$PID"

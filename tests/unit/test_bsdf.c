@@ -436,12 +436,13 @@ static void test_fresnel_dielectric(void **state)
             /* Stokes: the transmitted angle seen from inside reflects the same fraction. */
             double th_t = asin(sin(th) / eta);
             float Fi = pm_fresnel_dielectric(-(float)cos(th_t), eta);
-            if (i < 1000 && fabs(Fi - Fo) > 1e-4 + 1e-3 * Fo) fail_msg("eta %g θ %g: outside %g, inside %g", eta, th, Fo, Fi);
+            if (th_t < crit - 0.0175 && fabs(Fi - Fo) > 1e-4 + 1e-3 * Fo) fail_msg("eta %g θ %g: outside %g, inside %g", eta, th, Fo, Fi);
             /* From inside: total internal reflection beyond the critical angle. */
             float Fin = pm_fresnel_dielectric(-(float)cos(th), eta);
             if (th > crit + 1e-3 && Fin != 1.0f) fail_msg("eta %g θ %g > θc %g: F %g, no TIR", eta, th, crit, Fin);
             if (th < crit - 1e-3 && !(Fin < 1.0f)) fail_msg("eta %g θ %g < θc %g: F = 1", eta, th, crit);
-            if (th < crit - 1e-3 && fabs(Fin - fresnel_ref(cos(th), 1.0 / eta)) > 1e-5 + 1e-3 * fresnel_ref(cos(th), 1.0 / eta))
+            /* (Compared away from θc, where F's slope is unbounded and float round-off rules.) */
+            if (th < crit - 0.0175 && fabs(Fin - fresnel_ref(cos(th), 1.0 / eta)) > 1e-5 + 1e-3 * fresnel_ref(cos(th), 1.0 / eta))
                 fail_msg("eta %g inside θ %g: F %g, reference %g", eta, th, Fin, fresnel_ref(cos(th), 1.0 / eta));
         }
     }

@@ -115,6 +115,21 @@ static inline void ts_add_sphere(pm_scene_desc *d, float3 c, float r, int materi
     s->prm.center = c;
     s->prm.radius = r;
 }
+static inline void ts_add_disk(pm_scene_desc *d, float3 c, float3 n, float r, int material)
+{
+    pm_shape_desc *s = ts_add_shape(d, PM_SHAPE_DISK, material);
+    s->prm.center = c;
+    s->prm.normal = f3_norm(n);
+    s->prm.radius = r;
+}
+static inline void ts_add_cylinder(pm_scene_desc *d, float3 p0, float3 p1, float r, int capped, int material)
+{
+    pm_shape_desc *s = ts_add_shape(d, PM_SHAPE_CYLINDER, material);
+    s->prm.p0 = p0;
+    s->prm.p1 = p1;
+    s->prm.radius = r;
+    s->prm.capped = capped;
+}
 /* Quad origin + s·e1 + t·e2; its front (normal) is e1 × e2. */
 static inline void ts_add_quad(pm_scene_desc *d, float3 o, float3 e1, float3 e2, int material)
 {

@@ -1,0 +1,381 @@
+# openapi.yaml — the photond HTTP API v1 (see api.md for the prose version).
+openapi: 3.0.3
+info:
+  title: photond
+  version: 0.1.0
+  description: >
+    Photon-mapping render daemon. Jobs are queued (priority, then FIFO), run one at a time on
+    one thread pool, persisted in the data dir and served after restarts. With --token-file,
+    every /v1 call except /v1/health needs "Authorization: Bearer TOKEN".
+servers:
+  - url: http://127.0.0.1:8080
+security:
+  - bearer: []
+paths:
+  /v1/health:
+    get:
+      summary: Liveness and facts about the daemon (never needs a token)
+      security: []
+      responses:
+        "200":
+          description: The daemon is up
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Health"}
+        "405": {$ref: "#/components/responses/MethodNotAllowed"}
+  /metrics:
+    get:
+      summary: Prometheus metrics (never needs a token)
+      security: []
+      responses:
+        "200":
+          description: Prometheus text exposition format 0.0.4
+          content:
+            text/plain:
+              schema: {type: string}
+  /v1/scenes:
+    get:
+      summary: The bundled scenes
+      responses:
+        "200":
+          description: Scene names with their image size and default integrator
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [scenes]
+                properties:
+                  scenes:
+                    type: array
+                    items: {$ref: "#/components/schemas/SceneInfo"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+  /v1/jobs:
+    get:
+      summary: List jobs, newest first
+      parameters:
+        - {name: limit, in: query, schema: {type: integer, minimum: 1, maximum: 10000, default: 100}}
+        - {name: state, in: query, schema: {$ref: "#/components/schemas/State"}}
+      responses:
+        "200":
+          description: Job summaries
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [jobs, total]
+                properties:
+                  jobs:
+                    type: array
+                    items: {$ref: "#/components/schemas/JobSummary"}
+                  total: {type: integer, description: jobs matching the filter}
+        "400": {$ref: "#/components/responses/Error"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+    post:
+      summary: Submit a render job
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/JobRequest"}
+      responses:
+        "202":
+          description: Accepted and persisted; queued
+          headers:
+            Location:
+              schema: {type: string, example: /v1/jobs/20250131-123456-789-0000}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+        "400": {$ref: "#/components/responses/Error"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "413":
+          description: Body larger than --max-body-mb, image over the pixel limit, or estimated job memory over --max-job-mb
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
+        "415":
+          description: Content-Type is not application/json
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
+        "429":
+          description: The queue is full
+          headers:
+            Retry-After:
+              schema: {type: integer, description: seconds}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
+        "503": {$ref: "#/components/responses/Error"}
+  /v1/jobs/{id}:
+    parameters:
+      - {$ref: "#/components/parameters/JobId"}
+    get:
+      summary: Job status, optionally long-polling for a change
+      parameters:
+        - name: wait
+          in: query
+          description: >
+            Seconds (0-60; more is taken as 60) to wait for the state or phase to change before
+            answering. A finished job answers at once.
+          schema: {type: number, minimum: 0}
+      responses:
+        "200":
+          description: The job
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+        "400": {$ref: "#/components/responses/Error"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+    delete:
+      summary: Cancel a job (queued - at once; running - within about a second)
+      responses:
+        "202":
+          description: Cancelled, or the running render was told to stop
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/Conflict"}
+  /v1/jobs/{id}/result.exr:
+    parameters:
+      - {$ref: "#/components/parameters/JobId"}
+    get:
+      summary: The result as OpenEXR (float RGB beauty, component layers, metadata)
+      responses:
+        "200":
+          description: The EXR file
+          content:
+            image/x-exr:
+              schema: {type: string, format: binary}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/Conflict"}
+  /v1/jobs/{id}/result.png:
+    parameters:
+      - {$ref: "#/components/parameters/JobId"}
+    get:
+      summary: The result as 8-bit sRGB PNG
+      responses:
+        "200":
+          description: The PNG file
+          content:
+            image/png:
+              schema: {type: string, format: binary}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/Conflict"}
+  /v1/jobs/{id}/preview.png:
+    parameters:
+      - {$ref: "#/components/parameters/JobId"}
+    get:
+      summary: The tiles finished so far (while rendering), or the final PNG once done
+      responses:
+        "200":
+          description: A PNG
+          content:
+            image/png:
+              schema: {type: string, format: binary}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/Conflict"}
+components:
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+  parameters:
+    JobId:
+      name: id
+      in: path
+      required: true
+      schema: {type: string, pattern: "^[A-Za-z0-9_-]+$", example: n1-20250131-123456-789-0000}
+  responses:
+    Error:
+      description: An error
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+    Unauthorized:
+      description: Missing or wrong bearer token (only with --token-file)
+      headers:
+        WWW-Authenticate:
+          schema: {type: string}
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+    NotFound:
+      description: Unknown job or resource, or an output the job did not ask for
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+    Conflict:
+      description: Not possible in the job's state (result before done, preview before rendering, cancelling a done job)
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+    MethodNotAllowed:
+      description: Wrong method
+      headers:
+        Allow:
+          schema: {type: string}
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
+  schemas:
+    State:
+      type: string
+      enum: [queued, photons, rendering, done, failed, cancelled]
+    Error:
+      type: object
+      required: [error]
+      properties:
+        error:
+          type: object
+          required: [code, message, field]
+          properties:
+            code:
+              type: string
+              description: >
+                invalid, not_found, too_large, io, nomem, cancelled, internal (from the renderer's
+                status), or unauthorized, method_not_allowed, unsupported_media_type, queue_full,
+                not_ready, conflict, unavailable
+            message: {type: string}
+            field:
+              type: string
+              nullable: true
+              description: Where in the request, e.g. scene.shapes[2].radius, render.spp, image.width
+    JobRequest:
+      type: object
+      additionalProperties: false
+      description: Exactly one of scene and scene_name.
+      properties:
+        scene:
+          type: object
+          description: An inline scene document (proto/scene.md); meshes are not allowed inline
+        scene_name:
+          type: string
+          description: A bundled scene (GET /v1/scenes)
+        image:
+          type: object
+          description: Overrides merged into the scene's image object before validation
+          properties:
+            width: {type: integer, minimum: 1}
+            height: {type: integer, minimum: 1}
+        render:
+          type: object
+          description: Render-setting overrides (integrator, spp, seed, photons.*, ...; proto/scene.md)
+        outputs:
+          type: array
+          items: {type: string, enum: [exr, png]}
+          minItems: 1
+          uniqueItems: true
+          default: [exr, png]
+        priority:
+          type: integer
+          minimum: -1000
+          maximum: 1000
+          default: 0
+          description: Higher runs first; equal priorities in submission order
+    Progress:
+      type: object
+      properties:
+        phase: {type: string, enum: [queued, photons, preprocess, rendering, writing, done]}
+        fraction: {type: number, minimum: 0, maximum: 1, description: of the current phase}
+        tiles_done: {type: integer}
+        tiles_total: {type: integer}
+        photons_stored: {type: integer}
+        photons_target: {type: integer}
+        eta_s: {type: number, nullable: true}
+        queue_position: {type: integer, description: only while queued; 0 runs next}
+    Stats:
+      type: object
+      nullable: true
+      properties:
+        photon_cache: {type: string, enum: [hit, miss, none]}
+        photons:
+          type: object
+          properties:
+            emitted: {type: integer}
+            global: {type: integer}
+            caustic: {type: integer}
+        skipped:
+          type: array
+          items: {type: string}
+          description: The renderer's decisions (work skipped, parameters chosen) with reasons
+        times:
+          type: object
+          properties:
+            photons_s: {type: number}
+            preprocess_s: {type: number}
+            render_s: {type: number}
+            total_s: {type: number}
+        nan_samples: {type: integer}
+        negative_samples: {type: integer}
+        samples: {type: integer}
+    Job:
+      type: object
+      required: [id, state, progress, created]
+      properties:
+        id: {type: string}
+        state: {$ref: "#/components/schemas/State"}
+        priority: {type: integer}
+        scene_name: {type: string, nullable: true, description: null for inline scenes}
+        integrator: {type: string}
+        image:
+          type: object
+          properties:
+            width: {type: integer}
+            height: {type: integer}
+        outputs:
+          type: array
+          items: {type: string, enum: [exr, png]}
+        progress: {$ref: "#/components/schemas/Progress"}
+        created: {type: string, format: date-time}
+        started: {type: string, format: date-time, nullable: true}
+        finished: {type: string, format: date-time, nullable: true}
+        stats: {$ref: "#/components/schemas/Stats"}
+        error:
+          type: object
+          nullable: true
+          properties:
+            code: {type: string}
+            message: {type: string}
+            field: {type: string}
+        links:
+          type: object
+          additionalProperties: {type: string}
+    JobSummary:
+      type: object
+      properties:
+        id: {type: string}
+        state: {$ref: "#/components/schemas/State"}
+        priority: {type: integer}
+        integrator: {type: string}
+        fraction: {type: number}
+        scene_name: {type: string, nullable: true}
+        created: {type: string, format: date-time}
+        finished: {type: string, format: date-time, nullable: true}
+    SceneInfo:
+      type: object
+      properties:
+        name: {type: string}
+        width: {type: integer}
+        height: {type: integer}
+        integrator: {type: string, description: the scene's default integrator}
+    Health:
+      type: object
+      properties:
+        status: {type: string, enum: [ok, stopping]}
+        version: {type: string}
+        uptime_s: {type: number}
+        node: {type: string, nullable: true}
+        queue_length: {type: integer}
+        queue_limit: {type: integer}
+        running: {type: integer}
+        auth: {type: boolean}
+        integrators:
+          type: array
+          items: {type: string}
