@@ -30,7 +30,7 @@ UNIT_BIN  := $(UNIT_SRC:tests/unit/%.c=$(B)/tests/%)
 
 BINS := bin/photon $(if $(SRV_SRC),bin/photond)
 
-.PHONY: all deps test unit integration run clean bench help
+.PHONY: all deps test unit integration run clean bench help regen
 all: $(BINS) $(UNIT_BIN)
 
 deps:
@@ -85,3 +85,9 @@ help:
 	@echo "make run | make test | make bench | make clean"
 
 -include $(CORE_OBJ:.o=.d) $(PROTO_OBJ:.o=.d) $(CLI_OBJ:.o=.d) $(SRV_OBJ:.o=.d) $(UNIT_BIN:=.d)
+
+# Regenerate the files derived from the parameter tables (the unit tests check they are fresh).
+regen: bin/photon
+	./bin/photon schema > proto/scene.schema.json
+	./bin/photon docs > build/scene-docs.md
+	awk 'BEGIN{skip=0} /<!-- BEGIN GENERATED -->/{print; while ((getline l < "build/scene-docs.md") > 0) print l; skip=1; next} /<!-- END GENERATED -->/{skip=0} !skip{print}' proto/scene.md > build/scene.md && mv build/scene.md proto/scene.md

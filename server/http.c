@@ -43,7 +43,8 @@ enum { BODY_NONE = 0, BODY_JOB };
 typedef struct {
     int64_t t0;
     char method[16];
-    char url[200];
+    char url[200];        /* for the log (cut) */
+    const char *path;     /* MHD's, valid for the request: used for routing */
     int body_kind;        /* BODY_JOB: POST /v1/jobs, the body is kept */
     char *body;
     size_t len, cap;
@@ -373,7 +374,7 @@ static enum MHD_Result route_job(struct MHD_Connection *c, req_ctx *rq, const ch
     unsigned kind = !strcmp(rest, "/result.exr") ? 1 : !strcmp(rest, "/result.png") ? 2
                   : !strcmp(rest, "/preview.png") ? 3 : 0;
     if (!kind)
-        return send_error(c, rq, 404, "not_found", NULL, "no such resource: %s", rq->url);
+        return send_error(c, rq, 404, "not_found", NULL, "no such resource: %s", rq->path);
     if (!is_get(rq))
         return send_method_not_allowed(c, rq, "GET, HEAD");
     if (kind == 3)
@@ -395,7 +396,7 @@ static enum MHD_Result send_unauthorized(struct MHD_Connection *c, req_ctx *rq)
 
 static enum MHD_Result route(struct MHD_Connection *c, req_ctx *rq)
 {
-    const char *url = rq->url;
+    const char *url = rq->path;
     if (!strcmp(url, "/v1/health"))
         return is_get(rq) ? h_health(c, rq) : send_method_not_allowed(c, rq, "GET, HEAD");
     if (!strcmp(url, "/metrics"))
@@ -466,6 +467,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
         rq->t0 = pm_now_ns();
         snprintf(rq->method, sizeof rq->method, "%s", method);
         snprintf(rq->url, sizeof rq->url, "%s", url);
+        rq->path = url;
         if (!strcmp(method, "POST") && (!strcmp(url, "/v1/jobs") || !strcmp(url, "/v1/jobs/"))) {
             rq->body_kind = BODY_JOB;
             return check_job_upload(c, rq);

@@ -3,10 +3,50 @@
  * sees after a restart is what it saw before. */
 #include "json_out.h"
 
+#include <stdbool.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "fsutil.h"
+
+/* A JSON string of text that may not be valid UTF-8 (messages truncated to a fixed buffer can
+ * end inside a multi-byte character): invalid bytes become '?'. */
+json_t *pm_json_text(const char *text)
+{
+    if (!text)
+        return json_string("");
+    json_t *v = json_string(text);
+    if (v)
+        return v;
+    size_t n = strlen(text);
+    char *buf = malloc(n + 1);
+    if (!buf)
+        return json_string("");
+    const unsigned char *p = (const unsigned char *)text;
+    for (size_t i = 0; i < n;) {
+        size_t len = p[i] < 0x80 ? 1 : (p[i] >> 5) == 6 ? 2 : (p[i] >> 4) == 14 ? 3 : (p[i] >> 3) == 30 ? 4 : 0;
+        bool ok = len > 0 && i + len <= n;
+        for (size_t k = 1; ok && k < len; k++)
+            ok = (p[i + k] & 0xC0) == 0x80;
+        if (ok && len > 1) {
+            json_t *t = json_stringn(text + i, len);
+            ok = t != NULL;
+            json_decref(t);
+        }
+        if (!ok) {
+            buf[i] = '?';
+            i++;
+            continue;
+        }
+        memcpy(buf + i, text + i, len);
+        i += len;
+    }
+    buf[n] = 0;
+    v = json_string(buf);
+    free(buf);
+    return v ? v : json_string("");
+}
 
 static json_t *time_or_null(int64_t ms)
 {
@@ -75,7 +115,7 @@ static json_t *stats_json(const pm_job *j)
     json_t *sk = json_array();
     int nd = j->stats.ndecisions < PM_MAX_DECISIONS ? j->stats.ndecisions : PM_MAX_DECISIONS;
     for (int i = 0; i < nd; i++)
-        json_array_append_new(sk, json_string(j->stats.decisions[i]));
+        json_array_append_new(sk, pm_json_text(j->stats.decisions[i]));
     json_object_set_new(st, "skipped", sk);
     json_t *tm = json_object();
     json_object_set_new(tm, "photons_s", json_real(j->stats.photons_s));
@@ -128,11 +168,13 @@ json_t *pm_job_json(const pm_job *j, int queue_position, int persist)
     json_object_set_new(o, "started", time_or_null(j->started_ms));
     json_object_set_new(o, "finished", time_or_null(j->finished_ms));
     json_object_set_new(o, "stats", j->has_stats || j->state == PM_JOB_RUNNING ? stats_json(j) : json_null());
-    if (j->has_error)
-        json_object_set_new(o, "error",
-                            json_pack("{s:s,s:s,s:s?}", "code", pm_status_name(j->error.code), "message",
-                                      j->error.message, "field", j->error.field[0] ? j->error.field : NULL));
-    else
+    if (j->has_error) {
+        json_t *e = json_object();
+        json_object_set_new(e, "code", json_string(pm_status_name(j->error.code)));
+        json_object_set_new(e, "message", pm_json_text(j->error.message));
+        json_object_set_new(e, "field", j->error.field[0] ? pm_json_text(j->error.field) : json_null());
+        json_object_set_new(o, "error", e);
+    } else
         json_object_set_new(o, "error", json_null());
 
     json_t *links = json_object();
@@ -183,7 +225,7 @@ json_t *pm_error_json(const char *code, const char *message, const char *field)
 {
     json_t *e = json_object();
     json_object_set_new(e, "code", json_string(code ? code : "error"));
-    json_object_set_new(e, "message", json_string(message ? message : ""));
-    json_object_set_new(e, "field", field && field[0] ? json_string(field) : json_null());
+    json_object_set_new(e, "message", pm_json_text(message));
+    json_object_set_new(e, "field", field && field[0] ? pm_json_text(field) : json_null());
     return json_pack("{s:o}", "error", e);
 }
