@@ -15,6 +15,7 @@
 #include "pm_scene.h"
 
 enum { PM_ENVELOPE_SPHERE = 0, PM_ENVELOPE_DISC = 1 };
+enum { PM_ADAPTIVE_ABSOLUTE = 0, PM_ADAPTIVE_RELATIVE = 1 };
 enum { PM_FILTER_NONE = 0, PM_FILTER_CONE = 1, PM_FILTER_GAUSS = 2, PM_FILTER_SIMPSON = 3 };
 
 typedef struct {
@@ -52,6 +53,19 @@ typedef struct {
         int stride;       /* coarsest pixel stride of the fill */
         int gradients;
     } ic;
+    struct {
+        int enabled;      /* per-pixel adaptive sampling */
+        int min_spp;      /* samples before a pixel may stop */
+        int step;         /* samples added per pass to unconverged pixels */
+        float threshold;  /* see metric */
+        int metric;       /* PM_ADAPTIVE_ABSOLUTE or PM_ADAPTIVE_RELATIVE */
+    } adaptive;
+    struct {
+        float max_seconds;  /* > 0: render in passes until this much render time is used */
+        float target_error; /* > 0: stop once the estimated relative error is below this */
+        int pass_spp;       /* samples per pixel per pass (0: automatic) */
+        int max_spp;        /* cap on samples per pixel when a stop criterion is given */
+    } stop;
     /* region of the full image to render; x1 <= 0 means the whole image */
     int region_x0, region_y0, region_x1, region_y1;
 } pm_render_settings;
@@ -71,10 +85,23 @@ typedef struct {
     atomic_llong tiles_done, tiles_total;
     atomic_llong photons_stored, photons_target;
     atomic_llong phase_start_ns;
+    atomic_int passes_done;       /* progressive passes finished */
+    atomic_int passes_total;      /* planned passes (0 when a time budget decides) */
+    _Atomic double est_error;     /* estimated relative error (sqrt of relMSE) after the last pass, or -1 */
+    _Atomic double budget_s;      /* the time budget, if any (for progress fractions) */
     unsigned char *tile_done_map; /* optional: tiles_total bytes, set to 1 when a tile finishes */
 } pm_progress;
 
-enum { PM_MAX_DECISIONS = 16 };
+enum { PM_MAX_DECISIONS = 16, PM_MAX_CURVE = 512 };
+
+/* One point of the run-time-against-error curve (after each pass). */
+typedef struct {
+    double t;           /* seconds since the render started (including photons, preprocessing) */
+    int spp;            /* samples per pixel so far (the maximum over pixels with adaptive sampling) */
+    double est_rmse;    /* estimated from the two independent half-buffers */
+    double est_relmse;
+    double rmse, relmse;/* against the reference, when the job has one (else -1) */
+} pm_curve_point;
 
 typedef struct {
     double photons_s, preprocess_s, render_s, total_s;
@@ -86,6 +113,13 @@ typedef struct {
     float global_radius, caustic_radius; /* the radii used */
     int ndecisions;
     char decisions[PM_MAX_DECISIONS][160];  /* "skipped caustic map: no specular surface" */
+    int passes;
+    int spp_done;                  /* samples per pixel taken (max over pixels) */
+    double mean_spp;               /* mean over pixels */
+    double est_rmse, est_relmse;   /* final error estimate (-1 if fewer than 2 samples per pixel) */
+    const char *stop_reason;       /* "spp", "max_seconds", "target_error", "adaptive" */
+    int ncurve;
+    pm_curve_point curve[PM_MAX_CURVE];
 } pm_render_stats;
 
 void pm_stats_decide(pm_render_stats *st, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
@@ -103,6 +137,9 @@ typedef struct {
     /* Photon maps: if non-NULL on entry they are used (a cache hit); otherwise an integrator
      * that needs them builds them and leaves them here for the caller to keep or free. */
     struct pm_photon_maps *maps;
+    /* Optional reference image (same full size; its beauty layer is compared with the
+     * render's after every pass and the curve recorded in stats). Borrowed. */
+    const pm_film *reference;
     /* Filled by pm_render_run. The film is allocated before the RENDERING phase starts and
      * each pixel is written once, when it is finished, so another thread may read it for a
      * preview while the phase is RENDERING (unfinished pixels read as 0). */

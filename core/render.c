@@ -22,76 +22,204 @@ void pm_stats_decide(pm_render_stats *st, const char *fmt, ...)
     va_end(ap);
 }
 
+/* Per-pixel accumulators of a render (owned by pm_render_run). */
+typedef struct {
+    float *sum[PM_MAX_LAYERS]; /* per layer: sum of samples, width * height * 3 */
+    float *odd;                /* beauty: sum of the odd-numbered samples (the second half-buffer) */
+    float *lumsq;              /* sum of squared beauty luminance (adaptive sampling) */
+    uint32_t *n;               /* samples taken */
+    uint8_t *done;             /* adaptive: pixel converged */
+} accum;
+
 typedef struct {
     pm_render_ctx *rc;
     const pm_integrator_type *it;
     pm_render_job *job;
     int tile, tiles_x;
-    int nlayers;
+    int nlayers;               /* integrator layers incl. beauty */
+    int spp_layer;             /* index of the "spp" film layer, or -1 */
     pm_thread_ctx *threads;
-    uint64_t *nan_counts;   /* per thread, padded */
+    uint64_t *nan_counts;      /* per thread, padded */
     uint64_t *neg_counts;
+    accum *acc;
+    uint32_t s0, s1;           /* this pass renders sample indices [s0, s1) */
 } tile_work;
 
 #define PAD 8 /* uint64 slots per thread counter: one cache line */
+
+/* Sample i of a pixel: even and odd samples come from two independent scrambled sequences,
+ * so the two half-buffers are independent estimates (the error estimate relies on it). */
+static inline pm_sampler pixel_sampler(uint64_t seed, uint64_t pixel, uint32_t i)
+{
+    return pm_sampler_make(seed, PM_DOMAIN_PIXEL, pixel * 2 + (i & 1), i >> 1);
+}
+
+static void render_pixel(tile_work *w, pm_thread_ctx *tc, int thread_index, int x, int y)
+{
+    pm_film *f = &w->job->film;
+    const pm_render_settings *rs = &w->job->settings;
+    accum *a = w->acc;
+    size_t px = (size_t)y * (size_t)f->width + (size_t)x;
+    if (a->done && a->done[px]) return;
+    int fx = f->x0 + x, fy = f->y0 + y; /* full-image pixel */
+    uint64_t pixel = (uint64_t)fy * (uint64_t)f->full_width + (uint64_t)fx;
+    bool lens = w->rc->camera->aperture > 0.0f;
+    rgb out[PM_MAX_LAYERS];
+    double sum[PM_MAX_LAYERS][3], odd[3] = {0, 0, 0}, lumsq = 0.0;
+    memset(sum, 0, sizeof sum);
+    uint32_t s1 = w->s1;
+    if (a->done) { /* adaptive: a pixel's pass may be its first (min_spp) or a step */
+        uint32_t have = a->n[px];
+        uint32_t want = have == 0 ? (uint32_t)rs->adaptive.min_spp : have + (uint32_t)rs->adaptive.step;
+        s1 = want < (uint32_t)rs->spp ? want : (uint32_t)rs->spp;
+    }
+    uint32_t s0 = a->n[px];
+    for (uint32_t si = s0; si < s1; si++) {
+        pm_sampler s = pixel_sampler(rs->seed, pixel, si);
+        pm_float2 pf = pm_next2(&s);
+        pm_float2 pl = lens ? pm_next2(&s) : (pm_float2){0.5f, 0.5f};
+        float3 o, d;
+        pm_camera_ray(w->rc->camera, (float)fx + pf.u, (float)fy + pf.v, pl, &o, &d);
+        for (int l = 0; l < w->nlayers; l++) out[l] = f3s(0.0f);
+        w->it->li(w->rc, tc, &s, o, d, out);
+        bool bad = false, neg = false;
+        for (int l = 0; l < w->nlayers; l++) {
+            if (!f3_is_finite(out[l])) bad = true;
+            else if (out[l].x < 0.0f || out[l].y < 0.0f || out[l].z < 0.0f) neg = true;
+        }
+        /* Discarded samples count as zero: visible in the counters, never brightening. */
+        if (bad) {
+            w->nan_counts[thread_index * PAD]++;
+            continue;
+        }
+        if (neg) {
+            w->neg_counts[thread_index * PAD]++;
+            continue;
+        }
+        for (int l = 0; l < w->nlayers; l++) {
+            sum[l][0] += out[l].x;
+            sum[l][1] += out[l].y;
+            sum[l][2] += out[l].z;
+        }
+        if (si & 1) {
+            odd[0] += out[0].x;
+            odd[1] += out[0].y;
+            odd[2] += out[0].z;
+        }
+        double lum = rgb_luminance(out[0]);
+        lumsq += lum * lum;
+    }
+    uint32_t n = s1 > s0 ? s1 : s0;
+    a->n[px] = n;
+    size_t off = px * 3;
+    for (int c = 0; c < 3; c++) {
+        for (int l = 0; l < w->nlayers; l++) a->sum[l][off + c] += (float)sum[l][c];
+        a->odd[off + c] += (float)odd[c];
+    }
+    a->lumsq[px] += (float)lumsq;
+    /* The film always holds the current mean (box filter), so previews are progressive. */
+    float inv = n ? 1.0f / (float)n : 0.0f;
+    for (int l = 0; l < w->nlayers; l++)
+        for (int c = 0; c < 3; c++) f->layers[l][off + c] = a->sum[l][off + c] * inv;
+    if (w->spp_layer >= 0)
+        for (int c = 0; c < 3; c++) f->layers[w->spp_layer][off + c] = (float)n;
+}
+
+/* Adaptive sampling: after a pass, mark the pixels whose standard error is small enough.
+ * Absolute mode compares with threshold × the image's mean luminance (an RMSE-balanced
+ * allocation that does not depend on the scene's units); relative mode with threshold ×
+ * sqrt(mean² + 0.01) per pixel (balances the relative MSE). Serial and deterministic. */
+static size_t adaptive_sweep(const pm_film *f, accum *a, const pm_render_settings *rs)
+{
+    size_t npx = (size_t)f->width * (size_t)f->height, open = 0;
+    double image_mean = 0.0;
+    for (size_t px = 0; px < npx; px++)
+        if (a->n[px]) image_mean += rgb_luminance(f3(a->sum[0][px * 3], a->sum[0][px * 3 + 1], a->sum[0][px * 3 + 2])) / a->n[px];
+    image_mean = npx ? image_mean / (double)npx : 0.0;
+    for (size_t px = 0; px < npx; px++) {
+        uint32_t n = a->n[px];
+        if (a->done[px]) continue;
+        if (n >= (uint32_t)rs->spp) {
+            a->done[px] = 1;
+            continue;
+        }
+        if (n < (uint32_t)rs->adaptive.min_spp || n < 2) {
+            open++;
+            continue;
+        }
+        double mean = rgb_luminance(f3(a->sum[0][px * 3], a->sum[0][px * 3 + 1], a->sum[0][px * 3 + 2])) / n;
+        double var = (a->lumsq[px] - (double)n * mean * mean) / (double)(n - 1);
+        double se = sqrt(fmax(var, 0.0) / n);
+        double limit = rs->adaptive.metric == PM_ADAPTIVE_RELATIVE ? rs->adaptive.threshold * sqrt(mean * mean + 0.01)
+                                                                    : rs->adaptive.threshold * fmax(image_mean, 1e-12);
+        if (se <= limit) a->done[px] = 1;
+        else open++;
+    }
+    return open;
+}
 
 static void render_tile(void *ctx, int64_t item, int thread_index)
 {
     tile_work *w = ctx;
     pm_render_job *job = w->job;
     pm_film *f = &job->film;
-    const pm_render_settings *rs = &job->settings;
     int tx = (int)(item % w->tiles_x), ty = (int)(item / w->tiles_x);
     int x0 = tx * w->tile, y0 = ty * w->tile;
     int x1 = x0 + w->tile < f->width ? x0 + w->tile : f->width;
     int y1 = y0 + w->tile < f->height ? y0 + w->tile : f->height;
     pm_thread_ctx *tc = &w->threads[thread_index];
-    bool lens = w->rc->camera->aperture > 0.0f;
-    rgb out[PM_MAX_LAYERS];
-    double acc[PM_MAX_LAYERS][3];
-    for (int y = y0; y < y1; y++) {
-        for (int x = x0; x < x1; x++) {
-            int fx = f->x0 + x, fy = f->y0 + y; /* full-image pixel */
-            uint64_t pixel = (uint64_t)fy * (uint64_t)f->full_width + (uint64_t)fx;
-            memset(acc, 0, sizeof acc);
-            for (int si = 0; si < rs->spp; si++) {
-                pm_sampler s = pm_sampler_make(rs->seed, PM_DOMAIN_PIXEL, pixel, (uint32_t)si);
-                pm_float2 pf = pm_next2(&s);
-                pm_float2 pl = lens ? pm_next2(&s) : (pm_float2){0.5f, 0.5f};
-                float3 o, d;
-                pm_camera_ray(w->rc->camera, (float)fx + pf.u, (float)fy + pf.v, pl, &o, &d);
-                for (int l = 0; l < w->nlayers; l++) out[l] = f3s(0.0f);
-                w->it->li(w->rc, tc, &s, o, d, out);
-                bool bad = false, neg = false;
-                for (int l = 0; l < w->nlayers; l++) {
-                    if (!f3_is_finite(out[l])) bad = true;
-                    else if (out[l].x < 0.0f || out[l].y < 0.0f || out[l].z < 0.0f) neg = true;
-                }
-                if (bad) {
-                    w->nan_counts[thread_index * PAD]++;
-                    continue;
-                }
-                if (neg) {
-                    w->neg_counts[thread_index * PAD]++;
-                    continue;
-                }
-                for (int l = 0; l < w->nlayers; l++) {
-                    acc[l][0] += out[l].x;
-                    acc[l][1] += out[l].y;
-                    acc[l][2] += out[l].z;
-                }
-            }
-            /* Box filter: the mean over all samples (discarded samples count as zero, so a
-             * discarded sample is visible in the count rather than biasing brighter). */
-            size_t off = ((size_t)y * (size_t)f->width + (size_t)x) * 3;
-            for (int l = 0; l < w->nlayers; l++)
-                for (int c = 0; c < 3; c++) f->layers[l][off + c] = (float)(acc[l][c] / rs->spp);
-        }
-    }
+    for (int y = y0; y < y1; y++)
+        for (int x = x0; x < x1; x++) render_pixel(w, tc, thread_index, x, y);
     if (job->progress) {
         if (job->progress->tile_done_map) job->progress->tile_done_map[item] = 1;
         atomic_fetch_add(&job->progress->tiles_done, 1);
     }
+}
+
+/* Error of the current image estimated from its two independent half-buffers: per pixel the
+ * mean M = (A + B)/2 has error ≈ (A - B)/2. Returns false with fewer than 2 samples. */
+static bool estimate_error(const pm_film *f, const accum *a, double *rmse, double *relmse)
+{
+    double se = 0.0, re = 0.0;
+    size_t npx = (size_t)f->width * (size_t)f->height, counted = 0;
+    for (size_t px = 0; px < npx; px++) {
+        uint32_t n = a->n[px], nodd = n / 2, neven = n - nodd;
+        if (nodd == 0) continue;
+        for (int c = 0; c < 3; c++) {
+            double odd = a->odd[px * 3 + c], all = a->sum[0][px * 3 + c];
+            double A = (all - odd) / neven, B = odd / nodd, M = all / n;
+            double e2 = 0.25 * (A - B) * (A - B);
+            se += e2;
+            re += e2 / (M * M + 0.01);
+        }
+        counted++;
+    }
+    if (!counted) return false;
+    *rmse = sqrt(se / (3.0 * counted));
+    *relmse = re / (3.0 * counted);
+    return true;
+}
+
+static void accum_free(accum *a)
+{
+    for (int l = 0; l < PM_MAX_LAYERS; l++) free(a->sum[l]);
+    free(a->odd);
+    free(a->lumsq);
+    free(a->n);
+    free(a->done);
+}
+
+static int accum_init(accum *a, size_t npx, int nlayers, bool adaptive)
+{
+    memset(a, 0, sizeof *a);
+    for (int l = 0; l < nlayers; l++)
+        if (!(a->sum[l] = calloc(npx * 3, sizeof(float)))) return -1;
+    a->odd = calloc(npx * 3, sizeof(float));
+    a->lumsq = calloc(npx, sizeof(float));
+    a->n = calloc(npx, sizeof(uint32_t));
+    if (adaptive) a->done = calloc(npx, 1);
+    if (!a->odd || !a->lumsq || !a->n || (adaptive && !a->done)) return -1;
+    return 0;
 }
 
 static double secs_since(int64_t t0) { return (double)(pm_now_ns() - t0) * 1e-9; }
@@ -119,7 +247,12 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
     const char *names[PM_MAX_LAYERS];
     int nlayers = 0;
     names[nlayers++] = "beauty";
-    for (int i = 0; it->layers && it->layers[i] && nlayers < PM_MAX_LAYERS; i++) names[nlayers++] = it->layers[i];
+    for (int i = 0; it->layers && it->layers[i] && nlayers < PM_MAX_LAYERS - 1; i++) names[nlayers++] = it->layers[i];
+    int it_layers = nlayers, spp_layer = -1;
+    if (rs->adaptive.enabled) {
+        spp_layer = nlayers;
+        names[nlayers++] = "spp"; /* the sample count map */
+    }
 
     pm_render_ctx rc;
     memset(&rc, 0, sizeof rc);
@@ -158,16 +291,130 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
     int tile = rs->tile_size > 0 ? rs->tile_size : 32;
     int tiles_x = (job->film.width + tile - 1) / tile, tiles_y = (job->film.height + tile - 1) / tile;
     int64_t ntiles = (int64_t)tiles_x * tiles_y;
+    size_t npx = (size_t)job->film.width * (size_t)job->film.height;
+    bool stop_mode = rs->stop.max_seconds > 0.0f || rs->stop.target_error > 0.0f;
+    bool adaptive = rs->adaptive.enabled != 0;
+    /* Passes: one pass of spp samples, or (with a stop criterion or adaptive sampling)
+     * several, each adding samples to every pixel still being refined. */
+    int spp_max = stop_mode ? rs->stop.max_spp : rs->spp;
+    job->settings.spp = spp_max; /* adaptive pixels read their cap from here */
+    int pass_spp = spp_max;
+    if (stop_mode) pass_spp = rs->stop.pass_spp > 0 ? rs->stop.pass_spp : 4;
+    int planned = adaptive ? 0 : (spp_max + pass_spp - 1) / pass_spp;
+    if (stop_mode && rs->stop.max_seconds > 0.0f) planned = 0;
+    accum acc;
+    if (accum_init(&acc, npx, nlayers, adaptive)) {
+        accum_free(&acc);
+        st = pm_error_set(err, PM_ERR_NOMEM, "render", "out of memory for %zu pixels of accumulators", npx);
+        goto done;
+    }
     if (job->progress) {
-        atomic_store(&job->progress->tiles_total, ntiles);
+        atomic_store(&job->progress->tiles_total, planned ? ntiles * planned : ntiles);
         atomic_store(&job->progress->tiles_done, 0);
+        atomic_store(&job->progress->passes_total, planned);
+        atomic_store(&job->progress->passes_done, 0);
+        atomic_store(&job->progress->est_error, -1.0);
+        atomic_store(&job->progress->budget_s, (double)rs->stop.max_seconds);
         atomic_store(&job->progress->phase_start_ns, pm_now_ns());
         atomic_store(&job->progress->phase, PM_PHASE_RENDERING);
     }
-    tile_work w = {&rc, it, job, tile, tiles_x, nlayers, threads, nan_counts, neg_counts};
+    tile_work w = {&rc, it, job, tile, tiles_x, it_layers, spp_layer, threads, nan_counts, neg_counts, &acc, 0, 0};
     int64_t t_render = pm_now_ns();
-    pm_pool_run(job->pool, ntiles, render_tile, &w, job->progress ? (const volatile int *)&job->progress->cancel : NULL);
+    const volatile int *cancel = job->progress ? (const volatile int *)&job->progress->cancel : NULL;
+    job->stats.stop_reason = "spp";
+    job->stats.est_rmse = job->stats.est_relmse = -1.0;
+    uint32_t done_spp = 0;
+    double last_pass_s = 0.0;
+    for (int pass = 0;; pass++) {
+        if (adaptive && pass > 0) {
+            size_t open = adaptive_sweep(&job->film, &acc, &job->settings);
+            if (!open) {
+                job->stats.stop_reason = "adaptive";
+                break;
+            }
+        } else if (done_spp >= (uint32_t)spp_max) {
+            break;
+        }
+        /* A time budget stops before a pass that would overrun it (after at least one). */
+        if (rs->stop.max_seconds > 0.0f && pass > 0 && secs_since(t_render) + last_pass_s > rs->stop.max_seconds) {
+            job->stats.stop_reason = "max_seconds";
+            break;
+        }
+        w.s0 = done_spp;
+        w.s1 = done_spp + (uint32_t)pass_spp < (uint32_t)spp_max ? done_spp + (uint32_t)pass_spp : (uint32_t)spp_max;
+        if (job->progress && planned == 0) {
+            atomic_store(&job->progress->tiles_done, 0);
+            atomic_store(&job->progress->tiles_total, ntiles);
+        }
+        int64_t tp = pm_now_ns();
+        pm_pool_run(job->pool, ntiles, render_tile, &w, cancel);
+        last_pass_s = secs_since(tp);
+        if (cancel && *cancel) break;
+        done_spp = w.s1;
+        job->stats.passes = pass + 1;
+        double ermse = -1, erel = -1;
+        if (estimate_error(&job->film, &acc, &ermse, &erel)) {
+            job->stats.est_rmse = ermse;
+            job->stats.est_relmse = erel;
+        }
+        if (job->progress) {
+            atomic_store(&job->progress->passes_done, pass + 1);
+            atomic_store(&job->progress->est_error, erel >= 0 ? sqrt(erel) : -1.0);
+        }
+        if (job->stats.ncurve < PM_MAX_CURVE) {
+            pm_curve_point *cp = &job->stats.curve[job->stats.ncurve++];
+            uint32_t maxn = 0;
+            for (size_t px = 0; px < npx; px++) maxn = acc.n[px] > maxn ? acc.n[px] : maxn;
+            cp->t = secs_since(t_start);
+            cp->spp = (int)maxn;
+            cp->est_rmse = ermse;
+            cp->est_relmse = erel;
+            cp->rmse = cp->relmse = -1.0;
+            if (job->reference && job->reference->full_width == job->film.full_width &&
+                job->reference->full_height == job->film.full_height) {
+                /* Compare the rendered region with the same region of the reference. */
+                pm_film *f = &job->film;
+                const pm_film *r = job->reference;
+                double se = 0, re = 0;
+                size_t cnt = 0;
+                for (int y = 0; y < f->height; y++)
+                    for (int x = 0; x < f->width; x++) {
+                        int rx = f->x0 + x - r->x0, ry = f->y0 + y - r->y0;
+                        if (rx < 0 || ry < 0 || rx >= r->width || ry >= r->height) continue;
+                        for (int c = 0; c < 3; c++) {
+                            double a = f->layers[0][((size_t)y * f->width + x) * 3 + c];
+                            double b = r->layers[0][((size_t)ry * r->width + rx) * 3 + c];
+                            if (!isfinite(b)) continue;
+                            se += (a - b) * (a - b);
+                            re += (a - b) * (a - b) / (b * b + 0.01);
+                            cnt++;
+                        }
+                    }
+                if (cnt) {
+                    cp->rmse = sqrt(se / cnt);
+                    cp->relmse = re / cnt;
+                }
+            }
+        }
+        if (rs->stop.target_error > 0.0f && erel >= 0.0 && sqrt(erel) <= rs->stop.target_error) {
+            job->stats.stop_reason = "target_error";
+            break;
+        }
+        if (adaptive) pass_spp = rs->adaptive.step;
+    }
     job->stats.render_s = secs_since(t_render);
+    {
+        uint64_t total = 0;
+        uint32_t maxn = 0;
+        for (size_t px = 0; px < npx; px++) {
+            total += acc.n[px];
+            if (acc.n[px] > maxn) maxn = acc.n[px];
+        }
+        job->stats.samples = total;
+        job->stats.spp_done = (int)maxn;
+        job->stats.mean_spp = npx ? (double)total / (double)npx : 0.0;
+    }
+    accum_free(&acc);
     if (job->progress && atomic_load(&job->progress->cancel)) {
         st = pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
         goto done;
@@ -180,12 +427,16 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
         job->stats.rays.shadow_rays += threads[t].rays.shadow_rays;
         job->stats.rays.bounce_rays += threads[t].rays.bounce_rays;
     }
-    job->stats.samples = (uint64_t)job->film.width * job->film.height * (uint64_t)rs->spp;
     job->stats.total_s = secs_since(t_start);
 
     pm_film *f = &job->film;
     pm_film_set_meta(f, "integrator", "%s", rs->integrator);
-    pm_film_set_meta(f, "spp", "%d", rs->spp);
+    pm_film_set_meta(f, "spp", "%d", job->stats.spp_done);
+    pm_film_set_meta(f, "mean_spp", "%.2f", job->stats.mean_spp);
+    pm_film_set_meta(f, "passes", "%d", job->stats.passes);
+    pm_film_set_meta(f, "stop_reason", "%s", job->stats.stop_reason);
+    if (job->stats.est_relmse >= 0)
+        pm_film_set_meta(f, "estimated_error", "rmse=%.6g relmse=%.6g", job->stats.est_rmse, job->stats.est_relmse);
     pm_film_set_meta(f, "seed", "%llu", (unsigned long long)rs->seed);
     pm_film_set_meta(f, "max_depth", "%d", rs->max_depth);
     pm_film_set_meta(f, "render_seconds", "%.3f", job->stats.render_s);

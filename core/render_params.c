@@ -11,6 +11,7 @@
 
 static const char *const envelopes[] = {"sphere", "disc", NULL};
 static const char *const filters[] = {"none", "cone", "gauss", "simpson", NULL};
+static const char *const adaptive_metrics[] = {"absolute", "relative", NULL};
 
 static const pm_param render_params[] = {
     {"integrator", PM_P_STRING, RP(integrator), {0, 0, 0}, 0, 0, 0, NULL,
@@ -57,6 +58,25 @@ static const pm_param render_params[] = {
      "coarsest pixel stride of the cache fill (halved down to 1)"},
     {"irradiance_cache.gradients", PM_P_BOOL, RP(ic.gradients), {1, 0, 0}, 0, 1, 0, NULL,
      "use irradiance gradients (Ward & Heckbert 1992)"},
+    {"adaptive.enabled", PM_P_BOOL, RP(adaptive.enabled), {0, 0, 0}, 0, 1, 0, NULL,
+     "per-pixel adaptive sampling: spp becomes the maximum; adds an \"spp\" layer"},
+    {"adaptive.min_spp", PM_P_INT, RP(adaptive.min_spp), {8, 0, 0}, 2, 1 << 20, 0, NULL,
+     "samples every pixel takes before it may stop"},
+    {"adaptive.step", PM_P_INT, RP(adaptive.step), {8, 0, 0}, 1, 1 << 20, 0, NULL,
+     "samples added per pass to pixels not yet converged"},
+    {"adaptive.threshold", PM_P_FLOAT, RP(adaptive.threshold), {0.02, 0, 0}, 1e-5, 10, 0, NULL,
+     "a pixel stops when its standard error falls below threshold × the image's mean luminance "
+     "(metric absolute) or × sqrt(mean² + 0.01) of the pixel (metric relative)"},
+    {"adaptive.metric", PM_P_ENUM, RP(adaptive.metric), {0, 0, 0}, 0, 1, 0, adaptive_metrics,
+     "absolute (balances RMSE) or relative (balances relative MSE)"},
+    {"stop.max_seconds", PM_P_FLOAT, RP(stop.max_seconds), {0, 0, 0}, 0, 1e6, 0, NULL,
+     "render in passes and return the best image reached within this many render seconds (0 = off)"},
+    {"stop.target_error", PM_P_FLOAT, RP(stop.target_error), {0, 0, 0}, 0, 10, 0, NULL,
+     "stop when the estimated relative error (sqrt of relative MSE) is below this (0 = off)"},
+    {"stop.pass_spp", PM_P_INT, RP(stop.pass_spp), {0, 0, 0}, 0, 1 << 20, 0, NULL,
+     "samples per pixel per pass when a stop criterion is set (0 = automatic)"},
+    {"stop.max_spp", PM_P_INT, RP(stop.max_spp), {65536, 0, 0}, 1, 1 << 20, 0, NULL,
+     "cap on samples per pixel when a stop criterion is set (spp is ignored then)"},
     {"region.x0", PM_P_INT, RP(region_x0), {0, 0, 0}, 0, 1 << 20, 0, NULL, "region left (pixels, inclusive)"},
     {"region.y0", PM_P_INT, RP(region_y0), {0, 0, 0}, 0, 1 << 20, 0, NULL, "region top (inclusive)"},
     {"region.x1", PM_P_INT, RP(region_x1), {0, 0, 0}, 0, 1 << 20, 0, NULL, "region right (exclusive; 0 = full width)"},

@@ -10,8 +10,9 @@
 #include "scene_internal.h"
 #include "shapes/shapes.h"
 
-/* Relative ray offset: 2^-16 of the coordinate magnitude (about 500 ulps of a float). */
-#define PM_EPS_REL (1.0f / 65536.0f)
+/* Relative ray offset: 2^-20 of the coordinate magnitude (8-16 ulps of a float; hit points are
+ * accurate to a few ulps: triangles by barycentric interpolation, analytic shapes re-projected). */
+#define PM_EPS_REL (1.0f / 1048576.0f)
 
 static void embree_error(void *user, enum RTCError code, const char *str) { (void)user; (void)code; (void)str; }
 
@@ -270,6 +271,24 @@ static void fill_hit(const pm_scene *s, const struct RTCRayHit *rh, float3 o, fl
                    (float)(sh->center[2] + sh->radius * n.z));
             hit->uv.u = 0.5f + atan2f(n.z, n.x) * PM_INV_2PI;
             hit->uv.v = acosf(pm_clampf(n.y, -1.0f, 1.0f)) * PM_INV_PI;
+        } else {
+            /* Disks and cylinders: o + t·d in double, projected back onto the surface. */
+            double q[3], c[3] = {sh->center[0], sh->center[1], sh->center[2]};
+            const double *ax = sh->axis;
+            if (sh->type == PM_SHAPE_CYLINDER && rh->hit.primID == 2)
+                for (int k = 0; k < 3; k++) c[k] += ax[k] * sh->height;
+            double od[3] = {o.x, o.y, o.z}, dd[3] = {d.x, d.y, d.z}, tt = rh->ray.tfar;
+            for (int k = 0; k < 3; k++) q[k] = od[k] + tt * dd[k] - c[k];
+            double h = q[0] * ax[0] + q[1] * ax[1] + q[2] * ax[2];
+            if (sh->type == PM_SHAPE_DISK || rh->hit.primID > 0) {
+                for (int k = 0; k < 3; k++) q[k] -= h * ax[k];
+            } else {
+                double rad[3], l = 0.0;
+                for (int k = 0; k < 3; k++) { rad[k] = q[k] - h * ax[k]; l += rad[k] * rad[k]; }
+                l = sqrt(l);
+                if (l > 0.0) for (int k = 0; k < 3; k++) q[k] = h * ax[k] + rad[k] * (sh->radius / l);
+            }
+            p = f3((float)(c[0] + q[0]), (float)(c[1] + q[1]), (float)(c[2] + q[2]));
         }
         hit->p = p;
         hit->ng = n;

@@ -106,10 +106,6 @@ static void run_job(pm_job *j)
 
     st = pm_render_run(rj, &err);
 
-    pthread_mutex_lock(&j->film_mu);
-    j->rj = NULL;
-    pthread_mutex_unlock(&j->film_mu);
-
     /* photon maps: cached ones stay with the cache; new ones go into it on success */
     pm_cache_use use = PM_CACHE_NONE;
     if (ref) {
@@ -143,6 +139,10 @@ static void run_job(pm_job *j)
     }
 end:
     if (rj) {
+        /* previews may read the film until here (through the writing phase) */
+        pthread_mutex_lock(&j->film_mu);
+        j->rj = NULL;
+        pthread_mutex_unlock(&j->film_mu);
         pm_film_free(&rj->film);
         free(rj);
     }

@@ -8,8 +8,8 @@
  *   - scale robustness: a Cornell-like box with a mirror and a glass sphere at scales 1, 1e-3,
  *     1e4 and translated by 1e5;
  *   - convergence of the path tracer with spp;
- *   - no self-intersection of rays spawned with pm_scene_spawn from random triangles and
- *     spheres. */
+ *   - no self-intersection of rays spawned with pm_scene_spawn from random triangles,
+ *     spheres, disks and cylinders, near the origin and ~3e3 away, hit from near and far. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -282,7 +282,9 @@ static void test_direct_point_light_floor(void **state)
 }
 
 /* Small rectangle light facing down (0.4 x 0.3 at height 1.5, radiance 5): exact form
- * factor, rendered with 16 spp x 16 shadow rays; per-pixel noise ~1%. */
+ * factor, rendered with 64 spp x 4 shadow rays. Per-pixel error is light-sampling noise plus
+ * pixel-integration noise, which is largest near the horizon where one pixel spans a long
+ * stretch of floor (radiance ∝ 1/d⁴ there): a few percent; the image mean is tight. */
 static void test_direct_area_light_floor(void **state)
 {
     pm_scene_desc d = floor_scene(48, 48);
@@ -291,7 +293,7 @@ static void test_direct_area_light_floor(void **state)
     ts_add_area_light(&d, f3(-0.1f, 1.5f, -0.5f), f3(0.4f, 0, 0), f3(0, 0, 0.3f), f3s(5.0f));
     pm_scene *s = build(&d);
     pm_render_job job;
-    render_opts o = {"direct", 16, 1, 4, 0, 16, 0, NULL};
+    render_opts o = {"direct", 64, 1, 4, 0, 4, 0, NULL};
     render(s, &o, &job);
     compare_floor(s, &job.film, &L, 0.05, 3e-3, "area light on floor");
     pm_film_free(&job.film);
@@ -304,7 +306,7 @@ static void test_determinism_threads_tiles(void **state)
 {
     const char *integrators[] = {"direct", "path"};
     pm_scene_desc d;
-    ts_cornell_box(&d, 1.0f, f3s(0.0f), 32, 32, 10.0f);
+    ts_cornell_box(&d, 1.0f, f3s(0.0f), 32, 32, 10.0f, true);
     pm_scene *s = build(&d);
     for (int k = 0; k < 2; k++) {
         pm_render_job a, b, c;
@@ -346,41 +348,51 @@ static double rel_mse(const pm_film *a, const pm_film *b)
     return s / (double)n;
 }
 
-static void render_cornell(float scale, float3 offset, pm_render_job *job)
+static void render_cornell(float scale, float3 offset, const char *integrator, pm_render_job *job)
 {
     pm_scene_desc d;
-    ts_cornell_box(&d, scale, offset, 32, 32, 10.0f);
+    ts_cornell_box(&d, scale, offset, 32, 32, 10.0f, true);
     pm_scene *s = build(&d);
-    render_opts o = {"path", 16, 5, 16, 3, 1, 0, NULL};
+    render_opts o = {integrator, 16, 5, 16, 3, 1, 0, NULL};
     render(s, &o, job); /* fails on any NaN/Inf sample */
     pm_scene_free(s);
 }
 
 /* The same box at scales 1e-3 and 1e4 (coordinates and radii multiplied, radiance unchanged)
- * must render the same image at equal spp and seed: relMSE < 1e-3 against scale 1.
+ * must render the same image at equal spp and seed: relMSE < 1e-3 against scale 1, for both
+ * integrators (in practice ~1e-7: the sample paths are the same).
+ *
  * Translated by 1e5 the float coordinates themselves lose about 17 bits (ulp(1e5) ≈ 0.008
  * against a 2-unit room), so vertices, hit points and camera rays are quantised and sample
- * paths diverge: that image is only required to agree within relMSE < 1e-2. */
+ * paths diverge; the image can then only agree up to noise. For `path` at 16 spp that noise
+ * alone is relMSE ≈ 0.3 (two seeds at scale 1; the glass caustics are fireflies), so the bound
+ * is applied to `direct`, whose two-seed noise is ≈ 0.04 at 16 spp but whose paths barely
+ * diverge: relMSE < 1e-2 (a correct offset gives ~2e-3; an offset that is large against the
+ * room shows as a darker image and relMSE ≈ 0.07). The path tracer's figure is reported. */
 static void test_scale_robustness(void **state)
 {
-    pm_render_job ref, job;
-    render_cornell(1.0f, f3s(0.0f), &ref);
-    double mean = image_mean(&ref.film, 0);
-    assert_true(mean > 0.01);
+    const char *integrators[2] = {"path", "direct"};
     const float scales[] = {1e-3f, 1e4f};
-    for (int i = 0; i < 2; i++) {
-        render_cornell(scales[i], f3s(0.0f), &job);
+    for (int k = 0; k < 2; k++) {
+        pm_render_job ref, job;
+        render_cornell(1.0f, f3s(0.0f), integrators[k], &ref);
+        double mean = image_mean(&ref.film, 0);
+        assert_true(mean > 0.01);
+        for (int i = 0; i < 2; i++) {
+            render_cornell(scales[i], f3s(0.0f), integrators[k], &job);
+            double e = rel_mse(&job.film, &ref.film);
+            printf("  %s scale %g: relMSE %.3g (mean %.5f vs %.5f)\n", integrators[k], scales[i], e, image_mean(&job.film, 0), mean);
+            if (!(e < 1e-3)) fail_msg("%s scale %g: relMSE %.3g >= 1e-3 against scale 1", integrators[k], scales[i], e);
+            pm_film_free(&job.film);
+        }
+        render_cornell(1.0f, f3(1e5f, 1e5f, 1e5f), integrators[k], &job);
         double e = rel_mse(&job.film, &ref.film);
-        printf("  scale %g: relMSE %.3g (mean %.5f vs %.5f)\n", scales[i], e, image_mean(&job.film, 0), mean);
-        if (!(e < 1e-3)) fail_msg("scale %g: relMSE %.3g >= 1e-3 against scale 1", scales[i], e);
+        printf("  %s translated by 1e5: relMSE %.3g (mean %.5f vs %.5f)%s\n", integrators[k], e, image_mean(&job.film, 0), mean,
+               k == 0 ? " [reported only: path noise dominates]" : "");
+        if (k == 1 && !(e < 1e-2)) fail_msg("direct, translated by 1e5: relMSE %.3g >= 1e-2 (mean %.5f vs %.5f)", e, image_mean(&job.film, 0), mean);
         pm_film_free(&job.film);
+        pm_film_free(&ref.film);
     }
-    render_cornell(1.0f, f3(1e5f, 1e5f, 1e5f), &job);
-    double e = rel_mse(&job.film, &ref.film);
-    printf("  translated by 1e5: relMSE %.3g (mean %.5f vs %.5f)\n", e, image_mean(&job.film, 0), mean);
-    if (!(e < 1e-2)) fail_msg("translated by 1e5: relMSE %.3g >= 1e-2", e);
-    pm_film_free(&job.film);
-    pm_film_free(&ref.film);
 }
 
 /* ---- convergence ---- */
@@ -388,10 +400,12 @@ static void test_scale_robustness(void **state)
 static void test_path_convergence(void **state)
 {
     pm_scene_desc d;
-    ts_cornell_box(&d, 1.0f, f3s(0.0f), 16, 16, 10.0f);
+    /* Diffuse spheres: the glass sphere's caustics are rare fireflies that a 4-64 spp image
+     * mostly misses, which would make the error against the reference noise-dominated. */
+    ts_cornell_box(&d, 1.0f, f3s(0.0f), 16, 16, 10.0f, false);
     pm_scene *s = build(&d);
     pm_render_job ref;
-    render_opts o = {"path", 1024, 999, 16, 3, 1, 0, NULL};
+    render_opts o = {"path", 2048, 999, 16, 3, 1, 0, NULL};
     render(s, &o, &ref);
     const int spps[] = {4, 16, 64};
     double prev = INFINITY, first = 0.0;
@@ -403,14 +417,14 @@ static void test_path_convergence(void **state)
         size_t n = (size_t)job.film.width * job.film.height * 3;
         for (size_t i = 0; i < n; i++) se += pow(job.film.layers[0][i] - ref.film.layers[0][i], 2.0);
         double rmse = sqrt(se / n);
-        printf("  path %3d spp: per-pixel RMSE vs 1024 spp = %.5f\n", spps[k], rmse);
+        printf("  path %3d spp: per-pixel RMSE vs 2048 spp = %.5f\n", spps[k], rmse);
         if (!(rmse < prev)) fail_msg("RMSE at %d spp (%g) not below the previous (%g)", spps[k], rmse, prev);
         if (k == 0) first = rmse;
         prev = rmse;
         pm_film_free(&job.film);
     }
-    /* 16x the samples: ideally 4x less error; the reference's own noise (1/4 of the 64-spp
-     * error) and bias-free estimation still leave well over 2x. */
+    /* 16x the samples: ideally 4x less error (more with stratification); the reference's own
+     * noise (~1/6 of the 64-spp error) still leaves well over 2x. */
     if (!(first / prev > 2.0)) fail_msg("RMSE fell only %.2fx from 4 to 64 spp", first / prev);
     pm_film_free(&ref.film);
     pm_scene_free(s);
@@ -437,8 +451,8 @@ typedef struct {
 
 /* Random triangles, spheres, disks and capped cylinders (sizes log-uniform over 3 decades,
  * centres in a 200-unit cube around `offset`); rays aimed at random points on random
- * primitives from origins 0.1 to 1000 units away (far origins stress hit points computed as
- * o + t·d); from each hit, rays spawned with pm_scene_spawn in random directions on both sides
+ * primitives from origins 0.1 to 10^4 units away (far origins, like a distant camera, stress hit
+ * points computed as o + t·d); from each hit, rays spawned with pm_scene_spawn in random directions on both sides
  * (a third of them within ~0.5° of the tangent plane). A ray leaving a flat primitive
  * (triangle, disk, cap) can never hit it again; one leaving a sphere or cylinder side outward
  * can never hit that surface again, and inward it must reach the far side (t ≈ chord), not
@@ -509,7 +523,7 @@ static void self_intersection(float3 offset, const char *what)
                 target = f3_add(f3_madd(q->c, q->a, h), pm_frame_to_world(&f, f3(rr * cosf(phi), rr * sinf(phi), 0.0f)));
             }
         }
-        float3 o = f3_madd(target, rnd_dir(&ctr), log_uniform(&ctr, 0.1f, 1000.0f));
+        float3 o = f3_madd(target, rnd_dir(&ctr), log_uniform(&ctr, 0.1f, 10000.0f));
         float3 dir = f3_norm(f3_sub(target, o));
         pm_hit hit;
         if (!pm_scene_intersect(s, o, dir, INFINITY, &hit)) continue;

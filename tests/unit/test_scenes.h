@@ -182,11 +182,12 @@ static inline void ts_set_camera(pm_scene_desc *d, float3 pos, float3 look_at, f
 
 /* Cornell-like box: the room [-1,1]³ (open at +z, where the camera is) with a white floor,
  * ceiling and back wall, a red left and a green right wall, a square area light just below the
- * ceiling (radiance `le`, unchanged by scaling), a mirror sphere and a glass sphere, all with
+ * ceiling (radiance `le`, unchanged by scaling), a mirror and a glass sphere (white diffuse
+ * ones when `specular` is false, e.g. to avoid caustic fireflies), all with
  * positions and radii multiplied by `scale` and then shifted by `offset`. Camera at z = 3.9
  * looking at the room, fov 40°. */
 static inline float3 ts_xf(float3 p, float scale, float3 offset) { return f3_add(f3_scale(p, scale), offset); }
-static inline void ts_cornell_box(pm_scene_desc *d, float scale, float3 offset, int w, int h, float le)
+static inline void ts_cornell_box(pm_scene_desc *d, float scale, float3 offset, int w, int h, float le, bool specular)
 {
     memset(d, 0, sizeof *d);
     int white = ts_add_lambert(d, "white", 0.73f, 0.73f, 0.73f);
@@ -204,8 +205,8 @@ static inline void ts_cornell_box(pm_scene_desc *d, float scale, float3 offset, 
     ts_add_quad(d, P(-1, -1, -1), E(2, 0, 0), E(0, 2, 0), white);  /* back wall, normal +z */
     ts_add_quad(d, P(-1, -1, -1), E(0, 2, 0), E(0, 0, 2), red);    /* left wall, normal +x */
     ts_add_quad(d, P(1, -1, -1), E(0, 0, 2), E(0, 2, 0), green);   /* right wall, normal -x */
-    ts_add_sphere(d, P(-0.45f, -0.6f, -0.35f), 0.4f * s, mirror);
-    ts_add_sphere(d, P(0.45f, -0.6f, 0.25f), 0.4f * s, glass);
+    ts_add_sphere(d, P(-0.45f, -0.6f, -0.35f), 0.4f * s, specular ? mirror : white);
+    ts_add_sphere(d, P(0.45f, -0.6f, 0.25f), 0.4f * s, specular ? glass : white);
     /* Light: 0.5 x 0.5 square 0.01 below the ceiling, emitting downward (e1 × e2 = -y). */
     ts_add_area_light(d, P(-0.25f, 0.99f, -0.25f), E(0.5f, 0, 0), E(0, 0, 0.5f), f3s(le));
     ts_set_camera(d, P(0, 0, 3.9f), P(0, 0, 0), f3(0, 1, 0), 40.0f, w, h);
