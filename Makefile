@@ -84,6 +84,10 @@ clean:
 help:
 	@echo "make run | make test | make bench | make clean"
 
+# Further suites and targets (sanitizers, fuzzing, farm, UI, install...) live in mk/*.mk, one
+# file per concern.
+-include $(sort $(wildcard mk/*.mk))
+
 -include $(CORE_OBJ:.o=.d) $(PROTO_OBJ:.o=.d) $(CLI_OBJ:.o=.d) $(SRV_OBJ:.o=.d) $(UNIT_BIN:=.d)
 
 # Regenerate the files derived from the parameter tables (the unit tests check they are fresh).
