@@ -38,6 +38,10 @@ typedef struct pm_integrator_type {
     pm_status (*prepare)(pm_render_ctx *rc, pm_error *err); /* optional */
     void (*li)(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out);
     void (*cleanup)(pm_render_ctx *rc);                   /* optional */
+    /* Optional: integrators that are not a per-sample estimate (e.g. SPPM's eye and photon
+     * passes over the whole image) render the film themselves, honouring the stop settings,
+     * progress and stats (passes, spp_done, samples, curve, stop_reason). */
+    pm_status (*run)(pm_render_ctx *rc, pm_film *film, pm_error *err);
 } pm_integrator_type;
 
 const pm_integrator_type *pm_integrator_find(const char *name);

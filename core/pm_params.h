@@ -25,7 +25,8 @@ enum { PM_PARAM_STRLEN = 256 };
 enum {
     PM_PF_REQUIRED = 1,     /* must be given */
     PM_PF_MIN_EXCL = 2,     /* value must be > min instead of >= min */
-    PM_PF_AUTO = 4          /* absent means "choose from the scene"; stored as default < 0 */
+    PM_PF_AUTO = 4,         /* absent means "choose from the scene"; stored as default < 0 */
+    PM_PF_MAX_EXCL = 8      /* value must be < max instead of <= max */
 };
 
 typedef struct {

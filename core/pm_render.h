@@ -54,6 +54,11 @@ typedef struct {
         int gradients;
     } ic;
     struct {
+        uint64_t photons_per_pass; /* photons emitted per SPPM pass */
+        float alpha;               /* radius reduction (Hachisuka & Jensen 2009) */
+        float initial_radius;      /* < 0: chosen from the scene */
+    } sppm;
+    struct {
         int enabled;      /* per-pixel adaptive sampling */
         int min_spp;      /* samples before a pixel may stop */
         int step;         /* samples added per pass to unconverged pixels */

@@ -325,6 +325,20 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
     job->stats.est_rmse = job->stats.est_relmse = -1.0;
     uint32_t done_spp = 0;
     double last_pass_s = 0.0;
+    if (it->run) {
+        st = it->run(&rc, &job->film, err);
+        job->stats.render_s = secs_since(t_render);
+        accum_free(&acc);
+        if (st != PM_OK) goto done;
+        /* Whole-image integrators are checked per pixel value instead of per sample. */
+        for (int l = 0; l < job->film.nlayers; l++)
+            for (size_t k = 0; k < npx * 3; k++)
+                if (!isfinite(job->film.layers[l][k])) {
+                    job->film.layers[l][k] = 0.0f;
+                    if (l == 0) job->stats.nan_samples++;
+                }
+        goto finished;
+    }
     for (int pass = 0;; pass++) {
         if (adaptive && pass > 0) {
             size_t open = adaptive_sweep(&job->film, &acc, &job->settings);
@@ -420,6 +434,7 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
         goto done;
     }
 
+finished:
     for (int t = 0; t < nthreads; t++) {
         job->stats.nan_samples += nan_counts[t * PAD];
         job->stats.negative_samples += neg_counts[t * PAD];

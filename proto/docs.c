@@ -67,8 +67,8 @@ static void write_table(FILE *f, const pm_param *t, const char *selector, const 
             pm_proto_format_number(a, sizeof a, p->min);
             pm_proto_format_number(b, sizeof b, p->max);
             int vec = p->kind == PM_P_RGB || p->kind == PM_P_VEC3 || p->kind == PM_P_DIR3;
-            snprintf(range, sizeof range, "%s%s%s, %s]", vec ? "each " : "", (p->flags & PM_PF_MIN_EXCL) ? "(" : "[", a,
-                     b);
+            snprintf(range, sizeof range, "%s%s%s, %s%s", vec ? "each " : "", (p->flags & PM_PF_MIN_EXCL) ? "(" : "[", a,
+                     b, (p->flags & PM_PF_MAX_EXCL) ? ")" : "]");
         }
         fprintf(f, "| `%s` | %s | %s | %s | ", p->name, type_name(p), def, range);
         put_cell(f, p->doc);

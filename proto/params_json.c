@@ -150,7 +150,9 @@ static pm_status check_range(const pm_param *p, double v, const char *path, int 
      * ((float)1e-50 == 0): that is "too small" too. */
     int is_float = p->kind != PM_P_INT && p->kind != PM_P_U64;
     int too_small = excl ? (v <= p->min || (is_float && (double)(float)v <= p->min)) : v < p->min;
-    if (!too_small && v <= p->max) return PM_OK;
+    int max_excl = (p->flags & PM_PF_MAX_EXCL) != 0;
+    int too_big = max_excl ? (v >= p->max || (is_float && (double)(float)v >= p->max)) : v > p->max;
+    if (!too_small && !too_big) return PM_OK;
     char what[48] = "", lo[32], hi[32], got[32];
     if (comp >= 0) snprintf(what, sizeof what, "component %d ", comp);
     pm_proto_format_number(lo, sizeof lo, p->min);
@@ -158,8 +160,8 @@ static pm_status check_range(const pm_param *p, double v, const char *path, int 
     pm_proto_format_number(got, sizeof got, v);
     if (excl && too_small)
         return pm_error_set(err, PM_ERR_INVALID, path, "%s: %smust be > %s (got %s)", path, what, lo, got);
-    return pm_error_set(err, PM_ERR_INVALID, path, "%s: %smust be in %c%s, %s] (got %s)", path, what, excl ? '(' : '[',
-                        lo, hi, got);
+    return pm_error_set(err, PM_ERR_INVALID, path, "%s: %smust be in %c%s, %s%c (got %s)", path, what, excl ? '(' : '[',
+                        lo, hi, max_excl ? ')' : ']', got);
 }
 
 static pm_status get_number(const json_t *v, const char *path, const char *what, double *out, pm_error *err)

@@ -18,7 +18,7 @@ static json_t *number_schema(const pm_param *p, int integer)
 {
     json_t *s = json_pack("{s:s}", "type", integer ? "integer" : "number");
     json_object_set_new(s, (p->flags & PM_PF_MIN_EXCL) ? "exclusiveMinimum" : "minimum", num(p->min, integer));
-    json_object_set_new(s, "maximum", num(p->max, integer));
+    json_object_set_new(s, (p->flags & PM_PF_MAX_EXCL) ? "exclusiveMaximum" : "maximum", num(p->max, integer));
     return s;
 }
 

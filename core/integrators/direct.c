@@ -54,4 +54,5 @@ const pm_integrator_type pm_integrator_direct = {
     NULL,
     li,
     NULL,
+    NULL,
 };

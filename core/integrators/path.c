@@ -90,4 +90,5 @@ const pm_integrator_type pm_integrator_path = {
     NULL,
     li,
     NULL,
+    NULL,
 };

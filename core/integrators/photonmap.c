@@ -170,4 +170,5 @@ const pm_integrator_type pm_integrator_photonmap = {
     prepare,
     li,
     pm_pm_cleanup,
+    NULL,
 };

@@ -49,4 +49,5 @@ const pm_integrator_type pm_integrator_photonmap_direct = {
     prepare,
     li,
     pm_pm_cleanup,
+    NULL,
 };

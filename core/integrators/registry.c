@@ -6,17 +6,18 @@
 const char *const pm_component_layers[] = {"direct", "specular", "caustic", "indirect", NULL};
 
 extern const pm_integrator_type pm_integrator_direct, pm_integrator_path, pm_integrator_photonmap_direct,
-    pm_integrator_photonmap;
+    pm_integrator_photonmap, pm_integrator_sppm;
 
 static const pm_integrator_type *const all[] = {
     &pm_integrator_direct,
     &pm_integrator_path,
     &pm_integrator_photonmap_direct,
     &pm_integrator_photonmap,
+    &pm_integrator_sppm,
     NULL,
 };
 
-static const char *const names[] = {"direct", "path", "photonmap-direct", "photonmap", NULL};
+static const char *const names[] = {"direct", "path", "photonmap-direct", "photonmap", "sppm", NULL};
 _Static_assert(sizeof names == sizeof all, "names[] must list every integrator in all[]");
 
 const pm_integrator_type *pm_integrator_find(const char *name)

@@ -372,3 +372,40 @@ fail:
     pm_photon_maps_free(m);
     return st;
 }
+
+/* One photon pass of a progressive method: emitted photons [first, first + count), stored at
+ * every non-specular hit except the first one after the light (direct light is computed by
+ * light sampling), each with power divided by count. */
+pm_status pm_photon_pass(const pm_scene *scene, const pm_photon_settings *ps, uint64_t seed, uint64_t first, uint64_t count,
+                         pm_pool *pool, const volatile int *cancel, pm_photon_map **out, pm_error *err)
+{
+    *out = NULL;
+    int nbatches = (int)((count + BATCH - 1) / BATCH);
+    batch_out *bo = calloc((size_t)(nbatches > 0 ? nbatches : 1), sizeof *bo);
+    if (!bo) return pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
+    round_ctx rc = {scene, ps, seed, first, first + count, true, false, bo, 0};
+    pm_pool_run(pool, nbatches, trace_batch, &rc, cancel);
+    pm_status st = PM_OK;
+    raw_vec all = {0};
+    if (rc.failed) st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory while tracing photons");
+    for (int b = 0; b < nbatches && st == PM_OK; b++)
+        for (size_t k = 0; k < bo[b].global.n; k++) {
+            if (bo[b].global.v[k].flags & PM_PHOTON_DIRECT) continue;
+            if (vec_push(&all, &bo[b].global.v[k])) {
+                st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory while storing photons");
+                break;
+            }
+        }
+    if (st == PM_OK && cancel && *cancel) st = pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
+    if (st == PM_OK) {
+        *out = finish_map(&all, count, pm_pool_size(pool));
+        if (!*out) st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory building the photon map");
+    }
+    for (int b = 0; b < nbatches; b++) {
+        free(bo[b].global.v);
+        free(bo[b].caustic.v);
+    }
+    free(bo);
+    free(all.v);
+    return st;
+}

@@ -38,6 +38,12 @@ typedef struct {
 pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *ps, uint64_t seed, pm_photon_needs needs,
                                pm_pool *pool, pm_progress *progress, struct pm_photon_maps **out, pm_error *err);
 
+/* One photon pass of a progressive method (SPPM): emitted photons [first, first + count),
+ * stored at every non-specular hit except the first after the light (direct light comes from
+ * light sampling), power divided by count, in a map built from them. Deterministic. */
+pm_status pm_photon_pass(const pm_scene *scene, const pm_photon_settings *ps, uint64_t seed, uint64_t first, uint64_t count,
+                         pm_pool *pool, const volatile int *cancel, pm_photon_map **out, pm_error *err);
+
 /* Total surface area of the scene's shapes (for default lookup radii). */
 float pm_scene_surface_area(const pm_scene *s);
 

@@ -1,0 +1,285 @@
+/* sppm.c — stochastic progressive photon mapping (Hachisuka & Jensen 2009). Each pass:
+ *   1. eye pass: one camera path per pixel through specular surfaces to its first
+ *      non-specular hit, the pixel's visible point; emission seen and direct light (light
+ *      sampling, shadow_rays per area light) are accumulated there;
+ *   2. photon pass: sppm.photons_per_pass photons (a fresh, deterministic range of photon
+ *      streams per pass), stored at their non-specular hits after the first one, in a photon
+ *      map built for this pass only (memory stays bounded);
+ *   3. gather: each visible point sums f·Φ of the photons within its radius R (tree order, so
+ *      the sum is deterministic), then the pixel's statistics shrink the radius:
+ *      N' = N + αM, R'² = R²·N'/(N + M), τ' = (τ + Φ)·R'²/R².
+ * The pixel's radiance after k passes is Ld/k + τ/(π R² k). Caustic photons (paths L S+ D)
+ * feed the caustic layer, the others the indirect layer; what is seen through specular
+ * surfaces goes to the specular layer, as in the other integrators. render.spp is the number
+ * of passes; stop.max_seconds bounds the time. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "../photon/pm_photon_trace.h"
+#include "../scene_internal.h"
+#include "pm_integrator.h"
+
+typedef struct {
+    /* this pass's visible point */
+    float3 p, n, wo;     /* wo: world direction toward the eye */
+    const pm_material *mat;
+    pm_shade sh;
+    rgb beta;
+    bool valid, through_specular;
+    /* per-pixel progressive statistics */
+    float r2;
+    double n_photons;
+    rgb tau_c, tau_i;    /* caustic / other photon flux, radius-corrected */
+    rgb ld, ld_spec;     /* accumulated emission + direct light (direct / specular layers) */
+} sppm_pixel;
+
+typedef struct {
+    pm_render_ctx *rc;
+    pm_film *film;
+    sppm_pixel *px;
+    int pass;
+    const pm_photon_map *map;
+    float alpha;
+} sppm_ctx;
+
+static void eye_row(void *ctx, int64_t row, int thread_index)
+{
+    sppm_ctx *c = ctx;
+    const pm_render_ctx *rc = c->rc;
+    const pm_scene *scene = rc->scene;
+    const pm_render_settings *rs = rc->settings;
+    pm_thread_ctx *tc = &rc->threads[thread_index];
+    pm_film *f = c->film;
+    int y = (int)row;
+    for (int x = 0; x < f->width; x++) {
+        sppm_pixel *sp = &c->px[(size_t)y * f->width + x];
+        int fx = f->x0 + x, fy = f->y0 + y;
+        uint64_t pixel = (uint64_t)fy * (uint64_t)f->full_width + (uint64_t)fx;
+        pm_sampler s = pm_sampler_make(rs->seed, PM_DOMAIN_PIXEL, pixel, (uint32_t)c->pass);
+        pm_float2 pf = pm_next2(&s);
+        pm_float2 pl = rc->camera->aperture > 0.0f ? pm_next2(&s) : (pm_float2){0.5f, 0.5f};
+        float3 o, d;
+        pm_camera_ray(rc->camera, (float)fx + pf.u, (float)fy + pf.v, pl, &o, &d);
+        rgb beta = f3s(1.0f);
+        bool spec = false;
+        sp->valid = false;
+        for (int k = 1; k <= rs->max_depth + 1; k++) {
+            pm_hit hit;
+            if (k == 1) tc->rays.primary_rays++;
+            else tc->rays.bounce_rays++;
+            if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) break;
+            rgb le = f3_mul(beta, pm_hit_emission(scene, &hit, d));
+            if (spec) sp->ld_spec = f3_add(sp->ld_spec, le);
+            else sp->ld = f3_add(sp->ld, le);
+            if (!hit.mat || k > rs->max_depth) break;
+            pm_shade sh;
+            pm_shade_init(&sh, &hit, f3_neg(d));
+            unsigned flags = pm_material_flags(hit.mat);
+            if (flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) {
+                rgb ld = f3_mul(beta, pm_estimate_direct(rc, tc, &s, &hit, &sh, rs->shadow_rays, false));
+                if (spec) sp->ld_spec = f3_add(sp->ld_spec, ld);
+                else sp->ld = f3_add(sp->ld, ld);
+                sp->p = hit.p;
+                sp->n = sh.frame.n;
+                sp->wo = f3_neg(d);
+                sp->mat = hit.mat;
+                sp->sh = sh;
+                sp->beta = beta;
+                sp->through_specular = spec;
+                sp->valid = true;
+                break;
+            }
+            pm_bsdf_sample bs;
+            float u1 = pm_next1(&s);
+            pm_float2 u2 = pm_next2(&s);
+            if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) break;
+            beta = f3_mul(beta, bs.weight);
+            if (f3_is_zero(beta)) break;
+            spec = true;
+            float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
+            o = pm_scene_spawn(scene, &hit, wi);
+            d = wi;
+        }
+    }
+}
+
+typedef struct {
+    const sppm_pixel *sp;
+    rgb phi_c, phi_i;
+    double m;
+} gather_acc;
+
+static void visit_photon(void *ctx, const pm_photon *p, uint32_t index, float d2)
+{
+    gather_acc *g = ctx;
+    float3 wi = pm_photon_dir(p);
+    if (f3_dot(wi, g->sp->n) <= 0.0f) return; /* arrived from behind */
+    float3 wl = pm_frame_to_local(&g->sp->sh.frame, wi);
+    rgb f = g->sp->mat->type->eval(g->sp->mat->params, &g->sp->sh.sctx, g->sp->sh.wo_local, wl);
+    rgb c = f3_mul(f, pm_photon_power(p));
+    if (p->flags & PM_PHOTON_CAUSTIC) g->phi_c = f3_add(g->phi_c, c);
+    else g->phi_i = f3_add(g->phi_i, c);
+    g->m += 1.0;
+}
+
+static void gather_row(void *ctx, int64_t row, int thread_index)
+{
+    sppm_ctx *c = ctx;
+    pm_film *f = c->film;
+    int y = (int)row;
+    for (int x = 0; x < f->width; x++) {
+        size_t i = (size_t)y * f->width + x;
+        sppm_pixel *sp = &c->px[i];
+        if (sp->valid && c->map) {
+            gather_acc g = {sp, f3s(0), f3s(0), 0.0};
+            pm_photon_map_range(c->map, sp->p, sqrtf(sp->r2), visit_photon, &g);
+            if (g.m > 0.0) {
+                double n_new = sp->n_photons + c->alpha * g.m;
+                float ratio = (float)(n_new / (sp->n_photons + g.m));
+                sp->tau_c = f3_scale(f3_add(sp->tau_c, f3_mul(sp->beta, g.phi_c)), ratio);
+                sp->tau_i = f3_scale(f3_add(sp->tau_i, f3_mul(sp->beta, g.phi_i)), ratio);
+                sp->r2 *= ratio;
+                sp->n_photons = n_new;
+            }
+        }
+        /* The film holds the current estimate: Ld/k + τ/(π R² k). */
+        float k = (float)(c->pass + 1);
+        float area = PM_PI * sp->r2;
+        rgb lc = f3_scale(sp->tau_c, 1.0f / (area * k)), li = f3_scale(sp->tau_i, 1.0f / (area * k));
+        rgb ld = f3_scale(sp->ld, 1.0f / k), ls = f3_scale(sp->ld_spec, 1.0f / k);
+        float *L[5];
+        for (int l = 0; l < 5; l++) L[l] = f->layers[l] + i * 3;
+        rgb direct = ld, specular = ls, caustic = lc, indirect = li;
+        /* A pixel's visible point can be direct in one pass and behind glass in another; the
+         * photon terms are attributed by where this pass's point lies (an approximation only
+         * for the split, never for the beauty sum). */
+        if (sp->valid && sp->through_specular) {
+            specular = f3_add(specular, f3_add(lc, li));
+            caustic = indirect = f3s(0.0f);
+        }
+        rgb beauty = f3_add(f3_add(direct, specular), f3_add(caustic, indirect));
+        rgb v[5] = {beauty, direct, specular, caustic, indirect};
+        for (int l = 0; l < 5; l++) {
+            L[l][0] = v[l].x;
+            L[l][1] = v[l].y;
+            L[l][2] = v[l].z;
+        }
+    }
+}
+
+static double secs_since(int64_t t0) { return (double)(pm_now_ns() - t0) * 1e-9; }
+
+static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
+{
+    pm_render_job *job = rc->job;
+    const pm_render_settings *rs = rc->settings;
+    const pm_scene *scene = rc->scene;
+    size_t npx = (size_t)film->width * film->height;
+    if (film->nlayers < 5) return pm_error_set(err, PM_ERR_INTERNAL, "", "sppm needs 5 layers");
+    sppm_pixel *px = calloc(npx, sizeof *px);
+    if (!px) return pm_error_set(err, PM_ERR_NOMEM, "render", "out of memory for %zu pixels", npx);
+    uint64_t per_pass = rs->sppm.photons_per_pass;
+    float r0 = rs->sppm.initial_radius;
+    if (!(r0 > 0.0f)) {
+        /* Radius that would hold `estimate` photons of one pass spread evenly over all
+         * surfaces; progressive reduction takes it from there. */
+        float A = pm_scene_surface_area(scene);
+        r0 = sqrtf((float)rs->photons.estimate * A / (PM_PI * (float)per_pass));
+        if (!(r0 > 0.0f) || !isfinite(r0)) r0 = pm_scene_radius(scene) * 0.05f;
+        pm_stats_decide(&job->stats, "sppm initial radius %.4g (from scene area and photons per pass)", r0);
+    }
+    for (size_t i = 0; i < npx; i++) px[i].r2 = r0 * r0;
+    bool black = f3_is_zero(pm_scene_total_power(scene));
+    if (black) pm_stats_decide(&job->stats, "skipped photon passes: the lights emit no power");
+    bool stop_mode = rs->stop.max_seconds > 0.0f;
+    int passes = stop_mode ? rs->stop.max_spp : rs->spp;
+    if (rs->stop.target_error > 0.0f)
+        pm_stats_decide(&job->stats, "sppm has no error estimate: stop.target_error is ignored (use max_seconds or spp)");
+    pm_progress *pg = job->progress;
+    const volatile int *cancel = pg ? (const volatile int *)&pg->cancel : NULL;
+    if (pg) {
+        atomic_store(&pg->passes_total, stop_mode ? 0 : passes);
+        atomic_store(&pg->tiles_total, stop_mode ? 0 : passes);
+        atomic_store(&pg->tiles_done, 0);
+    }
+    sppm_ctx c = {rc, film, px, 0, NULL, rs->sppm.alpha};
+    int64_t t0 = pm_now_ns(), t_start = t0 - (int64_t)((job->stats.photons_s + job->stats.preprocess_s) * 1e9);
+    double last = 0.0;
+    pm_status st = PM_OK;
+    job->stats.stop_reason = "spp";
+    int pass;
+    for (pass = 0; pass < passes; pass++) {
+        if (stop_mode && pass > 0 && secs_since(t0) + last > rs->stop.max_seconds) {
+            job->stats.stop_reason = "max_seconds";
+            break;
+        }
+        int64_t tp = pm_now_ns();
+        c.pass = pass;
+        pm_pool_run(rc->pool, film->height, eye_row, &c, cancel);
+        pm_photon_map *map = NULL;
+        if (!black) {
+            st = pm_photon_pass(scene, &rs->photons, rs->seed, (uint64_t)pass * per_pass, per_pass, rc->pool, cancel, &map, err);
+            if (st != PM_OK) break;
+            job->stats.photons_emitted += per_pass;
+        }
+        c.map = map;
+        pm_pool_run(rc->pool, film->height, gather_row, &c, cancel);
+        pm_photon_map_free(map);
+        if (cancel && *cancel) {
+            st = pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
+            break;
+        }
+        last = secs_since(tp);
+        job->stats.passes = pass + 1;
+        if (pg) {
+            atomic_store(&pg->passes_done, pass + 1);
+            atomic_store(&pg->tiles_done, pass + 1);
+        }
+        if (job->stats.ncurve < PM_MAX_CURVE) {
+            pm_curve_point *cp = &job->stats.curve[job->stats.ncurve++];
+            cp->t = secs_since(t_start);
+            cp->spp = pass + 1;
+            cp->est_rmse = cp->est_relmse = -1.0;
+            cp->rmse = cp->relmse = -1.0;
+            const pm_film *r = job->reference;
+            if (r && r->full_width == film->full_width && r->full_height == film->full_height) {
+                double se = 0, re = 0;
+                size_t cnt = 0;
+                for (int y = 0; y < film->height; y++)
+                    for (int x = 0; x < film->width; x++) {
+                        int rx = film->x0 + x - r->x0, ry = film->y0 + y - r->y0;
+                        if (rx < 0 || ry < 0 || rx >= r->width || ry >= r->height) continue;
+                        for (int ch = 0; ch < 3; ch++) {
+                            double a = film->layers[0][((size_t)y * film->width + x) * 3 + ch];
+                            double b = r->layers[0][((size_t)ry * r->width + rx) * 3 + ch];
+                            se += (a - b) * (a - b);
+                            re += (a - b) * (a - b) / (b * b + 0.01);
+                            cnt++;
+                        }
+                    }
+                if (cnt) {
+                    cp->rmse = sqrt(se / cnt);
+                    cp->relmse = re / cnt;
+                }
+            }
+        }
+    }
+    job->stats.spp_done = job->stats.passes;
+    job->stats.mean_spp = job->stats.passes;
+    job->stats.samples = (uint64_t)npx * (uint64_t)job->stats.passes;
+    job->stats.est_rmse = job->stats.est_relmse = -1.0;
+    free(px);
+    return st;
+}
+
+static void li_unused(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out) {}
+
+const pm_integrator_type pm_integrator_sppm = {
+    "sppm",
+    "stochastic progressive photon mapping: eye and photon passes with shrinking radii (consistent)",
+    pm_component_layers,
+    NULL,
+    li_unused,
+    NULL,
+    run,
+};
