@@ -127,6 +127,9 @@ static void print_summary(const pm_render_job *job, const pm_render_settings *rs
     if (s->photons_emitted)
         printf("photons: emitted %llu, stored global %llu, caustic %llu\n", (unsigned long long)s->photons_emitted,
                (unsigned long long)s->photons_global, (unsigned long long)s->photons_caustic);
+    if (s->rays.shadow_skipped)
+        printf("shadow rays skipped by shadow photons: %llu (%.1f%% of shadow tests)\n", (unsigned long long)s->rays.shadow_skipped,
+               100.0 * s->rays.shadow_skipped / (double)(s->rays.shadow_skipped + s->rays.shadow_rays));
     printf("nan/inf samples: %llu, negative samples: %llu\n", (unsigned long long)s->nan_samples,
            (unsigned long long)s->negative_samples);
     for (int i = 0; i < s->ndecisions; i++) printf("decision: %s\n", s->decisions[i]);

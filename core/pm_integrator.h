@@ -28,6 +28,9 @@ typedef struct pm_render_ctx {
     pm_pool *pool;
     pm_thread_ctx *threads;         /* one per pool thread (prepare may trace rays too) */
     void *data;                     /* the integrator's own prepared state */
+    /* Optional visibility oracle for next-event estimation: 1 the light is visible from the
+     * hit, 0 it is not, -1 unknown (cast shadow rays). Set by integrators with shadow photons. */
+    int (*visibility)(const struct pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit *hit, float3 n, int light);
     unsigned scene_flags;           /* union of material lobe flags present in the scene */
 } pm_render_ctx;
 

@@ -31,6 +31,8 @@ typedef struct {
     int max_depth;            /* safety bound on photon path length */
     uint64_t max_emitted;     /* safety bound on emitted photons */
     int irradiance_stride;    /* precomputed irradiance at every k-th global photon (0: off) */
+    int shadow;               /* build shadow photons (Jensen & Christensen 1995) */
+    int shadow_estimate;      /* photons looked at to decide a point's visibility of a light */
 } pm_photon_settings;
 
 typedef struct {
@@ -45,6 +47,9 @@ typedef struct {
     pm_photon_settings photons;
     int fg_rays;          /* final-gather rays per shading point */
     int fg_precomputed;   /* final-gather rays read precomputed irradiance where they can */
+    int fg_guided;        /* photon-guided importance sampling of the gather rays (Jensen 1995) */
+    int fg_guide_photons; /* photons in the guiding histogram */
+    float fg_guide_mix;   /* fraction of the cosine density in the mixture */
     struct {
         int enabled;      /* irradiance cache for the indirect term on Lambertian surfaces */
         float a;          /* Ward's error bound */

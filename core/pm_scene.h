@@ -142,6 +142,7 @@ typedef struct {
 
 typedef struct {
     uint64_t primary_rays, shadow_rays, bounce_rays; /* incremented per thread, summed by render */
+    uint64_t shadow_skipped;  /* shadow rays not cast because shadow photons decided visibility */
 } pm_ray_counts;
 
 /* Build: Embree geometry, triangulated quads/boxes, light tables. */

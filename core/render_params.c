@@ -42,10 +42,22 @@ static const pm_param render_params[] = {
      "safety bound on emitted photons (0 = 100 x the stored targets)"},
     {"photons.irradiance_stride", PM_P_INT, PP(irradiance_stride), {4, 0, 0}, 0, 1000, 0, NULL,
      "precompute irradiance at every k-th global photon (Christensen 1999); 0 = off"},
+    {"photons.shadow", PM_P_BOOL, PP(shadow), {0, 0, 0}, 0, 1, 0, NULL,
+     "shadow photons: skip shadow rays where nearby photons of a light are all lit or all shadow "
+     "(Jensen & Christensen 1995; photonmap)"},
+    {"photons.shadow_estimate", PM_P_INT, PP(shadow_estimate), {24, 0, 0}, 4, 10000, 0, NULL,
+     "photons examined per visibility decision"},
     {"final_gather.rays", PM_P_INT, RP(fg_rays), {64, 0, 0}, 1, 65536, 0, NULL, "final-gather rays per shading point"},
     {"final_gather.precomputed", PM_P_BOOL, RP(fg_precomputed), {1, 0, 0}, 0, 1, 0, NULL,
      "gather rays landing on diffuse surfaces read the precomputed irradiance (one lookup) "
      "instead of a full radiance estimate"},
+    {"final_gather.guided", PM_P_BOOL, RP(fg_guided), {0, 0, 0}, 0, 1, 0, NULL,
+     "importance-sample gather rays from a histogram of nearby photons' directions (Jensen 1995), "
+     "mixed with the cosine density; used where the irradiance cache is not"},
+    {"final_gather.guide_photons", PM_P_INT, RP(fg_guide_photons), {64, 0, 0}, 1, 100000, 0, NULL,
+     "photons in the guiding histogram"},
+    {"final_gather.guide_mix", PM_P_FLOAT, RP(fg_guide_mix), {0.25, 0, 0}, 0.01, 1, 0, NULL,
+     "fraction of the cosine density in the guided mixture (keeps every direction possible)"},
     {"irradiance_cache.enabled", PM_P_BOOL, RP(ic.enabled), {1, 0, 0}, 0, 1, 0, NULL,
      "interpolate final gathering on Lambertian surfaces from an irradiance cache (Ward 1988)"},
     {"irradiance_cache.a", PM_P_FLOAT, RP(ic.a), {0.2, 0, 0}, 0.01, 2, 0, NULL, "Ward's error bound a"},

@@ -41,8 +41,9 @@ float pm_direct_light_pdf(const pm_scene *scene, int light, float3 p, float3 wi,
     return pdf;
 }
 
+/* vis: 1 known visible, 0 known hidden, -1 test with a shadow ray. */
 static rgb one_light_sample(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_light *l, pm_float2 u, const pm_hit *hit,
-                            const pm_shade *sh, bool mis, float light_scale)
+                            const pm_shade *sh, bool mis, float light_scale, int vis)
 {
     pm_light_li_sample ls;
     if (!pm_light_sample_li(l, hit->p, u, &ls)) return f3s(0.0f);
@@ -55,8 +56,13 @@ static rgb one_light_sample(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm
     float side_i = f3_dot(ls.wi, hit->ng);
     bool transmit = (wi.z < 0.0f) != (sh->wo_local.z < 0.0f);
     if (!transmit && side_o * side_i <= 0.0f) return f3s(0.0f);
-    tc->rays.shadow_rays++;
-    if (!pm_scene_visible(rc->scene, hit, ls.p, !ls.delta)) return f3s(0.0f);
+    if (vis >= 0) {
+        tc->rays.shadow_skipped++;
+        if (vis == 0) return f3s(0.0f);
+    } else {
+        tc->rays.shadow_rays++;
+        if (!pm_scene_visible(rc->scene, hit, ls.p, !ls.delta)) return f3s(0.0f);
+    }
     float pdf_light = ls.pdf * light_scale;
     float w = 1.0f;
     if (mis && !ls.delta) {
@@ -76,8 +82,9 @@ rgb pm_estimate_direct(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s
     if (scene->nlights <= PM_LIGHT_LOOP_MAX) {
         for (int i = 0; i < scene->nlights; i++) {
             const pm_light *l = &scene->lights[i];
+            int vis = rc->visibility ? rc->visibility(rc, tc, hit, sh->frame.n, i) : -1;
             if (pm_light_is_delta(l)) { /* one shadow ray is exact for a delta light */
-                sum = f3_add(sum, one_light_sample(rc, tc, l, pm_next2(s), hit, sh, false, 1.0f));
+                sum = f3_add(sum, one_light_sample(rc, tc, l, pm_next2(s), hit, sh, false, 1.0f, vis));
                 continue;
             }
             /* N shadow rays for an area light: a stratified child stream keeps them well spread. */
@@ -86,7 +93,7 @@ rgb pm_estimate_direct(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s
             for (int k = 0; k < nshadow; k++) {
                 cs.index = (uint32_t)k;
                 cs.dim = 0;
-                acc = f3_add(acc, one_light_sample(rc, tc, l, pm_next2(&cs), hit, sh, mis, 1.0f));
+                acc = f3_add(acc, one_light_sample(rc, tc, l, pm_next2(&cs), hit, sh, mis, 1.0f, vis));
             }
             sum = f3_add(sum, f3_scale(acc, 1.0f / (float)nshadow));
         }
@@ -96,7 +103,8 @@ rgb pm_estimate_direct(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s
         float pmf;
         int li = pm_scene_sample_light(scene, pm_next1(s), &pmf);
         if (li < 0 || pmf <= 0.0f) continue;
-        sum = f3_add(sum, one_light_sample(rc, tc, &scene->lights[li], pm_next2(s), hit, sh, mis, pmf));
+        int vis = rc->visibility ? rc->visibility(rc, tc, hit, sh->frame.n, li) : -1;
+        sum = f3_add(sum, one_light_sample(rc, tc, &scene->lights[li], pm_next2(s), hit, sh, mis, pmf, vis));
     }
     return f3_scale(sum, 1.0f / (float)nshadow);
 }

@@ -29,6 +29,29 @@ rgb pm_pm_estimate(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_m
                               &d->scratch[tc->index]);
 }
 
+/* Shadow photons near the hit decide whether light `light` is visible: only illumination
+ * photons of that light → visible, only its shadow photons → hidden, a mix or too few →
+ * unknown (shadow rays are cast). */
+static int shadow_visibility(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit *hit, float3 n, int light)
+{
+    const pm_pm_data *d = rc->data;
+    pm_knn_scratch *ks = &d->scratch[tc->index];
+    int k = rc->settings->photons.shadow_estimate;
+    int found = pm_photon_map_knn_surface(d->maps->shadow, hit->p, n, k, d->maps->global_radius, PM_ENVELOPE_DISC, ks, NULL);
+    const pm_photon *ph = pm_photon_map_photons(d->maps->shadow);
+    int lit = 0, dark = 0;
+    for (int i = 1; i <= found; i++) {
+        const pm_photon *p = &ph[ks->heap[i].index];
+        if (p->spare != (uint8_t)(light < 255 ? light : 255)) continue;
+        if (p->flags & PM_PHOTON_SHADOW) dark++;
+        else lit++;
+    }
+    if (lit + dark < 4) return -1;
+    if (dark == 0) return 1;
+    if (lit == 0) return 0;
+    return -1;
+}
+
 bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit *hit, const pm_shade *sh, rgb *out)
 {
     const pm_pm_data *d = rc->data;
@@ -84,7 +107,7 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
             atomic_store(&job->progress->phase_start_ns, pm_now_ns());
             atomic_store(&job->progress->phase, PM_PHASE_PHOTONS);
         }
-        pm_photon_needs needs = {d->use_global, build_caustic};
+        pm_photon_needs needs = {d->use_global, build_caustic, ps->shadow && d->use_global};
         int64_t t0 = pm_now_ns();
         pm_status s = pm_photon_maps_build(scene, ps, rc->settings->seed, needs, rc->pool, job->progress, &job->maps, err);
         st->photons_s = (double)(pm_now_ns() - t0) * 1e-9;
@@ -108,7 +131,14 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
         if (d->use_caustic) pm_stats_decide(st, "caustic lookup radius %.4g (%s)", d->maps->caustic_radius,
                                             ps->caustic_max_radius > 0 ? "given" : "from scene area and photon count");
     }
+    if (d->maps && d->maps->shadow) {
+        rc->visibility = shadow_visibility;
+        pm_stats_decide(st, "shadow photons decide visibility where unambiguous (%zu photons)",
+                        pm_photon_map_count(d->maps->shadow));
+    }
     int kmax = ps->estimate > ps->caustic_estimate ? ps->estimate : ps->caustic_estimate;
+    if (ps->shadow_estimate > kmax) kmax = ps->shadow_estimate;
+    if (rc->settings->fg_guide_photons > kmax) kmax = rc->settings->fg_guide_photons;
     d->nscratch = pm_pool_size(rc->pool);
     d->scratch = calloc((size_t)d->nscratch, sizeof *d->scratch);
     if (!d->scratch) return pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");

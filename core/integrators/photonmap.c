@@ -9,6 +9,7 @@
  *            irradiance record with a matching normal (Christensen 1999), one lookup.
  * The layers direct, specular, caustic and indirect sum to beauty. */
 #include "../scene_internal.h"
+#include "guided.h"
 #include "photon_common.h"
 
 /* One final-gather ray from hit in world direction wi: radiance arriving from the global map;
@@ -122,16 +123,35 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
                 /* Stratified final gathering: a child stream over the gather rays. */
                 pm_sampler gs = pm_sampler_child(s, PM_DOMAIN_GATHER, 0);
                 rgb acc = f3s(0.0f);
+                /* Photon-guided gathering for reflection-only materials (Jensen 1995). */
+                bool guided = rs->fg_guided && !(flags & (PM_BSDF_TRANSMISSION | PM_BSDF_SPECULAR));
+                pm_guide guide;
+                if (guided)
+                    pm_guide_build(&guide, pd->maps->global, &pd->scratch[tc->index], hit.p, &sh.frame, rs->fg_guide_photons,
+                                   pd->maps->global_radius, rs->fg_guide_mix);
                 for (int j = 0; j < rs->fg_rays; j++) {
                     gs.index = (uint32_t)j;
                     gs.dim = 0;
-                    pm_bsdf_sample bs;
                     float u1 = pm_next1(&gs);
                     pm_float2 u2 = pm_next2(&gs);
-                    if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) continue;
-                    if (bs.lobe & PM_BSDF_SPECULAR) continue; /* delta lobes are traced as "specular" below */
-                    float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
-                    acc = f3_add(acc, f3_mul(bs.weight, gather_ray(rc, tc, &gs, &hit, wi, NULL)));
+                    rgb weight;
+                    float3 wl;
+                    if (guided) {
+                        float pdf;
+                        wl = pm_guide_sample(&guide, u1, u2, &pdf);
+                        if (!(pdf > 0.0f)) continue;
+                        rgb f = hit.mat->type->eval(hit.mat->params, &sh.sctx, sh.wo_local, wl);
+                        weight = f3_scale(f, wl.z / pdf);
+                    } else {
+                        pm_bsdf_sample bs;
+                        if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) continue;
+                        if (bs.lobe & PM_BSDF_SPECULAR) continue; /* delta lobes are traced as "specular" below */
+                        wl = bs.wi;
+                        weight = bs.weight;
+                    }
+                    if (f3_is_zero(weight)) continue;
+                    float3 wi = pm_frame_to_world(&sh.frame, wl);
+                    acc = f3_add(acc, f3_mul(weight, gather_ray(rc, tc, &gs, &hit, wi, NULL)));
                 }
                 lg = f3_scale(acc, 1.0f / (float)rs->fg_rays);
             }

@@ -18,6 +18,7 @@ typedef struct {
     float3 wi;
     float3 n;        /* surface normal on the side the photon arrived from */
     uint32_t flags;
+    uint32_t light;  /* index of the emitting light */
     uint32_t emit;   /* emission index */
 } raw_photon;
 
@@ -27,7 +28,7 @@ typedef struct {
 } raw_vec;
 
 typedef struct {
-    raw_vec global, caustic;
+    raw_vec global, caustic, shadow;
     uint64_t traced;
 } batch_out;
 
@@ -37,7 +38,7 @@ typedef struct {
     uint64_t seed;
     uint64_t first;       /* emission index of the round's first photon */
     uint64_t limit;       /* emission indices stop here */
-    bool want_global, want_caustic;
+    bool want_global, want_caustic, want_shadow;
     batch_out *out;
     int failed;
 } round_ctx;
@@ -52,6 +53,28 @@ static int vec_push(raw_vec *v, const raw_photon *p)
         v->cap = cap;
     }
     v->v[v->n++] = *p;
+    return 0;
+}
+
+/* Shadow photons (Jensen & Christensen 1995): the illumination photon at a first hit, and a
+ * shadow photon at every later surface its ray passes through (where it would have landed
+ * had the first surface not been there), all tagged with the light. */
+static int trace_shadow(const round_ctx *rc, const raw_photon *lit, const pm_hit *first, float3 d, batch_out *b)
+{
+    if (vec_push(&b->shadow, lit)) return -1;
+    pm_hit h = *first;
+    for (int k = 0; k < 16; k++) {
+        float3 o = pm_scene_spawn(rc->scene, &h, d);
+        if (!pm_scene_intersect(rc->scene, o, d, INFINITY, &h)) break;
+        if (!h.mat) continue;
+        raw_photon sp = *lit;
+        sp.pos[0] = h.p.x;
+        sp.pos[1] = h.p.y;
+        sp.pos[2] = h.p.z;
+        sp.n = f3_dot(d, h.ns) < 0.0f ? h.ns : f3_neg(h.ns);
+        sp.flags = PM_PHOTON_SHADOW;
+        if (vec_push(&b->shadow, &sp)) return -1;
+    }
     return 0;
 }
 
@@ -79,11 +102,12 @@ static int trace_one(const round_ctx *rc, uint64_t i, batch_out *b)
         unsigned flags = pm_material_flags(hit.mat);
         if (flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) {
             float3 n = f3_dot(d, hit.ns) < 0.0f ? hit.ns : f3_neg(hit.ns);
-            raw_photon p = {{hit.p.x, hit.p.y, hit.p.z}, flux, f3_neg(d), n, 0, (uint32_t)(i - rc->first)};
+            raw_photon p = {{hit.p.x, hit.p.y, hit.p.z}, flux, f3_neg(d), n, 0, (uint32_t)li, (uint32_t)(i - rc->first)};
             bool caustic = specular_path && nspec > 0;
             if (depth == 0) p.flags |= PM_PHOTON_DIRECT;
             if (caustic) p.flags |= PM_PHOTON_CAUSTIC;
             if (rc->want_global && vec_push(&b->global, &p)) return -1;
+            if (rc->want_shadow && depth == 0 && trace_shadow(rc, &p, &hit, d, b)) return -1;
             if (rc->want_caustic && caustic && vec_push(&b->caustic, &p)) return -1;
         }
         pm_shade sh;
@@ -150,8 +174,8 @@ static int append_until(raw_vec *dst, const raw_vec *v, uint64_t first, uint64_t
 
 /* Walk this round's batches in order; find the emission index at which the target is met and
  * append everything before it. Returns the stop index (limit if the target was not met). */
-static uint64_t merge_round(raw_vec *dst, batch_out *out, int nbatches, uint64_t first, uint64_t limit, uint64_t target,
-                            bool caustic, int *fail)
+static uint64_t merge_round(raw_vec *dst, raw_vec *shadow_dst, batch_out *out, int nbatches, uint64_t first, uint64_t limit,
+                            uint64_t target, bool caustic, int *fail)
 {
     uint64_t stop = limit;
     size_t have = dst->n;
@@ -168,6 +192,8 @@ static uint64_t merge_round(raw_vec *dst, batch_out *out, int nbatches, uint64_t
     for (int bi = 0; bi < nbatches; bi++) {
         const raw_vec *v = caustic ? &out[bi].caustic : &out[bi].global;
         if (append_until(dst, v, first, stop)) *fail = 1;
+        /* Shadow photons follow the global map's emitted range. */
+        if (shadow_dst && append_until(shadow_dst, &out[bi].shadow, first, stop)) *fail = 1;
     }
     return stop;
 }
@@ -180,6 +206,7 @@ static pm_photon_map *finish_map(raw_vec *v, uint64_t emitted, int nthreads)
     for (size_t k = 0; k < v->n; k++) {
         const raw_photon *r = &v->v[k];
         ph[k] = pm_photon_make(f3(r->pos[0], r->pos[1], r->pos[2]), f3_scale(r->flux, inv), r->wi, r->flags);
+        ph[k].spare = (uint8_t)(r->light < 255 ? r->light : 255);
     }
     pm_photon_map *m = pm_photon_map_build_threads(ph, v->n, nthreads);
     free(ph);
@@ -238,6 +265,7 @@ void pm_photon_maps_free(struct pm_photon_maps *m)
 {
     if (!m) return;
     pm_photon_map_free(m->irradiance);
+    pm_photon_map_free(m->shadow);
     pm_photon_map_free(m->global);
     pm_photon_map_free(m->caustic);
     free(m);
@@ -247,7 +275,7 @@ size_t pm_photon_maps_bytes(const struct pm_photon_maps *m)
 {
     if (!m) return 0;
     return sizeof *m + (m->global ? pm_photon_map_bytes(m->global) : 0) + (m->caustic ? pm_photon_map_bytes(m->caustic) : 0) +
-           (m->irradiance ? pm_photon_map_bytes(m->irradiance) : 0);
+           (m->irradiance ? pm_photon_map_bytes(m->irradiance) : 0) + (m->shadow ? pm_photon_map_bytes(m->shadow) : 0);
 }
 
 static float default_radius(const pm_scene *scene, int k, uint64_t n)
@@ -270,7 +298,7 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
     uint64_t tg = needs.global ? ps->global : 0, tc = needs.caustic ? ps->caustic : 0;
     uint64_t max_emit = ps->max_emitted ? ps->max_emitted : 200 * (tg > tc ? tg : tc) + 100000;
     if (max_emit > 0xfffffff0ULL) max_emit = 0xfffffff0ULL; /* 32-bit photon streams */
-    raw_vec gv = {0}, cv = {0};
+    raw_vec gv = {0}, cv = {0}, sv = {0};
     bool gdone = tg == 0, cdone = tc == 0;
     uint64_t eg = 0, ec = 0, emitted = 0;
     int nthreads = pm_pool_size(pool);
@@ -290,12 +318,12 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
             st = pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
             goto fail;
         }
-        round_ctx rc = {scene, ps, seed, emitted, max_emit, !gdone, !cdone, bo, 0};
+        round_ctx rc = {scene, ps, seed, emitted, max_emit, !gdone, !cdone, needs.shadow && !gdone, bo, 0};
         uint64_t span = (uint64_t)nbatches * BATCH;
         if (rc.limit > emitted + span) rc.limit = emitted + span;
         int nb = (int)((rc.limit - emitted + BATCH - 1) / BATCH);
         for (int b = 0; b < nb; b++) {
-            bo[b].global.n = bo[b].caustic.n = 0;
+            bo[b].global.n = bo[b].caustic.n = bo[b].shadow.n = 0;
             bo[b].traced = 0;
         }
         pm_pool_run(pool, nb, trace_batch, &rc, progress ? (const volatile int *)&progress->cancel : NULL);
@@ -305,12 +333,12 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
         }
         int fail = 0;
         if (!gdone) {
-            uint64_t stop = merge_round(&gv, bo, nb, emitted, rc.limit, tg, false, &fail);
+            uint64_t stop = merge_round(&gv, needs.shadow ? &sv : NULL, bo, nb, emitted, rc.limit, tg, false, &fail);
             if (stop < rc.limit || gv.n >= tg) gdone = true;
             eg = stop;
         }
         if (!cdone) {
-            uint64_t stop = merge_round(&cv, bo, nb, emitted, rc.limit, tc, true, &fail);
+            uint64_t stop = merge_round(&cv, NULL, bo, nb, emitted, rc.limit, tc, true, &fail);
             if (stop < rc.limit || cv.n >= tc) cdone = true;
             ec = stop;
         }
@@ -350,14 +378,23 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
             goto fail;
         }
     }
+    if (needs.shadow && m->global) {
+        m->shadow = finish_map(&sv, eg, nthreads);
+        if (!m->shadow) {
+            st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory building the shadow photon map");
+            goto fail;
+        }
+    }
     m->build_s = (double)(pm_now_ns() - t1) * 1e-9;
     for (int b = 0; b < nbatches; b++) {
         free(bo[b].global.v);
         free(bo[b].caustic.v);
+        free(bo[b].shadow.v);
     }
     free(bo);
     free(gv.v);
     free(cv.v);
+    free(sv.v);
     *out = m;
     return PM_OK;
 fail:
@@ -365,10 +402,12 @@ fail:
         for (int b = 0; b < nbatches; b++) {
             free(bo[b].global.v);
             free(bo[b].caustic.v);
+            free(bo[b].shadow.v);
         }
     free(bo);
     free(gv.v);
     free(cv.v);
+    free(sv.v);
     pm_photon_maps_free(m);
     return st;
 }
@@ -383,7 +422,7 @@ pm_status pm_photon_pass(const pm_scene *scene, const pm_photon_settings *ps, ui
     int nbatches = (int)((count + BATCH - 1) / BATCH);
     batch_out *bo = calloc((size_t)(nbatches > 0 ? nbatches : 1), sizeof *bo);
     if (!bo) return pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
-    round_ctx rc = {scene, ps, seed, first, first + count, true, false, bo, 0};
+    round_ctx rc = {scene, ps, seed, first, first + count, true, false, false, bo, 0};
     pm_pool_run(pool, nbatches, trace_batch, &rc, cancel);
     pm_status st = PM_OK;
     raw_vec all = {0};

@@ -23,6 +23,9 @@ struct pm_photon_maps {
      * as photons whose power is the irradiance E (W/m²) and whose direction is the surface
      * normal on the lit side. NULL when off. */
     pm_photon_map *irradiance;
+    /* Shadow photons (Jensen & Christensen 1995): illumination photons (PM_PHOTON_DIRECT) and
+     * shadow photons (PM_PHOTON_SHADOW), each with its light index in `spare`. NULL when off. */
+    pm_photon_map *shadow;
     uint64_t emitted;          /* photons emitted in total */
     uint64_t emitted_global;   /* emitted paths whose photons are in the global map */
     uint64_t emitted_caustic;
@@ -33,6 +36,7 @@ struct pm_photon_maps {
 
 typedef struct {
     bool global, caustic;      /* which maps to build */
+    bool shadow;               /* also the shadow-photon map (needs global) */
 } pm_photon_needs;
 
 pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *ps, uint64_t seed, pm_photon_needs needs,

@@ -1,0 +1,399 @@
+/* test_photonmap.c — the photon pass and the photon-map integrators, against mathematics:
+ *   - the photon pass is deterministic for any thread count (byte-identical maps);
+ *   - stored-photon targets are met (not emitted counts) and the power is conserved: in a
+ *     closed box the first-hit photons carry exactly the lights' power;
+ *   - final-gathering furnace: inside a diffuse sphere lit by a point light at its centre the
+ *     exact radiance is ρ/(1-ρ); `photonmap` matches it within 2% with and without the
+ *     irradiance cache and precomputed irradiance, for ρ = 0.5 and 0.9;
+ *   - `photonmap-direct` on the same furnace (the global map visualised) within 2%;
+ *   - the component layers of `photonmap` sum to beauty;
+ *   - reusing maps (a cache hit) gives the same image as building them;
+ *   - the scene analysis skips what is not needed, and says so;
+ *   - consistency: against a long path-traced reference (committed, tests/bench/ref), the
+ *     error of the indirect and caustic components (RMSE of 4x4 block means) falls at each of
+ *     four doublings of the photon count. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../../core/photon/pm_photon_trace.h"
+#include "pm_image_io.h"
+#include "pm_imgdiff.h"
+#include "pm_light.h"
+#include "pm_proto.h"
+#include "pm_render.h"
+#include "test_scenes.h"
+
+static pm_pool *g_pool1, *g_pool2;
+
+static int setup(void **state)
+{
+    g_pool1 = pm_pool_new(1);
+    g_pool2 = pm_pool_new(2);
+    return g_pool1 && g_pool2 ? 0 : -1;
+}
+static int teardown(void **state)
+{
+    pm_pool_free(g_pool1);
+    pm_pool_free(g_pool2);
+    return 0;
+}
+
+static pm_scene *build(pm_scene_desc *d)
+{
+    pm_scene *s = NULL;
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    if (pm_scene_build(d, &s, &err) != PM_OK) fail_msg("pm_scene_build: %s (%s)", err.message, err.field);
+    pm_scene_desc_free(d);
+    return s;
+}
+
+/* A bundled scene, parsed by proto, with overrides ("render.spp=4"...). */
+static pm_scene *load_bundled(const char *name, const char *const *sets, pm_render_settings *rs)
+{
+    char path[256];
+    snprintf(path, sizeof path, "scenes/%s.json", name);
+    char *text = NULL;
+    size_t len = 0;
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    if (pm_read_file(path, &text, &len, PM_MAX_SCENE_BYTES, &err) != PM_OK) fail_msg("%s: %s", path, err.message);
+    json_t *root = json_loadb(text, len, JSON_REJECT_DUPLICATES, NULL);
+    free(text);
+    assert_non_null(root);
+    for (int i = 0; sets && sets[i]; i++)
+        if (pm_proto_set_override(root, sets[i], &err) != PM_OK) fail_msg("%s: %s", sets[i], err.message);
+    pm_scene_desc d;
+    memset(&d, 0, sizeof d);
+    if (pm_proto_scene_from_json(root, "scenes", &d, rs, &err) != PM_OK) fail_msg("%s: %s: %s", path, err.field, err.message);
+    json_decref(root);
+    return build(&d);
+}
+
+static void render(pm_render_job *job, const pm_scene *s, const pm_render_settings *rs, pm_pool *pool)
+{
+    memset(job, 0, sizeof *job);
+    job->scene = s;
+    job->settings = *rs;
+    job->pool = pool;
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    if (pm_render_run(job, &err) != PM_OK) fail_msg("render: %s: %s", err.field, err.message);
+    assert_int_equal(job->stats.nan_samples, 0);
+}
+
+static double layer_mean(const pm_film *f, int layer)
+{
+    double s = 0.0;
+    size_t n = (size_t)f->width * f->height * 3;
+    for (size_t i = 0; i < n; i++) s += f->layers[layer][i];
+    return s / (double)n;
+}
+
+/* ---- the photon pass ---- */
+
+static void closed_box(pm_scene_desc *d)
+{
+    ts_cornell_box(d, 1.0f, f3s(0.0f), 16, 16, 10.0f, true);
+    int white = pm_scene_desc_find_material(d, "white");
+    /* Close the front so every photon lands somewhere (normal -z, into the box). */
+    ts_add_quad(d, f3(-1, -1, 1), f3(0, 2, 0), f3(2, 0, 0), white);
+}
+
+static void test_photon_pass_deterministic(void **state)
+{
+    pm_scene_desc d;
+    closed_box(&d);
+    pm_scene *s = build(&d);
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    rs.photons.global = 30000;
+    rs.photons.caustic = 10000;
+    pm_photon_needs needs = {true, true, false};
+    struct pm_photon_maps *m1 = NULL, *m2 = NULL;
+    pm_error err;
+    assert_int_equal(pm_photon_maps_build(s, &rs.photons, 7, needs, g_pool1, NULL, &m1, &err), PM_OK);
+    assert_int_equal(pm_photon_maps_build(s, &rs.photons, 7, needs, g_pool2, NULL, &m2, &err), PM_OK);
+    assert_int_equal(m1->emitted, m2->emitted);
+    pm_photon_map *a[3] = {m1->global, m1->caustic, m1->irradiance}, *b[3] = {m2->global, m2->caustic, m2->irradiance};
+    for (int i = 0; i < 3; i++) {
+        assert_non_null(a[i]);
+        assert_int_equal(pm_photon_map_count(a[i]), pm_photon_map_count(b[i]));
+        assert_memory_equal(pm_photon_map_photons(a[i]), pm_photon_map_photons(b[i]),
+                            pm_photon_map_count(a[i]) * sizeof(pm_photon));
+    }
+    /* Targets are stored counts: met, overshooting by at most one photon path. */
+    assert_true(pm_photon_map_count(m1->global) >= 30000 && pm_photon_map_count(m1->global) < 30000 + 64);
+    assert_true(pm_photon_map_count(m1->caustic) >= 10000 && pm_photon_map_count(m1->caustic) < 10000 + 64);
+    /* A different seed gives different maps. */
+    struct pm_photon_maps *m3 = NULL;
+    assert_int_equal(pm_photon_maps_build(s, &rs.photons, 8, needs, g_pool2, NULL, &m3, &err), PM_OK);
+    assert_memory_not_equal(pm_photon_map_photons(m1->global), pm_photon_map_photons(m3->global), 1000 * sizeof(pm_photon));
+    pm_photon_maps_free(m1);
+    pm_photon_maps_free(m2);
+    pm_photon_maps_free(m3);
+    pm_scene_free(s);
+}
+
+static void test_photon_power_conserved(void **state)
+{
+    /* Closed box: every emitted photon's first hit is stored (diffuse walls) or reaches the
+     * spheres; with diffuse spheres, the first-hit ("direct") photons carry the total power. */
+    pm_scene_desc d;
+    ts_cornell_box(&d, 1.0f, f3s(0.0f), 16, 16, 10.0f, false);
+    int white = pm_scene_desc_find_material(&d, "white");
+    ts_add_quad(&d, f3(-1, -1, 1), f3(0, 2, 0), f3(2, 0, 0), white);
+    pm_scene *s = build(&d);
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    rs.photons.global = 100000;
+    rs.photons.irradiance_stride = 0;
+    pm_photon_needs needs = {true, false, false};
+    struct pm_photon_maps *m = NULL;
+    pm_error err;
+    assert_int_equal(pm_photon_maps_build(s, &rs.photons, 3, needs, g_pool2, NULL, &m, &err), PM_OK);
+    assert_null(m->irradiance);
+    const pm_photon *ph = pm_photon_map_photons(m->global);
+    double direct = 0.0, all = 0.0, pmax = 0.0, pmin = 1e30;
+    for (size_t i = 0; i < pm_photon_map_count(m->global); i++) {
+        rgb p = pm_photon_power(&ph[i]);
+        double v = p.x + p.y + p.z;
+        if (ph[i].flags & PM_PHOTON_DIRECT) direct += v;
+        all += v;
+        double mx = f3_maxc(p);
+        pmax = fmax(pmax, mx);
+        pmin = fmin(pmin, mx);
+    }
+    rgb power = pm_scene_total_power(s);
+    double expect = power.x + power.y + power.z;
+    /* Photons of the last emitted paths are all kept, so the estimate is unbiased: within 1%. */
+    assert_true(fabs(direct / expect - 1.0) < 0.01);
+    assert_true(all > direct * 1.5); /* interreflections carry the rest */
+    /* Russian roulette relative to power keeps stored powers nearly equal (max channel). */
+    assert_true(pmax / pmin < 1.05);
+    pm_photon_maps_free(m);
+    pm_scene_free(s);
+}
+
+/* ---- furnaces ---- */
+
+static pm_scene *sphere_furnace(float rho)
+{
+    pm_scene_desc d;
+    memset(&d, 0, sizeof d);
+    int m = ts_add_lambert(&d, "wall", rho, rho, rho);
+    ts_add_sphere(&d, f3s(0.0f), 1.0f, m);
+    /* A point light of intensity π·r² at the centre: irradiance π on the wall. */
+    ts_add_point_light(&d, f3(0.0f, 0.0f, 0.0f), f3s(PM_PI));
+    ts_set_camera(&d, f3(0.0f, 0.0f, 0.0f), f3(0.0f, 0.0f, 1.0f), f3(0, 1, 0), 60.0f, 12, 12);
+    return build(&d);
+}
+
+static void check_furnace(const char *integrator, float rho, int ic, int precomputed)
+{
+    pm_scene *s = sphere_furnace(rho);
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    snprintf(rs.integrator, sizeof rs.integrator, "%s", integrator);
+    rs.spp = 4;
+    rs.photons.global = 100000;
+    rs.photons.estimate = 200;
+    rs.fg_rays = 64;
+    rs.ic.enabled = ic;
+    rs.fg_precomputed = precomputed;
+    rs.max_depth = 64;
+    pm_render_job job;
+    render(&job, s, &rs, g_pool2);
+    double mean = layer_mean(&job.film, 0) / 1.0;
+    double expect = rho / (1.0 - rho);
+    print_message("furnace %s rho=%.1f ic=%d pre=%d: %.5f (exact %.5f, %+.2f%%)\n", integrator, rho, ic, precomputed, mean,
+                  expect, 100.0 * (mean / expect - 1.0));
+    assert_true(fabs(mean / expect - 1.0) < 0.02);
+    pm_film_free(&job.film);
+    pm_photon_maps_free(job.maps);
+    pm_scene_free(s);
+}
+
+static void test_final_gather_furnace(void **state)
+{
+    for (int i = 0; i < 2; i++) {
+        float rho = i ? 0.9f : 0.5f;
+        check_furnace("photonmap", rho, 0, 0);
+        check_furnace("photonmap", rho, 0, 1);
+        check_furnace("photonmap", rho, 1, 1);
+        check_furnace("photonmap-direct", rho, 0, 0);
+    }
+}
+
+/* ---- layers, map reuse, analysis ---- */
+
+static void test_layers_sum_and_reuse(void **state)
+{
+    const char *sets[] = {"image.width=32", "image.height=32", "render.integrator=photonmap", "render.spp=2",
+                          "render.photons.global=20000", "render.photons.caustic=20000", NULL};
+    pm_render_settings rs;
+    pm_scene *s = load_bundled("cornell-specular", sets, &rs);
+    pm_render_job a, b;
+    render(&a, s, &rs, g_pool2);
+    assert_int_equal(a.film.nlayers, 5);
+    size_t n = (size_t)a.film.width * a.film.height * 3;
+    for (size_t i = 0; i < n; i++) {
+        float sum = a.film.layers[1][i] + a.film.layers[2][i] + a.film.layers[3][i] + a.film.layers[4][i];
+        assert_true(fabsf(sum - a.film.layers[0][i]) <= 1e-4f * fmaxf(1.0f, a.film.layers[0][i]));
+    }
+    /* Every component contributes in this scene. */
+    for (int l = 1; l <= 4; l++) assert_true(layer_mean(&a.film, l) > 0.0);
+    assert_non_null(a.maps);
+    /* A second render handed the same maps (what the daemon's cache does) is identical. */
+    memset(&b, 0, sizeof b);
+    b.scene = s;
+    b.settings = rs;
+    b.pool = g_pool1;
+    b.maps = a.maps;
+    pm_error err;
+    assert_int_equal(pm_render_run(&b, &err), PM_OK);
+    assert_ptr_equal(b.maps, a.maps);
+    assert_memory_equal(a.film.layers[0], b.film.layers[0], n * sizeof(float));
+    pm_film_free(&a.film);
+    pm_film_free(&b.film);
+    pm_photon_maps_free(a.maps);
+    pm_scene_free(s);
+}
+
+static bool has_decision(const pm_render_stats *st, const char *needle)
+{
+    for (int i = 0; i < st->ndecisions; i++)
+        if (strstr(st->decisions[i], needle)) return true;
+    return false;
+}
+
+static void test_scene_analysis(void **state)
+{
+    /* Diffuse only: no caustic map. */
+    const char *sets[] = {"image.width=16", "image.height=16", "render.integrator=photonmap", "render.spp=1",
+                          "render.photons.global=5000", NULL};
+    pm_render_settings rs;
+    pm_scene *s = load_bundled("cornell-diffuse", sets, &rs);
+    pm_render_job job;
+    render(&job, s, &rs, g_pool2);
+    assert_true(has_decision(&job.stats, "skipped caustic map"));
+    assert_true(has_decision(&job.stats, "no refraction"));
+    assert_non_null(job.maps);
+    assert_null(job.maps->caustic);
+    pm_film_free(&job.film);
+    pm_photon_maps_free(job.maps);
+    pm_scene_free(s);
+
+    /* Only a mirror and a point light: nothing can store photons, no maps are built. */
+    pm_scene_desc d;
+    memset(&d, 0, sizeof d);
+    int mir = ts_add_material(&d, "m", "mirror");
+    ts_add_sphere(&d, f3(0, 0, 5), 1.0f, mir);
+    ts_add_point_light(&d, f3(0, 3, 5), f3s(10.0f));
+    ts_set_camera(&d, f3(0, 0, 0), f3(0, 0, 1), f3(0, 1, 0), 40.0f, 8, 8);
+    s = build(&d);
+    pm_render_settings_default(&rs);
+    snprintf(rs.integrator, sizeof rs.integrator, "photonmap");
+    rs.spp = 1;
+    render(&job, s, &rs, g_pool2);
+    assert_true(has_decision(&job.stats, "skipped photon maps"));
+    assert_true(has_decision(&job.stats, "one shadow ray for delta lights"));
+    assert_null(job.maps);
+    pm_film_free(&job.film);
+    pm_scene_free(s);
+}
+
+/* ---- consistency against the committed reference ---- */
+
+/* RMSE of component layers of a photonmap render of `scene` with n photons against the
+ * committed 64x64 path-traced reference (tests/bench/ref/SCENE-64.exr). */
+static void component_errors(const char *scene, int n, const pm_film *ref, const char *const *layers, double *out)
+{
+    char g[64], c[64], k[64], kc[64];
+    /* k ∝ n^(2/3): the estimate's noise (∝ 1/√k) and its blur bias (∝ r² ∝ k/n) fall together. */
+    int est = (int)lround(40.0 * pow(n / 25000.0, 2.0 / 3.0));
+    snprintf(g, sizeof g, "render.photons.global=%d", n);
+    snprintf(c, sizeof c, "render.photons.caustic=%d", n);
+    snprintf(k, sizeof k, "render.photons.estimate=%d", est);
+    snprintf(kc, sizeof kc, "render.photons.caustic_estimate=%d", est);
+    const char *sets[] = {"image.width=64", "image.height=64", "render.integrator=photonmap", "render.spp=16",
+                          "render.final_gather.rays=32", "render.irradiance_cache.enabled=false", g, c, k, kc, NULL};
+    pm_render_settings rs;
+    pm_scene *s = load_bundled(scene, sets, &rs);
+    pm_render_job job;
+    render(&job, s, &rs, g_pool2);
+    for (int i = 0; layers[i]; i++) {
+        /* RMSE over 4x4 block means: pixel-sampling noise (16 eye samples straddling sharp
+         * caustics) and the reference's own noise average out there, the photon map's blur
+         * and blotches do not — that is the error this test follows. */
+        int la = pm_film_layer(&job.film, layers[i]), lb = pm_film_layer(ref, layers[i]);
+        assert_true(la >= 0 && lb >= 0);
+        double se = 0.0;
+        int nb = 0;
+        for (int by = 0; by + 4 <= job.film.height; by += 4)
+            for (int bx = 0; bx + 4 <= job.film.width; bx += 4)
+                for (int c = 0; c < 3; c++) {
+                    double a = 0.0, b = 0.0;
+                    for (int y = by; y < by + 4; y++)
+                        for (int x = bx; x < bx + 4; x++) {
+                            a += job.film.layers[la][((size_t)y * job.film.width + x) * 3 + c];
+                            b += ref->layers[lb][((size_t)y * ref->width + x) * 3 + c];
+                        }
+                    se += (a - b) * (a - b) / 256.0;
+                    nb++;
+                }
+        out[i] = sqrt(se / nb);
+    }
+    pm_film_free(&job.film);
+    pm_photon_maps_free(job.maps);
+    pm_scene_free(s);
+}
+
+/* Four doublings of the photon count, from 12,500 to 200,000: the error of each component
+ * must fall at every step. */
+static void check_consistency(const char *scene, const char *const *layers)
+{
+    char path[256];
+    snprintf(path, sizeof path, "tests/bench/ref/%s-64.exr", scene);
+    pm_film ref;
+    pm_error err;
+    if (pm_exr_read(path, &ref, &err) != PM_OK) fail_msg("missing reference %s (make references): %s", path, err.message);
+    double prev[4] = {INFINITY, INFINITY, INFINITY, INFINITY}, e[4];
+    for (int i = 0; i < 5; i++) {
+        int n = 12500 << i;
+        component_errors(scene, n, &ref, layers, e);
+        for (int l = 0; layers[l]; l++) {
+            print_message("consistency %s %s: %d photons: rmse %.6f\n", scene, layers[l], n, e[l]);
+            assert_true(e[l] < prev[l]);
+            prev[l] = e[l];
+        }
+    }
+    pm_film_free(&ref);
+}
+
+static void test_consistency(void **state)
+{
+    const char *const diffuse[] = {"indirect", NULL};
+    const char *const specular[] = {"caustic", "indirect", NULL};
+    check_consistency("cornell-diffuse", diffuse);
+    check_consistency("cornell-specular", specular);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_photon_pass_deterministic), cmocka_unit_test(test_photon_power_conserved),
+        cmocka_unit_test(test_final_gather_furnace),      cmocka_unit_test(test_layers_sum_and_reuse),
+        cmocka_unit_test(test_scene_analysis),            cmocka_unit_test(test_consistency),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
