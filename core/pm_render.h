@@ -32,6 +32,8 @@ typedef struct {
     uint64_t max_emitted;     /* safety bound on emitted photons */
     int irradiance_stride;    /* precomputed irradiance at every k-th global photon (0: off) */
     int shadow;               /* build shadow photons (Jensen & Christensen 1995) */
+    uint64_t importons;       /* visual importance: importon paths traced from the camera (0: off) */
+    int importon_depth;       /* non-specular bounces an importon path is followed */
     int shadow_estimate;      /* photons looked at to decide a point's visibility of a light */
 } pm_photon_settings;
 

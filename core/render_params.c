@@ -42,6 +42,11 @@ static const pm_param render_params[] = {
      "safety bound on emitted photons (0 = 100 x the stored targets)"},
     {"photons.irradiance_stride", PM_P_INT, PP(irradiance_stride), {4, 0, 0}, 0, 1000, 0, NULL,
      "precompute irradiance at every k-th global photon (Christensen 1999); 0 = off"},
+    {"photons.importons", PM_P_U64, PP(importons), {0, 0, 0}, 0, 1e8, 0, NULL,
+     "visual importance (Peter & Pietrek 1998): trace this many importons from the camera first and "
+     "store photons only near them (0 = off; the maps then depend on the camera)"},
+    {"photons.importon_depth", PM_P_INT, PP(importon_depth), {2, 0, 0}, 1, 16, 0, NULL,
+     "diffuse bounces of an importon path (2 covers final-gather points)"},
     {"photons.shadow", PM_P_BOOL, PP(shadow), {0, 0, 0}, 0, 1, 0, NULL,
      "shadow photons: skip shadow rays where nearby photons of a light are all lit or all shadow "
      "(Jensen & Christensen 1995; photonmap)"},

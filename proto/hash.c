@@ -3,7 +3,8 @@
  * matter. Every value is written field by field through the parameter tables (name, then a
  * little-endian fixed-size value), so padding and stale bytes never enter, and a new table
  * parameter is covered without a change here.
- *   photon_key: materials, shapes (incl. mesh arrays and transforms), lights, photons.*, seed.
+ *   photon_key: materials, shapes (incl. mesh arrays and transforms), lights, photons.*, seed
+ *               (and the camera and image size when photons.importons is on).
  *   view_key:   camera, image size, every other render setting. */
 #include <nettle/sha2.h>
 #include <stdint.h>
@@ -157,6 +158,12 @@ void pm_proto_photon_key(const pm_scene_desc *desc, const pm_render_settings *rs
     const pm_param *rt = pm_render_params();
     for (const pm_param *p = rt; p->name; p++)
         if (is_photon_setting(p)) h_param(&c, rt, p, rs, sizeof *rs);
+    /* Importons (visual importance) make the maps depend on what the camera sees. */
+    if (rs->photons.importons > 0) {
+        h_table(&c, pm_camera_params(), &desc->camera, sizeof desc->camera);
+        h_u64(&c, (uint64_t)(int64_t)desc->width);
+        h_u64(&c, (uint64_t)(int64_t)desc->height);
+    }
     finish(&c, out);
 }
 

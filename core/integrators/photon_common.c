@@ -79,7 +79,12 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
 
     /* What does this scene need? */
     bool any_nondelta = false, any_delta = false, any_transmission = false;
-    for (int i = 0; i < scene->nmaterials; i++) {
+    /* Only materials some shape uses count: a defined but unused mirror would otherwise ask
+     * for a caustic map no photon can reach, and tracing would run on to max_emitted (found by
+     * the stress suite: 20 M photons and 30 s for a scene that needed 33 k). */
+    for (int si = 0; si < scene->nshapes; si++) {
+        int i = scene->shapes[si].material;
+        if (i < 0 || i >= scene->nmaterials) continue;
         unsigned f = pm_material_flags(&scene->materials[i]);
         if (f & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) any_nondelta = true;
         if (f & PM_BSDF_SPECULAR) any_delta = true;
@@ -123,11 +128,16 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
         st->photons_caustic = d->maps->caustic ? pm_photon_map_count(d->maps->caustic) : 0;
         st->global_radius = d->maps->global_radius;
         st->caustic_radius = d->maps->caustic_radius;
+        if (d->maps->importons)
+            pm_stats_decide(st, "visual importance: %zu importons; %llu photons not stored away from them",
+                            pm_photon_map_count(d->maps->importons), (unsigned long long)d->maps->discarded);
         if (d->maps->irradiance && rc->settings->fg_precomputed)
             pm_stats_decide(st, "final gathering reads precomputed irradiance (%zu records, every %d-th photon)",
                             pm_photon_map_count(d->maps->irradiance), ps->irradiance_stride);
         if (d->use_global) pm_stats_decide(st, "global lookup radius %.4g (%s)", d->maps->global_radius,
-                                           ps->max_radius > 0 ? "given" : "from scene area and photon count");
+                                           ps->max_radius > 0 ? "given"
+                                           : d->maps->importons ? "from the area the importons cover and photon count"
+                                                                : "from scene area and photon count");
         if (d->use_caustic) pm_stats_decide(st, "caustic lookup radius %.4g (%s)", d->maps->caustic_radius,
                                             ps->caustic_max_radius > 0 ? "given" : "from scene area and photon count");
     }

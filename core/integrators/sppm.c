@@ -181,10 +181,11 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
     uint64_t per_pass = rs->sppm.photons_per_pass;
     float r0 = rs->sppm.initial_radius;
     if (!(r0 > 0.0f)) {
-        /* Radius that would hold `estimate` photons of one pass spread evenly over all
-         * surfaces; progressive reduction takes it from there. */
+        /* Radius that would hold 20 photons of one pass spread evenly over all surfaces:
+         * small enough to keep caustics sharp, and the progressive statistics average the
+         * noise out over passes. */
         float A = pm_scene_surface_area(scene);
-        r0 = sqrtf((float)rs->photons.estimate * A / (PM_PI * (float)per_pass));
+        r0 = sqrtf(20.0f * A / (PM_PI * (float)per_pass));
         if (!(r0 > 0.0f) || !isfinite(r0)) r0 = pm_scene_radius(scene) * 0.05f;
         pm_stats_decide(&job->stats, "sppm initial radius %.4g (from scene area and photons per pass)", r0);
     }

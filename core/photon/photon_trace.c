@@ -29,7 +29,7 @@ typedef struct {
 
 typedef struct {
     raw_vec global, caustic, shadow;
-    uint64_t traced;
+    uint64_t traced, discarded;
 } batch_out;
 
 typedef struct {
@@ -41,6 +41,9 @@ typedef struct {
     bool want_global, want_caustic, want_shadow;
     batch_out *out;
     int failed;
+    const pm_photon_map *importons; /* store only near these (visual importance), or NULL */
+    float importon_radius;
+    pm_knn_scratch *iscratch;       /* per thread */
 } round_ctx;
 
 static int vec_push(raw_vec *v, const raw_photon *p)
@@ -78,8 +81,15 @@ static int trace_shadow(const round_ctx *rc, const raw_photon *lit, const pm_hit
     return 0;
 }
 
+/* Visual importance: is an importon within reach of p? */
+static bool important(const round_ctx *rc, float3 p, int thread_index)
+{
+    if (!rc->importons) return true;
+    return pm_photon_map_knn(rc->importons, p, 1, rc->importon_radius, &rc->iscratch[thread_index], NULL) > 0;
+}
+
 /* Trace emitted photon i; store into b. */
-static int trace_one(const round_ctx *rc, uint64_t i, batch_out *b)
+static int trace_one(const round_ctx *rc, uint64_t i, batch_out *b, int thread_index)
 {
     const pm_scene *scene = rc->scene;
     pm_sampler s = pm_sampler_make(rc->seed, PM_DOMAIN_PHOTON, 0, (uint32_t)i);
@@ -100,7 +110,9 @@ static int trace_one(const round_ctx *rc, uint64_t i, batch_out *b)
         if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) break;
         if (!hit.mat) break; /* the black back of a light absorbs */
         unsigned flags = pm_material_flags(hit.mat);
-        if (flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) {
+        if ((flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) && !important(rc, hit.p, thread_index)) {
+            b->discarded++;
+        } else if (flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) {
             float3 n = f3_dot(d, hit.ns) < 0.0f ? hit.ns : f3_neg(hit.ns);
             raw_photon p = {{hit.p.x, hit.p.y, hit.p.z}, flux, f3_neg(d), n, 0, (uint32_t)li, (uint32_t)(i - rc->first)};
             bool caustic = specular_path && nspec > 0;
@@ -146,7 +158,7 @@ static void trace_batch(void *ctx, int64_t item, int thread_index)
     for (uint64_t k = 0; k < BATCH; k++) {
         uint64_t i = start + k;
         if (i >= rc->limit) break;
-        if (trace_one(rc, i, b) != 0) {
+        if (trace_one(rc, i, b, thread_index) != 0) {
             rc->failed = 1;
             return;
         }
@@ -266,6 +278,7 @@ void pm_photon_maps_free(struct pm_photon_maps *m)
     if (!m) return;
     pm_photon_map_free(m->irradiance);
     pm_photon_map_free(m->shadow);
+    pm_photon_map_free(m->importons);
     pm_photon_map_free(m->global);
     pm_photon_map_free(m->caustic);
     free(m);
@@ -276,6 +289,107 @@ size_t pm_photon_maps_bytes(const struct pm_photon_maps *m)
     if (!m) return 0;
     return sizeof *m + (m->global ? pm_photon_map_bytes(m->global) : 0) + (m->caustic ? pm_photon_map_bytes(m->caustic) : 0) +
            (m->irradiance ? pm_photon_map_bytes(m->irradiance) : 0) + (m->shadow ? pm_photon_map_bytes(m->shadow) : 0);
+}
+
+static float default_radius(const pm_scene *scene, int k, uint64_t n);
+
+/* ---- importons: visual importance from the camera (Peter & Pietrek 1998) ---- */
+
+typedef struct {
+    const pm_scene *scene;
+    const pm_camera *cam;
+    const pm_photon_settings *ps;
+    uint64_t seed, n;
+    raw_vec *out;   /* per batch */
+    int failed;
+} imp_ctx;
+
+static void importon_batch(void *ctx, int64_t item, int thread_index)
+{
+    imp_ctx *c = ctx;
+    raw_vec *v = &c->out[item];
+    for (uint64_t k = 0; k < BATCH; k++) {
+        uint64_t i = (uint64_t)item * BATCH + k;
+        if (i >= c->n) break;
+        pm_sampler s = pm_sampler_make(c->seed, PM_DOMAIN_IMPORTON, 0, (uint32_t)i);
+        pm_float2 pf = pm_next2(&s);
+        float3 o, d;
+        pm_camera_ray(c->cam, pf.u * c->cam->width, pf.v * c->cam->height, pm_next2(&s), &o, &d);
+        int stored = 0;
+        for (int depth = 0; depth < c->ps->max_depth && stored < c->ps->importon_depth; depth++) {
+            pm_hit hit;
+            if (!pm_scene_intersect(c->scene, o, d, INFINITY, &hit) || !hit.mat) break;
+            unsigned flags = pm_material_flags(hit.mat);
+            if (flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) {
+                raw_photon p = {{hit.p.x, hit.p.y, hit.p.z}, f3s(1.0f), f3_neg(d), hit.ns, 0, 0, (uint32_t)i};
+                if (vec_push(v, &p)) {
+                    c->failed = 1;
+                    return;
+                }
+                stored++;
+            }
+            pm_shade sh;
+            pm_shade_init(&sh, &hit, f3_neg(d));
+            pm_bsdf_sample bs;
+            float su = pm_next1(&s);
+            pm_float2 su2 = pm_next2(&s);
+            if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, su, su2, &bs)) break;
+            float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
+            o = pm_scene_spawn(c->scene, &hit, wi);
+            d = wi;
+        }
+    }
+}
+
+/* The surface area the importons cover, from their local density: each importon stands
+ * for π r8² / 8 of surface, r8 the distance to its 8th nearest neighbour (median over a
+ * deterministic sample of importons, robust to clusters). */
+static int cmp_float(const void *a, const void *b)
+{
+    float x = *(const float *)a, y = *(const float *)b;
+    return x < y ? -1 : x > y;
+}
+static float importance_area(const pm_photon_map *imp, pm_knn_scratch *ks)
+{
+    size_t n = pm_photon_map_count(imp);
+    if (n < 16) return 0.0f;
+    enum { SAMPLES = 1024 };
+    float a[SAMPLES];
+    int m = 0;
+    const pm_photon *ph = pm_photon_map_photons(imp);
+    size_t step = n / SAMPLES ? n / SAMPLES : 1;
+    for (size_t i = 0; i < n && m < SAMPLES; i += step) {
+        float r2;
+        if (pm_photon_map_knn(imp, pm_photon_pos(&ph[i]), 8, INFINITY, ks, &r2) == 8) a[m++] = PM_PI * r2 / 8.0f;
+    }
+    if (!m) return 0.0f;
+    qsort(a, (size_t)m, sizeof a[0], cmp_float);
+    return a[m / 2] * (float)n;
+}
+
+static pm_status build_importons(const pm_scene *scene, const pm_photon_settings *ps, uint64_t seed, pm_pool *pool,
+                                 pm_photon_map **out, pm_error *err)
+{
+    pm_camera cam;
+    int w, h;
+    pm_scene_image_size(scene, &w, &h);
+    pm_status st = pm_camera_init(&cam, pm_scene_camera(scene), w, h, err);
+    if (st != PM_OK) return st;
+    int nb = (int)((ps->importons + BATCH - 1) / BATCH);
+    raw_vec *vs = calloc((size_t)nb, sizeof *vs);
+    if (!vs) return pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
+    imp_ctx c = {scene, &cam, ps, seed, ps->importons, vs, 0};
+    pm_pool_run(pool, nb, importon_batch, &c, NULL);
+    raw_vec all = {0};
+    for (int b = 0; b < nb && !c.failed; b++)
+        for (size_t k = 0; k < vs[b].n; k++)
+            if (vec_push(&all, &vs[b].v[k])) c.failed = 1;
+    for (int b = 0; b < nb; b++) free(vs[b].v);
+    free(vs);
+    if (!c.failed) *out = finish_map(&all, 1, pm_pool_size(pool));
+    free(all.v);
+    if (c.failed || !*out) return pm_error_set(err, PM_ERR_NOMEM, "", "out of memory tracing importons");
+    return PM_OK;
 }
 
 static float default_radius(const pm_scene *scene, int k, uint64_t n)
@@ -304,10 +418,33 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
     int nthreads = pm_pool_size(pool);
     int nbatches = nthreads * 8;
     batch_out *bo = calloc((size_t)nbatches, sizeof *bo);
+    pm_knn_scratch *iscratch = NULL;
     pm_status st = PM_OK;
     if (!bo) {
         st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
         goto fail;
+    }
+    float importon_radius = 0.0f;
+    if (ps->importons > 0) {
+        /* Visual importance first: photons will be kept only within reach of an importon,
+         * at twice the global lookup radius (so every lookup still sees all it needs). */
+        int64_t ti = pm_now_ns();
+        st = build_importons(scene, ps, seed, pool, &m->importons, err);
+        if (st != PM_OK) goto fail;
+        iscratch = calloc((size_t)nthreads, sizeof *iscratch);
+        if (!iscratch) {
+            st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
+            goto fail;
+        }
+        for (int t = 0; t < nthreads; t++)
+            if ((st = pm_knn_scratch_init(&iscratch[t], 8, err)) != PM_OK) goto fail;
+        m->important_area = importance_area(m->importons, &iscratch[0]);
+        /* Lookups happen where importons land, so photons farther than a lookup radius (with
+         * margin) from every importon are never read. */
+        float rg = ps->max_radius > 0.0f ? ps->max_radius
+                                         : 2.0f * sqrtf((float)ps->estimate * m->important_area / (PM_PI * (float)(tg ? tg : tc)));
+        importon_radius = 1.5f * rg;
+        m->importon_s = (double)(pm_now_ns() - ti) * 1e-9;
     }
     if (progress) {
         atomic_store(&progress->photons_target, (long long)(tg + tc));
@@ -318,12 +455,14 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
             st = pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
             goto fail;
         }
-        round_ctx rc = {scene, ps, seed, emitted, max_emit, !gdone, !cdone, needs.shadow && !gdone, bo, 0};
+        round_ctx rc = {scene, ps, seed, emitted, max_emit, !gdone, !cdone, needs.shadow && !gdone, bo, 0,
+                        m->importons, importon_radius, iscratch};
         uint64_t span = (uint64_t)nbatches * BATCH;
         if (rc.limit > emitted + span) rc.limit = emitted + span;
         int nb = (int)((rc.limit - emitted + BATCH - 1) / BATCH);
         for (int b = 0; b < nb; b++) {
             bo[b].global.n = bo[b].caustic.n = bo[b].shadow.n = 0;
+            bo[b].discarded = 0;
             bo[b].traced = 0;
         }
         pm_pool_run(pool, nb, trace_batch, &rc, progress ? (const volatile int *)&progress->cancel : NULL);
@@ -346,6 +485,7 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
             st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory while storing photons");
             goto fail;
         }
+        for (int b = 0; b < nb; b++) m->discarded += bo[b].discarded;
         emitted = rc.limit;
         if (progress) atomic_store(&progress->photons_stored, (long long)(gv.n + cv.n));
     }
@@ -370,6 +510,14 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
     }
     m->global_radius = ps->max_radius > 0.0f ? ps->max_radius : default_radius(scene, ps->estimate, gv.n);
     m->caustic_radius = ps->caustic_max_radius > 0.0f ? ps->caustic_max_radius : default_radius(scene, ps->caustic_estimate, cv.n);
+    if (m->importons && m->important_area > 0.0f) {
+        /* Photons cover only the area near importons: radii from that area. */
+        float A = m->important_area;
+        if (ps->max_radius <= 0.0f && gv.n)
+            m->global_radius = 2.0f * sqrtf((float)ps->estimate * A / (PM_PI * (float)gv.n));
+        if (ps->caustic_max_radius <= 0.0f && cv.n)
+            m->caustic_radius = fminf(m->caustic_radius, 2.0f * sqrtf((float)ps->caustic_estimate * A / (PM_PI * (float)cv.n)));
+    }
     if (m->global && ps->irradiance_stride > 0) {
         if (progress) atomic_store(&progress->phase, PM_PHASE_PREPROCESS);
         m->irradiance = build_irradiance(m->global, &gv, ps, m->global_radius, pool);
@@ -395,6 +543,9 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
     free(gv.v);
     free(cv.v);
     free(sv.v);
+    if (iscratch)
+        for (int t = 0; t < nthreads; t++) pm_knn_scratch_release(&iscratch[t]);
+    free(iscratch);
     *out = m;
     return PM_OK;
 fail:
@@ -408,6 +559,9 @@ fail:
     free(gv.v);
     free(cv.v);
     free(sv.v);
+    if (iscratch)
+        for (int t = 0; t < nthreads; t++) pm_knn_scratch_release(&iscratch[t]);
+    free(iscratch);
     pm_photon_maps_free(m);
     return st;
 }
@@ -422,7 +576,7 @@ pm_status pm_photon_pass(const pm_scene *scene, const pm_photon_settings *ps, ui
     int nbatches = (int)((count + BATCH - 1) / BATCH);
     batch_out *bo = calloc((size_t)(nbatches > 0 ? nbatches : 1), sizeof *bo);
     if (!bo) return pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
-    round_ctx rc = {scene, ps, seed, first, first + count, true, false, false, bo, 0};
+    round_ctx rc = {scene, ps, seed, first, first + count, true, false, false, bo, 0, NULL, 0.0f, NULL};
     pm_pool_run(pool, nbatches, trace_batch, &rc, cancel);
     pm_status st = PM_OK;
     raw_vec all = {0};

@@ -26,12 +26,16 @@ struct pm_photon_maps {
     /* Shadow photons (Jensen & Christensen 1995): illumination photons (PM_PHOTON_DIRECT) and
      * shadow photons (PM_PHOTON_SHADOW), each with its light index in `spare`. NULL when off. */
     pm_photon_map *shadow;
+    /* Importons (visual importance), when on: where the camera's paths land. NULL when off. */
+    pm_photon_map *importons;
+    uint64_t discarded;        /* photons not stored because no importon was near */
+    float important_area;      /* surface area the importons cover */
     uint64_t emitted;          /* photons emitted in total */
     uint64_t emitted_global;   /* emitted paths whose photons are in the global map */
     uint64_t emitted_caustic;
     float global_radius;       /* lookup radii resolved from the settings and the scene */
     float caustic_radius;
-    double trace_s, build_s;
+    double trace_s, build_s, importon_s;
 };
 
 typedef struct {

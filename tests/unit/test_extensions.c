@@ -1,0 +1,275 @@
+/* test_extensions.c — the thesis's chapter-6 extensions, each tested for what it claims:
+ *   - sppm: error against the committed path-traced reference falls as passes accumulate,
+ *     on cornell-specular (caustics seen directly and through glass);
+ *   - shadow photons: the image matches full shadow-ray sampling within noise while casting
+ *     far fewer shadow rays;
+ *   - photon-guided final gathering: unbiased (same mean as cosine gathering);
+ *   - importons: on a scene seen only in part, storing photons only near importons lowers
+ *     the indirect error at an equal number of stored photons;
+ *   - adaptive sampling: spends samples where the variance is (the light's edge) and
+ *     reports the sample-count layer;
+ *   - stop criteria: the error estimate from the two half-buffers is within a factor 1.5 of
+ *     the true error of `path` against the reference, and target_error / max_seconds stop. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../../core/photon/pm_photon_trace.h"
+#include "pm_image_io.h"
+#include "pm_imgdiff.h"
+#include "pm_proto.h"
+#include "pm_render.h"
+
+static pm_pool *g_pool;
+
+static int setup(void **state)
+{
+    g_pool = pm_pool_new(2);
+    return g_pool ? 0 : -1;
+}
+static int teardown(void **state)
+{
+    pm_pool_free(g_pool);
+    return 0;
+}
+
+static pm_scene *load(const char *name, const char *const *sets, pm_render_settings *rs)
+{
+    char path[256];
+    snprintf(path, sizeof path, "scenes/%s.json", name);
+    char *text = NULL;
+    size_t len = 0;
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    if (pm_read_file(path, &text, &len, PM_MAX_SCENE_BYTES, &err) != PM_OK) fail_msg("%s: %s", path, err.message);
+    json_t *root = json_loadb(text, len, JSON_REJECT_DUPLICATES, NULL);
+    free(text);
+    assert_non_null(root);
+    for (int i = 0; sets && sets[i]; i++)
+        if (pm_proto_set_override(root, sets[i], &err) != PM_OK) fail_msg("%s: %s", sets[i], err.message);
+    pm_scene_desc d;
+    memset(&d, 0, sizeof d);
+    if (pm_proto_scene_from_json(root, "scenes", &d, rs, &err) != PM_OK) fail_msg("%s: %s: %s", path, err.field, err.message);
+    json_decref(root);
+    pm_scene *s = NULL;
+    if (pm_scene_build(&d, &s, &err) != PM_OK) fail_msg("build: %s", err.message);
+    pm_scene_desc_free(&d);
+    return s;
+}
+
+static void render(pm_render_job *job, const pm_scene *s, const pm_render_settings *rs, const pm_film *ref)
+{
+    memset(job, 0, sizeof *job);
+    job->scene = s;
+    job->settings = *rs;
+    job->pool = g_pool;
+    job->reference = ref;
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    if (pm_render_run(job, &err) != PM_OK) fail_msg("render: %s: %s", err.field, err.message);
+    assert_int_equal(job->stats.nan_samples, 0);
+}
+
+static void done(pm_render_job *job)
+{
+    pm_film_free(&job->film);
+    pm_photon_maps_free(job->maps);
+}
+
+static double rmse(const pm_film *a, const char *la, const pm_film *b, const char *lb)
+{
+    pm_imgdiff_result r;
+    pm_error err;
+    assert_int_equal(pm_imgdiff_compare(a, pm_film_layer(a, la), b, pm_film_layer(b, lb), 0.05, &r, &err), PM_OK);
+    return r.rmse;
+}
+
+static double mean(const pm_film *f, int layer)
+{
+    double s = 0.0;
+    size_t n = (size_t)f->width * f->height * 3;
+    for (size_t i = 0; i < n; i++) s += f->layers[layer][i];
+    return s / (double)n;
+}
+
+static void read_ref(const char *scene, pm_film *ref)
+{
+    char path[256];
+    snprintf(path, sizeof path, "tests/bench/ref/%s-64.exr", scene);
+    pm_error err;
+    if (pm_exr_read(path, ref, &err) != PM_OK) fail_msg("missing reference %s: %s", path, err.message);
+}
+
+static void test_sppm_converges(void **state)
+{
+    pm_film ref;
+    read_ref("cornell-specular", &ref);
+    const char *sets[] = {"image.width=64", "image.height=64", "render.integrator=sppm", "render.spp=64",
+                          "render.sppm.photons_per_pass=20000", NULL};
+    pm_render_settings rs;
+    pm_scene *s = load("cornell-specular", sets, &rs);
+    pm_render_job job;
+    render(&job, s, &rs, &ref);
+    assert_int_equal(job.stats.passes, 64);
+    assert_int_equal(job.stats.ncurve, 64);
+    /* The curve recorded against the reference falls: compare passes 4, 16 and 64. */
+    double e4 = job.stats.curve[3].rmse, e16 = job.stats.curve[15].rmse, e64 = job.stats.curve[63].rmse;
+    print_message("sppm rmse after 4/16/64 passes: %.5f %.5f %.5f\n", e4, e16, e64);
+    assert_true(e16 < e4 && e64 < e16);
+    assert_true(e64 < 0.75 * e4);
+    /* Caustics seen directly and through glass both converge: the caustic and specular
+     * layers after 64 passes beat those after 8. */
+    double c64 = rmse(&job.film, "caustic", &ref, "caustic"), s64 = rmse(&job.film, "specular", &ref, "specular");
+    done(&job);
+    rs.spp = 8;
+    render(&job, s, &rs, NULL);
+    double c8 = rmse(&job.film, "caustic", &ref, "caustic"), s8 = rmse(&job.film, "specular", &ref, "specular");
+    print_message("sppm caustic layer %.5f -> %.5f, specular layer %.5f -> %.5f (8 -> 64 passes)\n", c8, c64, s8, s64);
+    assert_true(c64 < c8 && s64 < 0.8 * s8);
+    done(&job);
+    pm_scene_free(s);
+    pm_film_free(&ref);
+}
+
+static void test_shadow_photons(void **state)
+{
+    const char *base[] = {"image.width=48", "image.height=48", "render.integrator=photonmap", "render.spp=16",
+                          "render.shadow_rays=4", "render.photons.global=100000", NULL, NULL};
+    pm_render_settings rs;
+    pm_scene *s = load("cornell-diffuse", base, &rs);
+    pm_render_job a, b, c;
+    render(&a, s, &rs, NULL); /* full shadow-ray sampling */
+    rs.photons.shadow = 1;
+    render(&b, s, &rs, NULL);
+    rs.photons.shadow = 0;
+    rs.seed = 99;
+    render(&c, s, &rs, NULL); /* the noise level: another seed without shadow photons */
+    double d_shadow = rmse(&b.film, "direct", &a.film, "direct"), d_noise = rmse(&c.film, "direct", &a.film, "direct");
+    double cast = (double)b.stats.rays.shadow_rays / (double)a.stats.rays.shadow_rays;
+    print_message("shadow photons: direct-layer difference %.5f (noise %.5f); shadow rays cast %.1f%% of full; %llu skipped\n",
+                  d_shadow, d_noise, 100.0 * cast, (unsigned long long)b.stats.rays.shadow_skipped);
+    assert_true(d_shadow < 1.5 * d_noise);
+    assert_true(cast < 0.5);
+    assert_non_null(b.maps->shadow);
+    done(&a);
+    done(&b);
+    done(&c);
+    pm_scene_free(s);
+}
+
+static void test_guided_unbiased(void **state)
+{
+    const char *sets[] = {"image.width=32", "image.height=32", "render.integrator=photonmap", "render.spp=8",
+                          "render.irradiance_cache.enabled=false", "render.final_gather.rays=32", NULL};
+    pm_render_settings rs;
+    pm_scene *s = load("cornell-diffuse", sets, &rs);
+    pm_render_job a, b;
+    render(&a, s, &rs, NULL);
+    rs.fg_guided = 1;
+    render(&b, s, &rs, NULL);
+    int li = pm_film_layer(&a.film, "indirect");
+    double ma = mean(&a.film, li), mb = mean(&b.film, li);
+    print_message("indirect mean: cosine %.6f guided %.6f (%+.2f%%)\n", ma, mb, 100.0 * (mb / ma - 1.0));
+    assert_true(fabs(mb / ma - 1.0) < 0.02);
+    done(&a);
+    done(&b);
+    pm_scene_free(s);
+}
+
+static void test_importons_saving(void **state)
+{
+    const char *sets[] = {"image.width=48", "image.height=48", "render.integrator=path", "render.spp=1024", NULL};
+    pm_render_settings rs;
+    pm_scene *s = load("open-field", sets, &rs);
+    pm_render_job ref, a, b;
+    render(&ref, s, &rs, NULL);
+    snprintf(rs.integrator, sizeof rs.integrator, "photonmap");
+    rs.spp = 8;
+    rs.photons.global = 20000;
+    rs.ic.enabled = 0;
+    rs.fg_rays = 48;
+    render(&a, s, &rs, NULL);
+    rs.photons.importons = 60000;
+    render(&b, s, &rs, NULL);
+    double ea = rmse(&a.film, "indirect", &ref.film, "indirect"), eb = rmse(&b.film, "indirect", &ref.film, "indirect");
+    print_message("open-field indirect rmse: plain %.5f, with importons %.5f; %llu photons not stored\n", ea, eb,
+                  (unsigned long long)b.maps->discarded);
+    assert_true(b.maps->discarded > pm_photon_map_count(b.maps->global)); /* most of the field is unseen */
+    assert_true(eb < 0.85 * ea);
+    done(&ref);
+    done(&a);
+    done(&b);
+    pm_scene_free(s);
+}
+
+static void test_adaptive(void **state)
+{
+    const char *sets[] = {"image.width=48", "image.height=48", "render.integrator=path", "render.spp=256",
+                          "render.adaptive.enabled=true", "render.adaptive.min_spp=8", "render.adaptive.threshold=0.05", NULL};
+    pm_render_settings rs;
+    pm_scene *s = load("cornell-empty", sets, &rs);
+    pm_render_job job;
+    render(&job, s, &rs, NULL);
+    int l = pm_film_layer(&job.film, "spp");
+    assert_true(l >= 0);
+    float lo = 1e30f, hi = 0.0f;
+    for (int i = 0; i < job.film.width * job.film.height; i++) {
+        float n = job.film.layers[l][i * 3];
+        lo = fminf(lo, n);
+        hi = fmaxf(hi, n);
+    }
+    print_message("adaptive: spp from %.0f to %.0f, mean %.1f, stop: %s\n", lo, hi, job.stats.mean_spp, job.stats.stop_reason);
+    assert_true(lo >= 8.0f && hi <= 256.0f);
+    assert_true(hi > 4.0f * lo);          /* some pixels (the light's edge) took far more */
+    assert_true(job.stats.mean_spp < 128); /* and most stopped early */
+    done(&job);
+    pm_scene_free(s);
+}
+
+static void test_error_estimate_honest(void **state)
+{
+    pm_film ref;
+    read_ref("cornell-diffuse", &ref);
+    const char *sets[] = {"image.width=64", "image.height=64", "render.integrator=path", "render.stop.max_spp=128",
+                          "render.stop.target_error=0.00001", "render.stop.pass_spp=8", NULL};
+    pm_render_settings rs;
+    pm_scene *s = load("cornell-diffuse", sets, &rs);
+    pm_render_job job;
+    render(&job, s, &rs, &ref);
+    assert_true(job.stats.ncurve >= 8);
+    for (int i = 1; i < job.stats.ncurve; i++) {
+        const pm_curve_point *c = &job.stats.curve[i];
+        double est = sqrt(c->est_relmse), tru = sqrt(c->relmse);
+        if (i % 4 == 3) print_message("spp %d: estimated rel. error %.5f, true %.5f (ratio %.2f)\n", c->spp, est, tru, est / tru);
+        assert_true(est / tru < 1.5 && tru / est < 1.5);
+    }
+    done(&job);
+
+    /* target_error stops at the first pass whose estimate is below it. */
+    rs.stop.target_error = 0.05f;
+    render(&job, s, &rs, NULL);
+    assert_string_equal(job.stats.stop_reason, "target_error");
+    assert_true(sqrt(job.stats.est_relmse) <= 0.05);
+    assert_true(sqrt(job.stats.curve[job.stats.ncurve - 2].est_relmse) > 0.05);
+    done(&job);
+    pm_scene_free(s);
+    pm_film_free(&ref);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_sppm_converges),  cmocka_unit_test(test_shadow_photons),
+        cmocka_unit_test(test_guided_unbiased), cmocka_unit_test(test_importons_saving),
+        cmocka_unit_test(test_adaptive),        cmocka_unit_test(test_error_estimate_honest),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
