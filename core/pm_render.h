@@ -16,6 +16,7 @@
 
 enum { PM_ENVELOPE_SPHERE = 0, PM_ENVELOPE_DISC = 1 };
 enum { PM_ADAPTIVE_ABSOLUTE = 0, PM_ADAPTIVE_RELATIVE = 1 };
+enum { PM_GIVEN_GLOBAL = 1, PM_GIVEN_CAUSTIC = 2, PM_GIVEN_MAX_EMITTED = 4 };
 enum { PM_FILTER_NONE = 0, PM_FILTER_CONE = 1, PM_FILTER_GAUSS = 2, PM_FILTER_SIMPSON = 3 };
 
 typedef struct {
@@ -47,6 +48,10 @@ typedef struct {
     int threads;          /* 0: all cores */
     int tile_size;
     pm_photon_settings photons;
+    /* Photon counts chosen from the scene (photons_auto, set by proto) unless given
+     * (photons_given: PM_GIVEN_* bits). C callers leave both zero and get what they set. */
+    int photons_auto;
+    unsigned photons_given;
     int fg_rays;          /* final-gather rays per shading point */
     int fg_precomputed;   /* final-gather rays read precomputed irradiance where they can */
     int fg_guided;        /* photon-guided importance sampling of the gather rays (Jensen 1995) */

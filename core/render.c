@@ -224,6 +224,29 @@ static int accum_init(accum *a, size_t npx, int nlayers, bool adaptive)
 
 static double secs_since(int64_t t0) { return (double)(pm_now_ns() - t0) * 1e-9; }
 
+/* Photon counts the job did not give, chosen from the image and the scene, and reported.
+ * The global map feeds final gathering at secondary hits: about two stored photons per
+ * pixel (at least 50k, at most 2M) keeps its blur below what the gather averages away. The
+ * caustic map is seen directly: one photon per pixel (20k..1M). Emission is bounded at 30
+ * emitted per stored global photon, so a caustic map that only a rare path can reach stops
+ * early instead of tracing for minutes (its size is then reported). */
+static void resolve_auto(pm_render_job *job, int W, int H)
+{
+    pm_render_settings *rs = &job->settings;
+    if (!rs->photons_auto) return;
+    double px = (double)W * (double)H;
+    if (!(rs->photons_given & PM_GIVEN_GLOBAL)) {
+        rs->photons.global = (uint64_t)fmin(2e6, fmax(5e4, 2.0 * px));
+        pm_stats_decide(&job->stats, "photons.global %llu (auto: 2 per pixel)", (unsigned long long)rs->photons.global);
+    }
+    if (!(rs->photons_given & PM_GIVEN_CAUSTIC)) {
+        rs->photons.caustic = (uint64_t)fmin(1e6, fmax(2e4, px));
+        pm_stats_decide(&job->stats, "photons.caustic %llu (auto: 1 per pixel)", (unsigned long long)rs->photons.caustic);
+    }
+    if (!(rs->photons_given & PM_GIVEN_MAX_EMITTED) && rs->photons.max_emitted == 0)
+        rs->photons.max_emitted = 30 * (rs->photons.global > rs->photons.caustic ? rs->photons.global : rs->photons.caustic);
+}
+
 pm_status pm_render_run(pm_render_job *job, pm_error *err)
 {
     int64_t t_start = pm_now_ns();
@@ -243,6 +266,7 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
     pm_camera cam;
     pm_status st = pm_camera_init(&cam, &scene->camera, W, H, err);
     if (st != PM_OK) return st;
+    resolve_auto(job, W, H);
 
     const char *names[PM_MAX_LAYERS];
     int nlayers = 0;

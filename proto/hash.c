@@ -158,6 +158,8 @@ void pm_proto_photon_key(const pm_scene_desc *desc, const pm_render_settings *rs
     const pm_param *rt = pm_render_params();
     for (const pm_param *p = rt; p->name; p++)
         if (is_photon_setting(p)) h_param(&c, rt, p, rs, sizeof *rs);
+    /* Which photon settings were given (the others are chosen from the scene at render time). */
+    h_u64(&c, (uint64_t)rs->photons_given);
     /* Importons (visual importance) make the maps depend on what the camera sees. */
     if (rs->photons.importons > 0) {
         h_table(&c, pm_camera_params(), &desc->camera, sizeof desc->camera);

@@ -18,10 +18,20 @@ static pm_status check_integrator(const char *name, const char *field, pm_error 
 
 pm_status pm_proto_apply_render(const json_t *render, const char *field_prefix, pm_render_settings *rs, pm_error *err)
 {
+    /* Settings that come through the JSON formats let core choose photon counts that were
+     * not given (C callers of core get exactly what they set). */
+    rs->photons_auto = 1;
     if (!render) return PM_OK;
     const char *prefix = field_prefix ? field_prefix : "render";
     pm_status st = pm_proto_apply_params(render, pm_render_params(), rs, sizeof *rs, prefix, NULL, err);
     if (st != PM_OK) return st;
+    /* Remember which photon counts the user chose; core picks the others from the scene. */
+    const json_t *ph = json_is_object(render) ? json_object_get(render, "photons") : NULL;
+    if (json_is_object(ph)) {
+        if (json_object_get(ph, "global")) rs->photons_given |= PM_GIVEN_GLOBAL;
+        if (json_object_get(ph, "caustic")) rs->photons_given |= PM_GIVEN_CAUSTIC;
+        if (json_object_get(ph, "max_emitted")) rs->photons_given |= PM_GIVEN_MAX_EMITTED;
+    }
     if (json_is_object(render) && json_object_get(render, "integrator")) {
         char field[160];
         snprintf(field, sizeof field, "%s%sintegrator", prefix, prefix[0] ? "." : "");

@@ -401,7 +401,7 @@ static pm_status scene_from_json(const json_t *root, const char *base_dir, pm_sc
     if ((st = parse_lights(root, d, err)) != PM_OK) return st;
     pm_render_settings_default(rs);
     const json_t *render = json_object_get(root, "render");
-    if (render && (st = pm_proto_apply_render(render, "render", rs, err)) != PM_OK) return st;
+    if ((st = pm_proto_apply_render(render, "render", rs, err)) != PM_OK) return st;
     return pm_proto_check_render(rs, d, err);
 }
 

@@ -126,6 +126,12 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
         st->photons_emitted = d->maps->emitted;
         st->photons_global = d->maps->global ? pm_photon_map_count(d->maps->global) : 0;
         st->photons_caustic = d->maps->caustic ? pm_photon_map_count(d->maps->caustic) : 0;
+        if (d->maps->global && pm_photon_map_count(d->maps->global) < ps->global)
+            pm_stats_decide(st, "global map stopped at %zu photons: %llu emitted (photons.max_emitted)",
+                            pm_photon_map_count(d->maps->global), (unsigned long long)d->maps->emitted);
+        if (d->maps->caustic && pm_photon_map_count(d->maps->caustic) < ps->caustic)
+            pm_stats_decide(st, "caustic map stopped at %zu photons: %llu emitted (photons.max_emitted)",
+                            pm_photon_map_count(d->maps->caustic), (unsigned long long)d->maps->emitted);
         st->global_radius = d->maps->global_radius;
         st->caustic_radius = d->maps->caustic_radius;
         if (d->maps->importons)

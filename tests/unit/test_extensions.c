@@ -264,12 +264,68 @@ static void test_error_estimate_honest(void **state)
     pm_film_free(&ref);
 }
 
+static bool decided(const pm_render_stats *st, const char *needle)
+{
+    for (int i = 0; i < st->ndecisions; i++)
+        if (strstr(st->decisions[i], needle)) return true;
+    return false;
+}
+
+static void test_auto_photon_counts(void **state)
+{
+    const char *sets[] = {"image.width=40", "image.height=30", "render.integrator=photonmap", "render.spp=1",
+                          "render.irradiance_cache.enabled=false", "render.final_gather.rays=4", NULL};
+    pm_render_settings rs;
+    pm_scene *s = load("cornell-specular", sets, &rs);
+    assert_int_equal(rs.photons_auto, 1);
+    assert_int_equal(rs.photons_given, 0);
+    pm_render_job job;
+    render(&job, s, &rs, NULL);
+    /* Not given: chosen from the image (at least 50k global, 20k caustic) and reported. */
+    assert_int_equal(pm_photon_map_count(job.maps->global) >= 50000, 1);
+    assert_true(decided(&job.stats, "photons.global 50000 (auto"));
+    assert_true(decided(&job.stats, "photons.caustic 20000 (auto"));
+    done(&job);
+    pm_scene_free(s);
+    /* Given: used as given, nothing chosen. */
+    const char *sets2[] = {"image.width=40", "image.height=30", "render.integrator=photonmap", "render.spp=1",
+                           "render.irradiance_cache.enabled=false", "render.final_gather.rays=4",
+                           "render.photons.global=12345", "render.photons.caustic=2345", NULL};
+    s = load("cornell-specular", sets2, &rs);
+    assert_int_equal(rs.photons_given, PM_GIVEN_GLOBAL | PM_GIVEN_CAUSTIC);
+    render(&job, s, &rs, NULL);
+    assert_true(pm_photon_map_count(job.maps->global) >= 12345 && pm_photon_map_count(job.maps->global) < 12345 + 64);
+    assert_false(decided(&job.stats, "(auto"));
+    done(&job);
+    pm_scene_free(s);
+}
+
+static void test_max_seconds(void **state)
+{
+    const char *sets[] = {"image.width=64", "image.height=64", "render.integrator=path", "render.stop.max_seconds=1.5",
+                          "render.stop.pass_spp=2", NULL};
+    pm_render_settings rs;
+    pm_scene *s = load("cornell-diffuse", sets, &rs);
+    pm_render_job job;
+    render(&job, s, &rs, NULL);
+    double per_pass = job.stats.render_s / job.stats.passes;
+    print_message("max_seconds 1.5: rendered %.3f s in %d passes (%.3f s each), stop: %s\n", job.stats.render_s,
+                  job.stats.passes, per_pass, job.stats.stop_reason);
+    assert_string_equal(job.stats.stop_reason, "max_seconds");
+    /* Within 10% plus one pass of the budget. */
+    assert_true(job.stats.render_s <= 1.5 * 1.1 + per_pass);
+    assert_true(job.stats.render_s >= 1.5 * 0.5);
+    done(&job);
+    pm_scene_free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sppm_converges),  cmocka_unit_test(test_shadow_photons),
         cmocka_unit_test(test_guided_unbiased), cmocka_unit_test(test_importons_saving),
         cmocka_unit_test(test_adaptive),        cmocka_unit_test(test_error_estimate_honest),
+        cmocka_unit_test(test_auto_photon_counts), cmocka_unit_test(test_max_seconds),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
