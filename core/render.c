@@ -128,23 +128,24 @@ static void render_pixel(tile_work *w, pm_thread_ctx *tc, int thread_index, int 
 /* Adaptive sampling: after a pass, mark the pixels whose standard error is small enough.
  * Absolute mode compares with threshold × the image's mean luminance (an RMSE-balanced
  * allocation that does not depend on the scene's units); relative mode with threshold ×
- * sqrt(mean² + 0.01) per pixel (balances the relative MSE). Serial and deterministic. */
+ * sqrt(mean² + 0.01) per pixel (balances the relative MSE). A pixel's error is the largest of
+ * its 3x3 neighbourhood's: a pixel whose few samples all missed (or all hit) a small bright
+ * feature has zero sample variance, but its neighbours do not. Serial and deterministic. */
 static size_t adaptive_sweep(const pm_film *f, accum *a, const pm_render_settings *rs)
 {
-    size_t npx = (size_t)f->width * (size_t)f->height, open = 0;
+    int W = f->width, H = f->height;
+    size_t npx = (size_t)W * (size_t)H, open = 0;
     double image_mean = 0.0;
     for (size_t px = 0; px < npx; px++)
         if (a->n[px]) image_mean += rgb_luminance(f3(a->sum[0][px * 3], a->sum[0][px * 3 + 1], a->sum[0][px * 3 + 2])) / a->n[px];
     image_mean = npx ? image_mean / (double)npx : 0.0;
+    /* Each pixel's error relative to its limit (≤ 1: converged on its own). */
+    float *ratio = malloc(npx * sizeof *ratio);
+    if (!ratio) return npx; /* no memory: keep sampling everything (still correct) */
     for (size_t px = 0; px < npx; px++) {
         uint32_t n = a->n[px];
-        if (a->done[px]) continue;
-        if (n >= (uint32_t)rs->spp) {
-            a->done[px] = 1;
-            continue;
-        }
-        if (n < (uint32_t)rs->adaptive.min_spp || n < 2) {
-            open++;
+        if (n < 2) {
+            ratio[px] = INFINITY;
             continue;
         }
         double mean = rgb_luminance(f3(a->sum[0][px * 3], a->sum[0][px * 3 + 1], a->sum[0][px * 3 + 2])) / n;
@@ -152,9 +153,33 @@ static size_t adaptive_sweep(const pm_film *f, accum *a, const pm_render_setting
         double se = sqrt(fmax(var, 0.0) / n);
         double limit = rs->adaptive.metric == PM_ADAPTIVE_RELATIVE ? rs->adaptive.threshold * sqrt(mean * mean + 0.01)
                                                                     : rs->adaptive.threshold * fmax(image_mean, 1e-12);
-        if (se <= limit) a->done[px] = 1;
-        else open++;
+        ratio[px] = (float)(se / limit);
     }
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            size_t px = (size_t)y * W + x;
+            if (a->done[px]) continue;
+            if (a->n[px] >= (uint32_t)rs->spp) {
+                a->done[px] = 1;
+                continue;
+            }
+            if (a->n[px] < (uint32_t)rs->adaptive.min_spp) {
+                open++;
+                continue;
+            }
+            float worst = 0.0f;
+            for (int dy = -1; dy <= 1; dy++)
+                for (int dx = -1; dx <= 1; dx++) {
+                    int xx = x + dx, yy = y + dy;
+                    if (xx < 0 || yy < 0 || xx >= W || yy >= H) continue;
+                    float r = ratio[(size_t)yy * W + xx];
+                    /* A converged neighbour's ratio is stale but was ≤ 1. */
+                    if (r > worst) worst = r;
+                }
+            if (worst <= 1.0f) a->done[px] = 1;
+            else open++;
+        }
+    free(ratio);
     return open;
 }
 
