@@ -3,6 +3,7 @@
  * optionally PNG), and print a summary. */
 #include <getopt.h>
 #include <libgen.h>
+#include <math.h>
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -22,13 +23,14 @@ typedef struct {
     int nextra;
     int quiet, half;
     float exposure;
+    const char *reference, *curve_csv;
 } render_args;
 
 static int usage(void)
 {
     fprintf(stderr, "usage: photon render SCENE.json -o OUT.exr [--png OUT.png] [--integrator NAME] [--spp N]\n"
                     "                     [--threads N] [--seed N] [--set key.path=value]... [--exposure STOPS]\n"
-                    "                     [--half] [--quiet]\n");
+                    "                     [--half] [--quiet] [--reference REF.exr] [--curve OUT.csv]\n");
     return PM_EXIT_USAGE;
 }
 
@@ -47,6 +49,7 @@ static int parse_args(int argc, char **argv, render_args *a)
         {"threads", required_argument, NULL, 't'}, {"seed", required_argument, NULL, 'S'},
         {"set", required_argument, NULL, 'k'}, {"quiet", no_argument, NULL, 'q'},
         {"exposure", required_argument, NULL, 'e'}, {"half", no_argument, NULL, 'h'},
+        {"reference", required_argument, NULL, 'r'}, {"curve", required_argument, NULL, 'c'},
         {NULL, 0, NULL, 0}};
     memset(a, 0, sizeof *a);
     optind = 1;
@@ -68,6 +71,8 @@ static int parse_args(int argc, char **argv, render_args *a)
             break;
         case 'q': a->quiet = 1; break;
         case 'h': a->half = 1; break;
+        case 'r': a->reference = optarg; break;
+        case 'c': a->curve_csv = optarg; break;
         case 'e': {
             char *end;
             a->exposure = strtof(optarg, &end);
@@ -113,13 +118,33 @@ static pm_status load_scene(const render_args *a, pm_scene_desc *desc, pm_render
     return st;
 }
 
+/* The run-time-against-error curve, one line per pass. */
+static int write_curve(const char *path, const pm_render_stats *s)
+{
+    FILE *f = strcmp(path, "-") ? fopen(path, "w") : stdout;
+    if (!f) return -1;
+    fprintf(f, "t,spp,rmse,relmse,est_rmse,est_relmse\n");
+    for (int i = 0; i < s->ncurve; i++) {
+        const pm_curve_point *c = &s->curve[i];
+        fprintf(f, "%.4f,%d,%.7g,%.7g,%.7g,%.7g\n", c->t, c->spp, c->rmse, c->relmse, c->est_rmse, c->est_relmse);
+    }
+    return f == stdout ? 0 : fclose(f);
+}
+
 static void print_summary(const pm_render_job *job, const pm_render_settings *rs)
 {
     const pm_render_stats *s = &job->stats;
     double secs = s->render_s > 0 ? s->render_s : 1e-9;
     uint64_t rays = s->rays.primary_rays + s->rays.shadow_rays + s->rays.bounce_rays;
-    printf("rendered %dx%d with %s, %d spp, seed %llu\n", job->film.width, job->film.height, rs->integrator, rs->spp,
+    printf("rendered %dx%d with %s, %d spp (mean %.1f, %d passes, stopped by %s), seed %llu\n", job->film.width,
+           job->film.height, rs->integrator, s->spp_done, s->mean_spp, s->passes, s->stop_reason ? s->stop_reason : "spp",
            (unsigned long long)rs->seed);
+    if (s->est_relmse >= 0)
+        printf("estimated error: rmse %.5g, relative %.5g (from two independent half-images)\n", s->est_rmse,
+               sqrt(s->est_relmse));
+    if (s->ncurve > 0 && s->curve[s->ncurve - 1].rmse >= 0)
+        printf("error against the reference: rmse %.5g, relmse %.5g\n", s->curve[s->ncurve - 1].rmse,
+               s->curve[s->ncurve - 1].relmse);
     printf("time: total %.3f s (photons %.3f s, preprocess %.3f s, render %.3f s)\n", s->total_s, s->photons_s,
            s->preprocess_s, s->render_s);
     printf("rays: %.3g/s (primary %.3g/s, shadow %.3g/s, bounce %.3g/s); samples %.3g/s\n", rays / secs,
@@ -167,6 +192,27 @@ int pm_cmd_render(int argc, char **argv)
         pm_scene_free(scene);
         return PM_EXIT_FAILED;
     }
+    /* A reference image: the render records its true error after every pass. */
+    pm_film ref;
+    memset(&ref, 0, sizeof ref);
+    if (a.reference) {
+        if ((st = pm_image_read(a.reference, &ref, &err)) != PM_OK) {
+            pm_cli_print_error(&err);
+            pm_pool_free(pool);
+            pm_scene_free(scene);
+            return PM_EXIT_USAGE;
+        }
+        int w, h;
+        pm_scene_image_size(scene, &w, &h);
+        if (ref.full_width != w || ref.full_height != h) {
+            fprintf(stderr, "photon: --reference: %s is %dx%d, the image is %dx%d\n", a.reference, ref.full_width,
+                    ref.full_height, w, h);
+            pm_film_free(&ref);
+            pm_pool_free(pool);
+            pm_scene_free(scene);
+            return PM_EXIT_USAGE;
+        }
+    }
     static pm_progress progress;
     pm_render_job job;
     memset(&job, 0, sizeof job);
@@ -174,6 +220,7 @@ int pm_cmd_render(int argc, char **argv)
     job.settings = rs;
     job.pool = pool;
     job.progress = &progress;
+    job.reference = a.reference ? &ref : NULL;
     atomic_store(&progress.phase_start_ns, pm_now_ns());
     pm_cli_progress *cp = pm_cli_progress_start(&progress, a.quiet);
     st = pm_render_run(&job, &err);
@@ -198,7 +245,12 @@ int pm_cmd_render(int argc, char **argv)
         goto out;
     }
     if (!a.quiet) print_summary(&job, &rs);
+    if (a.curve_csv && write_curve(a.curve_csv, &job.stats) != 0) {
+        fprintf(stderr, "photon: --curve: cannot write %s\n", a.curve_csv);
+        rc = PM_EXIT_FAILED;
+    }
 out:
+    pm_film_free(&ref);
     pm_film_free(&job.film);
     pm_photon_maps_free(job.maps);
     pm_pool_free(pool);

@@ -16,6 +16,7 @@ typedef struct {
     int nice;                  /* nice value of the render threads (0: unchanged) */
     char data_dir[PM_DIR_LEN];   /* jobs/ID/ live below it */
     char scenes_dir[PM_DIR_LEN]; /* bundled scenes: NAME.json each */
+    char refs_dir[PM_DIR_LEN];   /* reference images for "reference": NAME.exr each */
     size_t cache_bytes;        /* photon-map cache budget */
     char token[PM_TOKEN_LEN];  /* bearer token ("" = no auth) */
     int max_queue;             /* queued jobs accepted before 429 */

@@ -6,6 +6,7 @@
 #include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <math.h>
 #include <string.h>
 
 #include "fsutil.h"
@@ -86,6 +87,10 @@ double pm_job_fraction(const pm_job *j, double *eta_s)
         long long t = atomic_load(&j->progress.photons_target);
         long long s = atomic_load(&j->progress.photons_stored);
         f = t > 0 ? (double)s / (double)t : 0;
+    } else if (phase == PM_PHASE_RENDERING && atomic_load(&j->progress.budget_s) > 0) {
+        /* A time budget: the fraction of it used. */
+        long long start = atomic_load(&j->progress.phase_start_ns);
+        f = start > 0 ? (double)(pm_now_ns() - start) * 1e-9 / atomic_load(&j->progress.budget_s) : 0;
     } else if (phase == PM_PHASE_RENDERING) {
         long long t = atomic_load(&j->progress.tiles_total);
         long long d = atomic_load(&j->progress.tiles_done);
@@ -101,6 +106,28 @@ double pm_job_fraction(const pm_job *j, double *eta_s)
         *eta_s = el * (1 - f) / f;
     }
     return f;
+}
+
+json_t *pm_json_curve(const pm_render_stats *s)
+{
+    /* The run-time-against-error curve: one point per pass; "rmse"/"relmse" against the
+     * job's reference when it has one, the estimates from the half-buffers otherwise too. */
+    json_t *a = json_array();
+    int n = s->ncurve < PM_MAX_CURVE ? s->ncurve : PM_MAX_CURVE;
+    for (int i = 0; i < n; i++) {
+        const pm_curve_point *c = &s->curve[i];
+        json_t *p = json_pack("{s:f,s:i}", "t", c->t, "spp", c->spp);
+        if (c->rmse >= 0) {
+            json_object_set_new(p, "rmse", json_real(c->rmse));
+            json_object_set_new(p, "relmse", json_real(c->relmse));
+        }
+        if (c->est_relmse >= 0) {
+            json_object_set_new(p, "est_rmse", json_real(c->est_rmse));
+            json_object_set_new(p, "est_relmse", json_real(c->est_relmse));
+        }
+        json_array_append_new(a, p);
+    }
+    return a;
 }
 
 static json_t *stats_json(const pm_job *j)
@@ -126,6 +153,18 @@ static json_t *stats_json(const pm_job *j)
     json_object_set_new(st, "nan_samples", json_integer((json_int_t)j->stats.nan_samples));
     json_object_set_new(st, "negative_samples", json_integer((json_int_t)j->stats.negative_samples));
     json_object_set_new(st, "samples", json_integer((json_int_t)j->stats.samples));
+    json_object_set_new(st, "passes", json_integer(j->stats.passes));
+    json_object_set_new(st, "spp", json_integer(j->stats.spp_done));
+    json_object_set_new(st, "mean_spp", json_real(j->stats.mean_spp));
+    if (j->stats.stop_reason) json_object_set_new(st, "stop_reason", json_string(j->stats.stop_reason));
+    if (j->stats.est_relmse >= 0) {
+        json_t *e = json_object();
+        json_object_set_new(e, "rmse", json_real(j->stats.est_rmse));
+        json_object_set_new(e, "relmse", json_real(j->stats.est_relmse));
+        json_object_set_new(e, "rel_error", json_real(sqrt(j->stats.est_relmse)));
+        json_object_set_new(st, "estimated_error", e);
+    }
+    json_object_set_new(st, "curve", pm_json_curve(&j->stats));
     return st;
 }
 
@@ -160,6 +199,16 @@ json_t *pm_job_json(const pm_job *j, int queue_position, int persist)
     json_object_set_new(pr, "photons_stored", json_integer(atomic_load(&j->progress.photons_stored)));
     json_object_set_new(pr, "photons_target", json_integer(atomic_load(&j->progress.photons_target)));
     json_object_set_new(pr, "eta_s", eta >= 0 ? json_real(eta) : json_null());
+    json_object_set_new(pr, "passes", json_integer(atomic_load(&j->progress.passes_done)));
+    double ee = atomic_load(&j->progress.est_error);
+    json_object_set_new(pr, "est_error", ee >= 0 ? json_real(ee) : json_null());
+    if (j->state == PM_JOB_RUNNING) {
+        /* The live error curve (points are written before the count grows). */
+        pm_job *mj = (pm_job *)j;
+        pthread_mutex_lock(&mj->film_mu);
+        if (mj->rj) json_object_set_new(pr, "curve", pm_json_curve(&mj->rj->stats));
+        pthread_mutex_unlock(&mj->film_mu);
+    }
     if (queue_position >= 0)
         json_object_set_new(pr, "queue_position", json_integer(queue_position));
     json_object_set_new(o, "progress", pr);

@@ -31,6 +31,8 @@ static void usage(FILE *f)
             "  --threads N              render threads (default: all cores)\n"
             "  --data-dir DIR           job store (default ./var; jobs live in DIR/jobs/ID/)\n"
             "  --scenes DIR             bundled scenes, NAME.json each (default ./scenes)\n"
+            "  --references DIR         reference images for jobs' \"reference\", NAME.exr each\n"
+            "                           (default ./tests/bench/ref)\n"
             "  --cache-mb N             photon-map cache budget in MB (default 1024)\n"
             "  --token-file FILE        require \"Authorization: Bearer TOKEN\" on /v1 (not /v1/health, /metrics)\n"
             "  --max-queue N            queued jobs before 429 (default 64)\n"
@@ -91,6 +93,7 @@ static int parse_args(int argc, char **argv, const char **token_file)
     pm_cfg.nice = 5;
     snprintf(pm_cfg.data_dir, sizeof pm_cfg.data_dir, "var");
     snprintf(pm_cfg.scenes_dir, sizeof pm_cfg.scenes_dir, "scenes");
+    snprintf(pm_cfg.refs_dir, sizeof pm_cfg.refs_dir, "tests/bench/ref");
     pm_cfg.cache_bytes = (size_t)1024 << 20;
     pm_cfg.max_queue = 64;
     pm_cfg.max_body = PM_MAX_SCENE_BYTES;
@@ -101,7 +104,7 @@ static int parse_args(int argc, char **argv, const char **token_file)
     pm_cfg.conn_memory = 64 * 1024;
 
     enum { O_LISTEN = 256, O_PORT, O_THREADS, O_DATA, O_SCENES, O_CACHE, O_TOKEN, O_QUEUE, O_BODY, O_JOBMB, O_NODE,
-           O_CONNS, O_PERIP, O_TIMEOUT, O_NICE, O_VERSION, O_HELP };
+           O_CONNS, O_PERIP, O_TIMEOUT, O_NICE, O_REFS, O_VERSION, O_HELP };
     static const struct option opts[] = {
         {"listen", required_argument, NULL, O_LISTEN}, {"port", required_argument, NULL, O_PORT},
         {"threads", required_argument, NULL, O_THREADS}, {"data-dir", required_argument, NULL, O_DATA},
@@ -111,6 +114,7 @@ static int parse_args(int argc, char **argv, const char **token_file)
         {"node", required_argument, NULL, O_NODE}, {"max-connections", required_argument, NULL, O_CONNS},
         {"per-ip-connections", required_argument, NULL, O_PERIP},
         {"connection-timeout", required_argument, NULL, O_TIMEOUT}, {"nice", required_argument, NULL, O_NICE},
+        {"references", required_argument, NULL, O_REFS},
         {"version", no_argument, NULL, O_VERSION}, {"help", no_argument, NULL, O_HELP}, {NULL, 0, NULL, 0}};
     int c;
     long v;
@@ -127,6 +131,7 @@ static int parse_args(int argc, char **argv, const char **token_file)
         case O_THREADS: if (!parse_long("threads", optarg, 0, 1024, &v)) return 0; pm_cfg.threads = (int)v; break;
         case O_DATA: if (!set_path(pm_cfg.data_dir, sizeof pm_cfg.data_dir, "data-dir", optarg)) return 0; break;
         case O_SCENES: if (!set_path(pm_cfg.scenes_dir, sizeof pm_cfg.scenes_dir, "scenes", optarg)) return 0; break;
+        case O_REFS: if (!set_path(pm_cfg.refs_dir, sizeof pm_cfg.refs_dir, "references", optarg)) return 0; break;
         case O_CACHE: if (!parse_long("cache-mb", optarg, 0, 1L << 24, &v)) return 0; pm_cfg.cache_bytes = (size_t)v << 20; break;
         case O_TOKEN: *token_file = optarg; break;
         case O_QUEUE: if (!parse_long("max-queue", optarg, 1, 1000000, &v)) return 0; pm_cfg.max_queue = (int)v; break;

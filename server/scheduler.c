@@ -39,6 +39,19 @@ static pm_status load_spec(pm_job *j, pm_spec *sp, pm_error *err)
     return s;
 }
 
+static int scene_w(const pm_scene *s)
+{
+    int w, h;
+    pm_scene_image_size(s, &w, &h);
+    return w;
+}
+static int scene_h(const pm_scene *s)
+{
+    int w, h;
+    pm_scene_image_size(s, &w, &h);
+    return h;
+}
+
 static pm_status write_outputs(pm_job *j, pm_render_job *rj, pm_error *err)
 {
     char path[PATH_MAX];
@@ -62,6 +75,9 @@ static void run_job(pm_job *j)
     pm_scene *scene = NULL;
     pm_cache_ref *ref = NULL;
     pm_render_job *rj = NULL;
+    pm_film ref_film;
+    memset(&ref_film, 0, sizeof ref_film);
+    bool have_ref = false;
     pm_status st = load_spec(j, &sp, &err);
     if (st != PM_OK)
         goto end;
@@ -74,9 +90,23 @@ static void run_job(pm_job *j)
     snprintf(key + kl, sizeof key - kl, "/%s", sp.rs.integrator);
     st = pm_scene_build(&sp.desc, &scene, &err);
     pm_render_settings rs = sp.rs;
+    char refname[sizeof sp.reference];
+    snprintf(refname, sizeof refname, "%s", sp.reference);
     pm_spec_free(&sp);
     if (st != PM_OK)
         goto end;
+    /* A reference image: the render records its true error after every pass. */
+    if (refname[0]) {
+        char path[PATH_MAX];
+        snprintf(path, sizeof path, "%s/%s.exr", pm_cfg.refs_dir, refname);
+        st = pm_exr_read(path, &ref_film, &err);
+        if (st == PM_OK && (ref_film.full_width != scene_w(scene) || ref_film.full_height != scene_h(scene)))
+            st = pm_error_set(&err, PM_ERR_INVALID, "reference", "reference %s is %dx%d, the image is %dx%d", refname,
+                              ref_film.full_width, ref_film.full_height, scene_w(scene), scene_h(scene));
+        if (st != PM_OK)
+            goto end;
+        have_ref = true;
+    }
 
     rj = calloc(1, sizeof *rj);
     if (!rj) {
@@ -87,6 +117,7 @@ static void run_job(pm_job *j)
     rj->settings = rs;
     rj->pool = pool;
     rj->progress = &j->progress;
+    rj->reference = have_ref ? &ref_film : NULL;
     if (pm_integrator_uses_photons(rs.integrator)) {
         ref = pm_cache_get(key);
         rj->maps = pm_cache_maps(ref);
@@ -148,6 +179,7 @@ end:
     }
     pm_cache_release(ref);
     pm_scene_free(scene);
+    pm_film_free(&ref_film);
     bool shutting = pm_jobs_shutting_down();
     pm_jobs_lock();
     bool user_cancel = j->cancel_requested;

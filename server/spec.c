@@ -6,6 +6,7 @@
 
 #include <stdio.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "catalog.h"
 #include "config.h"
@@ -13,7 +14,7 @@
 #include "pm_integrator.h"
 #include "pm_proto.h"
 
-static const char *const known_keys[] = {"scene", "scene_name", "render", "image", "outputs", "priority", NULL};
+static const char *const known_keys[] = {"scene", "scene_name", "render", "image", "outputs", "priority", "stop", "reference", NULL};
 
 bool pm_integrator_uses_photons(const char *name) { return strncmp(name, "photon", 6) == 0; }
 
@@ -72,13 +73,33 @@ pm_status pm_spec_resolve(const json_t *req, pm_spec *out, pm_error *err)
             known = known || !strcmp(key, known_keys[i]);
         if (!known)
             return pm_error_set(err, PM_ERR_INVALID, key,
-                                "unknown key (expected scene, scene_name, render, image, outputs, priority)");
+                                "unknown key (expected scene, scene_name, render, image, outputs, priority, stop, reference)");
     }
     const json_t *scene = json_object_get(req, "scene");
     const json_t *name = json_object_get(req, "scene_name");
     const json_t *render = json_object_get(req, "render");
     const json_t *image = json_object_get(req, "image");
     const json_t *prio = json_object_get(req, "priority");
+    const json_t *stop = json_object_get(req, "stop");
+    const json_t *refname = json_object_get(req, "reference");
+    if (stop && !json_is_object(stop))
+        return pm_error_set(err, PM_ERR_INVALID, "stop", "stop must be an object (max_seconds, target_error, pass_spp, max_spp)");
+    if (refname) {
+        const char *r = json_is_string(refname) ? json_string_value(refname) : NULL;
+        size_t rl = r ? strlen(r) : 0;
+        bool ok = r && rl > 0 && rl < sizeof out->reference && r[0] != '.';
+        for (size_t i = 0; ok && i < rl; i++)
+            ok = (r[i] >= 'a' && r[i] <= 'z') || (r[i] >= 'A' && r[i] <= 'Z') || (r[i] >= '0' && r[i] <= '9') || r[i] == '-' ||
+                 r[i] == '_' || r[i] == '.';
+        if (!ok)
+            return pm_error_set(err, PM_ERR_INVALID, "reference",
+                                "reference must be the name of a reference image in the daemon's --references directory (letters, digits, - _ .)");
+        char path[PATH_MAX];
+        snprintf(path, sizeof path, "%s/%s.exr", pm_cfg.refs_dir, r);
+        if (access(path, R_OK) != 0)
+            return pm_error_set(err, PM_ERR_INVALID, "reference", "no reference image named \"%s\"", r);
+        snprintf(out->reference, sizeof out->reference, "%s", r);
+    }
 
     if (!!scene == !!name)
         return pm_error_set(err, PM_ERR_INVALID, scene ? "scene_name" : "scene",
@@ -142,6 +163,14 @@ pm_status pm_spec_resolve(const json_t *req, pm_spec *out, pm_error *err)
     }
     if (render) {
         s = pm_proto_apply_render(render, "render", &out->rs, err);
+        if (s != PM_OK)
+            goto fail;
+    }
+    if (stop) {
+        /* "stop" is the render's stop object, named where the client put it. */
+        json_t *wrap = json_pack("{s:O}", "stop", (json_t *)stop);
+        s = wrap ? pm_proto_apply_render(wrap, "", &out->rs, err) : pm_error_set(err, PM_ERR_NOMEM, NULL, "out of memory");
+        json_decref(wrap);
         if (s != PM_OK)
             goto fail;
     }

@@ -20,6 +20,7 @@ typedef struct {
     char scene_name[64];   /* "" for an inline scene */
     unsigned outputs;      /* PM_OUT_* */
     int priority;
+    char reference[64];    /* "" or the name of a reference image in --references */
 } pm_spec;
 
 enum { PM_PRIORITY_MIN = -1000, PM_PRIORITY_MAX = 1000 };
