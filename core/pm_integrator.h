@@ -72,6 +72,10 @@ rgb pm_hit_emission(const pm_scene *scene, const pm_hit *hit, float3 d);
  * point on_light of light `light` (solid angle), for MIS of BSDF-sampled hits on lights. */
 float pm_direct_light_pdf(const pm_scene *scene, int light, float3 p, float3 wi, const pm_hit *on_light);
 
+/* Record the light-sampling decisions every integrator shares (one shadow ray per delta
+ * light; every light sampled at each point, or one picked by power). */
+void pm_note_light_decisions(pm_render_ctx *rc);
+
 /* Scenes with at most this many lights sample every light at every shading point. */
 #define PM_LIGHT_LOOP_MAX 8
 

@@ -33,6 +33,16 @@ rgb pm_hit_emission(const pm_scene *scene, const pm_hit *hit, float3 d)
     return le;
 }
 
+void pm_note_light_decisions(pm_render_ctx *rc)
+{
+    const pm_scene *scene = rc->scene;
+    int delta = 0;
+    for (int i = 0; i < scene->nlights; i++) delta += pm_light_is_delta(&scene->lights[i]);
+    if (delta) pm_stats_decide(&rc->job->stats, "one shadow ray per delta light (%d point/spot/directional)", delta);
+    if (scene->nlights > PM_LIGHT_LOOP_MAX)
+        pm_stats_decide(&rc->job->stats, "%d lights: one picked by power per shadow ray", scene->nlights);
+}
+
 float pm_direct_light_pdf(const pm_scene *scene, int light, float3 p, float3 wi, const pm_hit *on_light)
 {
     const pm_light *l = &scene->lights[light];

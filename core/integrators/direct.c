@@ -5,6 +5,12 @@
 #include "../scene_internal.h"
 #include "pm_integrator.h"
 
+static pm_status prepare(pm_render_ctx *rc, pm_error *err)
+{
+    pm_note_light_decisions(rc);
+    return PM_OK;
+}
+
 static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out)
 {
     const pm_scene *scene = rc->scene;
@@ -51,7 +57,7 @@ const pm_integrator_type pm_integrator_direct = {
     "direct",
     "ray tracing of direct light with N shadow rays per area light and specular recursion",
     pm_component_layers,
-    NULL,
+    prepare,
     li,
     NULL,
     NULL,

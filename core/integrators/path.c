@@ -29,6 +29,12 @@ static inline void add(rgb *out, int layer, rgb c)
     out[layer] = f3_add(out[layer], c);
 }
 
+static pm_status prepare(pm_render_ctx *rc, pm_error *err)
+{
+    pm_note_light_decisions(rc);
+    return PM_OK;
+}
+
 static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out)
 {
     const pm_scene *scene = rc->scene;
@@ -87,7 +93,7 @@ const pm_integrator_type pm_integrator_path = {
     "path",
     "path tracing with next-event estimation, MIS and Russian roulette (unbiased reference)",
     pm_component_layers,
-    NULL,
+    prepare,
     li,
     NULL,
     NULL,

@@ -101,11 +101,7 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
     else if (!any_nondelta) pm_stats_decide(st, "skipped photon maps: no diffuse or glossy surface can store photons");
     if (want_caustic && !any_delta) pm_stats_decide(st, "skipped caustic map: no specular surface");
     if (!any_transmission) pm_stats_decide(st, "no refraction handling: no dielectric in the scene");
-    for (int i = 0; i < scene->nlights; i++)
-        if (pm_light_is_delta(&scene->lights[i])) {
-            pm_stats_decide(st, "one shadow ray for delta lights (point/spot/directional)");
-            break;
-        }
+    pm_note_light_decisions(rc);
 
     if ((d->use_global || d->use_caustic) && !job->maps) {
         if (job->progress) {

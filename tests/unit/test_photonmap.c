@@ -306,7 +306,7 @@ static void test_scene_analysis(void **state)
     rs.spp = 1;
     render(&job, s, &rs, g_pool2);
     assert_true(has_decision(&job.stats, "skipped photon maps"));
-    assert_true(has_decision(&job.stats, "one shadow ray for delta lights"));
+    assert_true(has_decision(&job.stats, "one shadow ray per delta light"));
     assert_null(job.maps);
     pm_film_free(&job.film);
     pm_scene_free(s);
