@@ -164,6 +164,10 @@ typedef struct {
     pm_render_stats stats;
 } pm_render_job;
 
+/* Append a point to the job's error curve (comparing the film with job->reference when
+ * set). For integrators that drive their own passes. */
+void pm_render_record_pass(pm_render_job *job, double t, int spp, double est_rmse, double est_relmse);
+
 /* Runs the whole render. Returns PM_OK, PM_ERR_CANCELLED, or an error. The film is allocated
  * by this call (free with pm_film_free) and carries metadata. */
 pm_status pm_render_run(pm_render_job *job, pm_error *err);

@@ -249,6 +249,38 @@ static int accum_init(accum *a, size_t npx, int nlayers, bool adaptive)
 
 static double secs_since(int64_t t0) { return (double)(pm_now_ns() - t0) * 1e-9; }
 
+void pm_render_record_pass(pm_render_job *job, double t, int spp, double est_rmse, double est_relmse)
+{
+    pm_render_stats *st = &job->stats;
+    if (st->ncurve >= PM_MAX_CURVE) return;
+    pm_curve_point cp = {t, spp, est_rmse, est_relmse, -1.0, -1.0};
+    const pm_film *f = &job->film, *r = job->reference;
+    if (r && r->full_width == f->full_width && r->full_height == f->full_height) {
+        /* The rendered region against the same region of the reference. */
+        double se = 0, re = 0;
+        size_t cnt = 0;
+        for (int y = 0; y < f->height; y++)
+            for (int x = 0; x < f->width; x++) {
+                int rx = f->x0 + x - r->x0, ry = f->y0 + y - r->y0;
+                if (rx < 0 || ry < 0 || rx >= r->width || ry >= r->height) continue;
+                for (int c = 0; c < 3; c++) {
+                    double a = f->layers[0][((size_t)y * f->width + x) * 3 + c];
+                    double b = r->layers[0][((size_t)ry * r->width + rx) * 3 + c];
+                    if (!isfinite(b)) continue;
+                    se += (a - b) * (a - b);
+                    re += (a - b) * (a - b) / (b * b + 0.01);
+                    cnt++;
+                }
+            }
+        if (cnt) {
+            cp.rmse = sqrt(se / cnt);
+            cp.relmse = re / cnt;
+        }
+    }
+    st->curve[st->ncurve] = cp; /* written before the count grows: live readers see whole points */
+    st->ncurve++;
+}
+
 /* Photon counts the job did not give, chosen from the image and the scene, and reported.
  * The global map feeds final gathering at secondary hits: about two stored photons per
  * pixel (at least 50k, at most 2M) keeps its blur below what the gather averages away. The
@@ -424,40 +456,10 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
             atomic_store(&job->progress->passes_done, pass + 1);
             atomic_store(&job->progress->est_error, erel >= 0 ? sqrt(erel) : -1.0);
         }
-        if (job->stats.ncurve < PM_MAX_CURVE) {
-            pm_curve_point *cp = &job->stats.curve[job->stats.ncurve++];
+        {
             uint32_t maxn = 0;
             for (size_t px = 0; px < npx; px++) maxn = acc.n[px] > maxn ? acc.n[px] : maxn;
-            cp->t = secs_since(t_start);
-            cp->spp = (int)maxn;
-            cp->est_rmse = ermse;
-            cp->est_relmse = erel;
-            cp->rmse = cp->relmse = -1.0;
-            if (job->reference && job->reference->full_width == job->film.full_width &&
-                job->reference->full_height == job->film.full_height) {
-                /* Compare the rendered region with the same region of the reference. */
-                pm_film *f = &job->film;
-                const pm_film *r = job->reference;
-                double se = 0, re = 0;
-                size_t cnt = 0;
-                for (int y = 0; y < f->height; y++)
-                    for (int x = 0; x < f->width; x++) {
-                        int rx = f->x0 + x - r->x0, ry = f->y0 + y - r->y0;
-                        if (rx < 0 || ry < 0 || rx >= r->width || ry >= r->height) continue;
-                        for (int c = 0; c < 3; c++) {
-                            double a = f->layers[0][((size_t)y * f->width + x) * 3 + c];
-                            double b = r->layers[0][((size_t)ry * r->width + rx) * 3 + c];
-                            if (!isfinite(b)) continue;
-                            se += (a - b) * (a - b);
-                            re += (a - b) * (a - b) / (b * b + 0.01);
-                            cnt++;
-                        }
-                    }
-                if (cnt) {
-                    cp->rmse = sqrt(se / cnt);
-                    cp->relmse = re / cnt;
-                }
-            }
+            pm_render_record_pass(job, secs_since(t_start), (int)maxn, ermse, erel);
         }
         if (rs->stop.target_error > 0.0f && erel >= 0.0 && sqrt(erel) <= rs->stop.target_error) {
             job->stats.stop_reason = "target_error";

@@ -236,34 +236,7 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
             atomic_store(&pg->passes_done, pass + 1);
             atomic_store(&pg->tiles_done, pass + 1);
         }
-        if (job->stats.ncurve < PM_MAX_CURVE) {
-            pm_curve_point *cp = &job->stats.curve[job->stats.ncurve++];
-            cp->t = secs_since(t_start);
-            cp->spp = pass + 1;
-            cp->est_rmse = cp->est_relmse = -1.0;
-            cp->rmse = cp->relmse = -1.0;
-            const pm_film *r = job->reference;
-            if (r && r->full_width == film->full_width && r->full_height == film->full_height) {
-                double se = 0, re = 0;
-                size_t cnt = 0;
-                for (int y = 0; y < film->height; y++)
-                    for (int x = 0; x < film->width; x++) {
-                        int rx = film->x0 + x - r->x0, ry = film->y0 + y - r->y0;
-                        if (rx < 0 || ry < 0 || rx >= r->width || ry >= r->height) continue;
-                        for (int ch = 0; ch < 3; ch++) {
-                            double a = film->layers[0][((size_t)y * film->width + x) * 3 + ch];
-                            double b = r->layers[0][((size_t)ry * r->width + rx) * 3 + ch];
-                            se += (a - b) * (a - b);
-                            re += (a - b) * (a - b) / (b * b + 0.01);
-                            cnt++;
-                        }
-                    }
-                if (cnt) {
-                    cp->rmse = sqrt(se / cnt);
-                    cp->relmse = re / cnt;
-                }
-            }
-        }
+        pm_render_record_pass(job, secs_since(t_start), pass + 1, -1.0, -1.0);
     }
     job->stats.spp_done = job->stats.passes;
     job->stats.mean_spp = job->stats.passes;

@@ -46,6 +46,16 @@ typedef struct {
     pm_knn_scratch *iscratch;       /* per thread */
 } round_ctx;
 
+static void free_batches(batch_out *bo, int n)
+{
+    for (int b = 0; bo && b < n; b++) {
+        free(bo[b].global.v);
+        free(bo[b].caustic.v);
+        free(bo[b].shadow.v);
+    }
+    free(bo);
+}
+
 static int vec_push(raw_vec *v, const raw_photon *p)
 {
     if (v->n == v->cap) {
@@ -534,12 +544,7 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
         }
     }
     m->build_s = (double)(pm_now_ns() - t1) * 1e-9;
-    for (int b = 0; b < nbatches; b++) {
-        free(bo[b].global.v);
-        free(bo[b].caustic.v);
-        free(bo[b].shadow.v);
-    }
-    free(bo);
+    free_batches(bo, nbatches);
     free(gv.v);
     free(cv.v);
     free(sv.v);
@@ -549,13 +554,7 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
     *out = m;
     return PM_OK;
 fail:
-    if (bo)
-        for (int b = 0; b < nbatches; b++) {
-            free(bo[b].global.v);
-            free(bo[b].caustic.v);
-            free(bo[b].shadow.v);
-        }
-    free(bo);
+    free_batches(bo, nbatches);
     free(gv.v);
     free(cv.v);
     free(sv.v);
@@ -594,11 +593,7 @@ pm_status pm_photon_pass(const pm_scene *scene, const pm_photon_settings *ps, ui
         *out = finish_map(&all, count, pm_pool_size(pool));
         if (!*out) st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory building the photon map");
     }
-    for (int b = 0; b < nbatches; b++) {
-        free(bo[b].global.v);
-        free(bo[b].caustic.v);
-    }
-    free(bo);
+    free_batches(bo, nbatches);
     free(all.v);
     return st;
 }
