@@ -79,6 +79,15 @@ static inline bool pm_material_is_specular_only(const pm_material *m)
     return (pm_material_flags(m) & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) == 0;
 }
 
+/* Surfaces where photon maps are stored and read: some non-delta scattering and no
+ * transmission. Photons and eye rays pass through everything else (smooth or rough glass)
+ * by sampling the BSDF, since a density estimate on a refracting surface is meaningless. */
+static inline bool pm_material_gathers(const pm_material *m)
+{
+    unsigned f = pm_material_flags(m);
+    return (f & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) && !(f & PM_BSDF_TRANSMISSION);
+}
+
 /* Fresnel reflectance of a dielectric interface; cos_i may be negative (inside). eta = n_t/n_i
  * for a ray arriving from the outside. */
 float pm_fresnel_dielectric(float cos_i, float eta);

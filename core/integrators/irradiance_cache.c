@@ -245,6 +245,16 @@ void pm_ic_compute(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_ic_setti
     float rmin = ics->min_px * px_size / ics->a, rmax = ics->max_px * px_size / ics->a;
     if (!isfinite(R)) R = rmax;
     R = pm_clampf(R, rmin, rmax);
+    /* The clamp may raise R above E / |grad E| (a record next to a corner, where a gather ray
+     * hits at a tiny distance, has a huge translational gradient). Extrapolating that gradient
+     * over R would overshoot by many times E (found by the scale-invariance stress test: the
+     * indirect layer came out 7x too bright, differently at every scene scale), so the
+     * gradient is scaled down until |grad E| R <= E holds again. */
+    if (ics->gradients)
+        for (int ch = 0; ch < 3; ch++) {
+            float g = f3_len(tg[ch]);
+            if (g * R > ecomp[ch]) tg[ch] = f3_scale(tg[ch], g > 0.0f ? fmaxf(ecomp[ch], 0.0f) / (g * R) : 0.0f);
+        }
     out->p = hit->p;
     out->n = n;
     out->e = E;
@@ -276,9 +286,7 @@ static bool first_diffuse(const pm_render_ctx *rc, pm_sampler *s, float3 o, floa
     for (int k = 0; k < rc->settings->max_depth; k++) {
         if (!pm_scene_intersect(rc->scene, o, d, INFINITY, hit) || !hit->mat) return false;
         *tsum += hit->t;
-        unsigned f = pm_material_flags(hit->mat);
-        if (f & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) return true;
-        if (!(f & PM_BSDF_SPECULAR)) return false;
+        if (pm_material_gathers(hit->mat)) return true;
         pm_shade sh;
         pm_shade_init(&sh, hit, f3_neg(d));
         pm_bsdf_sample bs;

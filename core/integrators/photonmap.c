@@ -30,7 +30,7 @@ static rgb gather_ray(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s,
         pm_shade sh;
         pm_shade_init(&sh, &hit, f3_neg(d));
         unsigned flags = pm_material_flags(hit.mat);
-        if (flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) {
+        if (pm_material_gathers(hit.mat)) {
             if (pd->maps->irradiance && rs->fg_precomputed && !(flags & PM_BSDF_GLOSSY)) {
                 rgb l;
                 if (pm_pm_precomputed(rc, tc, &hit, &sh, &l)) return f3_mul(beta, l);
@@ -109,7 +109,8 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
         pm_shade sh;
         pm_shade_init(&sh, &hit, f3_neg(d));
         unsigned flags = pm_material_flags(hit.mat);
-        if (flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) {
+        bool gathers = pm_material_gathers(hit.mat);
+        if (gathers) {
             rgb ld = pm_estimate_direct(rc, tc, s, &hit, &sh, rs->shadow_rays, false);
             rgb lc = f3s(0.0f), lg = f3s(0.0f);
             if (pd->use_caustic)
@@ -167,13 +168,14 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
                 out[PM_LAYER_INDIRECT] = f3_add(out[PM_LAYER_INDIRECT], lg);
             }
         }
-        if (!(flags & PM_BSDF_SPECULAR)) return;
-        /* Follow the delta lobe (a mixed material continues only through its delta part). */
+        if (gathers && !(flags & PM_BSDF_SPECULAR)) return;
+        /* Follow the delta lobe (a mixed material continues only through its delta part);
+         * through transmitting surfaces (smooth or rough glass) follow whatever is sampled. */
         pm_bsdf_sample bs;
         float u1 = pm_next1(s);
         pm_float2 u2 = pm_next2(s);
         if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) return;
-        if (!(bs.lobe & PM_BSDF_SPECULAR)) return;
+        if (gathers && !(bs.lobe & PM_BSDF_SPECULAR)) return;
         beta = f3_mul(beta, bs.weight);
         if (f3_is_zero(beta)) return;
         through_specular = true;

@@ -24,16 +24,17 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
         pm_shade sh;
         pm_shade_init(&sh, &hit, f3_neg(d));
         unsigned flags = pm_material_flags(hit.mat);
-        if ((flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) && pd->use_global) {
+        bool gathers = pm_material_gathers(hit.mat);
+        if (gathers && pd->use_global) {
             rgb l = pm_pm_estimate(rc, tc, pd->maps->global, rs->photons.estimate, pd->maps->global_radius, &hit, &sh);
             out[0] = f3_add(out[0], f3_mul(beta, l));
         }
-        if (!(flags & PM_BSDF_SPECULAR)) break;
+        if (gathers && !(flags & PM_BSDF_SPECULAR)) break;
         pm_bsdf_sample bs;
         float u1 = pm_next1(s);
         pm_float2 u2 = pm_next2(s);
         if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) break;
-        if (!(bs.lobe & PM_BSDF_SPECULAR)) break;
+        if (gathers && !(bs.lobe & PM_BSDF_SPECULAR)) break;
         beta = f3_mul(beta, bs.weight);
         if (f3_is_zero(beta)) break;
         float3 wi = pm_frame_to_world(&sh.frame, bs.wi);

@@ -74,8 +74,7 @@ static void eye_row(void *ctx, int64_t row, int thread_index)
             if (!hit.mat || k > rs->max_depth) break;
             pm_shade sh;
             pm_shade_init(&sh, &hit, f3_neg(d));
-            unsigned flags = pm_material_flags(hit.mat);
-            if (flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) {
+            if (pm_material_gathers(hit.mat)) {
                 rgb ld = f3_mul(beta, pm_estimate_direct(rc, tc, &s, &hit, &sh, rs->shadow_rays, false));
                 if (spec) sp->ld_spec = f3_add(sp->ld_spec, ld);
                 else sp->ld = f3_add(sp->ld, ld);

@@ -119,10 +119,10 @@ static int trace_one(const round_ctx *rc, uint64_t i, batch_out *b, int thread_i
         pm_hit hit;
         if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) break;
         if (!hit.mat) break; /* the black back of a light absorbs */
-        unsigned flags = pm_material_flags(hit.mat);
-        if ((flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) && !important(rc, hit.p, thread_index)) {
+        bool gathers = pm_material_gathers(hit.mat);
+        if (gathers && !important(rc, hit.p, thread_index)) {
             b->discarded++;
-        } else if (flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) {
+        } else if (gathers) {
             float3 n = f3_dot(d, hit.ns) < 0.0f ? hit.ns : f3_neg(hit.ns);
             raw_photon p = {{hit.p.x, hit.p.y, hit.p.z}, flux, f3_neg(d), n, 0, (uint32_t)li, (uint32_t)(i - rc->first)};
             bool caustic = specular_path && nspec > 0;
@@ -141,7 +141,8 @@ static int trace_one(const round_ctx *rc, uint64_t i, batch_out *b, int thread_i
         rgb w = bs.weight;
         /* Photons carry flux: undo the 1/η² radiance compression of refraction. */
         if (bs.lobe & PM_BSDF_TRANSMISSION) w = f3_scale(w, bs.eta * bs.eta);
-        bool delta = (bs.lobe & PM_BSDF_SPECULAR) != 0;
+        /* Passing through glass (smooth or rough) keeps a path "specular" for caustics. */
+        bool delta = (bs.lobe & PM_BSDF_SPECULAR) != 0 || !gathers;
         specular_path = specular_path && delta;
         if (delta) nspec++;
         /* Only caustic photons still wanted: a path that left the specular chain is done. */
@@ -329,8 +330,7 @@ static void importon_batch(void *ctx, int64_t item, int thread_index)
         for (int depth = 0; depth < c->ps->max_depth && stored < c->ps->importon_depth; depth++) {
             pm_hit hit;
             if (!pm_scene_intersect(c->scene, o, d, INFINITY, &hit) || !hit.mat) break;
-            unsigned flags = pm_material_flags(hit.mat);
-            if (flags & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) {
+            if (pm_material_gathers(hit.mat)) {
                 raw_photon p = {{hit.p.x, hit.p.y, hit.p.z}, f3s(1.0f), f3_neg(d), hit.ns, 0, 0, (uint32_t)i};
                 if (vec_push(v, &p)) {
                     c->failed = 1;
