@@ -193,8 +193,13 @@ static void render_tile(void *ctx, int64_t item, int thread_index)
     int x1 = x0 + w->tile < f->width ? x0 + w->tile : f->width;
     int y1 = y0 + w->tile < f->height ? y0 + w->tile : f->height;
     pm_thread_ctx *tc = &w->threads[thread_index];
+    /* Cancellation is checked per pixel, so a cancelled job stops within one pixel's work. */
+    const atomic_int *cancel = job->progress ? &job->progress->cancel : NULL;
     for (int y = y0; y < y1; y++)
-        for (int x = x0; x < x1; x++) render_pixel(w, tc, thread_index, x, y);
+        for (int x = x0; x < x1; x++) {
+            if (cancel && atomic_load_explicit(cancel, memory_order_relaxed)) return;
+            render_pixel(w, tc, thread_index, x, y);
+        }
     if (job->progress) {
         if (job->progress->tile_done_map) job->progress->tile_done_map[item] = 1;
         atomic_fetch_add(&job->progress->tiles_done, 1);

@@ -277,6 +277,7 @@ typedef struct {
     int cols, rows;          /* candidates of this level, in a cols x rows lattice */
     pm_ic_record *out;
     unsigned char *have;
+    const volatile int *cancel;
 } fill_ctx;
 
 /* Follow the camera ray through delta scattering to the first non-delta hit. */
@@ -313,6 +314,7 @@ static void fill_row(void *ctx, int64_t item, int thread_index)
         int x = ci * fc->stride;
         size_t slot = (size_t)item * (size_t)fc->cols + (size_t)ci;
         fc->have[slot] = 0;
+        if (fc->cancel && *fc->cancel) continue; /* a cancelled job stops within one record */
         /* Finer levels only visit the lattice points the coarser ones did not. */
         if (!fc->first_level && (x % (2 * fc->stride)) == 0 && (y % (2 * fc->stride)) == 0) continue;
         pm_sampler s = pm_sampler_make(rc->settings->seed, PM_DOMAIN_CACHE, (uint64_t)y * (uint64_t)W + (uint64_t)x, 0);
@@ -339,7 +341,7 @@ pm_status pm_ic_fill(pm_irr_cache *c, const pm_render_ctx *rc, const pm_ic_setti
     int first = 1;
     for (int stride = ics->stride; stride >= 1; stride /= 2) {
         int cols = (W + stride - 1) / stride, rows = (H + stride - 1) / stride;
-        fill_ctx fc = {c, rc, ics, radiance, threads, stride, first, cols, rows, NULL, NULL};
+        fill_ctx fc = {c, rc, ics, radiance, threads, stride, first, cols, rows, NULL, NULL, cancel};
         fc.out = malloc((size_t)cols * rows * sizeof *fc.out);
         fc.have = calloc((size_t)cols * rows, 1);
         if (!fc.out || !fc.have) {
