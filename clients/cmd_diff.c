@@ -1,7 +1,7 @@
 /* cmd_diff.c — `photon diff A B`: compare an image with a reference (EXR or PNG, same size)
  * and print RMSE, relative MSE, PSNR, max abs error, the fraction of pixels over a per-pixel
  * tolerance and the NaN/Inf counts. Thresholds turn it into a CI check: exit 3 when one is
- * exceeded, and any NaN/Inf in the tested image also fails when a threshold is given. */
+ * exceeded, and any NaN/Inf in either image also fails when a threshold is given. */
 #include <getopt.h>
 #include <math.h>
 #include <stdio.h>
@@ -28,6 +28,18 @@ static int parse_num(const char *opt, const char *s, double *out)
         return -1;
     }
     return 0;
+}
+
+/* A JSON string literal of s (file names may hold quotes or backslashes). */
+static void json_str(const char *key, const char *s)
+{
+    printf("  \"%s\": \"", key);
+    for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
+        if (*p == '"' || *p == '\\') printf("\\%c", *p);
+        else if (*p < 0x20) printf("\\u%04x", *p);
+        else putchar(*p);
+    }
+    printf("\",\n");
 }
 
 static void json_num(const char *key, double v, int last)
@@ -105,14 +117,19 @@ int pm_cmd_diff(int argc, char **argv)
     bool thresholds = max_rmse >= 0 || max_relmse >= 0 || max_fail >= 0;
     const char *why = NULL;
     if (thresholds && r.nonfinite_a > 0) why = "the tested image has NaN/Inf pixels";
+    /* NaN/Inf pixels are left out of the sums, so a broken reference would hide them */
+    else if (thresholds && r.nonfinite_b > 0) why = "the reference image has NaN/Inf pixels";
     else if (thresholds && r.valid_pixels == 0) why = "no pixel could be compared";
     else if (max_rmse >= 0 && !(r.rmse <= max_rmse)) why = "RMSE above --max-rmse";
     else if (max_relmse >= 0 && !(r.rel_mse <= max_relmse)) why = "relative MSE above --max-relmse";
     else if (max_fail >= 0 && !(r.frac_over_tolerance <= max_fail)) why = "pixel failure fraction above --max-pixel-fail";
     if (why) rc = PM_EXIT_REGRESSION;
     if (json) {
-        printf("{\n  \"a\": \"%s\",\n  \"b\": \"%s\",\n  \"layer\": \"%s\",\n  \"width\": %d,\n  \"height\": %d,\n", pa, pb, layer,
-               r.width, r.height);
+        printf("{\n");
+        json_str("a", pa);
+        json_str("b", pb);
+        json_str("layer", layer);
+        printf("  \"width\": %d,\n  \"height\": %d,\n", r.width, r.height);
         json_num("rmse", r.rmse, 0);
         json_num("rel_mse", r.rel_mse, 0);
         json_num("psnr", r.psnr, 0);

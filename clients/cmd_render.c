@@ -1,6 +1,6 @@
-/* cmd_render.c — `photon render`: parse and validate a scene file (with --set overrides),
- * render it locally on all cores with the same core path the daemon uses, write EXR (and
- * optionally PNG), and print a summary. */
+/* cmd_render.c — `photon render`: parse and validate a scene file (with --set overrides, and
+ * --split I/N for one band of a farm frame), render it locally on all cores with the same core
+ * path the daemon uses, write EXR (and optionally PNG), and print a summary. */
 #include <getopt.h>
 #include <libgen.h>
 #include <math.h>
@@ -30,7 +30,7 @@ static int usage(void)
 {
     fprintf(stderr, "usage: photon render SCENE.json -o OUT.exr [--png OUT.png] [--integrator NAME] [--spp N]\n"
                     "                     [--threads N] [--seed N] [--set key.path=value]... [--exposure STOPS]\n"
-                    "                     [--half] [--quiet] [--reference REF.exr] [--curve OUT.csv]\n");
+                    "                     [--split I/N] [--half] [--quiet] [--reference REF.exr] [--curve OUT.csv]\n");
     return PM_EXIT_USAGE;
 }
 
@@ -49,8 +49,8 @@ static int parse_args(int argc, char **argv, render_args *a)
         {"threads", required_argument, NULL, 't'}, {"seed", required_argument, NULL, 'S'},
         {"set", required_argument, NULL, 'k'}, {"quiet", no_argument, NULL, 'q'},
         {"exposure", required_argument, NULL, 'e'}, {"half", no_argument, NULL, 'h'},
-        {"reference", required_argument, NULL, 'r'}, {"curve", required_argument, NULL, 'c'},
-        {NULL, 0, NULL, 0}};
+        {"split", required_argument, NULL, 'x'}, {"reference", required_argument, NULL, 'r'},
+        {"curve", required_argument, NULL, 'c'}, {NULL, 0, NULL, 0}};
     memset(a, 0, sizeof *a);
     optind = 1;
     int c;
@@ -73,6 +73,19 @@ static int parse_args(int argc, char **argv, render_args *a)
         case 'h': a->half = 1; break;
         case 'r': a->reference = optarg; break;
         case 'c': a->curve_csv = optarg; break;
+        case 'x': { /* --split I/N: band I (from 0) of N, i.e. render.split.index/count */
+            int i, n, used = 0;
+            if (sscanf(optarg, "%d/%d%n", &i, &n, &used) != 2 || optarg[used] || i < 0 || n < 1 || i >= n) {
+                fprintf(stderr, "photon: --split: expected I/N with 0 <= I < N (e.g. 0/4), got \"%s\"\n", optarg);
+                return -1;
+            }
+            char v[16];
+            snprintf(v, sizeof v, "%d", i);
+            add_extra(a, "split.index", v);
+            snprintf(v, sizeof v, "%d", n);
+            add_extra(a, "split.count", v);
+            break;
+        }
         case 'e': {
             char *end;
             a->exposure = strtof(optarg, &end);

@@ -7,8 +7,10 @@
 #include <assimp/scene.h>
 #include <errno.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 
 #include "pm_limits.h"
@@ -135,6 +137,96 @@ static pm_status walk(walk_ctx *w, const struct aiNode *node, const struct aiMat
     return PM_OK;
 }
 
+
+/* Headers that lie: a PLY header or a binary STL triangle count can announce far more data than
+ * the file holds, and assimp then reserves (and touches) memory for the announced size before
+ * it notices (a 300-byte PLY claiming 2e9 vertices took minutes and gigabytes). Every declared
+ * element needs at least one byte (ASCII: two per property, binary: its fixed-size properties),
+ * so a count the remaining bytes cannot hold is refused here, before assimp sees the file. */
+static int ply_type_size(const char *t)
+{
+    static const char *const names[] = {"char", "uchar", "int8", "uint8", "short", "ushort", "int16", "uint16",
+                                        "int", "uint", "int32", "uint32", "float", "float32", "double", "float64"};
+    static const int sizes[] = {1, 1, 1, 1, 2, 2, 2, 2, 4, 4, 4, 4, 4, 4, 8, 8};
+    for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; i++)
+        if (!strcmp(t, names[i])) return sizes[i];
+    return 1;
+}
+
+/* Adds count elements of at least per bytes each to *need; false when they cannot fit in body. */
+static int ply_add(unsigned long long count, long long per, long long body, long long *need)
+{
+    if (per < 1) per = 1;
+    if (body < 0) body = 0;
+    if (count > (unsigned long long)body / (unsigned long long)per) return 0;
+    *need += (long long)count * per;
+    return *need <= body;
+}
+
+static pm_status check_ply_header(const char *buf, size_t n, long long fsize, pm_error *err)
+{
+    const char *end = memmem(buf, n, "end_header", 10);
+    if (!end) return PM_OK; /* header longer than we looked at, or not one: assimp decides */
+    int binary = memmem(buf, (size_t)(end - buf), "format binary", 13) != NULL;
+    long long body = fsize - (long long)(end - buf) - 10;
+    long long need = 0, per = 0; /* per: minimum bytes of one element of the current kind */
+    unsigned long long count = 0;
+    char name[64] = "";
+    for (const char *p = buf; p < end;) {
+        const char *eol = memchr(p, '\n', (size_t)(end - p));
+        if (!eol) eol = end;
+        char line[256], a[64], b[64], c[64];
+        size_t len = (size_t)(eol - p) < sizeof line - 1 ? (size_t)(eol - p) : sizeof line - 1;
+        memcpy(line, p, len);
+        line[len] = 0;
+        unsigned long long cnt;
+        char nm[64];
+        if (sscanf(line, "element %63s %llu", nm, &cnt) == 2) {
+            if (!ply_add(count, per, body, &need)) goto lie;
+            memcpy(name, nm, sizeof name);
+            count = cnt;
+            per = 0;
+        } else if (sscanf(line, "property list %63s %63s %63s", a, b, c) == 3) {
+            per += binary ? ply_type_size(a) : 2; /* the list's length; its items may be none */
+        } else if (sscanf(line, "property %63s %63s", a, b) == 2) {
+            per += binary ? ply_type_size(a) : 2;
+        }
+        p = eol + 1;
+    }
+    if (!ply_add(count, per, body, &need)) goto lie;
+    return PM_OK;
+lie:
+    return pm_error_set(err, PM_ERR_INVALID, "",
+                        "mesh file's PLY header declares more data than its %lld bytes hold (element \"%s\": %llu)",
+                        fsize, name, count);
+}
+
+static pm_status check_declared_sizes(const char *path, long long fsize, pm_error *err)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return PM_OK; /* assimp reports it */
+    char buf[8192];
+    size_t n = fread(buf, 1, sizeof buf, f);
+    fclose(f);
+    if (n >= 4 && !memcmp(buf, "ply", 3) && (buf[3] == '\n' || buf[3] == '\r'))
+        return check_ply_header(buf, n, fsize, err);
+    /* binary STL: 80-byte header, uint32 count, 50 bytes per triangle (ASCII STL starts with
+     * "solid" and has no count; a binary one may too, so decide by the size) */
+    if (n >= 84) {
+        const char *dot = strrchr(path, '.');
+        if (dot && !strcasecmp(dot, ".stl")) {
+            uint32_t cnt = (uint32_t)(unsigned char)buf[80] | (uint32_t)(unsigned char)buf[81] << 8 |
+                           (uint32_t)(unsigned char)buf[82] << 16 | (uint32_t)(unsigned char)buf[83] << 24;
+            int ascii = !memcmp(buf, "solid", 5) && 84 + 50ll * cnt != fsize;
+            if (!ascii && 84 + 50ll * cnt > fsize)
+                return pm_error_set(err, PM_ERR_INVALID, "",
+                                    "mesh file's STL header declares %u triangles (%lld bytes) but the file has %lld",
+                                    cnt, 84 + 50ll * cnt, fsize);
+        }
+    }
+    return PM_OK;
+}
+
 pm_status pm_mesh_load(const char *path, pm_mesh **out, pm_error *err)
 {
     *out = NULL;
@@ -146,6 +238,8 @@ pm_status pm_mesh_load(const char *path, pm_mesh **out, pm_error *err)
     if ((long long)sb.st_size > PM_MAX_MESH_BYTES)
         return pm_error_set(err, PM_ERR_TOO_LARGE, "", "mesh file is %lld bytes, more than the limit of %lld",
                             (long long)sb.st_size, (long long)PM_MAX_MESH_BYTES);
+    pm_status hs = check_declared_sizes(path, (long long)sb.st_size, err);
+    if (hs != PM_OK) return hs;
 
     const struct aiScene *sc =
         aiImportFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);

@@ -24,9 +24,17 @@ enum {
 
 enum { PM_MATERIAL_PARAM_BYTES = 192, PM_NAME_LEN = 64 };
 
-/* What a BSDF may look at besides the directions (texture coordinates etc.). */
+struct pm_texture_table;
+
+/* What a BSDF may look at besides the directions: the surface's texture coordinates and the
+ * scene's texture table (NULL: every textured parameter reads as its constant value). Colour
+ * parameters of kind PM_P_RGB_TEX are read with pm_tex_rgb() (core/pm_texture.h).
+ *
+ * The local frame's s axis (x) is the tangent of anisotropic materials: it is the first axis of
+ * pm_frame_from_normal(shading normal) (Duff et al. 2017), so it depends only on the normal. */
 typedef struct {
     pm_float2 uv;
+    const struct pm_texture_table *textures;
 } pm_shading_ctx;
 
 typedef struct {
@@ -65,6 +73,8 @@ typedef struct pm_material {
     char name[PM_NAME_LEN];
     const pm_bsdf_type *type;
     rgb emission;   /* radiance emitted on the front side (issue 7: emissive surfaces) */
+    /* The built scene's texture table (set by pm_scene_build; NULL in a description). */
+    const struct pm_texture_table *textures;
     _Alignas(16) unsigned char params[PM_MATERIAL_PARAM_BYTES];
 } pm_material;
 

@@ -48,6 +48,10 @@ bool pm_light_sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sa
 float pm_light_pdf_li(const pm_light *l, float3 p, float3 wi, float3 q, float3 nq);
 /* Radiance leaving the light at point q (normal nq) in direction w (pointing away). */
 rgb pm_light_le(const pm_light *l, float3 q, float3 nq, float3 w);
+/* Projection map of point and spot lights outside the scene's bounding sphere: true if
+ * emission is aimed only at the cone subtending that sphere (photon weights scaled to match);
+ * *fraction (optional) gets that cone's solid angle over the light's own emission cone. */
+bool pm_light_projection(const pm_light *l, float *fraction);
 /* Sample an emitted ray: u1 for the position, u2 for the direction. */
 bool pm_light_sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_float2 u2, pm_light_le_sample *out);
 

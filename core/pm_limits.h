@@ -20,8 +20,16 @@
 #define PM_MAX_SHAPES 100000
 #define PM_MAX_MATERIALS 4096
 #define PM_MAX_LIGHTS 4096
+/* CSG trees: every ray evaluates the whole tree with interval lists on the stack (one list of
+ * at most PM_MAX_CSG_LEAVES intervals per level), so both bound the per-ray stack use. */
+#define PM_MAX_CSG_LEAVES 32
+#define PM_MAX_CSG_DEPTH 16
 /* Triangles per mesh file and mesh file size. */
 #define PM_MAX_MESH_TRIANGLES 20000000u
 #define PM_MAX_MESH_BYTES (512LL * 1024 * 1024)
+
+/* Textures per scene and pixels per image texture (stored as float RGB: 16 Mpixel = 192 MB). */
+#define PM_MAX_TEXTURES 256
+#define PM_MAX_TEXTURE_PIXELS (16LL * 1024 * 1024)
 
 #endif

@@ -21,6 +21,12 @@ void pm_params_set_defaults(const pm_param *t, void *dst)
             for (int i = 0; i < 3; i++) ((float *)p)[i] = (float)t->def[i];
             break;
         case PM_P_STRING: ((char *)p)[0] = '\0'; break;
+        case PM_P_RGB_TEX: {
+            pm_rgb_tex *c = p;
+            for (int i = 0; i < 3; i++) c->value[i] = (float)t->def[i];
+            c->tex = -1;
+            break;
+        }
         }
     }
 }

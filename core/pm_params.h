@@ -16,8 +16,18 @@ typedef enum {
     PM_P_BOOL,    /* bool (stored as int) */
     PM_P_ENUM,    /* one of the strings in enum_values (stored as int index) */
     PM_P_STRING,  /* string (stored as char[PM_PARAM_STRLEN]) */
-    PM_P_U64      /* non-negative integer up to 2^53 (stored as uint64_t) */
+    PM_P_U64,     /* non-negative integer up to 2^53 (stored as uint64_t) */
+    PM_P_RGB_TEX  /* a colour or a texture reference (stored as pm_rgb_tex; each channel in
+                   * [min, max]); in JSON [r, g, b], {"texture": FILE} or {"checker": {...}} */
 } pm_param_kind;
+
+/* Storage of a PM_P_RGB_TEX parameter: the constant colour, and the index of a texture in the
+ * scene's texture table (pm_scene_desc.textures), or -1 for the constant. Looked up at shading
+ * time with pm_tex_rgb() (core/pm_texture.h). */
+typedef struct {
+    float value[3];
+    int tex;
+} pm_rgb_tex;
 
 enum { PM_PARAM_STRLEN = 256 };
 

@@ -85,11 +85,19 @@ typedef struct {
     } stop;
     /* region of the full image to render; x1 <= 0 means the whole image */
     int region_x0, region_y0, region_x1, region_y1;
+    /* or band split_index of split_count (0: off); see pm_render_region */
+    int split_index, split_count;
 } pm_render_settings;
 
 /* The render settings table (names may be dotted: "photons.global"). */
 const pm_param *pm_render_params(void);
 void pm_render_settings_default(pm_render_settings *rs);
+
+/* The part of the W x H image a render covers, [x0, x1) x [y0, y1): render.region.* when set
+ * (x1/y1 = 0: to the edge), else band split_index of split_count (horizontal bands of whole
+ * tile rows, of single pixel rows when there are more bands than tile rows), else the whole
+ * image. Errors name the field (render.region.*, render.split.*). */
+pm_status pm_render_region(const pm_render_settings *rs, int W, int H, int *x0, int *y0, int *x1, int *y1, pm_error *err);
 
 /* Phases a render goes through (reported in progress). */
 typedef enum { PM_PHASE_QUEUED = 0, PM_PHASE_PHOTONS, PM_PHASE_PREPROCESS, PM_PHASE_RENDERING, PM_PHASE_WRITING, PM_PHASE_DONE } pm_phase;

@@ -14,6 +14,7 @@
 #include "pm_error.h"
 #include "pm_math.h"
 #include "pm_params.h"
+#include "pm_texture.h"
 
 typedef enum {
     PM_SHAPE_SPHERE,
@@ -22,6 +23,7 @@ typedef enum {
     PM_SHAPE_DISK,
     PM_SHAPE_CYLINDER,
     PM_SHAPE_MESH,
+    PM_SHAPE_CSG,        /* constructive solid geometry (pm_csg.h) */
     PM_SHAPE_TYPE_COUNT
 } pm_shape_type;
 
@@ -48,7 +50,10 @@ typedef struct {
     /* transform (applied to the shape) */
     float3 translate, rotate_deg, scale;
     int has_transform;
+    int csg_op;                 /* csg: the root operation (pm_csg_kind: union, intersection, difference) */
 } pm_shape_params;
+
+struct pm_csg_node;             /* pm_csg.h */
 
 typedef struct {
     pm_shape_type type;
@@ -56,6 +61,7 @@ typedef struct {
     int material;        /* index into materials, or -1 for the black back of a light */
     int light;           /* index of the area light this shape is, or -1 */
     pm_mesh *mesh;       /* meshes (owned), and the triangulation of quads/boxes is built later */
+    struct pm_csg_node *csg; /* csg: the tree (owned; its root carries csg_op and the transform) */
 } pm_shape_desc;
 
 typedef enum {
@@ -64,6 +70,7 @@ typedef enum {
     PM_LIGHT_POINT,
     PM_LIGHT_SPOT,
     PM_LIGHT_DIRECTIONAL,
+    PM_LIGHT_EMISSIVE,   /* a shape whose material emits (made by the scene build, never in a description) */
     PM_LIGHT_TYPE_COUNT
 } pm_light_type;
 
@@ -100,6 +107,7 @@ typedef struct {
     int nlights;
     pm_camera_desc camera;
     int width, height;
+    pm_texture_table textures; /* referenced by PM_P_RGB_TEX material parameters (owned) */
 } pm_scene_desc;
 
 void pm_scene_desc_free(pm_scene_desc *d);

@@ -1,7 +1,7 @@
 /* render.c — the render driver: camera, film, the integrator's prepare step, then tiles of the
  * (region of the) image on the thread pool. Each pixel's samples use streams keyed by the
  * full-image pixel index, so the image is identical for any thread count, tile size or
- * region. Samples with a NaN/Inf or negative component are discarded and counted. */
+ * region (render.region.*, or a band of render.split.*, resolved by pm_render_region). Samples with a NaN/Inf or negative component are discarded and counted. */
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -20,6 +20,42 @@ void pm_stats_decide(pm_render_stats *st, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(st->decisions[st->ndecisions++], sizeof st->decisions[0], fmt, ap);
     va_end(ap);
+}
+
+pm_status pm_render_region(const pm_render_settings *rs, int W, int H, int *x0, int *y0, int *x1, int *y1, pm_error *err)
+{
+    bool region = rs->region_x0 || rs->region_y0 || rs->region_x1 || rs->region_y1;
+    *x0 = 0, *y0 = 0, *x1 = W, *y1 = H;
+    if (region && rs->split_count > 0)
+        return pm_error_set(err, PM_ERR_INVALID, "render.split", "render.split: give render.region or render.split, not both");
+    if (region) {
+        *x0 = rs->region_x0, *y0 = rs->region_y0;
+        *x1 = rs->region_x1 > 0 ? rs->region_x1 : W;
+        *y1 = rs->region_y1 > 0 ? rs->region_y1 : H;
+        if (*x0 < 0 || *y0 < 0 || *x1 > W || *y1 > H || *x0 >= *x1 || *y0 >= *y1)
+            return pm_error_set(err, PM_ERR_INVALID, "render.region",
+                                "render.region: [%d,%d)-[%d,%d) is empty or outside the %dx%d image", *x0, *y0, *x1, *y1, W, H);
+        return PM_OK;
+    }
+    if (rs->split_count <= 0) {
+        if (rs->split_index != 0)
+            return pm_error_set(err, PM_ERR_INVALID, "render.split.index", "render.split.index: needs render.split.count");
+        return PM_OK;
+    }
+    /* Bands of whole tile rows keep every tile of the whole render whole; with more bands than
+     * tile rows, bands of pixel rows. Pixels do not depend on either (full-image streams). */
+    int n = rs->split_count, i = rs->split_index, tile = rs->tile_size > 0 ? rs->tile_size : 32;
+    int unit = tile, rows = (H + tile - 1) / tile;
+    if (n > rows) unit = 1, rows = H;
+    if (n > rows)
+        return pm_error_set(err, PM_ERR_INVALID, "render.split.count",
+                            "render.split.count: %d bands do not fit the %d pixel rows of the image", n, H);
+    if (i < 0 || i >= n)
+        return pm_error_set(err, PM_ERR_INVALID, "render.split.index", "render.split.index: must be in [0, %d) (got %d)", n, i);
+    int b0 = (int)((int64_t)i * rows / n), b1 = (int)((int64_t)(i + 1) * rows / n);
+    *y0 = b0 * unit;
+    *y1 = b1 * unit < H ? b1 * unit : H;
+    return PM_OK;
 }
 
 /* Per-pixel accumulators of a render (owned by pm_render_run). */
@@ -309,6 +345,7 @@ static void resolve_auto(pm_render_job *job, int W, int H)
         rs->photons.max_emitted = 30 * (rs->photons.global > rs->photons.caustic ? rs->photons.global : rs->photons.caustic);
 }
 
+
 pm_status pm_render_run(pm_render_job *job, pm_error *err)
 {
     int64_t t_start = pm_now_ns();
@@ -320,13 +357,11 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
     if (rs->spp < 1) return pm_error_set(err, PM_ERR_INVALID, "render.spp", "must be >= 1");
     const pm_scene *scene = job->scene;
     int W = scene->width, H = scene->height;
-    int rx0 = rs->region_x0, ry0 = rs->region_y0, rx1 = rs->region_x1 > 0 ? rs->region_x1 : W,
-        ry1 = rs->region_y1 > 0 ? rs->region_y1 : H;
-    if (rx0 < 0 || ry0 < 0 || rx1 > W || ry1 > H || rx0 >= rx1 || ry0 >= ry1)
-        return pm_error_set(err, PM_ERR_INVALID, "render.region", "region [%d,%d)-[%d,%d) is empty or outside the %dx%d image",
-                            rx0, ry0, rx1, ry1, W, H);
+    int rx0, ry0, rx1, ry1;
+    pm_status st = pm_render_region(rs, W, H, &rx0, &ry0, &rx1, &ry1, err);
+    if (st != PM_OK) return st;
     pm_camera cam;
-    pm_status st = pm_camera_init(&cam, &scene->camera, W, H, err);
+    st = pm_camera_init(&cam, &scene->camera, W, H, err);
     if (st != PM_OK) return st;
     resolve_auto(job, W, H);
 

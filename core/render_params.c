@@ -104,6 +104,10 @@ static const pm_param render_params[] = {
     {"region.y0", PM_P_INT, RP(region_y0), {0, 0, 0}, 0, 1 << 20, 0, NULL, "region top (inclusive)"},
     {"region.x1", PM_P_INT, RP(region_x1), {0, 0, 0}, 0, 1 << 20, 0, NULL, "region right (exclusive; 0 = full width)"},
     {"region.y1", PM_P_INT, RP(region_y1), {0, 0, 0}, 0, 1 << 20, 0, NULL, "region bottom (exclusive)"},
+    {"split.index", PM_P_INT, RP(split_index), {0, 0, 0}, 0, 1 << 20, 0, NULL,
+     "render only band split.index (from 0) of split.count (farm tiles; instead of region)"},
+    {"split.count", PM_P_INT, RP(split_count), {0, 0, 0}, 0, 1 << 20, 0, NULL,
+     "horizontal bands of whole tile rows (pixel rows if more bands than tile rows); 0 = off"},
     PM_PARAM_END};
 
 const pm_param *pm_render_params(void) { return render_params; }

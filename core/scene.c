@@ -60,8 +60,30 @@ static const pm_light_ops *light_ops(pm_light_type t)
     case PM_LIGHT_AREA: return &pm_area_light_ops;
     case PM_LIGHT_SPHERE: return &pm_sphere_light_ops;
     case PM_LIGHT_POINT: return &pm_point_light_ops;
+    case PM_LIGHT_SPOT: return &pm_spot_light_ops;
+    case PM_LIGHT_DIRECTIONAL: return &pm_directional_light_ops;
     default: return NULL;
     }
+}
+
+/* Textures: copy the description's table and point every material at it; a texture index
+ * outside the table (a description built by hand) is an error, not a crash. */
+static pm_status pm_scene_build_textures(pm_scene *s, const pm_scene_desc *d, pm_error *err)
+{
+    if (pm_texture_table_copy(&s->textures, &d->textures) != 0)
+        return pm_error_set(err, PM_ERR_NOMEM, "", "out of memory copying textures");
+    for (int i = 0; i < s->nmaterials; i++) {
+        pm_material *m = &s->materials[i];
+        m->textures = &s->textures;
+        for (const pm_param *p = m->type ? m->type->params : NULL; p && p->name; p++) {
+            if (p->kind != PM_P_RGB_TEX) continue;
+            const pm_rgb_tex *c = (const pm_rgb_tex *)(m->params + p->offset);
+            if (c->tex >= s->textures.n)
+                return pm_error_set(err, PM_ERR_INVALID, "materials", "material %s: %s names texture %d of %d", m->name,
+                                    p->name, c->tex, s->textures.n);
+        }
+    }
+    return PM_OK;
 }
 
 pm_status pm_scene_build(const pm_scene_desc *d, pm_scene **out, pm_error *err)
@@ -77,13 +99,15 @@ pm_status pm_scene_build(const pm_scene_desc *d, pm_scene **out, pm_error *err)
 
     s->materials = calloc((size_t)(d->nmaterials > 0 ? d->nmaterials : 1), sizeof(pm_material));
     s->shapes = calloc((size_t)(d->nshapes + d->nlights + 1), sizeof(pm_shape));
-    s->lights = calloc((size_t)(d->nlights > 0 ? d->nlights : 1), sizeof(pm_light));
+    /* Room for the described lights plus one emissive light per shape. */
+    s->lights = calloc((size_t)(d->nlights + d->nshapes + 1), sizeof(pm_light));
     if (!s->materials || !s->shapes || !s->lights) {
         st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
         goto fail;
     }
     memcpy(s->materials, d->materials, sizeof(pm_material) * (size_t)d->nmaterials);
     s->nmaterials = d->nmaterials;
+    if ((st = pm_scene_build_textures(s, d, err)) != PM_OK) goto fail;
 
     s->device = rtcNewDevice("verbose=0");
     if (!s->device) {
@@ -105,7 +129,8 @@ pm_status pm_scene_build(const pm_scene_desc *d, pm_scene **out, pm_error *err)
             goto fail;
         }
         s->skipped += r;
-        bool tri = sh->type != PM_SHAPE_SPHERE && sh->type != PM_SHAPE_DISK && sh->type != PM_SHAPE_CYLINDER;
+        bool tri = sh->type != PM_SHAPE_SPHERE && sh->type != PM_SHAPE_DISK && sh->type != PM_SHAPE_CYLINDER &&
+                   sh->type != PM_SHAPE_CSG;
         if (tri && sh->ntris == 0) { /* all degenerate: skipped and counted */
             pm_shape_release(sh);
             s->skipped++;
@@ -154,8 +179,15 @@ pm_status pm_scene_build(const pm_scene_desc *d, pm_scene **out, pm_error *err)
             }
         }
     }
-    for (int i = 0; i < s->nlights; i++) /* point lights count too (open scenes) */
-        if (s->lights[i].type == PM_LIGHT_POINT) {
+    /* The geometry's own bounding sphere (directional discs, projection maps). */
+    s->has_geometry = lo[0] <= hi[0];
+    if (s->has_geometry) {
+        float3 glo = f3((float)lo[0], (float)lo[1], (float)lo[2]), ghi = f3((float)hi[0], (float)hi[1], (float)hi[2]);
+        s->geo_center = f3_scale(f3_add(glo, ghi), 0.5f);
+        s->geo_radius = 0.5f * f3_len(f3_sub(ghi, glo));
+    }
+    for (int i = 0; i < s->nlights; i++) /* point and spot lights count too (open scenes) */
+        if (s->lights[i].type == PM_LIGHT_POINT || s->lights[i].type == PM_LIGHT_SPOT) {
             float3 p = s->lights[i].prm.position;
             float c[3] = {p.x, p.y, p.z};
             for (int k = 0; k < 3; k++) {
@@ -172,6 +204,21 @@ pm_status pm_scene_build(const pm_scene_desc *d, pm_scene **out, pm_error *err)
     s->radius = 0.5f * f3_len(f3_sub(s->hi, s->lo));
     if (!(s->radius > 0.0f)) s->radius = 1.0f;
     s->extent = s->radius;
+    for (int i = 0; i < s->nlights; i++) pm_light_prepare(&s->lights[i], s);
+
+    /* Shapes whose material emits become lights (sampled by area; the shape keeps its
+     * material). CSG solids only emit where rays hit them: they have no area sampling. */
+    for (int i = 0; i < s->nshapes; i++) {
+        pm_shape *sh = &s->shapes[i];
+        if (sh->material < 0 || sh->light >= 0 || sh->type == PM_SHAPE_CSG) continue;
+        rgb em = s->materials[sh->material].emission;
+        if (f3_is_zero(em) || !(sh->area > 0.0f)) continue;
+        if (pm_emissive_light_init(&s->lights[s->nlights], s, i, em) != 0) {
+            st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory building emissive lights");
+            goto fail;
+        }
+        sh->light = s->nlights++;
+    }
 
     for (int i = 0; i < s->nshapes; i++) {
         pm_shape *sh = &s->shapes[i];
@@ -221,6 +268,8 @@ void pm_scene_free(pm_scene *s)
     for (int i = 0; i < s->nshapes; i++) pm_shape_release(&s->shapes[i]);
     free(s->shapes);
     free(s->materials);
+    pm_texture_table_free(&s->textures);
+    for (int i = 0; s->lights && i < s->nlights; i++) pm_distrib1d_free(&s->lights[i].tris);
     free(s->lights);
     free(s->light_pmf);
     pm_distrib1d_free(&s->light_distrib);
@@ -271,6 +320,10 @@ static void fill_hit(const pm_scene *s, const struct RTCRayHit *rh, float3 o, fl
                    (float)(sh->center[2] + sh->radius * n.z));
             hit->uv.u = 0.5f + atan2f(n.z, n.x) * PM_INV_2PI;
             hit->uv.v = acosf(pm_clampf(n.y, -1.0f, 1.0f)) * PM_INV_PI;
+        } else if (sh->type == PM_SHAPE_CSG) {
+            /* CSG boundaries of any primitive: o + t·d in double precision. */
+            double tt = rh->ray.tfar;
+            p = f3((float)(o.x + tt * (double)d.x), (float)(o.y + tt * (double)d.y), (float)(o.z + tt * (double)d.z));
         } else {
             /* Disks and cylinders: o + t·d in double, projected back onto the surface. */
             double q[3], c[3] = {sh->center[0], sh->center[1], sh->center[2]};

@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "pm_csg.h"
 #include "pm_scene.h"
 
 #define SP(f) offsetof(pm_shape_params, f)
@@ -49,6 +50,12 @@ static const pm_param mesh_params[] = {
      "OBJ/PLY/glTF/... file relative to the scene file's directory (may not leave it)"},
     SHAPE_COMMON, PM_PARAM_END};
 
+static const char *const csg_ops[] = {"union", "intersection", "difference", NULL};
+static const pm_param csg_params[] = {
+    {"op", PM_P_ENUM, SP(csg_op), {0, 0, 0}, 0, 0, REQ, csg_ops,
+     "the operation on the solids \"a\" and \"b\" (difference: a minus b); a and b are CSG operands (see below)"},
+    SHAPE_COMMON, PM_PARAM_END};
+
 static const pm_shape_kind shape_kinds[] = {
     {"sphere", PM_SHAPE_SPHERE, sphere_params, "a sphere"},
     {"quad", PM_SHAPE_QUAD, quad_params, "a parallelogram origin + s·edge1 + t·edge2, s,t in [0,1]"},
@@ -56,6 +63,7 @@ static const pm_shape_kind shape_kinds[] = {
     {"disk", PM_SHAPE_DISK, disk_params, "a flat disc"},
     {"cylinder", PM_SHAPE_CYLINDER, cylinder_params, "a cylinder between p0 and p1"},
     {"mesh", PM_SHAPE_MESH, mesh_params, "a triangle mesh loaded with assimp"},
+    {"csg", PM_SHAPE_CSG, csg_params, "constructive solid geometry: union, intersection or difference of two solids"},
     {NULL, 0, NULL, NULL}};
 
 #define RAD_MAX 1e9
@@ -76,10 +84,26 @@ static const pm_param point_params[] = {
     {"intensity", PM_P_RGB, LP(intensity), {1, 1, 1}, 0, 1e15, REQ, NULL, "radiant intensity (W/sr)"},
     PM_PARAM_END};
 
+static const pm_param spot_params[] = {
+    {"position", PM_P_VEC3, LP(position), {0, 0, 0}, -BIG, BIG, REQ, NULL, "position"},
+    {"direction", PM_P_DIR3, LP(direction), {0, -1, 0}, -BIG, BIG, REQ, NULL, "axis of the cone (the direction light travels)"},
+    {"intensity", PM_P_RGB, LP(intensity), {1, 1, 1}, 0, 1e15, REQ, NULL, "radiant intensity on the axis (W/sr)"},
+    {"inner_deg", PM_P_FLOAT, LP(inner_deg), {20, 0, 0}, 0, 90, 0, NULL, "half-angle of full intensity (≤ outer_deg)"},
+    {"outer_deg", PM_P_FLOAT, LP(outer_deg), {30, 0, 0}, 0, 90, PM_PF_MIN_EXCL, NULL,
+     "half-angle where the intensity reaches 0 (smoothstep in cos θ between)"},
+    PM_PARAM_END};
+static const pm_param directional_params[] = {
+    {"direction", PM_P_DIR3, LP(direction), {0, -1, 0}, -BIG, BIG, REQ, NULL, "the direction light travels"},
+    {"irradiance", PM_P_RGB, LP(irradiance), {1, 1, 1}, 0, 1e15, REQ, NULL,
+     "irradiance on a surface perpendicular to the direction (W/m²)"},
+    PM_PARAM_END};
+
 static const pm_light_kind light_kinds[] = {
     {"area", PM_LIGHT_AREA, area_params, "a one-sided rectangular area light (visible to camera rays)"},
     {"sphere", PM_LIGHT_SPHERE, sphere_light_params, "a spherical area light"},
     {"point", PM_LIGHT_POINT, point_params, "an isotropic point light"},
+    {"spot", PM_LIGHT_SPOT, spot_params, "a spot light: a point light limited to a cone with a smooth edge"},
+    {"directional", PM_LIGHT_DIRECTIONAL, directional_params, "a distant light: parallel rays from one direction"},
     {NULL, 0, NULL, NULL}};
 
 static const pm_param camera_params[] = {
@@ -109,10 +133,14 @@ void pm_mesh_free(pm_mesh *m)
 void pm_scene_desc_free(pm_scene_desc *d)
 {
     if (!d) return;
-    for (int i = 0; i < d->nshapes; i++) pm_mesh_free(d->shapes[i].mesh);
+    for (int i = 0; i < d->nshapes; i++) {
+        pm_mesh_free(d->shapes[i].mesh);
+        pm_csg_free(d->shapes[i].csg);
+    }
     free(d->shapes);
     free(d->materials);
     free(d->lights);
+    pm_texture_table_free(&d->textures);
     memset(d, 0, sizeof *d);
 }
 

@@ -9,8 +9,10 @@
 #include "pm_sampling.h"
 #include "pm_scene.h"
 
+struct pm_csg_built;        /* core/shapes/csg.c: the flattened tree of a CSG shape */
+
 typedef struct {
-    pm_shape_type type;     /* SPHERE, DISK, CYLINDER analytic; everything else is triangles */
+    pm_shape_type type;     /* SPHERE, DISK, CYLINDER, CSG analytic; everything else is triangles */
     int material;           /* index, or -1: black (back of a light) */
     int light;              /* area light index, or -1 */
     /* analytic shapes (double precision for robust intersection) */
@@ -26,7 +28,8 @@ typedef struct {
     float3 *n;              /* optional shading normals */
     pm_float2 *uv;          /* optional */
     uint32_t *idx;
-    float area;             /* total surface area */
+    float area;             /* total surface area (CSG: the sum of its leaves', an upper bound) */
+    struct pm_csg_built *csg; /* CSG shapes (owned) */
 } pm_shape;
 
 typedef struct pm_light_ops pm_light_ops;
@@ -35,13 +38,27 @@ struct pm_light {
     pm_light_type type;
     const pm_light_ops *ops;
     pm_light_params prm;
-    int shape;              /* emitting shape for area/sphere lights, else -1 */
+    int shape;              /* emitting shape for area/sphere/emissive lights, else -1 */
+    const pm_shape *sh;     /* emissive lights: that shape (the scene's shape array never moves) */
     float3 normal;          /* area: unit normal */
     float area;
     rgb power;
     /* spot: precomputed cosines and frame */
     float cos_inner, cos_outer;
     pm_frame frame;
+    /* emissive shapes: the material's emission and the area distribution over triangles
+     * (triangle shapes; analytic ones sample their surface directly) */
+    rgb emission;
+    pm_distrib1d tris;
+    /* point/spot projection map: emit only into the cone (axis proj_frame.n, 1 - cos θ = proj_omc)
+     * that the scene's bounding sphere subtends; set by the build when the light is outside it */
+    bool proj;
+    double proj_omc;        /* 1 - cos θ of that cone */
+    pm_frame proj_frame;
+    /* directional: the emission disc (centre, radius) covering the geometry's bounding sphere */
+    float3 disc_center;
+    float disc_radius;
+    float far_dist;         /* a distance past the whole scene, for shadow rays to infinity */
 };
 
 struct pm_light_ops {
@@ -54,7 +71,13 @@ struct pm_light_ops {
 };
 
 /* Light types (core/lights/). init fills derived fields from prm; 0 on success. */
-extern const pm_light_ops pm_area_light_ops, pm_sphere_light_ops, pm_point_light_ops;
+extern const pm_light_ops pm_area_light_ops, pm_sphere_light_ops, pm_point_light_ops, pm_spot_light_ops,
+    pm_directional_light_ops, pm_emissive_light_ops;
+/* Derived data of lights that depends on the built scene (bounds): spot cosines and frame,
+ * projection maps, the directional disc. Called by pm_scene_build after the bounds. */
+void pm_light_prepare(pm_light *l, const struct pm_scene *s);
+/* Make light l the emission of shape si of s (material emission em); 0, or -1 on OOM. */
+int pm_emissive_light_init(pm_light *l, const struct pm_scene *s, int si, rgb em);
 
 struct pm_scene {
     RTCDevice device;
@@ -63,12 +86,16 @@ struct pm_scene {
     int nshapes;
     pm_material *materials;
     int nmaterials;
+    pm_texture_table textures; /* copy of the description's; materials[i].textures points here */
     pm_light *lights;
     int nlights;
     pm_distrib1d light_distrib;
     float *light_pmf;
     float3 lo, hi, center;
     float radius;
+    float3 geo_center;      /* bounding sphere of the geometry alone (no point lights) */
+    float geo_radius;
+    bool has_geometry;
     float eps_rel;          /* relative ray offset */
     float extent;           /* max(|lo|,|hi|) scale for offsets */
     pm_camera_desc camera;

@@ -4,6 +4,7 @@
  * tests/unit/test_proto.c). */
 #include <string.h>
 
+#include "pm_csg.h"
 #include "pm_proto.h"
 
 static const char *type_name(const pm_param *p)
@@ -14,6 +15,7 @@ static const char *type_name(const pm_param *p)
     case PM_P_INT: return "integer";
     case PM_P_U64: return "integer";
     case PM_P_RGB: return "[r, g, b]";
+    case PM_P_RGB_TEX: return "[r, g, b] or texture";
     case PM_P_VEC3: return (n >= 5 && strcmp(p->name + n - 5, "scale") == 0) ? "number or [x, y, z]" : "[x, y, z]";
     case PM_P_DIR3: return "direction [x, y, z]";
     case PM_P_BOOL: return "true/false";
@@ -41,7 +43,7 @@ static void write_table(FILE *f, const pm_param *t, const char *selector, const 
         char def[128], range[160], a[32], b[32], c[32];
         if (p->flags & PM_PF_REQUIRED) snprintf(def, sizeof def, "required");
         else if ((p->flags & PM_PF_AUTO) || (p->doc && strstr(p->doc, "(default:"))) snprintf(def, sizeof def, "auto");
-        else if (p->kind == PM_P_RGB || p->kind == PM_P_VEC3 || p->kind == PM_P_DIR3) {
+        else if (p->kind == PM_P_RGB || p->kind == PM_P_RGB_TEX || p->kind == PM_P_VEC3 || p->kind == PM_P_DIR3) {
             pm_proto_format_number(a, sizeof a, p->def[0]);
             pm_proto_format_number(b, sizeof b, p->def[1]);
             pm_proto_format_number(c, sizeof c, p->def[2]);
@@ -66,7 +68,7 @@ static void write_table(FILE *f, const pm_param *t, const char *selector, const 
         } else {
             pm_proto_format_number(a, sizeof a, p->min);
             pm_proto_format_number(b, sizeof b, p->max);
-            int vec = p->kind == PM_P_RGB || p->kind == PM_P_VEC3 || p->kind == PM_P_DIR3;
+            int vec = p->kind == PM_P_RGB || p->kind == PM_P_RGB_TEX || p->kind == PM_P_VEC3 || p->kind == PM_P_DIR3;
             snprintf(range, sizeof range, "%s%s%s, %s%s", vec ? "each " : "", (p->flags & PM_PF_MIN_EXCL) ? "(" : "[", a,
                      b, (p->flags & PM_PF_MAX_EXCL) ? ")" : "]");
         }
@@ -92,6 +94,12 @@ void pm_proto_write_docs(FILE *f)
     fprintf(f, "### shapes\n\nEach entry is `{\"type\": T, ...}`.\n\n");
     for (const pm_shape_kind *k = pm_shape_kinds(); k->name; k++) {
         fprintf(f, "#### shape `%s` — %s\n\n", k->name, k->doc ? k->doc : "");
+        write_table(f, k->params, NULL, NULL, 0);
+    }
+    fprintf(f, "#### CSG operands\n\nThe `a` and `b` of a `csg` shape (and of a nested `csg` operand) are each "
+               "`{\"type\": T, ...}` with T one of these (no `material`: the shape's applies).\n\n");
+    for (const pm_csg_kind_desc *k = pm_csg_kinds(); k->name; k++) {
+        fprintf(f, "##### operand `%s` — %s\n\n", k->name, k->doc ? k->doc : "");
         write_table(f, k->params, NULL, NULL, 0);
     }
     fprintf(f, "### lights\n\nEach entry is `{\"type\": T, ...}`.\n\n");

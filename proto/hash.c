@@ -3,13 +3,13 @@
  * matter. Every value is written field by field through the parameter tables (name, then a
  * little-endian fixed-size value), so padding and stale bytes never enter, and a new table
  * parameter is covered without a change here.
- *   photon_key: materials, shapes (incl. mesh arrays and transforms), lights, photons.*, seed
- *               (and the camera and image size when photons.importons is on).
+ *   photon_key: materials, shapes (incl. mesh arrays, CSG trees and transforms), lights, photons.*, seed.
  *   view_key:   camera, image size, every other render setting. */
 #include <nettle/sha2.h>
 #include <stdint.h>
 #include <string.h>
 
+#include "pm_csg.h"
 #include "pm_proto.h"
 
 typedef struct sha256_ctx hctx;
@@ -62,6 +62,12 @@ static void h_param(hctx *c, const pm_param *table, const pm_param *p, const voi
         for (int i = 0; i < 3; i++) h_f32(c, ((const float *)v)[i]);
         break;
     case PM_P_STRING: h_str(c, (const char *)v, pm_proto_string_capacity(table, p, size)); break;
+    case PM_P_RGB_TEX: { /* the constant and the texture index; the textures are hashed as a table */
+        const pm_rgb_tex *t = (const pm_rgb_tex *)v;
+        for (int i = 0; i < 3; i++) h_f32(c, t->value[i]);
+        h_u64(c, (uint64_t)(int64_t)t->tex);
+        break;
+    }
     }
 }
 
@@ -103,6 +109,45 @@ static void h_mesh(hctx *c, const pm_mesh *m)
     h_bytes(c, m->idx, (size_t)m->ntris * 3 * sizeof *m->idx);
 }
 
+/* A CSG tree in pre-order: kind, the node's table, then its operands. */
+static void h_csg(hctx *c, const pm_csg_node *n)
+{
+    if (!n) {
+        h_u64(c, 0);
+        return;
+    }
+    h_u64(c, 1 + (uint64_t)n->kind);
+    const pm_csg_kind_desc *k = pm_csg_kinds();
+    if (!pm_csg_is_op(n->kind))
+        for (; k->name && k->kind != n->kind; k++) {}
+    if (k->name) h_table(c, k->params, &n->prm, sizeof n->prm);
+    h_u64(c, (uint64_t)(int64_t)n->prm.has_transform);
+    h_csg(c, n->a);
+    h_csg(c, n->b);
+}
+
+/* Textures as loaded (kind, name, pixels or checker colours), in table order. Nothing for a
+ * scene without textures, so its keys are those of earlier versions. */
+static void h_textures(hctx *c, const pm_texture_table *tt)
+{
+    if (tt->n == 0) return;
+    h_u64(c, (uint64_t)tt->n);
+    for (int i = 0; i < tt->n; i++) {
+        const pm_texture *t = &tt->tex[i];
+        h_u64(c, (uint64_t)t->kind);
+        if (t->kind == PM_TEX_IMAGE) {
+            h_str(c, t->file, sizeof t->file);
+            h_u64(c, (uint64_t)t->width);
+            h_u64(c, (uint64_t)t->height);
+            if (t->px) h_bytes(c, t->px, (size_t)t->width * (size_t)t->height * 3 * sizeof(float));
+        } else {
+            h_f3(c, t->a);
+            h_f3(c, t->b);
+            h_f32(c, t->scale);
+        }
+    }
+}
+
 static int is_photon_setting(const pm_param *p)
 {
     return strncmp(p->name, "photons.", 8) == 0 || strcmp(p->name, "seed") == 0;
@@ -134,6 +179,7 @@ void pm_proto_photon_key(const pm_scene_desc *desc, const pm_render_settings *rs
         if (m->type) h_table(&c, m->type->params, m->params, sizeof m->params);
         h_f3(&c, m->emission);
     }
+    h_textures(&c, &desc->textures);
 
     h_u64(&c, (uint64_t)desc->nshapes);
     for (int i = 0; i < desc->nshapes; i++) {
@@ -145,6 +191,7 @@ void pm_proto_photon_key(const pm_scene_desc *desc, const pm_render_settings *rs
         h_u64(&c, (uint64_t)(int64_t)s->material);
         h_u64(&c, (uint64_t)(int64_t)s->light);
         h_mesh(&c, s->mesh);
+        if (s->csg) h_csg(&c, s->csg); /* only csg shapes: other shapes' keys stay as they were */
     }
 
     h_u64(&c, (uint64_t)desc->nlights);

@@ -181,6 +181,46 @@ paths:
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/Conflict"}
+  /v1/jobs/{id}/layers:
+    parameters:
+      - {$ref: "#/components/parameters/JobId"}
+    get:
+      summary: The layers of a done job's EXR, its image size and its metadata (render settings)
+      responses:
+        "200":
+          description: Layer names with their PNG links
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Layers"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/Conflict"}
+  /v1/jobs/{id}/layers/{name}.png:
+    parameters:
+      - {$ref: "#/components/parameters/JobId"}
+      - name: name
+        in: path
+        required: true
+        description: A layer of the EXR (beauty, direct, specular, caustic, indirect, spp, ...)
+        schema: {type: string, pattern: "^[A-Za-z0-9_-]{1,31}$", example: caustic}
+      - name: exposure
+        in: query
+        description: >
+          Exposure in stops: values are scaled by 2^exposure, then clamped and sRGB-encoded. The
+          spp layer (sample counts) is first divided by its largest count.
+        schema: {type: number, minimum: -20, maximum: 20, default: 0}
+    get:
+      summary: One EXR layer of a done job as an 8-bit sRGB PNG, converted by the server
+      responses:
+        "200":
+          description: A PNG (Cache-Control private, max-age=300)
+          content:
+            image/png:
+              schema: {type: string, format: binary}
+        "400": {$ref: "#/components/responses/Error"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/Conflict"}
 components:
   securitySchemes:
     bearer:
@@ -225,6 +265,27 @@ components:
         application/json:
           schema: {$ref: "#/components/schemas/Error"}
   schemas:
+    Layers:
+      type: object
+      required: [layers, image, metadata]
+      properties:
+        layers:
+          type: array
+          items:
+            type: object
+            required: [name, png]
+            properties:
+              name: {type: string, example: caustic}
+              png: {type: string, example: /v1/jobs/20250131-123456-789-0000/layers/caustic.png}
+        image:
+          type: object
+          properties:
+            width: {type: integer}
+            height: {type: integer}
+        metadata:
+          type: object
+          description: The EXR's string attributes (integrator, spp, seed, passes, stop_reason, ...)
+          additionalProperties: {type: string}
     State:
       type: string
       enum: [queued, photons, rendering, done, failed, cancelled]

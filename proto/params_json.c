@@ -2,13 +2,17 @@
  * (pm_param) and stores the values. Every component of the scene and render formats goes through
  * here, so a new material, light or render parameter needs a table line and no proto change.
  * Owns: unknown-key detection for dotted (nested) names, per-kind conversion and range checks,
- * and the wording of those errors ("shapes[3].radius: must be > 0 (got -1)"). */
+ * and the wording of those errors ("shapes[3].radius: must be > 0 (got -1)"); textured colours
+ * (PM_P_RGB_TEX: [r, g, b], {"texture": FILE} or {"checker": {...}}) add to the scene's texture
+ * table through a pm_proto_tex_sink. */
+#include <limits.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "pm_proto.h"
+#include "pm_texture.h"
 
 enum { PATH_LEN = 256 };
 
@@ -125,7 +129,8 @@ void pm_proto_format_number(char *out, size_t n, double v)
         snprintf(out, n, "2^53");
         return;
     }
-    if (v == (double)(long long)v && v > -1e7 && v < 1e7) {
+    /* range first: converting a double outside long long's range is undefined (found by fuzz_scene) */
+    if (v > -1e7 && v < 1e7 && v == (double)(long long)v) {
         snprintf(out, n, "%lld", (long long)v);
         return;
     }
@@ -218,8 +223,77 @@ static pm_status get_vec3(const pm_param *p, const json_t *v, const char *path, 
     return PM_OK;
 }
 
+/* ---- textured colours (PM_P_RGB_TEX) ---- */
+
+typedef struct {
+    rgb a, b;
+    float scale;
+} checker_params;
+static const pm_param checker_table[] = {
+    {"a", PM_P_RGB, offsetof(checker_params, a), {0, 0, 0}, 0, 1, PM_PF_REQUIRED, NULL, "colour of the even squares"},
+    {"b", PM_P_RGB, offsetof(checker_params, b), {1, 1, 1}, 0, 1, PM_PF_REQUIRED, NULL, "colour of the odd squares"},
+    {"scale", PM_P_FLOAT, offsetof(checker_params, scale), {8, 0, 0}, 0, 1e6, PM_PF_MIN_EXCL, NULL,
+     "squares per unit of u and of v"},
+    PM_PARAM_END};
+
+const pm_param *pm_proto_checker_params(void) { return checker_table; }
+
+static pm_status apply_rgb_tex(const pm_param *p, const json_t *v, pm_rgb_tex *dst, const char *path,
+                               pm_proto_tex_sink *sink, pm_error *err)
+{
+    double vec[3];
+    pm_status st;
+    if (json_is_array(v)) {
+        if ((st = get_vec3(p, v, path, vec, err)) != PM_OK) return st;
+        for (int i = 0; i < 3; i++) dst->value[i] = (float)vec[i];
+        dst->tex = -1;
+        return PM_OK;
+    }
+    const json_t *file = json_is_object(v) ? json_object_get(v, "texture") : NULL;
+    const json_t *chk = json_is_object(v) ? json_object_get(v, "checker") : NULL;
+    if (!json_is_object(v) || json_object_size(v) != 1 || (!file && !chk))
+        return pm_error_set(err, PM_ERR_INVALID, path,
+                            "%s: must be [r, g, b], {\"texture\": FILE} or {\"checker\": {\"a\", \"b\", \"scale\"}} (got %s)",
+                            path, json_kind(v));
+    if (!sink)
+        return pm_error_set(err, PM_ERR_INVALID, path, "%s: textures are only allowed in scene materials", path);
+    char sub[PATH_LEN];
+    pm_texture t;
+    if (file) {
+        join_path(sub, sizeof sub, path, "texture");
+        if (!json_is_string(file))
+            return pm_error_set(err, PM_ERR_INVALID, sub, "%s: must be a string (got %s)", sub, json_kind(file));
+        const char *rel = json_string_value(file);
+        if (strlen(rel) >= PM_PARAM_STRLEN)
+            return pm_error_set(err, PM_ERR_INVALID, sub, "%s: must be at most %d characters", sub, PM_PARAM_STRLEN - 1);
+        /* The same file named twice is loaded once. */
+        for (int i = 0; i < sink->table->n; i++)
+            if (sink->table->tex[i].kind == PM_TEX_IMAGE && strcmp(sink->table->tex[i].file, rel) == 0) {
+                dst->tex = i;
+                return PM_OK;
+            }
+        char real[PATH_MAX];
+        if ((st = pm_proto_resolve_path(sink->base_dir, rel, real, sizeof real, sub, err)) != PM_OK) return st;
+        pm_error terr = {0};
+        if ((st = pm_texture_load_image(&t, real, rel, &terr)) != PM_OK)
+            return pm_error_set(err, st, sub, "%s: %s", sub, terr.message);
+    } else {
+        join_path(sub, sizeof sub, path, "checker");
+        checker_params cp;
+        pm_params_set_defaults(checker_table, &cp);
+        if ((st = pm_proto_apply_params(chk, checker_table, &cp, sizeof cp, sub, NULL, err)) != PM_OK) return st;
+        pm_texture_checker(&t, cp.a, cp.b, cp.scale);
+    }
+    int idx = pm_texture_table_add(sink->table, &t);
+    if (idx < 0)
+        return pm_error_set(err, PM_ERR_TOO_LARGE, path, "%s: more than %d textures (or out of memory)", path,
+                            PM_MAX_TEXTURES);
+    dst->tex = idx;
+    return PM_OK;
+}
+
 static pm_status apply_one(const pm_param *table, const pm_param *p, const json_t *v, unsigned char *base,
-                           size_t dst_size, const char *path, pm_error *err)
+                           size_t dst_size, const char *path, pm_proto_tex_sink *sink, pm_error *err)
 {
     void *dst = base + p->offset;
     double d, vec[3];
@@ -254,6 +328,7 @@ static pm_status apply_one(const pm_param *table, const pm_param *p, const json_
         }
         for (int i = 0; i < 3; i++) ((float *)dst)[i] = (float)vec[i];
         return PM_OK;
+    case PM_P_RGB_TEX: return apply_rgb_tex(p, v, (pm_rgb_tex *)dst, path, sink, err);
     case PM_P_BOOL:
         if (!json_is_boolean(v))
             return pm_error_set(err, PM_ERR_INVALID, path, "%s: must be true or false (got %s)", path, json_kind(v));
@@ -296,6 +371,13 @@ static pm_status apply_one(const pm_param *table, const pm_param *p, const json_
 pm_status pm_proto_apply_params(const json_t *obj, const pm_param *table, void *dst, size_t dst_size,
                                 const char *path, const char *const *extra_keys, pm_error *err)
 {
+    return pm_proto_apply_params_tex(obj, table, dst, dst_size, path, extra_keys, NULL, err);
+}
+
+pm_status pm_proto_apply_params_tex(const json_t *obj, const pm_param *table, void *dst, size_t dst_size,
+                                    const char *path, const char *const *extra_keys, pm_proto_tex_sink *sink,
+                                    pm_error *err)
+{
     if (!json_is_object(obj))
         return pm_error_set(err, PM_ERR_INVALID, path, "%s: must be an object (got %s)", path, json_kind(obj));
     pm_status st = check_keys(obj, table, "", path, extra_keys, err);
@@ -315,7 +397,7 @@ pm_status pm_proto_apply_params(const json_t *obj, const pm_param *table, void *
             }
             continue; /* the default (or the AUTO marker < 0) stays */
         }
-        if ((st = apply_one(table, p, v, dst, dst_size, ppath, err)) != PM_OK) return st;
+        if ((st = apply_one(table, p, v, dst, dst_size, ppath, sink, err)) != PM_OK) return st;
     }
     return PM_OK;
 }

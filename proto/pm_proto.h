@@ -52,6 +52,18 @@ pm_status pm_read_file(const char *path, char **text, size_t *len, size_t max_le
  * stored: the caller reads them from the JSON. */
 pm_status pm_proto_apply_params(const json_t *obj, const pm_param *table, void *dst, size_t dst_size,
                                 const char *path, const char *const *extra_keys, pm_error *err);
+/* Where PM_P_RGB_TEX parameters put the textures they name ({"texture": FILE}, relative to
+ * base_dir, which it may not leave; or {"checker": {"a", "b", "scale"}}): the scene's table.
+ * pm_proto_apply_params (no sink) accepts only plain colours for them. */
+typedef struct {
+    pm_texture_table *table;
+    const char *base_dir;
+} pm_proto_tex_sink;
+pm_status pm_proto_apply_params_tex(const json_t *obj, const pm_param *table, void *dst, size_t dst_size,
+                                    const char *path, const char *const *extra_keys, pm_proto_tex_sink *sink,
+                                    pm_error *err);
+/* The table of a {"checker": {...}} object (for the schema and docs). */
+const pm_param *pm_proto_checker_params(void);
 /* True for a selector parameter (see above). */
 int pm_proto_param_is_selector(const pm_param *p);
 /* Bytes available for a PM_P_STRING parameter in its struct (including the NUL). */

@@ -67,5 +67,7 @@ pm_status pm_proto_check_render(const pm_render_settings *rs, const pm_scene_des
         if (rs->region_y0 >= y1)
             return pm_error_set(err, PM_ERR_INVALID, "render.region.y0", "render.region.y0: must be < region.y1 (%d)", y1);
     }
-    return PM_OK;
+    /* render.split.*: the band it names must exist (and not come with a region). */
+    int x0, y0, x1, y1;
+    return pm_render_region(rs, desc->width, desc->height, &x0, &y0, &x1, &y1, err);
 }

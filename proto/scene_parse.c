@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "csg_parse.h"
 #include "pm_mesh_load.h"
 #include "pm_proto.h"
 
@@ -17,6 +18,13 @@ enum { PATH_LEN = 256 };
 static const char *const top_keys[] = {"$schema", "description", "camera", "image", "materials",
                                        "shapes", "lights", "render", NULL};
 static const char *const type_key[] = {"type", NULL};
+static const char *const material_keys[] = {"type", "emission", NULL};
+
+/* "emission" applies to every material, whatever its BSDF (pm_material.emission). */
+static const pm_param emission_params[] = {
+    {"emission", PM_P_RGB, offsetof(pm_material, emission), {0, 0, 0}, 0, 1e9, 0, NULL,
+     "radiance emitted on the front side; the shape becomes a light"},
+    PM_PARAM_END};
 
 static const pm_param image_params[] = {
     {"width", PM_P_INT, offsetof(pm_scene_desc, width), {256, 0, 0}, 1, PM_MAX_IMAGE_SIDE, 0, NULL,
@@ -150,7 +158,8 @@ static int valid_name(const char *s)
     return 1;
 }
 
-static pm_status parse_material(const json_t *obj, const char *name, pm_material *m, pm_error *err)
+static pm_status parse_material(const json_t *obj, const char *name, pm_material *m, pm_proto_tex_sink *sink,
+                                pm_error *err)
 {
     char path[PATH_LEN], expected[200] = "";
     snprintf(path, sizeof path, "materials.%s", name);
@@ -169,8 +178,16 @@ static pm_status parse_material(const json_t *obj, const char *name, pm_material
     snprintf(m->name, sizeof m->name, "%s", name);
     m->type = bt;
     pm_params_set_defaults(bt->params, m->params);
-    st = pm_proto_apply_params(obj, bt->params, m->params, sizeof m->params, path, type_key, err);
+    st = pm_proto_apply_params_tex(obj, bt->params, m->params, sizeof m->params, path, material_keys, sink, err);
     if (st != PM_OK) return st;
+    const json_t *em = json_object_get(obj, "emission");
+    if (em) {
+        json_t *only = json_pack("{s:O}", "emission", em);
+        if (!only) return pm_error_set(err, PM_ERR_NOMEM, path, "%s: out of memory", path);
+        st = pm_proto_apply_params(only, emission_params, m, sizeof *m, path, NULL, err);
+        json_decref(only);
+        if (st != PM_OK) return st;
+    }
     const char *pname = NULL, *msg = NULL;
     if (bt->check && bt->check(m->params, &pname, &msg) != 0) {
         char ppath[PATH_LEN];
@@ -181,7 +198,7 @@ static pm_status parse_material(const json_t *obj, const char *name, pm_material
     return PM_OK;
 }
 
-static pm_status parse_materials(const json_t *root, pm_scene_desc *d, pm_error *err)
+static pm_status parse_materials(const json_t *root, pm_scene_desc *d, const char *base_dir, pm_error *err)
 {
     const json_t *mats = json_object_get(root, "materials");
     if (!mats) return PM_OK;
@@ -201,6 +218,8 @@ static pm_status parse_materials(const json_t *root, pm_scene_desc *d, pm_error 
     json_t *v;
     json_object_foreach((json_t *)mats, key, v) names[i++] = key;
     qsort(names, n, sizeof *names, cmp_str);
+    /* Textures go into the scene's table in material (name) order: deterministic indices. */
+    pm_proto_tex_sink sink = {&d->textures, base_dir};
     pm_status st = PM_OK;
     for (i = 0; i < n && st == PM_OK; i++) {
         if (!valid_name(names[i])) {
@@ -211,7 +230,7 @@ static pm_status parse_materials(const json_t *root, pm_scene_desc *d, pm_error 
                               PM_NAME_LEN - 1);
             break;
         }
-        st = parse_material(json_object_get(mats, names[i]), names[i], &d->materials[i], err);
+        st = parse_material(json_object_get(mats, names[i]), names[i], &d->materials[i], &sink, err);
         if (st == PM_OK) d->nmaterials = (int)i + 1;
     }
     free(names);
@@ -251,6 +270,7 @@ static pm_status check_shape(const json_t *obj, pm_shape_desc *s, const char *pa
             return pm_error_set(err, PM_ERR_INVALID, fpath, "%s: must differ from p0", fpath);
         }
         return PM_OK;
+    case PM_SHAPE_CSG: return pm_proto_parse_csg(obj, path, s, err);
     case PM_SHAPE_MESH: {
         char real[PATH_MAX];
         path_cat(fpath, path, ".file");
@@ -281,7 +301,8 @@ static pm_status parse_shape(const json_t *obj, int i, const pm_scene_desc *d, p
     if (!k->name) return unknown_type(path, type, expected, err);
     s->type = k->type;
     pm_params_set_defaults(k->params, &s->prm);
-    if ((st = pm_proto_apply_params(obj, k->params, &s->prm, sizeof s->prm, path, type_key, err)) != PM_OK) return st;
+    const char *const *extra = k->type == PM_SHAPE_CSG ? pm_proto_csg_keys : type_key;
+    if ((st = pm_proto_apply_params(obj, k->params, &s->prm, sizeof s->prm, path, extra, err)) != PM_OK) return st;
     s->prm.has_transform = json_object_get(obj, "transform") != NULL;
     s->material = pm_scene_desc_find_material(d, s->prm.material);
     if (s->material < 0) {
@@ -396,7 +417,7 @@ static pm_status scene_from_json(const json_t *root, const char *base_dir, pm_sc
     }
     if ((st = parse_camera(root, d, err)) != PM_OK) return st;
     if ((st = parse_image(root, d, err)) != PM_OK) return st;
-    if ((st = parse_materials(root, d, err)) != PM_OK) return st;
+    if ((st = parse_materials(root, d, base_dir, err)) != PM_OK) return st;
     if ((st = parse_shapes(root, d, base_dir, err)) != PM_OK) return st;
     if ((st = parse_lights(root, d, err)) != PM_OK) return st;
     pm_render_settings_default(rs);

@@ -5,6 +5,7 @@
  * in the validator and proto/scene.md. */
 #include <string.h>
 
+#include "pm_csg.h"
 #include "pm_proto.h"
 
 /* Integer-valued limits print as integers, everything else as reals. */
@@ -21,6 +22,9 @@ static json_t *number_schema(const pm_param *p, int integer)
     json_object_set_new(s, (p->flags & PM_PF_MAX_EXCL) ? "exclusiveMaximum" : "maximum", num(p->max, integer));
     return s;
 }
+
+static json_t *object_schema(const pm_param *table, const char *prefix, size_t size, const char *type_name,
+                             const char *doc, const void *defs);
 
 static json_t *param_schema(const pm_param *table, const pm_param *p, size_t size, const char *selector_const,
                             const void *defs)
@@ -47,6 +51,21 @@ static json_t *param_schema(const pm_param *table, const pm_param *p, size_t siz
             s = json_pack("{s:[o, o]}", "anyOf", number_schema(p, 0), arr);
         else
             s = arr;
+        if (has_default)
+            json_object_set_new(s, "default", json_pack("[f, f, f]", p->def[0], p->def[1], p->def[2]));
+        break;
+    }
+    case PM_P_RGB_TEX: { /* [r, g, b] | {"texture": FILE} | {"checker": {a, b, scale}} */
+        json_t *arr = json_pack("{s:s, s:o, s:i, s:i}", "type", "array", "items", number_schema(p, 0), "minItems", 3,
+                                "maxItems", 3);
+        json_t *file = json_pack("{s:s, s:{s:{s:s, s:i, s:i, s:s}}, s:[s], s:b}", "type", "object", "properties",
+                                 "texture", "type", "string", "minLength", 1, "maxLength", PM_PARAM_STRLEN - 1,
+                                 "description", "image file relative to the scene file's directory (sRGB-decoded)",
+                                 "required", "texture", "additionalProperties", 0);
+        json_t *chk = json_pack("{s:s, s:{s:o}, s:[s], s:b}", "type", "object", "properties", "checker",
+                                object_schema(pm_proto_checker_params(), "", 64, NULL, "a checkerboard in (u, v)", NULL),
+                                "required", "checker", "additionalProperties", 0);
+        s = json_pack("{s:[o, o, o]}", "anyOf", arr, file, chk);
         if (has_default)
             json_object_set_new(s, "default", json_pack("[f, f, f]", p->def[0], p->def[1], p->def[2]));
         break;
@@ -122,15 +141,50 @@ static json_t *object_schema(const pm_param *table, const char *prefix, size_t s
     return s;
 }
 
+/* CSG: "a" and "b" of a csg shape (and of nested csg operands) refer to #/$defs/csg_operand. */
+static void add_csg_operands(json_t *obj)
+{
+    json_t *props = json_object_get(obj, "properties"), *req = json_object_get(obj, "required");
+    json_object_set_new(props, "a", json_pack("{s:s, s:s}", "$ref", "#/$defs/csg_operand", "description", "first solid"));
+    json_object_set_new(props, "b", json_pack("{s:s, s:s}", "$ref", "#/$defs/csg_operand", "description",
+                                              "second solid (subtracted by \"difference\")"));
+    if (req) {
+        json_array_append_new(req, json_string("a"));
+        json_array_append_new(req, json_string("b"));
+    }
+}
+
+static json_t *csg_defs(void)
+{
+    json_t *ops = json_array();
+    for (const pm_csg_kind_desc *k = pm_csg_kinds(); k->name; k++) {
+        json_t *o = object_schema(k->params, "", sizeof(pm_csg_params), k->name, k->doc, NULL);
+        if (pm_csg_is_op(k->kind)) add_csg_operands(o);
+        json_array_append_new(ops, o);
+    }
+    return json_pack("{s:{s:o}}", "csg_operand", "oneOf", ops);
+}
+
 void pm_proto_write_schema(FILE *f)
 {
     json_t *mats = json_array(), *shapes = json_array(), *lights = json_array();
     const pm_bsdf_type *const *all = pm_bsdf_all();
     for (int i = 0; all[i]; i++)
-        json_array_append_new(mats,
-                              object_schema(all[i]->params, "", PM_MATERIAL_PARAM_BYTES, all[i]->name, all[i]->doc, NULL));
+    {
+        json_t *o = object_schema(all[i]->params, "", PM_MATERIAL_PARAM_BYTES, all[i]->name, all[i]->doc, NULL);
+        /* "emission" is accepted by every material (scene_parse.c). */
+        json_object_set_new(json_object_get(o, "properties"), "emission",
+                            json_pack("{s:s, s:{s:s, s:f}, s:i, s:i, s:[f, f, f], s:s}", "type", "array", "items", "type",
+                                      "number", "minimum", 0.0, "minItems", 3, "maxItems", 3, "default", 0.0, 0.0, 0.0,
+                                      "description", "radiance emitted on the front side; the shape becomes a light"));
+        json_array_append_new(mats, o);
+    }
     for (const pm_shape_kind *k = pm_shape_kinds(); k->name; k++)
-        json_array_append_new(shapes, object_schema(k->params, "", sizeof(pm_shape_params), k->name, k->doc, NULL));
+    {
+        json_t *o = object_schema(k->params, "", sizeof(pm_shape_params), k->name, k->doc, NULL);
+        if (k->type == PM_SHAPE_CSG) add_csg_operands(o);
+        json_array_append_new(shapes, o);
+    }
     for (const pm_light_kind *k = pm_light_kinds(); k->name; k++)
         json_array_append_new(lights, object_schema(k->params, "", sizeof(pm_light_params), k->name, k->doc, NULL));
 
@@ -162,6 +216,7 @@ void pm_proto_write_schema(FILE *f)
                              "https://json-schema.org/draft/2020-12/schema", "$id", "photond/scene.schema.json", "title",
                              "photond scene", "type", "object", "properties", props, "required", "camera", "lights",
                              "additionalProperties", 0);
+    json_object_set_new(root, "$defs", csg_defs());
     json_dumpf(root, f, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(9));
     fputc('\n', f);
     json_decref(root);

@@ -60,7 +60,10 @@ pm_status pm_catalog_load(const char *dir, pm_error *err)
             s = pm_proto_parse_scene(text, tlen, dir, &desc, &rs, &perr);
         free(text);
         if (s != PM_OK) {
-            pm_log("scenes: %s left out: %s%s%s", ce.path, perr.field, perr.field[0] ? ": " : "", perr.message);
+            /* proto's messages already start with the field; print it only when one does not */
+            bool named = perr.field[0] && !strncmp(perr.message, perr.field, strlen(perr.field));
+            pm_log("scenes: %s left out: %s%s%s", ce.path, named ? "" : perr.field, perr.field[0] && !named ? ": " : "",
+                   perr.message);
             continue;
         }
         ce.width = desc.width;

@@ -27,11 +27,13 @@
 #include "http_errors.h"
 #include "jobs.h"
 #include "json_out.h"
+#include "layers.h"
 #include "log.h"
 #include "metrics.h"
 #include "pm_render.h"
 #include "scheduler.h"
 #include "spec.h"
+#include "static.h"
 
 static struct MHD_Daemon *daemon_;
 static int64_t start_ms;
@@ -164,6 +166,12 @@ static enum MHD_Result send_file(struct MHD_Connection *c, req_ctx *rq, const ch
     }
     MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, ctype);
     return send_response(c, rq, 200, r);
+}
+
+/* A response built by another module (static.c, layers.c). */
+static enum MHD_Result send_reply(struct MHD_Connection *c, req_ctx *rq, pm_reply rp)
+{
+    return send_response(c, rq, rp.status, rp.r);
 }
 
 /* ---- handlers ---- */
@@ -371,6 +379,8 @@ static enum MHD_Result route_job(struct MHD_Connection *c, req_ctx *rq, const ch
             return h_job_delete(c, rq, j);
         return send_method_not_allowed(c, rq, "GET, HEAD, DELETE");
     }
+    if (!strncmp(rest, "/layers", 7) && (rest[7] == 0 || rest[7] == '/'))
+        return is_get(rq) ? send_reply(c, rq, pm_layers_reply(c, j, rest + 7)) : send_method_not_allowed(c, rq, "GET, HEAD");
     unsigned kind = !strcmp(rest, "/result.exr") ? 1 : !strcmp(rest, "/result.png") ? 2
                   : !strcmp(rest, "/preview.png") ? 3 : 0;
     if (!kind)
@@ -402,7 +412,7 @@ static enum MHD_Result route(struct MHD_Connection *c, req_ctx *rq)
     if (!strcmp(url, "/metrics"))
         return is_get(rq) ? h_metrics(c, rq) : send_method_not_allowed(c, rq, "GET, HEAD");
     if (strncmp(url, "/v1/", 4) != 0 && strcmp(url, "/v1") != 0)
-        return send_error(c, rq, 404, "not_found", NULL, "no such path: %s", url);
+        return send_reply(c, rq, pm_static_reply(c, url, rq->method)); /* the dashboard (web/) */
     if (!auth_ok(c))
         return send_unauthorized(c, rq);
     if (!strcmp(url, "/v1/scenes"))
@@ -452,6 +462,24 @@ static enum MHD_Result check_job_upload(struct MHD_Connection *c, req_ctx *rq)
     return MHD_YES;
 }
 
+/* Longest URL (path plus query) answered; longer ones get 414 before any routing. MHD itself
+ * only refuses a request line that does not fit the connection's memory pool (64 KB). */
+#define PM_MAX_URL_BYTES 8192
+
+static enum MHD_Result add_arg_length(void *cls, enum MHD_ValueKind kind, const char *key, const char *value)
+{
+    (void)kind;
+    *(size_t *)cls += strlen(key) + (value ? strlen(value) : 0) + 2;
+    return MHD_YES;
+}
+
+static size_t url_length(struct MHD_Connection *c, const char *url)
+{
+    size_t n = strlen(url);
+    MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, add_arg_length, &n);
+    return n;
+}
+
 static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const char *url, const char *method,
                                   const char *version, const char *upload_data, size_t *upload_data_size,
                                   void **con_cls)
@@ -468,6 +496,10 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
         snprintf(rq->method, sizeof rq->method, "%s", method);
         snprintf(rq->url, sizeof rq->url, "%s", url);
         rq->path = url;
+        size_t ulen = url_length(c, url);
+        if (ulen > PM_MAX_URL_BYTES)
+            return send_error(c, rq, 414, "uri_too_long", NULL, "the URL (%zu bytes with its query) is longer than %d bytes",
+                              ulen, PM_MAX_URL_BYTES);
         if (!strcmp(method, "POST") && (!strcmp(url, "/v1/jobs") || !strcmp(url, "/v1/jobs/"))) {
             rq->body_kind = BODY_JOB;
             return check_job_upload(c, rq);

@@ -343,7 +343,8 @@ pm_status pm_jobs_init(pm_error *err)
         recover_one(e->d_name);
     }
     closedir(d);
-    qsort(S.all, (size_t)S.n, sizeof *S.all, by_seq);
+    if (S.n > 1) /* qsort(NULL, 0, ...) is undefined (UBSan: an empty data dir) */
+        qsort(S.all, (size_t)S.n, sizeof *S.all, by_seq);
     int requeued = 0, finished = 0;
     for (int i = 0; i < S.n; i++) {
         pm_job *j = S.all[i];
@@ -513,8 +514,10 @@ pm_job **pm_jobs_list(int *n)
         *n = 0;
         return NULL;
     }
-    memcpy(a, S.all, (size_t)S.n * sizeof *a);
-    qsort(a, (size_t)S.n, sizeof *a, by_seq_desc);
+    if (S.n > 0) { /* S.all is NULL while there is no job: memcpy(.., NULL, 0) is undefined */
+        memcpy(a, S.all, (size_t)S.n * sizeof *a);
+        qsort(a, (size_t)S.n, sizeof *a, by_seq_desc);
+    }
     *n = S.n;
     return a;
 }

@@ -19,6 +19,7 @@
 #include "pm_limits.h"
 #include "pm_render.h"
 #include "scheduler.h"
+#include "static.h"
 
 pm_daemon_config pm_cfg;
 
@@ -33,6 +34,8 @@ static void usage(FILE *f)
             "  --scenes DIR             bundled scenes, NAME.json each (default ./scenes)\n"
             "  --references DIR         reference images for jobs' \"reference\", NAME.exr each\n"
             "                           (default ./tests/bench/ref)\n"
+            "  --web-dir DIR            the web dashboard served at / (default: BIN/../share/photond/web,\n"
+            "                           BIN/../web, then ./web: the first that has an index.html)\n"
             "  --cache-mb N             photon-map cache budget in MB (default 1024)\n"
             "  --token-file FILE        require \"Authorization: Bearer TOKEN\" on /v1 (not /v1/health, /metrics)\n"
             "  --max-queue N            queued jobs before 429 (default 64)\n"
@@ -104,7 +107,7 @@ static int parse_args(int argc, char **argv, const char **token_file)
     pm_cfg.conn_memory = 64 * 1024;
 
     enum { O_LISTEN = 256, O_PORT, O_THREADS, O_DATA, O_SCENES, O_CACHE, O_TOKEN, O_QUEUE, O_BODY, O_JOBMB, O_NODE,
-           O_CONNS, O_PERIP, O_TIMEOUT, O_NICE, O_REFS, O_VERSION, O_HELP };
+           O_CONNS, O_PERIP, O_TIMEOUT, O_NICE, O_WEB, O_REFS, O_VERSION, O_HELP };
     static const struct option opts[] = {
         {"listen", required_argument, NULL, O_LISTEN}, {"port", required_argument, NULL, O_PORT},
         {"threads", required_argument, NULL, O_THREADS}, {"data-dir", required_argument, NULL, O_DATA},
@@ -114,7 +117,7 @@ static int parse_args(int argc, char **argv, const char **token_file)
         {"node", required_argument, NULL, O_NODE}, {"max-connections", required_argument, NULL, O_CONNS},
         {"per-ip-connections", required_argument, NULL, O_PERIP},
         {"connection-timeout", required_argument, NULL, O_TIMEOUT}, {"nice", required_argument, NULL, O_NICE},
-        {"references", required_argument, NULL, O_REFS},
+        {"web-dir", required_argument, NULL, O_WEB}, {"references", required_argument, NULL, O_REFS},
         {"version", no_argument, NULL, O_VERSION}, {"help", no_argument, NULL, O_HELP}, {NULL, 0, NULL, 0}};
     int c;
     long v;
@@ -151,6 +154,7 @@ static int parse_args(int argc, char **argv, const char **token_file)
         case O_PERIP: if (!parse_long("per-ip-connections", optarg, 1, 100000, &v)) return 0; pm_cfg.per_ip_connections = (unsigned)v; break;
         case O_TIMEOUT: if (!parse_long("connection-timeout", optarg, 1, 86400, &v)) return 0; pm_cfg.conn_timeout_s = (unsigned)v; break;
         case O_NICE: if (!parse_long("nice", optarg, 0, 19, &v)) return 0; pm_cfg.nice = (int)v; break;
+        case O_WEB: pm_static_set_dir(optarg); break;
         case O_VERSION: printf("photond %s\n", PM_DAEMON_VERSION); exit(0);
         case O_HELP: usage(stdout); exit(0);
         default: usage(stderr); return 0;
@@ -177,6 +181,9 @@ int main(int argc, char **argv)
     sigaddset(&set, SIGTERM);
     pthread_sigmask(SIG_BLOCK, &set, NULL);
     signal(SIGPIPE, SIG_IGN);
+    /* A file-size limit (ulimit -f) must fail the write (EFBIG) and so the job, not kill the
+     * daemon. */
+    signal(SIGXFSZ, SIG_IGN);
 
     pm_error err;
     memset(&err, 0, sizeof err);
@@ -188,6 +195,7 @@ int main(int argc, char **argv)
            pm_cfg.data_dir, pm_cfg.scenes_dir, pm_cfg.cache_bytes >> 20, pm_cfg.max_queue,
            pm_auth_enabled() ? ", bearer auth on" : "");
     pm_cache_init(pm_cfg.cache_bytes);
+    pm_static_init();
     if (pm_catalog_load(pm_cfg.scenes_dir, &err) != PM_OK || pm_jobs_init(&err) != PM_OK) {
         pm_log("fatal: %s", err.message);
         return 1;

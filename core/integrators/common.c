@@ -22,14 +22,16 @@ void pm_shade_init(pm_shade *sh, const pm_hit *hit, float3 wo_world)
     sh->frame = pm_frame_from_normal(n);
     sh->wo_local = pm_frame_to_local(&sh->frame, wo_world);
     sh->sctx.uv = hit->uv;
+    sh->sctx.textures = hit->mat ? hit->mat->textures : NULL;
 }
 
 rgb pm_hit_emission(const pm_scene *scene, const pm_hit *hit, float3 d)
 {
     rgb le = f3s(0.0f);
     float3 w = f3_neg(d);
+    /* An emissive shape is a light (its le is the material's emission): count it once. */
     if (hit->light >= 0) le = pm_light_le(&scene->lights[hit->light], hit->p, hit->ng, w);
-    if (hit->mat && !f3_is_zero(hit->mat->emission) && f3_dot(w, hit->ng) > 0.0f) le = f3_add(le, hit->mat->emission);
+    else if (hit->mat && !f3_is_zero(hit->mat->emission) && f3_dot(w, hit->ng) > 0.0f) le = hit->mat->emission;
     return le;
 }
 

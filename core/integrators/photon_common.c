@@ -102,6 +102,11 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
     if (want_caustic && !any_delta) pm_stats_decide(st, "skipped caustic map: no specular surface");
     if (!any_transmission) pm_stats_decide(st, "no refraction handling: no dielectric in the scene");
     pm_note_light_decisions(rc);
+    for (int i = 0; i < pm_scene_nlights(scene); i++) {
+        float f;
+        if (pm_light_projection(pm_scene_light(scene, i), &f))
+            pm_stats_decide(st, "projection map: light %d aims its photons at the scene (%.3g of its emission)", i, f);
+    }
 
     if ((d->use_global || d->use_caustic) && !job->maps) {
         if (job->progress) {

@@ -1,5 +1,9 @@
-/* point.c — the isotropic point light: a delta light, one shadow ray per shading point. */
-#include "../scene_internal.h"
+/* point.c — the isotropic point light: a delta light, one shadow ray per shading point.
+ * Emission is uniform on the sphere of directions, or, when the light is outside the scene's
+ * bounding sphere (a projection map, set by pm_light_prepare), uniform in the cone that sphere
+ * subtends, each photon carrying I times the cone's solid angle: no photon is wasted on
+ * directions that cannot hit anything, and the emitted power stays exact. */
+#include "light_util.h"
 
 static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sample *out)
 {
@@ -20,6 +24,12 @@ static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_flo
 {
     out->p = l->prm.position;
     out->n = f3s(0.0f);
+    if (l->proj) {
+        double omc = l->proj_omc;
+        out->dir = pm_light_sample_cone(&l->proj_frame, omc, u2);
+        out->weight = f3_scale(l->prm.intensity, (float)(2.0 * M_PI * omc));
+        return true;
+    }
     out->dir = pm_sample_uniform_sphere(u2);
     out->weight = f3_scale(l->prm.intensity, 4.0f * PM_PI);
     return true;

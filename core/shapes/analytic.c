@@ -1,5 +1,5 @@
 /* analytic.c — Embree user geometry for the analytic shapes (sphere, disk, cylinder with
- * optional caps). Intersections are solved in double precision relative to the shape's own
+ * optional caps, and CSG solids through csg.c). Intersections are solved in double precision relative to the shape's own
  * centre so they stay accurate far from the origin and at any scale. Only single rays are
  * traced (rtcIntersect1/rtcOccluded1), so callbacks handle N == 1. */
 #include <float.h>
@@ -106,6 +106,7 @@ static bool hit_prim(const pm_shape *s, unsigned prim, const float org[3], const
         }
         return false;
     }
+    case PM_SHAPE_CSG: return pm_csg_hit(s->csg, org, dir, tmin, tmax, t_out, ng);
     default: return false;
     }
 }
@@ -158,6 +159,10 @@ static void occluded_fn(const struct RTCOccludedFunctionNArguments *args)
 
 void pm_shape_bounds(const pm_shape *s, double lo[3], double hi[3])
 {
+    if (s->type == PM_SHAPE_CSG) {
+        pm_csg_bounds(s->csg, lo, hi);
+        return;
+    }
     double r = s->radius;
     for (int i = 0; i < 3; i++) {
         lo[i] = s->center[i] - r;

@@ -1,5 +1,5 @@
 /* triangulate.c — turns scene-description shapes into pm_shape: analytic parameters for
- * spheres, disks and cylinders; triangles (with the shape's transform applied) for quads, boxes
+ * spheres, disks and cylinders (CSG trees flattened by csg.c); triangles (with the shape's transform applied) for quads, boxes
  * and meshes. Degenerate triangles are dropped and counted. */
 #include <stdlib.h>
 #include <string.h>
@@ -119,6 +119,7 @@ int pm_shape_from_desc(pm_shape *s, const pm_shape_desc *d)
         s->area = (float)(2.0 * M_PI * s->radius * h + (p->capped ? 2.0 * M_PI * s->radius * s->radius : 0.0));
         return 0;
     }
+    case PM_SHAPE_CSG: return pm_csg_build(s, d->csg); /* the tree's root carries the transform */
     case PM_SHAPE_QUAD: {
         if (alloc_tris(s, 4, 2, false, true)) return -1;
         uint32_t v = 0, t = 0;
@@ -174,5 +175,6 @@ void pm_shape_release(pm_shape *s)
     free(s->n);
     free(s->uv);
     free(s->idx);
+    pm_csg_release(s->csg);
     memset(s, 0, sizeof *s);
 }

@@ -5,7 +5,8 @@
  *
  * Standalone build and run, from the repository root:
  *   cc -std=c11 -D_GNU_SOURCE -O2 -pthread -Icore -o build/bench_kdtree tests/bench/bench_kdtree.c core/photon/photon_record.c core/photon/photon_dir_table.c core/photon/photon_kdtree_build.c core/photon/photon_kdtree_query.c core/photon/photon_estimate.c core/pm_error.c -lm && ./build/bench_kdtree
- * Or link with build/libpmcore.a instead of the .c files. Option --quick skips n = 1e7. */
+ * Or link with build/libpmcore.a instead of the .c files. Option --quick skips n = 1e7; --smoke
+ * (make bench-quick) builds only 1e5 and queries 1e5 photons with a tenth of the queries. */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -41,12 +42,13 @@ static volatile float sink;
 
 int main(int argc, char **argv)
 {
-    int quick = argc > 1 && strcmp(argv[1], "--quick") == 0;
+    int smoke = argc > 1 && strcmp(argv[1], "--smoke") == 0;
+    int quick = smoke || (argc > 1 && strcmp(argv[1], "--quick") == 0);
     printf("metric,n,k,threads,value,unit\n");
     printf("photon_record_bytes,,,,%zu,B\n", sizeof(pm_photon));
 
     const size_t sizes[] = {100000, 1000000, 10000000};
-    for (int si = 0; si < (quick ? 2 : 3); si++) {
+    for (int si = 0; si < (smoke ? 1 : quick ? 2 : 3); si++) {
         size_t n = sizes[si];
         pm_photon *ph = random_photons(n);
         if (!ph) return 1;
@@ -71,7 +73,7 @@ int main(int argc, char **argv)
 
     /* Queries on 1e6 photons in the unit cube: random points (cache-unfriendly, like scattered
      * final-gather rays) and a coherent walk (neighbouring queries, like one pixel's gathers). */
-    size_t n = 1000000;
+    size_t n = smoke ? 100000 : 1000000;
     pm_photon *ph = random_photons(n);
     pm_photon_map *m = pm_photon_map_build(ph, n);
     free(ph);
@@ -90,7 +92,7 @@ int main(int argc, char **argv)
     const int ks[] = {50, 500};
     for (int ki = 0; ki < 2; ki++) {
         int k = ks[ki];
-        int nq = k == 50 ? NQ : NQ / 5;
+        int nq = (k == 50 ? NQ : NQ / 5) / (smoke ? 10 : 1);
         for (int coherent = 0; coherent <= 1; coherent++) {
             const float3 *q = coherent ? qc : qr;
             double t0 = secs();

@@ -2,7 +2,8 @@
  * reference, layer by layer, and report the remaining noise of the average estimated from the
  * spread between the inputs: noise(mean) = sqrt(Σ_i (x_i - mean)² / (n (n - 1))), as an RMSE
  * over all pixels and channels of the beauty layer. Used by `make references`.
- * usage: exr_average [--half] OUT.exr IN1.exr IN2.exr [IN...]   (--half: write half floats) */
+ * usage: exr_average [--half] OUT.exr IN1.exr [IN2.exr ...]   (--half: write half floats; with one
+ * input it only converts, and the noise is reported as nan) */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -18,8 +19,8 @@ int main(int argc, char **argv)
         argv++;
         argc--;
     }
-    if (argc < 4) {
-        fprintf(stderr, "usage: exr_average [--half] OUT.exr IN1.exr IN2.exr [IN...]\n");
+    if (argc < 3) {
+        fprintf(stderr, "usage: exr_average [--half] OUT.exr IN1.exr [IN2.exr ...]\n");
         return 2;
     }
     int n = argc - 2;
@@ -47,11 +48,11 @@ int main(int argc, char **argv)
                 s2 += v * v;
             }
             double mean = s / n;
-            if (l == 0) var_sum += fmax(0.0, (s2 - n * mean * mean)) / ((double)n * (n - 1));
+            if (l == 0 && n > 1) var_sum += fmax(0.0, (s2 - n * mean * mean)) / ((double)n * (n - 1));
             out->layers[l][k] = (float)mean;
         }
     }
-    double noise = sqrt(var_sum / (double)npx);
+    double noise = n > 1 ? sqrt(var_sum / (double)npx) : NAN; /* one input: no spread to estimate from */
     pm_film_set_meta(out, "reference_inputs", "%d", n);
     pm_film_set_meta(out, "reference_noise_rmse", "%.6g", noise);
     if (pm_exr_write(argv[1], out, half, &err) != PM_OK) {

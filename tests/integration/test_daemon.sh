@@ -284,7 +284,7 @@ t0=$(date +%s.%N)
 st=$(wait_for "$LID" 5 cancelled done failed)
 el=$(python3 -c "print(round($(date +%s.%N)-$t0,2))")
 check "running job cancelled within a second ($st after ${el}s)" \
-    python3 -c "import sys; sys.exit(not ('$st' == 'cancelled' and $el < 1.5))"
+    python3 -c "import sys; sys.exit(not ('$st' == 'cancelled' and $el < $([ -n "${PHOTON_SANITIZED:-}" ] && echo 4 || echo 1.5)))"  # sanitized builds are ~3x slower
 req DELETE "/v1/jobs/$FIRST_DONE"
 check "409 on DELETE of a done job" [ "$CODE" = 409 ]
 

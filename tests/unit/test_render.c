@@ -137,7 +137,8 @@ static void test_furnace_sphere_point_light(void **state)
 
 /* A closed box whose six walls face inward, all lambert ρ with emitted radiance Le = 1. The
  * radiance is uniform and satisfies L = Le + ρ L  ⇒  L = Le/(1 - ρ) (2 for ρ = 0.5, 10 for
- * ρ = 0.9). `direct` returns just Le (it follows no diffuse bounce). */
+ * ρ = 0.9). The emitting walls are lights (issue 7), so `direct` returns Le plus their direct
+ * light ρ·Le (a full hemisphere of radiance Le gives irradiance π·Le) and follows no bounce. */
 static void furnace_box(float rho)
 {
     pm_scene_desc d;
@@ -155,10 +156,10 @@ static void furnace_box(float rho)
     pm_scene *s = build(&d);
 
     pm_render_job job;
-    render_opts dop = {"direct", 1, 1, 4, 0, 1, 0, NULL};
+    render_opts dop = {"direct", 16, 1, 4, 0, 1, 0, NULL};
     render(s, &dop, &job);
-    for (int i = 0; i < job.film.width * job.film.height * 3; i++)
-        if (fabsf(job.film.layers[0][i] - 1.0f) > 1e-5f) fail_msg("direct box furnace: pixel %g, Le = 1", job.film.layers[0][i]);
+    double dmean = image_mean(&job.film, 0);
+    if (fabs(dmean / (1.0 + rho) - 1.0) > 0.01) fail_msg("direct box furnace ρ=%g: mean %g, exact %g", rho, dmean, 1.0 + rho);
     pm_film_free(&job.film);
 
     render_opts pop = {"path", 128, 3, 1000, 3, 1, 0, NULL};

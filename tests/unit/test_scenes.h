@@ -16,7 +16,7 @@
 #include "pm_params.h"
 #include "pm_scene.h"
 
-/* Write n floats (1 for PM_P_FLOAT, 3 for PM_P_RGB/VEC3/DIR3) or an int into the parameter
+/* Write n floats (1 for PM_P_FLOAT, 3 for PM_P_RGB/VEC3/DIR3/RGB_TEX) or an int into the parameter
  * named `name` of a component's parameter struct. Returns 0, or -1 if there is no such
  * parameter or the kind does not take floats. */
 static inline int ts_param_setf(const pm_param *table, void *params, const char *name, const float *v, int n)
@@ -32,6 +32,7 @@ static inline int ts_param_setf(const pm_param *table, void *params, const char 
     case PM_P_RGB:
     case PM_P_VEC3:
     case PM_P_DIR3:
+    case PM_P_RGB_TEX: /* the constant colour (pm_rgb_tex.value); its texture index stays */
         if (n != 3) return -1;
         memcpy(dst, v, 3 * sizeof(float));
         return 0;

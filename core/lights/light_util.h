@@ -1,0 +1,41 @@
+/* light_util.h — helpers shared by the light types in this folder: uniform sampling of a cone
+ * of directions given 1 - cos θmax (kept in that form so tiny cones keep their solid angle),
+ * and the spot light's smooth falloff. Private to core/lights/. */
+#ifndef PM_LIGHT_UTIL_H
+#define PM_LIGHT_UTIL_H
+
+#include "../scene_internal.h"
+
+/* A direction uniform in the cone around f->n with 1 - cos θmax = omc; density 1/(2π·omc). */
+static inline float3 pm_light_sample_cone(const pm_frame *f, double omc, pm_float2 u)
+{
+    double omc_t = u.u * omc;                    /* 1 - cos θ, uniform in [0, omc] */
+    double sin_t = sqrt(fmax(0.0, omc_t * (2.0 - omc_t)));
+    double cos_t = 1.0 - omc_t, phi = 2.0 * M_PI * u.v;
+    float3 local = f3((float)(sin_t * cos(phi)), (float)(sin_t * sin(phi)), (float)cos_t);
+    return f3_norm(pm_frame_to_world(f, local));
+}
+
+/* 1 - cos θ of the cone a sphere (centre c, radius r) subtends from p; false if p is inside. */
+static inline bool pm_light_sphere_cone(float3 p, float3 c, float r, double *omc, float3 *axis)
+{
+    double dx = (double)c.x - p.x, dy = (double)c.y - p.y, dz = (double)c.z - p.z;
+    double d2 = dx * dx + dy * dy + dz * dz, r2 = (double)r * r;
+    if (!(d2 > r2)) return false;
+    double sin2 = r2 / d2;
+    *omc = sin2 / (1.0 + sqrt(1.0 - sin2));
+    double d = sqrt(d2);
+    *axis = f3((float)(dx / d), (float)(dy / d), (float)(dz / d));
+    return true;
+}
+
+/* pbrt's spot falloff: smoothstep from cos_outer (0) to cos_inner (1) in cos θ. */
+static inline float pm_spot_falloff(const pm_light *l, float cos_t)
+{
+    if (cos_t >= l->cos_inner) return 1.0f;
+    if (cos_t <= l->cos_outer) return 0.0f;
+    float t = (cos_t - l->cos_outer) / (l->cos_inner - l->cos_outer);
+    return t * t * (3.0f - 2.0f * t);
+}
+
+#endif

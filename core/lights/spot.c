@@ -1,0 +1,51 @@
+/* spot.c — the spot light: a point light whose intensity is I inside the inner cone, zero
+ * outside the outer cone, and a smoothstep in cos θ between (as pbrt does). A delta light.
+ * Emission samples directions uniformly in the outer cone, or in the cone subtending the scene's
+ * bounding sphere when that is narrower (projection map, see pm_light_prepare); the falloff
+ * is the photon's weight. */
+#include "light_util.h"
+
+static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sample *out)
+{
+    float3 d = f3_sub(l->prm.position, p);
+    float dist2 = f3_len2(d);
+    if (!(dist2 > 0.0f)) return false;
+    float dist = sqrtf(dist2);
+    out->wi = f3_scale(d, 1.0f / dist);
+    float fall = pm_spot_falloff(l, -f3_dot(out->wi, l->frame.n));
+    if (fall <= 0.0f) return false;
+    out->dist = dist;
+    out->p = l->prm.position;
+    out->li = f3_scale(l->prm.intensity, fall / dist2);
+    out->pdf = 1.0f;
+    out->delta = true;
+    return isfinite(out->li.x);
+}
+
+static double outer_omc(const pm_light *l)
+{
+    double s = sin((double)l->prm.outer_deg * (M_PI / 180.0)), c = cos((double)l->prm.outer_deg * (M_PI / 180.0));
+    return s * s / (1.0 + c);
+}
+
+static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_float2 u2, pm_light_le_sample *out)
+{
+    out->p = l->prm.position;
+    out->n = f3s(0.0f);
+    double omc = l->proj ? l->proj_omc : outer_omc(l);
+    out->dir = pm_light_sample_cone(l->proj ? &l->proj_frame : &l->frame, omc, u2);
+    float fall = pm_spot_falloff(l, f3_dot(out->dir, l->frame.n));
+    if (fall <= 0.0f) return false;
+    out->weight = f3_scale(l->prm.intensity, (float)(fall * 2.0 * M_PI * omc));
+    return true;
+}
+
+/* ∫ falloff dω = 2π [(1 - cos_inner) + (cos_inner - cos_outer)/2]: the smoothstep averages 1/2. */
+static rgb power(const pm_light *l, const pm_scene *s)
+{
+    double ci = cos((double)l->prm.inner_deg * (M_PI / 180.0));
+    double omc = outer_omc(l), omi = 1.0 - ci;
+    return f3_scale(l->prm.intensity, (float)(2.0 * M_PI * (omi + 0.5 * (omc - omi))));
+}
+
+const pm_light_ops pm_spot_light_ops = {true, sample_li, NULL, NULL, sample_le, power};

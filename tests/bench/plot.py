@@ -1,0 +1,103 @@
+#!/usr/bin/env python3
+"""plot.py — the PNG plots of the benchmark results, drawn with gnuplot (Debian gnuplot-nox).
+usage: plot.py RESULTS_DIR. Reads the CSVs bench.py wrote there and writes, into the same
+directory: error_vs_time_SCENE.png (RMSE against total time, log-log, one line per method, from
+curves.csv), relmse_vs_time_SCENE.png (the same for relative MSE), kdtree_build.png (build time
+against n with an n log n line, from kdtree.csv) and photon_scaling.png (from scaling.csv).
+Intermediate .dat files and the gnuplot script go to build/bench/plotdata-NAME/."""
+import csv
+import math
+import os
+import shutil
+import subprocess
+import sys
+from collections import OrderedDict
+
+TARGETS = {"cornell-diffuse": 0.0038, "cornell-specular": 0.0146}
+
+
+def read(path):
+    if not os.path.exists(path):
+        return []
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def main():
+    res = sys.argv[1]
+    if not shutil.which("gnuplot"):
+        print("plot: gnuplot not installed, no plots", file=sys.stderr)
+        return
+    root = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+    dd = os.path.join(root, "build", "bench", "plotdata-" + os.path.basename(os.path.normpath(res)))
+    os.makedirs(dd, exist_ok=True)
+    gp = ["set terminal pngcairo size 1000,700 noenhanced font ',11'" if has_cairo() else
+          "set terminal png size 1000,700 noenhanced", "set datafile separator ' '", "set grid"]
+    curves = read(os.path.join(res, "curves.csv"))
+    by = OrderedDict()
+    for r in curves:
+        if r["rmse"] in ("", "-1"):
+            continue
+        by.setdefault(r["scene"], OrderedDict()).setdefault(r["method"], []).append(r)
+    for scene, methods in by.items():
+        for metric, label, fname in (("rmse", "RMSE (linear RGB)", "error_vs_time"),
+                                     ("rel_mse", "relative MSE", "relmse_vs_time")):
+            plots = []
+            for i, (m, rows) in enumerate(methods.items()):
+                dat = os.path.join(dd, f"{scene}-{metric}-{i}.dat")
+                with open(dat, "w") as f:
+                    for r in rows:
+                        if float(r[metric]) > 0:
+                            f.write(f"{r.get('t_idle_s') or r['t_s']} {r[metric]}\n")
+                plots.append(f"'{dat}' using 1:2 with linespoints pt 7 ps 0.4 lw 2 title '{m}'")
+            if metric == "rmse" and scene in TARGETS:
+                t = TARGETS[scene]
+                plots.append(f"{t} with lines dt 2 lc rgb 'black' title 'target RMSE {t}'")
+                plots.append(f"{t / 2} with lines dt 3 lc rgb 'black' title 'half the target'")
+            gp += [f"set output '{os.path.join(res, fname + '_' + scene + '.png')}'",
+                   f"set title '{scene}: {label} against total render time'",
+                   "set logscale xy", "set xlabel 'total time incl. photons and preprocessing (s, idle 2-core equivalent)'", f"set ylabel '{label}'", "set key outside below maxrows 4",
+                   "set xrange [*:*]", "set yrange [*:*]",
+                   "plot " + ", ".join(plots), "unset logscale"]
+    kd = [r for r in read(os.path.join(res, "kdtree.csv")) if r["metric"] == "build_time"]
+    if kd:
+        for th in ("1", "2"):
+            with open(os.path.join(dd, f"kd{th}.dat"), "w") as f:
+                for r in kd:
+                    if r["threads"] == th:
+                        f.write(f"{r['n']} {r['value']}\n")
+        n0 = [r for r in kd if r["threads"] == "1"][0]
+        c = float(n0["value"]) / (float(n0["n"]) * math.log2(float(n0["n"])))
+        gp += [f"set output '{os.path.join(res, 'kdtree_build.png')}'", "set title 'photon map (kd-tree) build time'",
+               "set logscale xy", "set xlabel 'photons'", "set ylabel 'seconds'", "set key top left",
+               f"plot '{dd}/kd1.dat' using 1:2 with linespoints pt 7 lw 2 title '1 thread', "
+               f"'{dd}/kd2.dat' using 1:2 with linespoints pt 7 lw 2 title '2 threads', "
+               f"[1e5:1e7] {c:.6g}*x*log(x)/log(2) with lines dt 2 title 'n log2 n (through the first point)'",
+               "unset logscale"]
+    sc = [r for r in read(os.path.join(res, "scaling.csv")) if r["what"].startswith("photons")]
+    if sc:
+        with open(os.path.join(dd, "ph.dat"), "w") as f:
+            for r in sc:
+                f.write(f"{r['x']} {r['photons_s']} {r['render_s']}\n")
+        gp += [f"set output '{os.path.join(res, 'photon_scaling.png')}'",
+               "set title 'cost against photon count (photonmap-direct, cornell-diffuse, 4 spp)'",
+               "set logscale xy", "set xlabel 'stored global photons'", "set ylabel 'seconds'", "set key top left",
+               f"plot '{dd}/ph.dat' using 1:2 with linespoints pt 7 lw 2 title 'photon tracing + kd-tree build', "
+               f"'{dd}/ph.dat' using 1:3 with linespoints pt 7 lw 2 title 'render (k-NN queries)'", "unset logscale"]
+    script = os.path.join(dd, "plots.gp")
+    with open(script, "w") as f:
+        f.write("\n".join(gp) + "\n")
+    p = subprocess.run(["gnuplot", script], capture_output=True, text=True)
+    if p.returncode != 0:
+        print("plot: gnuplot failed:\n" + p.stderr, file=sys.stderr)
+        sys.exit(1)
+    print(f"plot: PNGs in {res}/")
+
+
+def has_cairo():
+    p = subprocess.run(["gnuplot", "-e", "set terminal"], capture_output=True, text=True)
+    return "pngcairo" in (p.stdout + p.stderr)
+
+
+if __name__ == "__main__":
+    main()
