@@ -105,7 +105,7 @@ pm_status pm_scene_build(const pm_scene_desc *d, pm_scene **out, pm_error *err)
         st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
         goto fail;
     }
-    memcpy(s->materials, d->materials, sizeof(pm_material) * (size_t)d->nmaterials);
+    if (d->nmaterials > 0) memcpy(s->materials, d->materials, sizeof(pm_material) * (size_t)d->nmaterials);
     s->nmaterials = d->nmaterials;
     if ((st = pm_scene_build_textures(s, d, err)) != PM_OK) goto fail;
 
