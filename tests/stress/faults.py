@@ -522,13 +522,20 @@ def t_limits(a, tmp):
         except OSError:
             return False
 
+    def refused(src):
+        # The daemon registers held connections asynchronously (a thread each): allow it up
+        # to 3 s to see them before the limit must hold.
+        for _ in range(10):
+            time.sleep(0.3)
+            if not served(src):
+                return True
+        return False
+
     held = [conn("127.0.0.1") for _ in range(6)]
-    time.sleep(0.3)
-    log("limits", "7th connection from one address is refused (per-IP limit 6)", not served("127.0.0.1"))
+    log("limits", "7th connection from one address is refused (per-IP limit 6)", refused("127.0.0.1"))
     log("limits", "another loopback address is still served", served("127.0.0.2"))
     held += [conn("127.0.0.2") for _ in range(6)]
-    time.sleep(0.3)
-    log("limits", "13th connection overall is refused (limit 12)", not served("127.0.0.3"))
+    log("limits", "13th connection overall is refused (limit 12)", refused("127.0.0.3"))
     for s in held:
         s.close()
     time.sleep(0.5)

@@ -27,6 +27,7 @@
 #include "pm_imgdiff.h"
 #include "pm_proto.h"
 #include "pm_render.h"
+#include "test_bundled.h"
 
 static pm_pool *g_pool;
 
@@ -41,29 +42,6 @@ static int teardown(void **state)
     return 0;
 }
 
-static pm_scene *load(const char *name, const char *const *sets, pm_render_settings *rs)
-{
-    char path[256];
-    snprintf(path, sizeof path, "scenes/%s.json", name);
-    char *text = NULL;
-    size_t len = 0;
-    pm_error err;
-    memset(&err, 0, sizeof err);
-    if (pm_read_file(path, &text, &len, PM_MAX_SCENE_BYTES, &err) != PM_OK) fail_msg("%s: %s", path, err.message);
-    json_t *root = json_loadb(text, len, JSON_REJECT_DUPLICATES, NULL);
-    free(text);
-    assert_non_null(root);
-    for (int i = 0; sets && sets[i]; i++)
-        if (pm_proto_set_override(root, sets[i], &err) != PM_OK) fail_msg("%s: %s", sets[i], err.message);
-    pm_scene_desc d;
-    memset(&d, 0, sizeof d);
-    if (pm_proto_scene_from_json(root, "scenes", &d, rs, &err) != PM_OK) fail_msg("%s: %s: %s", path, err.field, err.message);
-    json_decref(root);
-    pm_scene *s = NULL;
-    if (pm_scene_build(&d, &s, &err) != PM_OK) fail_msg("build: %s", err.message);
-    pm_scene_desc_free(&d);
-    return s;
-}
 
 static void render(pm_render_job *job, const pm_scene *s, const pm_render_settings *rs, const pm_film *ref)
 {
@@ -115,7 +93,7 @@ static void test_sppm_converges(void **state)
     const char *sets[] = {"image.width=64", "image.height=64", "render.integrator=sppm", "render.spp=64",
                           "render.sppm.photons_per_pass=20000", NULL};
     pm_render_settings rs;
-    pm_scene *s = load("cornell-specular", sets, &rs);
+    pm_scene *s = ts_load_bundled("cornell-specular", sets, &rs);
     pm_render_job job;
     render(&job, s, &rs, &ref);
     assert_int_equal(job.stats.passes, 64);
@@ -144,7 +122,7 @@ static void test_shadow_photons(void **state)
     const char *base[] = {"image.width=48", "image.height=48", "render.integrator=photonmap", "render.spp=16",
                           "render.shadow_rays=4", "render.photons.global=100000", NULL, NULL};
     pm_render_settings rs;
-    pm_scene *s = load("cornell-diffuse", base, &rs);
+    pm_scene *s = ts_load_bundled("cornell-diffuse", base, &rs);
     pm_render_job a, b, c;
     render(&a, s, &rs, NULL); /* full shadow-ray sampling */
     rs.photons.shadow = 1;
@@ -170,7 +148,7 @@ static void test_guided_unbiased(void **state)
     const char *sets[] = {"image.width=32", "image.height=32", "render.integrator=photonmap", "render.spp=8",
                           "render.irradiance_cache.enabled=false", "render.final_gather.rays=32", NULL};
     pm_render_settings rs;
-    pm_scene *s = load("cornell-diffuse", sets, &rs);
+    pm_scene *s = ts_load_bundled("cornell-diffuse", sets, &rs);
     pm_render_job a, b;
     render(&a, s, &rs, NULL);
     rs.fg_guided = 1;
@@ -188,7 +166,7 @@ static void test_importons_saving(void **state)
 {
     const char *sets[] = {"image.width=48", "image.height=48", "render.integrator=path", "render.spp=1024", NULL};
     pm_render_settings rs;
-    pm_scene *s = load("open-field", sets, &rs);
+    pm_scene *s = ts_load_bundled("open-field", sets, &rs);
     pm_render_job ref, a, b;
     render(&ref, s, &rs, NULL);
     snprintf(rs.integrator, sizeof rs.integrator, "photonmap");
@@ -215,7 +193,7 @@ static void test_adaptive(void **state)
     const char *sets[] = {"image.width=48", "image.height=48", "render.integrator=path", "render.spp=256",
                           "render.adaptive.enabled=true", "render.adaptive.min_spp=8", "render.adaptive.threshold=0.05", NULL};
     pm_render_settings rs;
-    pm_scene *s = load("cornell-empty", sets, &rs);
+    pm_scene *s = ts_load_bundled("cornell-empty", sets, &rs);
     pm_render_job job;
     render(&job, s, &rs, NULL);
     int l = pm_film_layer(&job.film, "spp");
@@ -241,7 +219,7 @@ static void test_error_estimate_honest(void **state)
     const char *sets[] = {"image.width=64", "image.height=64", "render.integrator=path", "render.stop.max_spp=128",
                           "render.stop.target_error=0.00001", "render.stop.pass_spp=8", NULL};
     pm_render_settings rs;
-    pm_scene *s = load("cornell-diffuse", sets, &rs);
+    pm_scene *s = ts_load_bundled("cornell-diffuse", sets, &rs);
     pm_render_job job;
     render(&job, s, &rs, &ref);
     assert_true(job.stats.ncurve >= 8);
@@ -276,7 +254,7 @@ static void test_auto_photon_counts(void **state)
     const char *sets[] = {"image.width=40", "image.height=30", "render.integrator=photonmap", "render.spp=1",
                           "render.irradiance_cache.enabled=false", "render.final_gather.rays=4", NULL};
     pm_render_settings rs;
-    pm_scene *s = load("cornell-specular", sets, &rs);
+    pm_scene *s = ts_load_bundled("cornell-specular", sets, &rs);
     assert_int_equal(rs.photons_auto, 1);
     assert_int_equal(rs.photons_given, 0);
     pm_render_job job;
@@ -291,7 +269,7 @@ static void test_auto_photon_counts(void **state)
     const char *sets2[] = {"image.width=40", "image.height=30", "render.integrator=photonmap", "render.spp=1",
                            "render.irradiance_cache.enabled=false", "render.final_gather.rays=4",
                            "render.photons.global=12345", "render.photons.caustic=2345", NULL};
-    s = load("cornell-specular", sets2, &rs);
+    s = ts_load_bundled("cornell-specular", sets2, &rs);
     assert_int_equal(rs.photons_given, PM_GIVEN_GLOBAL | PM_GIVEN_CAUSTIC);
     render(&job, s, &rs, NULL);
     assert_true(pm_photon_map_count(job.maps->global) >= 12345 && pm_photon_map_count(job.maps->global) < 12345 + 64);
@@ -305,7 +283,7 @@ static void test_max_seconds(void **state)
     const char *sets[] = {"image.width=64", "image.height=64", "render.integrator=path", "render.stop.max_seconds=1.5",
                           "render.stop.pass_spp=2", NULL};
     pm_render_settings rs;
-    pm_scene *s = load("cornell-diffuse", sets, &rs);
+    pm_scene *s = ts_load_bundled("cornell-diffuse", sets, &rs);
     pm_render_job job;
     render(&job, s, &rs, NULL);
     double per_pass = job.stats.render_s / job.stats.passes;

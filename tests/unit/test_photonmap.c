@@ -30,6 +30,7 @@
 #include "pm_light.h"
 #include "pm_proto.h"
 #include "pm_render.h"
+#include "test_bundled.h"
 #include "test_scenes.h"
 
 static pm_pool *g_pool1, *g_pool2;
@@ -57,27 +58,6 @@ static pm_scene *build(pm_scene_desc *d)
     return s;
 }
 
-/* A bundled scene, parsed by proto, with overrides ("render.spp=4"...). */
-static pm_scene *load_bundled(const char *name, const char *const *sets, pm_render_settings *rs)
-{
-    char path[256];
-    snprintf(path, sizeof path, "scenes/%s.json", name);
-    char *text = NULL;
-    size_t len = 0;
-    pm_error err;
-    memset(&err, 0, sizeof err);
-    if (pm_read_file(path, &text, &len, PM_MAX_SCENE_BYTES, &err) != PM_OK) fail_msg("%s: %s", path, err.message);
-    json_t *root = json_loadb(text, len, JSON_REJECT_DUPLICATES, NULL);
-    free(text);
-    assert_non_null(root);
-    for (int i = 0; sets && sets[i]; i++)
-        if (pm_proto_set_override(root, sets[i], &err) != PM_OK) fail_msg("%s: %s", sets[i], err.message);
-    pm_scene_desc d;
-    memset(&d, 0, sizeof d);
-    if (pm_proto_scene_from_json(root, "scenes", &d, rs, &err) != PM_OK) fail_msg("%s: %s: %s", path, err.field, err.message);
-    json_decref(root);
-    return build(&d);
-}
 
 static void render(pm_render_job *job, const pm_scene *s, const pm_render_settings *rs, pm_pool *pool)
 {
@@ -241,7 +221,7 @@ static void test_layers_sum_and_reuse(void **state)
     const char *sets[] = {"image.width=32", "image.height=32", "render.integrator=photonmap", "render.spp=2",
                           "render.photons.global=20000", "render.photons.caustic=20000", NULL};
     pm_render_settings rs;
-    pm_scene *s = load_bundled("cornell-specular", sets, &rs);
+    pm_scene *s = ts_load_bundled("cornell-specular", sets, &rs);
     pm_render_job a, b;
     render(&a, s, &rs, g_pool2);
     assert_int_equal(a.film.nlayers, 5);
@@ -282,7 +262,7 @@ static void test_scene_analysis(void **state)
     const char *sets[] = {"image.width=16", "image.height=16", "render.integrator=photonmap", "render.spp=1",
                           "render.photons.global=5000", NULL};
     pm_render_settings rs;
-    pm_scene *s = load_bundled("cornell-diffuse", sets, &rs);
+    pm_scene *s = ts_load_bundled("cornell-diffuse", sets, &rs);
     pm_render_job job;
     render(&job, s, &rs, g_pool2);
     assert_true(has_decision(&job.stats, "skipped caustic map"));
@@ -328,7 +308,7 @@ static void component_errors(const char *scene, int n, const pm_film *ref, const
     const char *sets[] = {"image.width=64", "image.height=64", "render.integrator=photonmap", "render.spp=16",
                           "render.final_gather.rays=32", "render.irradiance_cache.enabled=false", g, c, k, kc, NULL};
     pm_render_settings rs;
-    pm_scene *s = load_bundled(scene, sets, &rs);
+    pm_scene *s = ts_load_bundled(scene, sets, &rs);
     pm_render_job job;
     render(&job, s, &rs, g_pool2);
     for (int i = 0; layers[i]; i++) {
