@@ -21,6 +21,9 @@ const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
 const ART = path.join(HERE, 'artifacts');
 const TOKEN = 'lab-token-0123456789';
 const SMALL = { width: 96, height: 96, spp: 16, fg: 16, global: 20000, caustic: 20000 };
+// The progress test needs a render stage that lasts several of the page's 500 ms polls even on
+// a fast machine (96x96 at 16 spp renders in 0.3 s, too quick to see the bar move).
+const PROGRESS = { width: 192, height: 192, spp: 64, fg: 32, global: 20000, caustic: 20000 };
 
 let pass = 0, fail = 0;
 const results = [];
@@ -200,8 +203,8 @@ async function main() {
   });
 
   let jobId = '';
-  await test('submit cornell-specular (small); the progress bar moves; preview, then a final image that is not blank', async () => {
-    await fillForm(page, { scene: 'cornell-specular', integrator: 'photonmap', ...SMALL, adaptive: true });
+  await test('submit cornell-specular (192x192, 64 spp); the progress bar moves; preview, then a final image that is not blank', async () => {
+    await fillForm(page, { scene: 'cornell-specular', integrator: 'photonmap', ...PROGRESS, adaptive: true });
     await shot(page, '01-form.png');
     await page.click('#submit-btn');
     await page.waitForURL(/#\/jobs\//);
@@ -233,7 +236,7 @@ async function main() {
     check(sawPreview, 'no live preview was shown while rendering');
     const st = await imageStats(page, '#job-image');
     log(`     final image ${st.w}x${st.h}, mean ${st.mean.toFixed(1)}, std ${st.std.toFixed(1)}`);
-    check(st.w === SMALL.width && st.h === SMALL.height, `final image is ${st.w}x${st.h}`);
+    check(st.w === PROGRESS.width && st.h === PROGRESS.height, `final image is ${st.w}x${st.h}`);
     check(st.mean > 10 && st.std > 10, `the final image looks blank (mean ${st.mean}, std ${st.std})`);
     check(await page.isVisible('a.button:has-text("Download EXR")'), 'no EXR download link');
     check(await page.isVisible('a.button:has-text("Download PNG")'), 'no PNG download link');
@@ -270,7 +273,7 @@ async function main() {
     const list = await raw(port, 'GET', `/v1/jobs/${id}/layers`, auth);
     check(list.status === 200, `list: ${list.status}`);
     const doc = JSON.parse(list.body);
-    check(doc.layers[0].name === 'beauty' && doc.image.width === SMALL.width, `list: ${list.body}`);
+    check(doc.layers[0].name === 'beauty' && doc.image.width === PROGRESS.width, `list: ${list.body}`);
     check(doc.metadata && doc.metadata.photond_job === jobId, 'no metadata');
     const png = await raw(port, 'GET', `/v1/jobs/${id}/layers/spp.png?exposure=-1.5`, auth);
     check(png.status === 200 && png.headers['content-type'] === 'image/png' && png.body.subarray(1, 4).toString() === 'PNG',
