@@ -293,7 +293,14 @@ static double secs_since(int64_t t0) { return (double)(pm_now_ns() - t0) * 1e-9;
 void pm_render_record_pass(pm_render_job *job, double t, int spp, double est_rmse, double est_relmse)
 {
     pm_render_stats *st = &job->stats;
-    if (st->ncurve >= PM_MAX_CURVE) return;
+    if (st->ncurve >= PM_MAX_CURVE) {
+        /* Full: keep every second of the points so far, so the curve still spans the whole run
+         * (the past at half the time resolution, the newest pass always present). The count
+         * shrinks before points move: a live reader sees at most one curve with mixed points. */
+        int half = PM_MAX_CURVE / 2;
+        st->ncurve = half;
+        for (int i = 1; i < half; i++) st->curve[i] = st->curve[2 * i];
+    }
     pm_curve_point cp = {t, spp, est_rmse, est_relmse, -1.0, -1.0};
     const pm_film *f = &job->film, *r = job->reference;
     if (r && r->full_width == f->full_width && r->full_height == f->full_height) {

@@ -71,10 +71,12 @@ static int vec_push(raw_vec *v, const raw_photon *p)
 
 /* Shadow photons (Jensen & Christensen 1995): the illumination photon at a first hit, and a
  * shadow photon at every later surface its ray passes through (where it would have landed
- * had the first surface not been there), all tagged with the light. */
-static int trace_shadow(const round_ctx *rc, const raw_photon *lit, const pm_hit *first, float3 d, batch_out *b)
+ * had the first surface not been there), all tagged with the light. A first hit that stores
+ * no photon (glass, a mirror) still shadows what lies behind it: store_lit is false then. */
+static int trace_shadow(const round_ctx *rc, const raw_photon *lit, bool store_lit, const pm_hit *first, float3 d,
+                        batch_out *b)
 {
-    if (vec_push(&b->shadow, lit)) return -1;
+    if (store_lit && vec_push(&b->shadow, lit)) return -1;
     pm_hit h = *first;
     for (int k = 0; k < 16; k++) {
         float3 o = pm_scene_spawn(rc->scene, &h, d);
@@ -120,18 +122,19 @@ static int trace_one(const round_ctx *rc, uint64_t i, batch_out *b, int thread_i
         if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) break;
         if (!hit.mat) break; /* the black back of a light absorbs */
         bool gathers = pm_material_gathers(hit.mat);
-        if (gathers && !important(rc, hit.p, thread_index)) {
+        float3 n = f3_dot(d, hit.ns) < 0.0f ? hit.ns : f3_neg(hit.ns);
+        raw_photon p = {{hit.p.x, hit.p.y, hit.p.z}, flux, f3_neg(d), n, 0, (uint32_t)li, (uint32_t)(i - rc->first)};
+        bool stores = gathers && important(rc, hit.p, thread_index);
+        if (gathers && !stores) {
             b->discarded++;
-        } else if (gathers) {
-            float3 n = f3_dot(d, hit.ns) < 0.0f ? hit.ns : f3_neg(hit.ns);
-            raw_photon p = {{hit.p.x, hit.p.y, hit.p.z}, flux, f3_neg(d), n, 0, (uint32_t)li, (uint32_t)(i - rc->first)};
+        } else if (stores) {
             bool caustic = specular_path && nspec > 0;
             if (depth == 0) p.flags |= PM_PHOTON_DIRECT;
             if (caustic) p.flags |= PM_PHOTON_CAUSTIC;
             if (rc->want_global && vec_push(&b->global, &p)) return -1;
-            if (rc->want_shadow && depth == 0 && trace_shadow(rc, &p, &hit, d, b)) return -1;
             if (rc->want_caustic && caustic && vec_push(&b->caustic, &p)) return -1;
         }
+        if (rc->want_shadow && depth == 0 && trace_shadow(rc, &p, stores, &hit, d, b)) return -1;
         pm_shade sh;
         pm_shade_init(&sh, &hit, f3_neg(d));
         pm_bsdf_sample bs;

@@ -12,7 +12,7 @@ curves come from build/bench/bench_curve, which lets the render compare itself w
 reference after every pass (same formulas); its last point is checked against photon diff.
 
 Sections (--sections a,b,...; default all): rates photons kdtree knn thesis equal scaling
-targets complete. Environment: PHOTON (the photon binary, default bin/photon), BENCH_BIN
+targets complete jobs auto. Environment: PHOTON (the photon binary, default bin/photon), BENCH_BIN
 (the directory of the bench tools, default build/bench).
 """
 import argparse
@@ -73,6 +73,7 @@ class Bench:
         self.budgets = tuple(int(x) for x in args.budgets.split(","))
         self.curve_seconds = args.curve_seconds
         self.candidates = args.candidates
+        self.methods = args.methods
 
     def measure_startup(self):
         """CPU time of starting photon and exiting (libraries, static init): subtracted from runs."""
@@ -170,7 +171,8 @@ class Bench:
             if isinstance(v, float) or isinstance(v, int):
                 vals = [r[k] for r in runs if isinstance(r.get(k), (int, float))]
                 if vals:
-                    out[k] = statistics.median(vals)
+                    m = statistics.median(vals)
+                    out[k] = int(round(m)) if all(isinstance(v, int) for v in vals) else m
         out["reps"] = len(runs)
         out["total_s_min"] = min(r["total_s"] for r in runs)
         out["total_s_max"] = max(r["total_s"] for r in runs)
@@ -420,10 +422,25 @@ def equal_methods(quick):
     return m
 
 
+# The extensions of issue 8, each measured by its curve only (no separate budget runs): the
+# report gives the time each needs to reach the error its baseline reaches (EXTENSION_BASE).
+EXTENSIONS = [("photonmap+guided (no cache)", "photonmap", ["render.irradiance_cache.enabled=false",
+                                                            "render.final_gather.guided=true"]),
+              ("photonmap+shadow photons", "photonmap", ["render.photons.shadow=true"]),
+              ("photonmap+importons", "photonmap", ["render.photons.importons=200000"]),
+              ("sppm", "sppm", [])]
+EXTENSION_BASE = {"photonmap+guided (no cache)": "photonmap, no irradiance cache"}
+
+
 def sec_equal(b):
     """Equal-time comparison: curves (error after every pass) and separate max_seconds renders."""
     budgets = (1, 4) if b.quick else b.budgets
     curve_s = b.curve_seconds or budgets[-1]
+    only = set(b.methods.split(",")) if b.methods else None
+    if only:  # re-run some methods: their old rows go, the rest of the earlier run stays
+        for name in ("curves.csv", "curves_meta.csv", "equal_time.csv"):
+            drop_rows(os.path.join(b.out, name), lambda r: r["scene"] in b.scenes and r["method"] in only)
+        CsvOut.append = True
     oc = CsvOut(os.path.join(b.out, "curves.csv"), ["scene", "method", "t_s", "t_idle_s", "spp", "rmse", "rel_mse",
                                                    "est_rmse", "est_rel_mse"])
     om = CsvOut(os.path.join(b.out, "curves_meta.csv"), ["scene", "method", "total_s", "photons_s", "preprocess_s",
@@ -431,7 +448,9 @@ def sec_equal(b):
                                                         "diff_rmse", "cmd"])
     oe = CsvOut(os.path.join(b.out, "equal_time.csv"), ["scene", "method", "budget_s"] + RUNCOLS)
     for s in b.scenes:
-        for name, integ, sets in equal_methods(b.quick):
+        for name, integ, sets in equal_methods(b.quick) + EXTENSIONS:
+            if only and name not in only:
+                continue
             allsets = [f"render.integrator={integ}"] + sets
             pts, meta = b.curve(s, allsets, curve_s, "curve")
             if pts is None:
@@ -441,7 +460,9 @@ def sec_equal(b):
                 oc.row(scene=s, method=name, t_s=p[0], t_idle_s=p[0] * share, spp=p[1], rmse=p[2], rel_mse=p[3], est_rmse=p[4], est_rel_mse=p[5])
             om.row(scene=s, method=name, last_rmse=pts[-1][2] if pts else "", **meta)
             log(f"curve {s} {name}: {len(pts)} points, last rmse {pts[-1][2] if pts else '-'} (photon diff {meta['diff_rmse']:.6g})")
-            if b.mode == "full":
+            if any(name == e[0] for e in EXTENSIONS) or name.startswith("photonmap, no"):
+                runs = ()  # variants and extensions: the curve only
+            elif b.mode == "full":
                 runs = budgets[:-1]
             else:  # quick, lite: one short budget, for path and photonmap only
                 runs = budgets[-2:-1] if integ in ("path", "photonmap") and not sets else ()
@@ -453,6 +474,18 @@ def sec_equal(b):
     oc.close()
     om.close()
     oe.close()
+
+
+def drop_rows(path, pred):
+    if not os.path.exists(path):
+        return
+    with open(path) as f:
+        rd = csv.DictReader(f)
+        cols, rows = rd.fieldnames, [r for r in rd if not pred(r)]
+    with open(path, "w", newline="") as f:
+        wr = csv.DictWriter(f, fieldnames=cols)
+        wr.writeheader()
+        wr.writerows(rows)
 
 
 def sec_scaling(b):
@@ -504,6 +537,9 @@ def target_candidates(quick):
             ("photonmap+adaptive", ["render.integrator=photonmap", "render.spp=1024"] + ad),
             ("photonmap+adaptive, 400k caustic", ["render.integrator=photonmap", "render.spp=1024",
                                                   "render.photons.caustic=400000"] + ad),
+            ("photonmap+adaptive thr 0.1, min 8, max 256 spp", ["render.integrator=photonmap", "render.spp=256",
+                                                                "render.adaptive.enabled=true", "render.adaptive.min_spp=8",
+                                                                "render.adaptive.threshold=0.1"]),
             ("photonmap+adaptive thr 0.04", ["render.integrator=photonmap", "render.spp=1024",
                                              "render.adaptive.enabled=true", "render.adaptive.min_spp=16",
                                              "render.adaptive.threshold=0.04"]),
@@ -529,8 +565,106 @@ def sec_targets(b):
     o.close()
 
 
+def free_port():
+    import socket
+    with socket.socket() as so:
+        so.bind(("127.0.0.1", 0))
+        return so.getsockname()[1]
+
+
+def http_json(url, body=None, timeout=60):
+    import urllib.request
+    req = urllib.request.Request(url, data=json.dumps(body).encode() if body is not None else None,
+                                 headers={"Content-Type": "application/json"} if body is not None else {})
+    with urllib.request.urlopen(req, timeout=timeout) as r:
+        return json.load(r)
+
+
+def sec_jobs(b):
+    """Issue 12: the error curves as the daemon reports them. One photond, one job per scene and
+    method with a time budget ("stop": {"max_seconds"}) and a reference ("reference"); the curve
+    is the job's own stats.curve (true RMSE against the reference and the estimated error, per pass)."""
+    budget = 4 if b.quick else 16
+    port = free_port()
+    data = os.path.join(b.tmp, "jobs-data")
+    log_path = os.path.join(b.tmp, "photond.log")
+    photond = os.path.join(os.path.dirname(PHOTON), "photond")
+    with open(log_path, "w") as lf:
+        d = subprocess.Popen([photond, "--listen", "127.0.0.1", "--port", str(port), "--threads", "2", "--nice", "0",
+                              "--data-dir", data, "--scenes", os.path.join(ROOT, "scenes"),
+                              "--references", os.path.join(ROOT, "tests", "bench", "ref")],
+                             cwd=ROOT, stdout=lf, stderr=lf)
+    base = f"http://127.0.0.1:{port}"
+    o = CsvOut(os.path.join(b.out, "jobcurves.csv"), ["scene", "method", "t_s", "spp", "rmse", "rel_mse", "est_rmse",
+                                                     "est_rel_mse"])
+    om = CsvOut(os.path.join(b.out, "jobcurves_meta.csv"), ["scene", "method", "budget_s", "total_s", "photons_s",
+                                                           "preprocess_s", "render_s", "passes", "spp", "stop_reason",
+                                                           "last_rmse", "est_rel_error", "request"])
+    try:
+        for _ in range(100):
+            try:
+                http_json(base + "/v1/health", timeout=1)
+                break
+            except OSError:
+                time.sleep(0.1)
+        for s in b.scenes:
+            ref = os.path.basename(b.refs.get(s, ""))[:-4]
+            if not ref:
+                continue
+            for integ in ("path", "photonmap", "sppm"):
+                job = {"scene_name": s, "image": {"width": b.res, "height": b.res}, "render": {"integrator": integ},
+                       "stop": {"max_seconds": budget}, "reference": ref}
+                jid = http_json(base + "/v1/jobs", job)["id"]
+                for _ in range(200):
+                    st = http_json(f"{base}/v1/jobs/{jid}?wait=30", timeout=60)
+                    if st["state"] in ("done", "failed", "cancelled"):
+                        break
+                if st["state"] != "done":
+                    raise RuntimeError(f"job {jid} ({s}, {integ}) ended {st['state']}: {st.get('error')}")
+                stats = st["stats"]
+                for p in stats["curve"]:
+                    o.row(scene=s, method=integ, t_s=p["t"], spp=p["spp"], rmse=p["rmse"], rel_mse=p["relmse"],
+                          est_rmse=p.get("est_rmse", ""), est_rel_mse=p.get("est_relmse", ""))
+                tm = stats.get("times", {})
+                last = stats["curve"][-1] if stats["curve"] else {}
+                om.row(scene=s, method=integ, budget_s=budget, total_s=tm.get("total_s", ""), photons_s=tm.get("photons_s", ""),
+                       preprocess_s=tm.get("preprocess_s", ""), render_s=tm.get("render_s", ""), passes=stats.get("passes", ""),
+                       spp=stats.get("spp", ""), stop_reason=stats.get("stop_reason", ""), last_rmse=last.get("rmse", ""),
+                       est_rel_error=(stats.get("estimated_error") or {}).get("rel_error", ""),
+                       request="curl -s -H 'Content-Type: application/json' -d '" + json.dumps(job) +
+                               "' http://127.0.0.1:8080/v1/jobs")
+                log(f"job {s} {integ}: {len(stats['curve'])} points, last rmse {last.get('rmse')}")
+    finally:
+        d.terminate()
+        d.wait(timeout=30)
+        o.close()
+        om.close()
+
+
+def sec_auto(b):
+    """Issue 12: automatic photon counts against hand-tuned ones, at equal time (photonmap with a
+    render budget): the automatic choice should land near the best of the sweep."""
+    budget = 2 if b.quick else 8
+    o = CsvOut(os.path.join(b.out, "auto_photons.csv"), ["scene", "varied", "setting"] + RUNCOLS)
+    px = b.res * b.res
+    for s in [x for x in ("cornell-diffuse", "cornell-specular") if x in b.scenes]:
+        sweeps = [("global", None)] + [("global", int(px * m)) for m in sel(b, (0.5, 8), (0.5, 1, 4, 8), (0.25, 0.5, 1, 4, 8, 16))]
+        if s == "cornell-specular":
+            sweeps += [("caustic", int(px * m)) for m in sel(b, (0.25, 4), (0.25, 4), (0.125, 0.25, 0.5, 2, 4, 8))]
+        for varied, n in sweeps:
+            sets = [f"render.stop.max_seconds={budget}"]
+            if n is not None:
+                sets.append(f"render.photons.{varied}={n}")
+            r = b.median_render(s, sets, integrator="photonmap", tag="auto", reps=1 if b.quick else 2)
+            label = "auto" if n is None else f"{varied} {n}"
+            o.row(scene=s, varied="both" if n is None else varied, setting=label, **r)
+            log(f"auto {s} {label}: stored {r['photons_global']}/{r['photons_caustic']}, total {r['total_s']:.2f} s rmse {r['rmse']}")
+    o.close()
+
+
 SECTIONS = {"rates": sec_rates, "photons": sec_photons, "kdtree": sec_kdtree, "knn": sec_knn, "thesis": sec_thesis,
-            "targets": sec_targets, "complete": sec_complete, "scaling": sec_scaling, "equal": sec_equal}
+            "targets": sec_targets, "complete": sec_complete, "scaling": sec_scaling, "equal": sec_equal,
+            "jobs": sec_jobs, "auto": sec_auto}
 
 
 def main():
@@ -544,6 +678,8 @@ def main():
     ap.add_argument("--out", default="", help="results directory (default tests/bench/results[/quick])")
     ap.add_argument("--candidates", default="", help="targets: indices of the settings to try (default: all; "
                     "lite/quick: the first two)")
+    ap.add_argument("--methods", default="", help="equal: only these methods (comma-separated names as in the "
+                    "tables); their rows replace those of the earlier run, the others are kept")
     ap.add_argument("--reps", type=int, default=0, help="repetitions for medians (default 3, quick 1)")
     ap.add_argument("--budgets", default="1,4,16,64",
                     help="equal-time budgets in s: separate runs for all but the last, curves up to the last")
@@ -553,7 +689,7 @@ def main():
     t0 = time.monotonic()
     info = {"date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "load_before": open("/proc/loadavg").read().split()[:3],
             "quick": b.quick, "mode": b.mode, "photon": PHOTON, "sections": args.sections, "reps": b.reps,
-            "args": " ".join(sys.argv[1:])}
+            "args": shlex.join(sys.argv[1:])}
     for name in args.sections.split(","):
         if name not in SECTIONS:
             sys.exit(f"bench: unknown section {name}")

@@ -3,7 +3,9 @@
 usage: plot.py RESULTS_DIR. Reads the CSVs bench.py wrote there and writes, into the same
 directory: error_vs_time_SCENE.png (RMSE against total time, log-log, one line per method, from
 curves.csv), relmse_vs_time_SCENE.png (the same for relative MSE), kdtree_build.png (build time
-against n with an n log n line, from kdtree.csv) and photon_scaling.png (from scaling.csv).
+against n with an n log n line, from kdtree.csv), photon_scaling.png (from scaling.csv),
+job_curves_SCENE.png (the curves the daemon's jobs reported, jobcurves.csv) and auto_photons.png
+(automatic photon counts against a sweep, auto_photons.csv).
 Intermediate .dat files and the gnuplot script go to build/bench/plotdata-NAME/."""
 import csv
 import math
@@ -58,6 +60,55 @@ def main():
                    f"set title '{scene}: {label} against total render time'",
                    "set logscale xy", "set xlabel 'total time incl. photons and preprocessing (s, idle 2-core equivalent)'", f"set ylabel '{label}'", "set key outside below maxrows 4",
                    "set xrange [*:*]", "set yrange [*:*]",
+                   "plot " + ", ".join(plots), "unset logscale"]
+    # issue 12: the curves the daemon's jobs reported (true RMSE solid, their own estimate dashed)
+    jobs = OrderedDict()
+    for r in read(os.path.join(res, "jobcurves.csv")):
+        jobs.setdefault(r["scene"], OrderedDict()).setdefault(r["method"], []).append(r)
+    for scene, methods in jobs.items():
+        plots = []
+        for i, (m, rows) in enumerate(methods.items()):
+            dat = os.path.join(dd, f"jobs-{scene}-{i}.dat")
+            with open(dat, "w") as f:
+                for r in rows:
+                    if r["rmse"] and float(r["rmse"]) > 0:
+                        f.write(f"{r['t_s']} {r['rmse']} {r['est_rmse'] or '?'}\n")
+            plots.append(f"'{dat}' using 1:2 with lines lw 2 lc {i + 1} title '{m} (true RMSE)'")
+            plots.append(f"'{dat}' using 1:3 with lines lw 1 dt 2 lc {i + 1} title '{m} (estimated by the job)'")
+        if scene in TARGETS:
+            plots.append(f"{TARGETS[scene]} with lines dt 3 lc rgb 'black' title 'target RMSE {TARGETS[scene]}'")
+        gp += [f"set output '{os.path.join(res, 'job_curves_' + scene + '.png')}'",
+               f"set title '{scene}: the curves photond jobs report (stats.curve)'",
+               "set logscale xy", "set xlabel 'time since the job started rendering, photon tracing included (s, wall, from the job report)'", "set ylabel 'RMSE (linear RGB)'",
+               "set key outside below maxrows 3", "set xrange [*:*]", "set yrange [*:*]",
+               "plot " + ", ".join(plots), "unset logscale"]
+    # issue 12: automatic photon counts against a sweep at equal time
+    au = read(os.path.join(res, "auto_photons.csv"))
+    if au:
+        plots = []
+        i = 0
+        for scene in OrderedDict((r["scene"], 1) for r in au):
+            for varied in ("global", "caustic"):
+                rows = sorted((r for r in au if r["scene"] == scene and r["varied"] == varied),
+                              key=lambda r: float(r["photons_global" if varied == "global" else "photons_caustic"]))
+                auto = [r for r in au if r["scene"] == scene and r["varied"] == "both"]
+                if not rows or not auto:
+                    continue
+                col = "photons_global" if varied == "global" else "photons_caustic"
+                i += 1
+                dat = os.path.join(dd, f"auto-{i}.dat")
+                with open(dat, "w") as f:
+                    for r in rows:
+                        f.write(f"{r[col]} {r['rmse']}\n")
+                with open(dat + ".auto", "w") as f:
+                    f.write(f"{auto[0][col]} {auto[0]['rmse']}\n")
+                plots.append(f"'{dat}' using 1:2 with linespoints pt 7 lw 2 lc {i} title '{scene}: {varied} photons varied'")
+                plots.append(f"'{dat}.auto' using 1:2 with points pt 5 ps 2.5 lc {i} title '{scene}: automatic'")
+        if plots:
+            gp += [f"set output '{os.path.join(res, 'auto_photons.png')}'",
+                   "set title 'photonmap at equal time: RMSE against the photon count (squares: the automatic choice)'",
+                   "set logscale xy", "set xlabel 'stored photons in the varied map'", "set ylabel 'RMSE (linear RGB)'",
+                   "set key outside below maxrows 2", "set xrange [*:*]", "set yrange [*:*]",
                    "plot " + ", ".join(plots), "unset logscale"]
     kd = [r for r in read(os.path.join(res, "kdtree.csv")) if r["metric"] == "build_time"]
     if kd:

@@ -127,16 +127,17 @@ def main():
       "(`tests/bench/run.sh` → `bench.py`, `plot.py`, `report.py`); every number has the command that produced it "
       "beside it. CSVs and plots: `tests/bench/results/`.\n")
     w(f"- **Machine**: {model}, {ncpu} cores, {mem} RAM; Debian 12; photond at git `{rev}` (+ working tree).")
-    w(f"- **Date**: {info.get('date', '?')}; parts of the sweep took {f(info.get('elapsed_s'))} s in all (some ran side by side)"
+    w(f"- **Date**: {info.get('date', '?')}; the sweep took {f(info.get('elapsed_s'))} s in all"
       f" ({info.get('mode', 'full')} variant); medians of {info.get('reps', '?')} runs (seeds 1, 2, ...) "
       "unless a table says otherwise (column *runs*). Run as: " +
       "; ".join(f"`./tests/bench/run.sh {r.get('args', '')}` ({r.get('date', '')}, {r.get('elapsed_s', '?')} s)"
                 for r in info.get("runs", [info])) + ".")
-    w(f"- **Load**: the 2 cores were shared with other engineers' builds and tests: load average "
+    shared = (share_median(res) or 1) < 0.9
+    w(f"- **Load**: {'the 2 cores were shared with other work' if shared else 'a quiet machine (nothing else ran)'}: load average "
       f"{' '.join(info.get('load_before', []))} before, {' '.join(info.get('load_after', []))} after "
       f"(1-minute load during the sections: {', '.join(info.get('load_during', []))}; CPU pressure "
       f"{info.get('cpu_pressure', '?')}). The runs got a median **CPU share of {f(share_median(res), 2)}** of the 2 "
-      "cores (1 = both cores all the time): wall times are that many times longer than on an idle machine. So every "
+      "cores (1 = both cores all the time; below 1 also where a phase is serial, e.g. the kd-tree build). Every "
       "table gives the wall time *and* an idle estimate (CPU seconds ÷ 2, or wall × share); ratios between methods "
       "measured back to back are the most reliable part.")
     w("- **Error**: `photon diff IMAGE REF --json` — RMSE over linear RGB, and relative MSE = mean of "
@@ -179,7 +180,9 @@ def main():
         for r in tg:
             tr = num(r["target_rmse"])
             e = num(r.get("rmse_corr")) or num(r["rmse"])  # the reference's own noise removed
-            t = num(r.get("idle_est_s")) or num(r["total_s"])
+            # the wall time of the render on this machine (on a loaded machine the idle estimate
+            # would be fairer, but it flatters the partly serial photon phase)
+            t = num(r["total_s"]) if (share_median(res) or 0) >= 0.9 else (num(r.get("idle_est_s")) or num(r["total_s"]))
             verdict = "—"
             if e is not None and t is not None:
                 if e <= tr / 2 and t <= 5:
@@ -192,10 +195,9 @@ def main():
                     verdict = f"error {e / tr:.2f}× the target"
             rows.append([r["scene"], r["setting"], f(tr), secs(r["total_s"]), secs(r.get("cpu_s")), secs(r.get("idle_est_s")),
                          f(r["rmse"]), f(r["rmse_corr"]), f(r["rel_mse"]), verdict, code(r["cmd"])])
-        w("*wall s*: `photon render`'s total on the loaded machine (median); *CPU s*: the process's CPU time less "
-          "start-up; *idle est. s* = CPU s / 2, what 2 idle cores would take if every phase used both (the verdict "
-          "uses it and the ref-corrected RMSE; photon tracing and the kd-tree build are partly serial, so it is optimistic for photonmap by "
-          "up to the photon phase's share).\n")
+        w("*wall s*: `photon render`'s total (median); *CPU s*: the process's CPU time less start-up; *idle est. s* "
+          "= CPU s / 2, what 2 idle cores would take if every phase used both. The verdict uses the ref-corrected RMSE "
+          "and, on a quiet machine (median CPU share ≥ 0.9), the wall time; on a loaded one the idle estimate.\n")
         w(table(["scene", "setting", "target RMSE", "wall s", "CPU s", "idle est. s", "RMSE", "RMSE (ref-corrected)",
                  "relMSE", "verdict", "command"], rows))
     cp = read(res, "complete.csv")
@@ -265,6 +267,74 @@ def main():
                      f(r["rel_mse"]), r["spp"], r["reps"], code(r["cmd"])] for r in eq]
             w(table(["scene", "method", "budget s (wall)", "total s (wall)", "share", "RMSE", "relMSE", "spp", "runs",
                      "command"], rows))
+
+    # ---- issue 8: the extensions, as time to the error plain final gathering reaches
+    if by:
+        from bench import EXTENSIONS, EXTENSION_BASE
+        ext = [e[0] for e in EXTENSIONS]
+        if any(m in ms for ms in by.values() for m in ext):
+            w("## Extensions: time to the error plain final gathering reaches (issue 8)\n")
+            w("From the same curves as above. For each scene, *E* is the RMSE the baseline (`photonmap` at its defaults; "
+              "for guided gathering, which is used only where the irradiance cache is not, `photonmap` with the cache "
+              "off) reached after 16 s; the table gives the time each method needed to reach *E* and the ratio "
+              "baseline ÷ method (> 1: the extension is faster). `—`: *E* not reached within the run.\n")
+            rows = []
+            for scene, methods in by.items():
+                for m in ext:
+                    if m not in methods:
+                        continue
+                    base = EXTENSION_BASE.get(m, "photonmap")
+                    if base not in methods:
+                        continue
+                    ea = error_at(methods[base], 16)
+                    if not ea:
+                        continue
+                    E = ea[0]
+                    tb, tm = time_to(methods[base], E), time_to(methods[m], E)
+                    rows.append([scene, m, base, f(E), secs(tb), secs(tm),
+                                 f"{tb / tm:.2f}×" if tb and tm else "—", f(methods[m][-1][1]),
+                                 f(methods[base][-1][1])])
+            w(table(["scene", "method", "baseline", "E (baseline at 16 s)", "baseline s to E", "method s to E",
+                     "speed-up", "method's final RMSE", "baseline's final RMSE"], rows))
+
+    # ---- issue 12: the daemon's own curves, automatic photon counts
+    jc = read(res, "jobcurves_meta.csv")
+    if jc:
+        w("## Error curves as photond's jobs report them (issue 12)\n")
+        w("One `photond` (2 threads), one job per scene and method with a time budget and a reference — "
+          "`\"stop\": {\"max_seconds\": B}, \"reference\": \"SCENE\"` — and the curve taken from the job's own status "
+          "(`stats.curve`: per pass, the time since the job started rendering with photon tracing included, the "
+          "true RMSE against the reference and the error the job estimated from its two half-images). Solid: true "
+          "RMSE; dashed: the job's estimate (sppm has no half-image estimate).\n")
+        for scene in OrderedDict((r["scene"], 1) for r in jc):
+            w(f"![job curves {scene}]({relimg}/job_curves_{scene}.png)\n")
+        rows = [[r["scene"], r["method"], r["budget_s"], secs(r["total_s"]), secs(r["photons_s"]), r["passes"], r["spp"],
+                 r["stop_reason"], f(r["last_rmse"]), f(r["est_rel_error"]), code(r["request"])] for r in jc]
+        w(table(["scene", "method", "budget s", "total s", "photons s", "passes", "spp", "stop", "final RMSE",
+                 "estimated rel. error", "request"], rows))
+    au = read(res, "auto_photons.csv")
+    if au:
+        w("### Automatic photon counts against hand-tuned ones\n")
+        w("`photonmap` at equal time (`render.stop.max_seconds`), the photon counts left automatic (2 stored global "
+          "photons per pixel, 1 caustic photon per pixel, within bounds) or set by hand, one map varied at a time. "
+          "*vs best*: the setting's RMSE ÷ the lowest RMSE of its scene.\n")
+        w(f"![automatic photon counts]({relimg}/auto_photons.png)\n")
+        rows = []
+        for scene in OrderedDict((r["scene"], 1) for r in au):
+            rs = [r for r in au if r["scene"] == scene]
+            best = min(num(r["rmse"]) for r in rs if num(r["rmse"]) is not None)
+            for r in rs:
+                e = num(r["rmse"])
+                rows.append([scene, ("**auto**" if r["varied"] == "both" else r["setting"]), f"{num(r['photons_global']):.0f}",
+                             f"{num(r['photons_caustic']):.0f}", secs(r["total_s"]), f(r["rmse"]), f(r["rmse_corr"]),
+                             f"{e / best:.2f}" if e and best else "—", code(r["cmd"])])
+            auto = [num(r["rmse"]) for r in rs if r["varied"] == "both"]
+            if auto and auto[0] and best:
+                rank = sorted(num(r["rmse"]) for r in rs).index(auto[0]) + 1
+                rows.append([scene, f"*auto is {auto[0] / best:.2f}× the best RMSE, rank {rank} of {len(rs)}*",
+                             "", "", "", "", "", "", ""])
+        w(table(["scene", "setting", "stored global", "stored caustic", "total s", "RMSE", "RMSE (ref-corrected)",
+                 "vs best", "command"], rows))
 
     # ---- thesis
     th = read(res, "thesis.csv")
@@ -389,7 +459,7 @@ def main():
     w("- `make bench` — everything (about an hour on 2 idle cores); `make bench-quick` — the same code paths on "
       "64×64 images and short budgets (~5 min), results in `tests/bench/results/quick/`.\n"
       "- `./tests/bench/run.sh --sections equal,targets` — some sections only (rates photons kdtree knn thesis "
-      "equal scaling targets complete); the report is rebuilt from every CSV present.\n"
+      "equal scaling targets complete jobs auto); the report is rebuilt from every CSV present.\n"
       "- `make references` — rebuild the references (long; see `tests/bench/references.sh`).\n"
       "- Any row: run its command, then `bin/photon diff out.exr tests/bench/ref/SCENE.exr --json` (add "
       "`--layer direct|caustic|indirect` for a component).\n")

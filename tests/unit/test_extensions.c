@@ -117,12 +117,15 @@ static void test_sppm_converges(void **state)
     pm_film_free(&ref);
 }
 
-static void test_shadow_photons(void **state)
+/* Shadow photons change which shadow rays are cast, never the image: the direct layer stays
+ * within the noise of full shadow-ray sampling. cornell-specular checks the shadows of glass
+ * and mirror spheres, which store no photons of their own. */
+static void shadow_photons_match(const char *scene)
 {
     const char *base[] = {"image.width=48", "image.height=48", "render.integrator=photonmap", "render.spp=16",
                           "render.shadow_rays=4", "render.photons.global=100000", NULL, NULL};
     pm_render_settings rs;
-    pm_scene *s = ts_load_bundled("cornell-diffuse", base, &rs);
+    pm_scene *s = ts_load_bundled(scene, base, &rs);
     pm_render_job a, b, c;
     render(&a, s, &rs, NULL); /* full shadow-ray sampling */
     rs.photons.shadow = 1;
@@ -132,15 +135,25 @@ static void test_shadow_photons(void **state)
     render(&c, s, &rs, NULL); /* the noise level: another seed without shadow photons */
     double d_shadow = rmse(&b.film, "direct", &a.film, "direct"), d_noise = rmse(&c.film, "direct", &a.film, "direct");
     double cast = (double)b.stats.rays.shadow_rays / (double)a.stats.rays.shadow_rays;
-    print_message("shadow photons: direct-layer difference %.5f (noise %.5f); shadow rays cast %.1f%% of full; %llu skipped\n",
-                  d_shadow, d_noise, 100.0 * cast, (unsigned long long)b.stats.rays.shadow_skipped);
-    assert_true(d_shadow < 1.5 * d_noise);
+    print_message("shadow photons, %s: direct-layer difference %.5f (noise %.5f); shadow rays cast %.1f%% of full; "
+                  "%llu skipped\n", scene, d_shadow, d_noise, 100.0 * cast, (unsigned long long)b.stats.rays.shadow_skipped);
+    /* Same seed: the two images differ only where a photon decision replaced shadow rays. A
+     * right decision changes nothing; a wrong one (light through a glass sphere's shadow:
+     * 0.013 before that fix, against 0.00007 after) is of the size of the direct light. The
+     * other seed's difference is the scale of the noise. */
+    assert_true(d_shadow < 0.05 * d_noise);
     assert_true(cast < 0.5);
     assert_non_null(b.maps->shadow);
     done(&a);
     done(&b);
     done(&c);
     pm_scene_free(s);
+}
+
+static void test_shadow_photons(void **state)
+{
+    shadow_photons_match("cornell-diffuse");
+    shadow_photons_match("cornell-specular");
 }
 
 static void test_guided_unbiased(void **state)
@@ -242,6 +255,36 @@ static void test_error_estimate_honest(void **state)
     pm_film_free(&ref);
 }
 
+/* A run of more passes than the curve holds keeps a curve that spans the whole run: the
+ * first pass, the last one, times and sample counts in order, the error still falling. */
+static void test_long_curve_spans_run(void **state)
+{
+    pm_film ref;
+    read_ref("cornell-diffuse", &ref);
+    const char *sets[] = {"image.width=64", "image.height=64", "render.integrator=direct", "render.stop.max_spp=1400",
+                          "render.stop.target_error=0.000001", "render.stop.pass_spp=1", NULL};
+    pm_render_settings rs;
+    pm_scene *s = ts_load_bundled("cornell-diffuse", sets, &rs);
+    pm_render_job job;
+    render(&job, s, &rs, &ref);
+    const pm_render_stats *st = &job.stats;
+    print_message("passes %d, curve points %d, spp %d..%d\n", st->passes, st->ncurve, st->curve[0].spp,
+                  st->curve[st->ncurve - 1].spp);
+    assert_true(st->passes > PM_MAX_CURVE);
+    assert_true(st->ncurve > PM_MAX_CURVE / 2 && st->ncurve <= PM_MAX_CURVE);
+    assert_int_equal(st->curve[0].spp, 1);
+    assert_int_equal(st->curve[st->ncurve - 1].spp, st->spp_done);
+    for (int i = 1; i < st->ncurve; i++) {
+        assert_true(st->curve[i].spp > st->curve[i - 1].spp);
+        assert_true(st->curve[i].t >= st->curve[i - 1].t);
+    }
+    /* The direct layer only converges to the reference's direct light: its error falls. */
+    assert_true(st->curve[st->ncurve - 1].est_relmse < 0.1 * st->curve[1].est_relmse);
+    done(&job);
+    pm_scene_free(s);
+    pm_film_free(&ref);
+}
+
 static bool decided(const pm_render_stats *st, const char *needle)
 {
     for (int i = 0; i < st->ndecisions; i++)
@@ -303,6 +346,7 @@ int main(void)
         cmocka_unit_test(test_sppm_converges),  cmocka_unit_test(test_shadow_photons),
         cmocka_unit_test(test_guided_unbiased), cmocka_unit_test(test_importons_saving),
         cmocka_unit_test(test_adaptive),        cmocka_unit_test(test_error_estimate_honest),
+        cmocka_unit_test(test_long_curve_spans_run),
         cmocka_unit_test(test_auto_photon_counts), cmocka_unit_test(test_max_seconds),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
