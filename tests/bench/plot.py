@@ -16,6 +16,9 @@ import sys
 from collections import OrderedDict
 
 TARGETS = {"cornell-diffuse": 0.0038, "cornell-specular": 0.0146}
+# one distinct colour per method (gnuplot's default cycle repeats after 8)
+COLOURS = ["#9400d3", "#009e73", "#56b4e9", "#e69f00", "#f0e442", "#0072b2", "#e51e10", "#000000",
+           "#a0522d", "#ff69b4", "#808080", "#2e8b57"]
 
 
 def read(path):
@@ -51,7 +54,8 @@ def main():
                     for r in rows:
                         if float(r[metric]) > 0:
                             f.write(f"{r.get('t_idle_s') or r['t_s']} {r[metric]}\n")
-                plots.append(f"'{dat}' using 1:2 with linespoints pt 7 ps 0.4 lw 2 title '{m}'")
+                plots.append(f"'{dat}' using 1:2 with linespoints pt 7 ps 0.4 lw 2 lc rgb '{COLOURS[i % len(COLOURS)]}' "
+                             f"dt {1 + i // len(COLOURS)} title '{m}'")
             if metric == "rmse" and scene in TARGETS:
                 t = TARGETS[scene]
                 plots.append(f"{t} with lines dt 2 lc rgb 'black' title 'target RMSE {t}'")
