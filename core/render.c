@@ -242,24 +242,53 @@ static void render_tile(void *ctx, int64_t item, int thread_index)
     }
 }
 
+/* The brightest of a pixel's 8 neighbours in the mean image (fewer at the border), one
+ * channel. */
+static double neighbourhood_max(const float *mean, int w, int h, int x, int y, int c)
+{
+    double m = 0.0;
+    for (int dy = -1; dy <= 1; dy++)
+        for (int dx = -1; dx <= 1; dx++) {
+            int xx = x + dx, yy = y + dy;
+            if ((dx == 0 && dy == 0) || xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+            m = fmax(m, mean[((size_t)yy * w + xx) * 3 + c]);
+        }
+    return m;
+}
+
 /* Error of the current image estimated from its two independent half-buffers: per pixel the
- * mean M = (A + B)/2 has error ≈ (A - B)/2. Returns false with fewer than 2 samples. */
+ * mean M = (A + B)/2 has error ≈ (A - B)/2. The relative MSE divides by the pixel's value
+ * squared (+ 0.01, as photon diff does); that value is M, but no brighter than the pixel's
+ * brightest neighbour. An isolated firefly would otherwise inflate its own denominator and
+ * hide (on cornell-specular's caustics the estimate was 0.29x the true relative error), while
+ * a pixel on a sharp edge or on the light keeps its M: some neighbour is as bright. Returns
+ * false with fewer than 2 samples. */
 static bool estimate_error(const pm_film *f, const accum *a, double *rmse, double *relmse)
 {
     double se = 0.0, re = 0.0;
-    size_t npx = (size_t)f->width * (size_t)f->height, counted = 0;
-    for (size_t px = 0; px < npx; px++) {
-        uint32_t n = a->n[px], nodd = n / 2, neven = n - nodd;
-        if (nodd == 0) continue;
-        for (int c = 0; c < 3; c++) {
-            double odd = a->odd[px * 3 + c], all = a->sum[0][px * 3 + c];
-            double A = (all - odd) / neven, B = odd / nodd, M = all / n;
-            double e2 = 0.25 * (A - B) * (A - B);
-            se += e2;
-            re += e2 / (M * M + 0.01);
+    int w = f->width, h = f->height;
+    size_t npx = (size_t)w * (size_t)h, counted = 0;
+    float *mean = malloc(npx * 3 * sizeof *mean);
+    if (!mean) return false;
+    for (size_t px = 0; px < npx; px++)
+        for (int c = 0; c < 3; c++)
+            mean[px * 3 + c] = a->n[px] ? (float)(a->sum[0][px * 3 + c] / a->n[px]) : 0.0f;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            size_t px = (size_t)y * w + x;
+            uint32_t n = a->n[px], nodd = n / 2, neven = n - nodd;
+            if (nodd == 0) continue;
+            for (int c = 0; c < 3; c++) {
+                double odd = a->odd[px * 3 + c], all = a->sum[0][px * 3 + c];
+                double A = (all - odd) / neven, B = odd / nodd;
+                double e2 = 0.25 * (A - B) * (A - B);
+                double v = fmin(all / n, neighbourhood_max(mean, w, h, x, y, c));
+                se += e2;
+                re += e2 / (v * v + 0.01);
+            }
+            counted++;
         }
-        counted++;
-    }
+    free(mean);
     if (!counted) return false;
     *rmse = sqrt(se / (3.0 * counted));
     *relmse = re / (3.0 * counted);

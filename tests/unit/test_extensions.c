@@ -285,6 +285,33 @@ static void test_long_curve_spans_run(void **state)
     pm_film_free(&ref);
 }
 
+/* The same honesty on cornell-specular, whose caustics through the glass sphere make path
+ * tracing's noise heavy-tailed (the case where a variance estimate is most easily fooled:
+ * with the pixel's own mean as the scale of its relative error, the estimate was 0.29x the
+ * true error at 32 spp; see estimate_error in core/render.c). */
+static void test_error_estimate_honest_caustics(void **state)
+{
+    pm_film ref;
+    read_ref("cornell-specular", &ref);
+    const char *sets[] = {"image.width=64", "image.height=64", "render.integrator=path", "render.stop.max_spp=256",
+                          "render.stop.target_error=0.00001", "render.stop.pass_spp=16", NULL};
+    pm_render_settings rs;
+    pm_scene *s = ts_load_bundled("cornell-specular", sets, &rs);
+    pm_render_job job;
+    render(&job, s, &rs, &ref);
+    assert_true(job.stats.ncurve >= 8);
+    for (int i = 1; i < job.stats.ncurve; i++) {
+        const pm_curve_point *c = &job.stats.curve[i];
+        double est = sqrt(c->est_relmse), tru = sqrt(c->relmse);
+        if (i % 4 == 3) print_message("spp %d: estimated rel. error %.5f, true %.5f (ratio %.2f); rmse %.5f / %.5f\n",
+                                      c->spp, est, tru, est / tru, c->est_rmse, c->rmse);
+        assert_true(est / tru < 1.5 && tru / est < 1.5);
+    }
+    done(&job);
+    pm_scene_free(s);
+    pm_film_free(&ref);
+}
+
 static bool decided(const pm_render_stats *st, const char *needle)
 {
     for (int i = 0; i < st->ndecisions; i++)
@@ -346,7 +373,7 @@ int main(void)
         cmocka_unit_test(test_sppm_converges),  cmocka_unit_test(test_shadow_photons),
         cmocka_unit_test(test_guided_unbiased), cmocka_unit_test(test_importons_saving),
         cmocka_unit_test(test_adaptive),        cmocka_unit_test(test_error_estimate_honest),
-        cmocka_unit_test(test_long_curve_spans_run),
+        cmocka_unit_test(test_error_estimate_honest_caustics), cmocka_unit_test(test_long_curve_spans_run),
         cmocka_unit_test(test_auto_photon_counts), cmocka_unit_test(test_max_seconds),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
