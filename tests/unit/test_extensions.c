@@ -225,24 +225,43 @@ static void test_adaptive(void **state)
     pm_scene_free(s);
 }
 
-static void test_error_estimate_honest(void **state)
+/* The estimated relative error (from the two half-buffers) is within 1.5x of the true one
+ * against the reference, on every pass of a path render of `scene`, 64x64, up to max_spp in
+ * passes of pass_spp. The render's scene and settings are left in *s and *rs. */
+static void check_estimate_honest(const char *scene, const char *max_spp, const char *pass_spp, pm_scene **s,
+                                  pm_render_settings *rs)
 {
     pm_film ref;
-    read_ref("cornell-diffuse", &ref);
-    const char *sets[] = {"image.width=64", "image.height=64", "render.integrator=path", "render.stop.max_spp=128",
-                          "render.stop.target_error=0.00001", "render.stop.pass_spp=8", NULL};
-    pm_render_settings rs;
-    pm_scene *s = ts_load_bundled("cornell-diffuse", sets, &rs);
+    read_ref(scene, &ref);
+    const char *sets[] = {"image.width=64", "image.height=64", "render.integrator=path", max_spp,
+                          "render.stop.target_error=0.00001", pass_spp, NULL};
+    *s = ts_load_bundled(scene, sets, rs);
     pm_render_job job;
-    render(&job, s, &rs, &ref);
+    render(&job, *s, rs, &ref);
     assert_true(job.stats.ncurve >= 8);
     for (int i = 1; i < job.stats.ncurve; i++) {
         const pm_curve_point *c = &job.stats.curve[i];
         double est = sqrt(c->est_relmse), tru = sqrt(c->relmse);
-        if (i % 4 == 3) print_message("spp %d: estimated rel. error %.5f, true %.5f (ratio %.2f)\n", c->spp, est, tru, est / tru);
+        if (i % 4 == 3) print_message("%s, spp %d: estimated rel. error %.5f, true %.5f (ratio %.2f)\n", scene, c->spp, est,
+                                      tru, est / tru);
         assert_true(est / tru < 1.5 && tru / est < 1.5);
     }
     done(&job);
+    pm_film_free(&ref);
+}
+
+/* cornell-specular's caustics through the glass sphere make path tracing's noise heavy-tailed,
+ * the case where a variance estimate is most easily fooled: with the pixel's own mean as the
+ * scale of its relative error, the estimate was 0.29x the true error at 32 spp (see
+ * estimate_error in core/render.c). */
+static void test_error_estimate_honest(void **state)
+{
+    pm_render_settings rs;
+    pm_scene *s;
+    check_estimate_honest("cornell-specular", "render.stop.max_spp=256", "render.stop.pass_spp=16", &s, &rs);
+    pm_scene_free(s);
+    check_estimate_honest("cornell-diffuse", "render.stop.max_spp=128", "render.stop.pass_spp=8", &s, &rs);
+    pm_render_job job;
 
     /* target_error stops at the first pass whose estimate is below it. */
     rs.stop.target_error = 0.05f;
@@ -252,7 +271,6 @@ static void test_error_estimate_honest(void **state)
     assert_true(sqrt(job.stats.curve[job.stats.ncurve - 2].est_relmse) > 0.05);
     done(&job);
     pm_scene_free(s);
-    pm_film_free(&ref);
 }
 
 /* A run of more passes than the curve holds keeps a curve that spans the whole run: the
@@ -280,33 +298,6 @@ static void test_long_curve_spans_run(void **state)
     }
     /* The direct layer only converges to the reference's direct light: its error falls. */
     assert_true(st->curve[st->ncurve - 1].est_relmse < 0.1 * st->curve[1].est_relmse);
-    done(&job);
-    pm_scene_free(s);
-    pm_film_free(&ref);
-}
-
-/* The same honesty on cornell-specular, whose caustics through the glass sphere make path
- * tracing's noise heavy-tailed (the case where a variance estimate is most easily fooled:
- * with the pixel's own mean as the scale of its relative error, the estimate was 0.29x the
- * true error at 32 spp; see estimate_error in core/render.c). */
-static void test_error_estimate_honest_caustics(void **state)
-{
-    pm_film ref;
-    read_ref("cornell-specular", &ref);
-    const char *sets[] = {"image.width=64", "image.height=64", "render.integrator=path", "render.stop.max_spp=256",
-                          "render.stop.target_error=0.00001", "render.stop.pass_spp=16", NULL};
-    pm_render_settings rs;
-    pm_scene *s = ts_load_bundled("cornell-specular", sets, &rs);
-    pm_render_job job;
-    render(&job, s, &rs, &ref);
-    assert_true(job.stats.ncurve >= 8);
-    for (int i = 1; i < job.stats.ncurve; i++) {
-        const pm_curve_point *c = &job.stats.curve[i];
-        double est = sqrt(c->est_relmse), tru = sqrt(c->relmse);
-        if (i % 4 == 3) print_message("spp %d: estimated rel. error %.5f, true %.5f (ratio %.2f); rmse %.5f / %.5f\n",
-                                      c->spp, est, tru, est / tru, c->est_rmse, c->rmse);
-        assert_true(est / tru < 1.5 && tru / est < 1.5);
-    }
     done(&job);
     pm_scene_free(s);
     pm_film_free(&ref);
@@ -373,7 +364,7 @@ int main(void)
         cmocka_unit_test(test_sppm_converges),  cmocka_unit_test(test_shadow_photons),
         cmocka_unit_test(test_guided_unbiased), cmocka_unit_test(test_importons_saving),
         cmocka_unit_test(test_adaptive),        cmocka_unit_test(test_error_estimate_honest),
-        cmocka_unit_test(test_error_estimate_honest_caustics), cmocka_unit_test(test_long_curve_spans_run),
+        cmocka_unit_test(test_long_curve_spans_run),
         cmocka_unit_test(test_auto_photon_counts), cmocka_unit_test(test_max_seconds),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
