@@ -72,6 +72,15 @@ rgb pm_hit_emission(const pm_scene *scene, const pm_hit *hit, float3 d);
  * point on_light of light `light` (solid angle), for MIS of BSDF-sampled hits on lights. */
 float pm_direct_light_pdf(const pm_scene *scene, int light, float3 p, float3 wi, const pm_hit *on_light);
 
+/* Radiance of the environment light seen along a ray of direction d that escapes the scene
+ * (zero without one), and the density with which pm_estimate_direct samples that direction
+ * from p (for MIS of BSDF-sampled rays that escape). */
+rgb pm_escaped_radiance(const pm_scene *scene, float3 d);
+float pm_escaped_light_pdf(const pm_scene *scene, float3 p, float3 d);
+/* Record the environment light's decisions (its sampling, or that it cannot reach the inside);
+ * pm_note_light_decisions includes them. */
+void pm_note_env_decisions(pm_render_ctx *rc);
+
 /* Record the light-sampling decisions every integrator shares (one shadow ray per delta
  * light; every light sampled at each point, or one picked by power). */
 void pm_note_light_decisions(pm_render_ctx *rc);

@@ -55,4 +55,12 @@ bool pm_light_projection(const pm_light *l, float *fraction);
 /* Sample an emitted ray: u1 for the position, u2 for the direction. */
 bool pm_light_sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_float2 u2, pm_light_le_sample *out);
 
+/* The environment light (core/lights/environment.c): its index, or -1 when the scene has none. */
+int pm_scene_env_light(const pm_scene *s);
+/* True when the scene analysis found that the environment cannot reach the camera's
+ * surroundings (a closed room): the light is off. */
+bool pm_environment_blocked(const pm_light *l);
+/* Size of the environment's image (0 x 0 for a uniform one). */
+void pm_environment_info(const pm_light *l, int *width, int *height);
+
 #endif

@@ -93,4 +93,21 @@ void pm_distrib1d_free(pm_distrib1d *d);
 /* Sample an index; *pmf receives its probability; *remapped (optional) the reused uniform. */
 int pm_distrib1d_sample(const pm_distrib1d *d, float u, float *pmf, float *remapped);
 
+/* A piecewise-constant density on [0,1)² over an nu × nv grid of cells (weights[v·nu + u] ≥ 0):
+ * a marginal over rows and one conditional over columns per row (pbrt's Distribution2D).
+ * Rows whose weights are all zero get a uniform conditional (never chosen by the marginal). */
+typedef struct {
+    int nu, nv;
+    pm_distrib1d marginal;  /* nv rows by their total weight */
+    pm_distrib1d *cond;     /* nv conditionals over the nu cells of a row */
+} pm_distrib2d;
+
+/* 0 on success, -1 on allocation failure or when every weight is zero. */
+int pm_distrib2d_init(pm_distrib2d *d, const float *weights, int nu, int nv);
+void pm_distrib2d_free(pm_distrib2d *d);
+/* Sample a point of [0,1)²; *pdf gets the density there (with respect to area in [0,1)²). */
+pm_float2 pm_distrib2d_sample(const pm_distrib2d *d, pm_float2 u, float *pdf);
+/* Density at a point of [0,1)² (clamped into the grid). */
+float pm_distrib2d_pdf(const pm_distrib2d *d, pm_float2 p);
+
 #endif

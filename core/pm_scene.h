@@ -71,6 +71,7 @@ typedef enum {
     PM_LIGHT_SPOT,
     PM_LIGHT_DIRECTIONAL,
     PM_LIGHT_EMISSIVE,   /* a shape whose material emits (made by the scene build, never in a description) */
+    PM_LIGHT_ENVIRONMENT,/* light from infinitely far in every direction (core/lights/environment.c) */
     PM_LIGHT_TYPE_COUNT
 } pm_light_type;
 
@@ -84,6 +85,11 @@ typedef struct {
     float3 center;        /* sphere light */
     float radius;
     float3 origin, edge1, edge2; /* area light quad */
+    /* environment: uniform radiance, or a lat-long image (a texture of the description's table) */
+    char file[PM_PARAM_STRLEN];
+    float scale;
+    float3 rotate_deg;
+    int env_tex;          /* 1 + index of the loaded image in pm_scene_desc.textures; 0: none (uniform) */
 } pm_light_params;
 
 typedef struct {
@@ -131,6 +137,12 @@ typedef struct {
 const pm_shape_kind *pm_shape_kinds(void);   /* terminated by name == NULL */
 const pm_light_kind *pm_light_kinds(void);
 const pm_param *pm_camera_params(void);
+/* The environment light's own table (core/lights/environment.c). */
+extern const pm_param pm_environment_light_params[];
+/* Load an environment light's lat-long image (EXR, HDR, ... through OpenImageIO; linear values,
+ * not clamped) into the table and give its index. name is the scene-relative name kept with it.
+ * Errors (unreadable, too large, negative or non-finite pixels) come back with an empty field. */
+pm_status pm_environment_load(pm_texture_table *tt, const char *path, const char *name, int *index, pm_error *err);
 
 /* ---- The built scene ---- */
 

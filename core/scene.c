@@ -62,6 +62,7 @@ static const pm_light_ops *light_ops(pm_light_type t)
     case PM_LIGHT_POINT: return &pm_point_light_ops;
     case PM_LIGHT_SPOT: return &pm_spot_light_ops;
     case PM_LIGHT_DIRECTIONAL: return &pm_directional_light_ops;
+    case PM_LIGHT_ENVIRONMENT: return &pm_environment_light_ops;
     default: return NULL;
     }
 }
@@ -96,6 +97,7 @@ pm_status pm_scene_build(const pm_scene_desc *d, pm_scene **out, pm_error *err)
     s->width = d->width;
     s->height = d->height;
     s->eps_rel = PM_EPS_REL;
+    s->env_light = -1;
 
     s->materials = calloc((size_t)(d->nmaterials > 0 ? d->nmaterials : 1), sizeof(pm_material));
     s->shapes = calloc((size_t)(d->nshapes + d->nlights + 1), sizeof(pm_shape));
@@ -149,6 +151,15 @@ pm_status pm_scene_build(const pm_scene_desc *d, pm_scene **out, pm_error *err)
             snprintf(field, sizeof field, "lights[%d].type", i);
             st = pm_error_set(err, PM_ERR_INVALID, field, "light type not supported by this build");
             goto fail;
+        }
+        if (l->ops->infinite) {
+            char field[64];
+            snprintf(field, sizeof field, "lights[%d].type", i);
+            if (s->env_light >= 0) {
+                st = pm_error_set(err, PM_ERR_INVALID, field, "%s: only one environment light per scene", field);
+                goto fail;
+            }
+            s->env_light = i;
         }
         if (l->type == PM_LIGHT_AREA || l->type == PM_LIGHT_SPHERE) {
             if ((st = add_light_shape(s, l, i, err)) != PM_OK) goto fail;
@@ -233,6 +244,9 @@ pm_status pm_scene_build(const pm_scene_desc *d, pm_scene **out, pm_error *err)
         st = pm_error_set(err, PM_ERR_INTERNAL, "", "Embree failed to build the scene");
         goto fail;
     }
+    /* Lights with data of their own (environment maps), now that the scene is complete. */
+    for (int i = 0; i < s->nlights; i++)
+        if (s->lights[i].ops->prepare && (st = s->lights[i].ops->prepare(&s->lights[i], s, i, err)) != PM_OK) goto fail;
 
     /* Light powers and the distribution used to pick lights (photons and next-event). */
     s->light_pmf = calloc((size_t)(s->nlights > 0 ? s->nlights : 1), sizeof(float));
@@ -269,7 +283,10 @@ void pm_scene_free(pm_scene *s)
     free(s->shapes);
     free(s->materials);
     pm_texture_table_free(&s->textures);
-    for (int i = 0; s->lights && i < s->nlights; i++) pm_distrib1d_free(&s->lights[i].tris);
+    for (int i = 0; s->lights && i < s->nlights; i++) {
+        pm_distrib1d_free(&s->lights[i].tris);
+        if (s->lights[i].ops && s->lights[i].ops->release) s->lights[i].ops->release(&s->lights[i]);
+    }
     free(s->lights);
     free(s->light_pmf);
     pm_distrib1d_free(&s->light_distrib);

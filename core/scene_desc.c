@@ -104,6 +104,8 @@ static const pm_light_kind light_kinds[] = {
     {"point", PM_LIGHT_POINT, point_params, "an isotropic point light"},
     {"spot", PM_LIGHT_SPOT, spot_params, "a spot light: a point light limited to a cone with a smooth edge"},
     {"directional", PM_LIGHT_DIRECTIONAL, directional_params, "a distant light: parallel rays from one direction"},
+    {"environment", PM_LIGHT_ENVIRONMENT, pm_environment_light_params,
+     "light from infinitely far away in every direction: uniform radiance or a lat-long image"},
     {NULL, 0, NULL, NULL}};
 
 static const pm_param camera_params[] = {

@@ -59,6 +59,7 @@ struct pm_light {
     float3 disc_center;
     float disc_radius;
     float far_dist;         /* a distance past the whole scene, for shadow rays to infinity */
+    void *priv;             /* a light type's own built data (ops->prepare makes it, ops->release frees it) */
 };
 
 struct pm_light_ops {
@@ -68,11 +69,16 @@ struct pm_light_ops {
     rgb (*le)(const pm_light *l, float3 q, float3 nq, float3 w);
     bool (*sample_le)(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_float2 u2, pm_light_le_sample *out);
     rgb (*power)(const pm_light *l, const pm_scene *s);
+    /* Optional: build the light's own data once the scene is complete (geometry committed,
+     * bounds and textures known), before powers. */
+    pm_status (*prepare)(pm_light *l, const pm_scene *s, int index, pm_error *err);
+    void (*release)(pm_light *l);  /* optional: free what prepare made */
+    bool infinite;                 /* seen by rays that escape the scene (pm_light_le with w = -d) */
 };
 
 /* Light types (core/lights/). init fills derived fields from prm; 0 on success. */
 extern const pm_light_ops pm_area_light_ops, pm_sphere_light_ops, pm_point_light_ops, pm_spot_light_ops,
-    pm_directional_light_ops, pm_emissive_light_ops;
+    pm_directional_light_ops, pm_emissive_light_ops, pm_environment_light_ops;
 /* Derived data of lights that depends on the built scene (bounds): spot cosines and frame,
  * projection maps, the directional disc. Called by pm_scene_build after the bounds. */
 void pm_light_prepare(pm_light *l, const struct pm_scene *s);
@@ -101,6 +107,7 @@ struct pm_scene {
     pm_camera_desc camera;
     int width, height;
     int skipped;
+    int env_light;          /* the infinite light (at most one), or -1 */
 };
 
 #endif

@@ -335,7 +335,31 @@ static pm_status parse_shapes(const json_t *root, pm_scene_desc *d, const char *
 
 /* ---- lights ---- */
 
-static pm_status parse_light(const json_t *obj, int i, pm_light_desc *l, pm_error *err)
+/* The environment light: "radiance" or "file" (loaded into the scene's texture table). */
+static pm_status check_environment(const json_t *obj, pm_light_desc *l, const char *path, pm_scene_desc *d,
+                                   const char *base_dir, pm_error *err)
+{
+    char fpath[PATH_LEN];
+    bool has_rad = json_object_get(obj, "radiance") != NULL, has_file = json_object_get(obj, "file") != NULL;
+    path_cat(fpath, path, ".file");
+    if (has_rad && has_file)
+        return pm_error_set(err, PM_ERR_INVALID, fpath, "%s: give either radiance or file, not both", fpath);
+    if (!has_rad && !has_file)
+        return pm_error_set(err, PM_ERR_INVALID, path, "%s: an environment light needs radiance or file", path);
+    if (!has_file) return PM_OK;
+    char real[PATH_MAX];
+    pm_status st = pm_proto_resolve_path(base_dir, l->prm.file, real, sizeof real, fpath, err);
+    if (st != PM_OK) return st;
+    pm_error e = {0};
+    int idx;
+    if ((st = pm_environment_load(&d->textures, real, l->prm.file, &idx, &e)) != PM_OK)
+        return pm_error_set(err, st, fpath, "%s: %s", fpath, e.message);
+    l->prm.env_tex = idx + 1;
+    return PM_OK;
+}
+
+static pm_status parse_light(const json_t *obj, int i, pm_light_desc *l, pm_scene_desc *d, const char *base_dir,
+                             pm_error *err)
 {
     char path[PATH_LEN], expected[200] = "";
     snprintf(path, sizeof path, "lights[%d]", i);
@@ -367,6 +391,7 @@ static pm_status parse_light(const json_t *obj, int i, pm_light_desc *l, pm_erro
                                 tpath, json_string_value(t));
         }
     }
+    if (l->type == PM_LIGHT_ENVIRONMENT) return check_environment(obj, l, path, d, base_dir, err);
     if (l->type == PM_LIGHT_AREA) {
         char spath[PATH_LEN];
         path_cat(spath, path, ".shape");
@@ -375,7 +400,7 @@ static pm_status parse_light(const json_t *obj, int i, pm_light_desc *l, pm_erro
     return PM_OK;
 }
 
-static pm_status parse_lights(const json_t *root, pm_scene_desc *d, pm_error *err)
+static pm_status parse_lights(const json_t *root, pm_scene_desc *d, const char *base_dir, pm_error *err)
 {
     const json_t *arr = json_object_get(root, "lights");
     if (arr && !json_is_array(arr)) return pm_error_set(err, PM_ERR_INVALID, "lights", "lights: must be an array");
@@ -387,7 +412,7 @@ static pm_status parse_lights(const json_t *root, pm_scene_desc *d, pm_error *er
         return pm_error_set(err, PM_ERR_NOMEM, "lights", "lights: out of memory");
     d->nlights = (int)n;
     for (size_t i = 0; i < n; i++) {
-        pm_status st = parse_light(json_array_get(arr, i), (int)i, &d->lights[i], err);
+        pm_status st = parse_light(json_array_get(arr, i), (int)i, &d->lights[i], d, base_dir, err);
         if (st != PM_OK) return st;
     }
     return PM_OK;
@@ -419,7 +444,7 @@ static pm_status scene_from_json(const json_t *root, const char *base_dir, pm_sc
     if ((st = parse_image(root, d, err)) != PM_OK) return st;
     if ((st = parse_materials(root, d, base_dir, err)) != PM_OK) return st;
     if ((st = parse_shapes(root, d, base_dir, err)) != PM_OK) return st;
-    if ((st = parse_lights(root, d, err)) != PM_OK) return st;
+    if ((st = parse_lights(root, d, base_dir, err)) != PM_OK) return st;
     pm_render_settings_default(rs);
     const json_t *render = json_object_get(root, "render");
     if ((st = pm_proto_apply_render(render, "render", rs, err)) != PM_OK) return st;

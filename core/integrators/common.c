@@ -35,8 +35,39 @@ rgb pm_hit_emission(const pm_scene *scene, const pm_hit *hit, float3 d)
     return le;
 }
 
+rgb pm_escaped_radiance(const pm_scene *scene, float3 d)
+{
+    if (scene->env_light < 0) return f3s(0.0f);
+    return pm_light_le(&scene->lights[scene->env_light], f3s(0.0f), f3s(0.0f), f3_neg(d));
+}
+
+float pm_escaped_light_pdf(const pm_scene *scene, float3 p, float3 d)
+{
+    if (scene->env_light < 0) return 0.0f;
+    float pdf = pm_light_pdf_li(&scene->lights[scene->env_light], p, d, f3s(0.0f), f3s(0.0f));
+    if (scene->nlights > PM_LIGHT_LOOP_MAX) pdf *= scene->light_pmf[scene->env_light];
+    return pdf;
+}
+
+void pm_note_env_decisions(pm_render_ctx *rc)
+{
+    const pm_scene *scene = rc->scene;
+    if (scene->env_light < 0) return;
+    const pm_light *l = &scene->lights[scene->env_light];
+    int w, h;
+    pm_environment_info(l, &w, &h);
+    if (pm_environment_blocked(l))
+        pm_stats_decide(&rc->job->stats,
+                        "environment light cannot reach the inside (no ray from the camera escapes the geometry): skipped");
+    else if (w > 0)
+        pm_stats_decide(&rc->job->stats, "environment light: %d x %d image, sampled by luminance x sin(theta)", w, h);
+    else
+        pm_stats_decide(&rc->job->stats, "environment light: uniform, sampled uniformly over the sphere");
+}
+
 void pm_note_light_decisions(pm_render_ctx *rc)
 {
+    pm_note_env_decisions(rc);
     const pm_scene *scene = rc->scene;
     int delta = 0;
     for (int i = 0; i < scene->nlights; i++) delta += pm_light_is_delta(&scene->lights[i]);
@@ -73,7 +104,9 @@ static rgb one_light_sample(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm
         if (vis == 0) return f3s(0.0f);
     } else {
         tc->rays.shadow_rays++;
-        if (!pm_scene_visible(rc->scene, hit, ls.p, !ls.delta)) return f3s(0.0f);
+        if (isinf(ls.dist)) { /* a light at infinity: the shadow ray has no end */
+            if (pm_scene_occluded(rc->scene, pm_scene_spawn(rc->scene, hit, ls.wi), ls.wi, INFINITY)) return f3s(0.0f);
+        } else if (!pm_scene_visible(rc->scene, hit, ls.p, !ls.delta)) return f3s(0.0f);
     }
     float pdf_light = ls.pdf * light_scale;
     float w = 1.0f;

@@ -29,6 +29,17 @@ static inline void add(rgb *out, int layer, rgb c)
     out[layer] = f3_add(out[layer], c);
 }
 
+/* A ray that escaped the scene sees the environment, weighted by MIS against light sampling
+ * when it was BSDF-sampled from a non-delta lobe (prev_pdf) at prev_p. */
+static void add_escaped(const pm_scene *scene, const path_class *pc, int k, bool prev_delta, float prev_pdf, float3 prev_p,
+                        rgb beta, float3 d, rgb *out)
+{
+    rgb le = pm_escaped_radiance(scene, d);
+    if (f3_is_zero(le)) return;
+    float w = prev_delta ? 1.0f : pm_power_heuristic(prev_pdf, pm_escaped_light_pdf(scene, prev_p, d));
+    add(out, layer_for_emission(pc, k), f3_scale(f3_mul(beta, le), w));
+}
+
 static pm_status prepare(pm_render_ctx *rc, pm_error *err)
 {
     pm_note_light_decisions(rc);
@@ -48,7 +59,10 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
         pm_hit hit;
         if (k == 1) tc->rays.primary_rays++;
         else tc->rays.bounce_rays++;
-        if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) break;
+        if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) {
+            add_escaped(scene, &pc, k, prev_delta, prev_pdf, prev_p, beta, d, out);
+            break;
+        }
         rgb le = pm_hit_emission(scene, &hit, d);
         if (!f3_is_zero(le)) {
             float w = 1.0f;

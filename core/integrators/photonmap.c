@@ -97,7 +97,13 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
         pm_hit hit;
         if (k == 1) tc->rays.primary_rays++;
         else tc->rays.bounce_rays++;
-        if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) return;
+        if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) { /* escaped: the environment */
+            rgb c = f3_mul(beta, pm_escaped_radiance(scene, d));
+            int layer = through_specular ? PM_LAYER_SPECULAR : PM_LAYER_DIRECT;
+            out[0] = f3_add(out[0], c);
+            out[layer] = f3_add(out[layer], c);
+            return;
+        }
         rgb le = pm_hit_emission(scene, &hit, d);
         if (!f3_is_zero(le)) {
             rgb c = f3_mul(beta, le);

@@ -17,7 +17,10 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
         pm_hit hit;
         if (k == 1) tc->rays.primary_rays++;
         else tc->rays.bounce_rays++;
-        if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) break;
+        if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) { /* escaped: the environment */
+            out[0] = f3_add(out[0], f3_mul(beta, pm_escaped_radiance(scene, d)));
+            break;
+        }
         rgb le = pm_hit_emission(scene, &hit, d);
         if (!f3_is_zero(le)) out[0] = f3_add(out[0], f3_mul(beta, le));
         if (!hit.mat || k > rs->max_depth) break;

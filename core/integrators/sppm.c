@@ -67,11 +67,11 @@ static void eye_row(void *ctx, int64_t row, int thread_index)
             pm_hit hit;
             if (k == 1) tc->rays.primary_rays++;
             else tc->rays.bounce_rays++;
-            if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) break;
-            rgb le = f3_mul(beta, pm_hit_emission(scene, &hit, d));
+            bool escaped = !pm_scene_intersect(scene, o, d, INFINITY, &hit);
+            rgb le = f3_mul(beta, escaped ? pm_escaped_radiance(scene, d) : pm_hit_emission(scene, &hit, d));
             if (spec) sp->ld_spec = f3_add(sp->ld_spec, le);
             else sp->ld = f3_add(sp->ld, le);
-            if (!hit.mat || k > rs->max_depth) break;
+            if (escaped || !hit.mat || k > rs->max_depth) break;
             pm_shade sh;
             pm_shade_init(&sh, &hit, f3_neg(d));
             if (pm_material_gathers(hit.mat)) {
@@ -191,6 +191,7 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
     for (size_t i = 0; i < npx; i++) px[i].r2 = r0 * r0;
     bool black = f3_is_zero(pm_scene_total_power(scene));
     if (black) pm_stats_decide(&job->stats, "skipped photon passes: the lights emit no power");
+    pm_note_env_decisions(rc);
     bool stop_mode = rs->stop.max_seconds > 0.0f;
     int passes = stop_mode ? rs->stop.max_spp : rs->spp;
     if (rs->stop.target_error > 0.0f)

@@ -33,4 +33,4 @@ static rgb power(const pm_light *l, const pm_scene *s)
     return f3_scale(l->prm.irradiance, PM_PI * l->disc_radius * l->disc_radius);
 }
 
-const pm_light_ops pm_directional_light_ops = {true, sample_li, NULL, NULL, sample_le, power};
+const pm_light_ops pm_directional_light_ops = {true, sample_li, NULL, NULL, sample_le, power, NULL, NULL, false};

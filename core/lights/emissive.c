@@ -143,4 +143,4 @@ static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_flo
 
 static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(l->emission, l->area * PM_PI); }
 
-const pm_light_ops pm_emissive_light_ops = {false, sample_li, pdf_li, le, sample_le, power};
+const pm_light_ops pm_emissive_light_ops = {false, sample_li, pdf_li, le, sample_le, power, NULL, NULL, false};

@@ -37,4 +37,4 @@ static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_flo
 
 static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(l->prm.intensity, 4.0f * PM_PI); }
 
-const pm_light_ops pm_point_light_ops = {true, sample_li, NULL, NULL, sample_le, power};
+const pm_light_ops pm_point_light_ops = {true, sample_li, NULL, NULL, sample_le, power, NULL, NULL, false};

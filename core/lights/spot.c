@@ -48,4 +48,4 @@ static rgb power(const pm_light *l, const pm_scene *s)
     return f3_scale(l->prm.intensity, (float)(2.0 * M_PI * (omi + 0.5 * (omc - omi))));
 }
 
-const pm_light_ops pm_spot_light_ops = {true, sample_li, NULL, NULL, sample_le, power};
+const pm_light_ops pm_spot_light_ops = {true, sample_li, NULL, NULL, sample_le, power, NULL, NULL, false};
