@@ -414,6 +414,14 @@ static pm_status parse_lights(const json_t *root, pm_scene_desc *d, const char *
     for (size_t i = 0; i < n; i++) {
         pm_status st = parse_light(json_array_get(arr, i), (int)i, &d->lights[i], d, base_dir, err);
         if (st != PM_OK) return st;
+        if (d->lights[i].type == PM_LIGHT_ENVIRONMENT)
+            for (size_t j = 0; j < i; j++)
+                if (d->lights[j].type == PM_LIGHT_ENVIRONMENT) {
+                    char path[PATH_LEN];
+                    snprintf(path, sizeof path, "lights[%zu].type", i);
+                    return pm_error_set(err, PM_ERR_INVALID, path,
+                                        "%s: only one environment light per scene (lights[%zu] is one)", path, j);
+                }
     }
     return PM_OK;
 }
