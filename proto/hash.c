@@ -3,7 +3,8 @@
  * matter. Every value is written field by field through the parameter tables (name, then a
  * little-endian fixed-size value), so padding and stale bytes never enter, and a new table
  * parameter is covered without a change here.
- *   photon_key: materials, shapes (incl. mesh arrays, CSG trees and transforms), lights, photons.*, seed.
+ *   photon_key: materials, textures and environment images, shapes (incl. mesh arrays, CSG trees and
+ *               transforms), lights, photons.*, seed (and the camera position with an environment light).
  *   view_key:   camera, image size, every other render setting. */
 #include <nettle/sha2.h>
 #include <stdint.h>
@@ -207,6 +208,14 @@ void pm_proto_photon_key(const pm_scene_desc *desc, const pm_render_settings *rs
         if (is_photon_setting(p)) h_param(&c, rt, p, rs, sizeof *rs);
     /* Which photon settings were given (the others are chosen from the scene at render time). */
     h_u64(&c, (uint64_t)rs->photons_given);
+    /* An environment light is switched off when the camera is in a closed room (the scene
+     * analysis traces from the camera position), so its maps depend on that position. */
+    bool env = false;
+    for (int i = 0; i < desc->nlights; i++) env = env || desc->lights[i].type == PM_LIGHT_ENVIRONMENT;
+    if (env && desc->nshapes > 0) {
+        h_str(&c, "environment camera", 64);
+        h_f3(&c, desc->camera.position);
+    }
     /* Importons (visual importance) make the maps depend on what the camera sees. */
     if (rs->photons.importons > 0) {
         h_table(&c, pm_camera_params(), &desc->camera, sizeof desc->camera);

@@ -645,13 +645,14 @@ static void write_exr(const char *path, int w, int h, float v)
     pm_film_free(&f);
 }
 
-static pm_status parse_key(const char *dir, char key[65], pm_error *err)
+static pm_status parse_key_at(const char *dir, float cam_z, char key[65], pm_error *err)
 {
-    const char *text = "{\"camera\": {\"position\": [0, 0, -4], \"look_at\": [0, 0, 0]},"
+    char text[1024];
+    snprintf(text, sizeof text, "{\"camera\": {\"position\": [0, 0, %g], \"look_at\": [0, 0, 0]},"
                        " \"image\": {\"width\": 8, \"height\": 8},"
                        " \"materials\": {\"m\": {\"type\": \"lambert\", \"albedo\": [0.5, 0.5, 0.5]}},"
                        " \"shapes\": [{\"type\": \"sphere\", \"center\": [0, 0, 0], \"radius\": 1, \"material\": \"m\"}],"
-                       " \"lights\": [{\"type\": \"environment\", \"file\": \"sky.exr\", \"scale\": 2}]}";
+                       " \"lights\": [{\"type\": \"environment\", \"file\": \"sky.exr\", \"scale\": 2}]}", cam_z);
     pm_scene_desc d;
     pm_render_settings rs;
     pm_status st = pm_proto_parse_scene(text, strlen(text), dir, &d, &rs, err);
@@ -665,6 +666,7 @@ static pm_status parse_key(const char *dir, char key[65], pm_error *err)
     pm_scene_desc_free(&d);
     return PM_OK;
 }
+static pm_status parse_key(const char *dir, char key[65], pm_error *err) { return parse_key_at(dir, -4.0f, key, err); }
 
 static void test_env_file_hash_and_errors(void **state)
 {
@@ -682,6 +684,9 @@ static void test_env_file_hash_and_errors(void **state)
     assert_int_equal(parse_key(dir, k3, &err), PM_OK);
     assert_string_not_equal(k1, k2);
     assert_string_equal(k1, k3);
+    /* The camera position decides the closed-room analysis: it is part of the photon key. */
+    assert_int_equal(parse_key_at(dir, -5.0f, k2, &err), PM_OK);
+    assert_string_not_equal(k1, k2);
     /* A negative pixel: refused, naming the field and the pixel. */
     write_exr(path, 16, 8, -1.0f);
     assert_int_equal(parse_key(dir, k1, &err), PM_ERR_INVALID);
