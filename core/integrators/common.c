@@ -117,6 +117,41 @@ static rgb one_light_sample(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm
     return f3_scale(f3_mul(f, ls.li), fabsf(wi.z) * w / pdf_light);
 }
 
+/* The BSDF half of MIS for an environment light where the caller does no BSDF sampling of its
+ * own (direct, photonmap, sppm): a glossy lobe reflecting a bright sky is found by sampling
+ * the lobe, the sky's bright spots by sampling the light; the power heuristic joins them. */
+static rgb env_bsdf_sample(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *cs, const pm_light *l, const pm_hit *hit,
+                           const pm_shade *sh, float light_scale, int vis)
+{
+    pm_bsdf_sample bs;
+    float u1 = pm_next1(cs);
+    pm_float2 u2 = pm_next2(cs);
+    if (!hit->mat->type->sample(hit->mat->params, &sh->sctx, sh->wo_local, u1, u2, &bs)) return f3s(0.0f);
+    if ((bs.lobe & PM_BSDF_SPECULAR) || !(bs.pdf > 0.0f) || f3_is_zero(bs.weight)) return f3s(0.0f);
+    float3 wi = pm_frame_to_world(&sh->frame, bs.wi);
+    float side_o = f3_dot(pm_frame_to_world(&sh->frame, sh->wo_local), hit->ng), side_i = f3_dot(wi, hit->ng);
+    bool transmit = (bs.wi.z < 0.0f) != (sh->wo_local.z < 0.0f);
+    if (!transmit && side_o * side_i <= 0.0f) return f3s(0.0f);
+    rgb L = pm_light_le(l, f3s(0.0f), f3s(0.0f), f3_neg(wi));
+    if (f3_is_zero(L)) return L;
+    if (vis >= 0) {
+        tc->rays.shadow_skipped++;
+        if (vis == 0) return f3s(0.0f);
+    } else {
+        tc->rays.shadow_rays++;
+        if (pm_scene_occluded(rc->scene, pm_scene_spawn(rc->scene, hit, wi), wi, INFINITY)) return f3s(0.0f);
+    }
+    float pdf_l = pm_light_pdf_li(l, hit->p, wi, f3s(0.0f), f3s(0.0f)) * light_scale;
+    return f3_scale(f3_mul(bs.weight, L), pm_power_heuristic(bs.pdf, pdf_l));
+}
+
+/* Glossy surfaces under an environment get the BSDF-sampled half of MIS (env_bsdf_sample);
+ * only where every light is sampled (with more lights, one is picked by power, unchanged). */
+static bool env_mis(const pm_light *l, const pm_hit *hit, bool mis)
+{
+    return !mis && l->ops->infinite && (pm_material_flags(hit->mat) & PM_BSDF_GLOSSY);
+}
+
 rgb pm_estimate_direct(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *hit, const pm_shade *sh,
                        int nshadow, bool mis)
 {
@@ -135,10 +170,12 @@ rgb pm_estimate_direct(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s
             /* N shadow rays for an area light: a stratified child stream keeps them well spread. */
             pm_sampler cs = pm_sampler_child(s, PM_DOMAIN_GATHER, 0);
             rgb acc = f3s(0.0f);
+            bool em = env_mis(l, hit, mis);
             for (int k = 0; k < nshadow; k++) {
                 cs.index = (uint32_t)k;
                 cs.dim = 0;
-                acc = f3_add(acc, one_light_sample(rc, tc, l, pm_next2(&cs), hit, sh, mis, 1.0f, vis));
+                acc = f3_add(acc, one_light_sample(rc, tc, l, pm_next2(&cs), hit, sh, mis || em, 1.0f, vis));
+                if (em) acc = f3_add(acc, env_bsdf_sample(rc, tc, &cs, l, hit, sh, 1.0f, vis));
             }
             sum = f3_add(sum, f3_scale(acc, 1.0f / (float)nshadow));
         }

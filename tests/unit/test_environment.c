@@ -541,11 +541,12 @@ static void test_furnace(void **state)
 /* Under the image sky (sun included), every integrator estimates the same radiance of a lone
  * convex diffuse sphere: direct (light sampling only) is the reference; path weights its
  * BSDF-sampled rays that escape by MIS (a wrong weight would count the sky twice or not at all). */
-static void test_image_sky_agreement(void **state)
+static void sky_agreement(bool glossy)
 {
     pm_scene_desc d;
     memset(&d, 0, sizeof d);
-    int m = ts_add_lambert(&d, "m", 0.6f, 0.5f, 0.4f);
+    int m = glossy ? ts_add_material(&d, "m", "torrance_sparrow") : ts_add_lambert(&d, "m", 0.6f, 0.5f, 0.4f);
+    if (glossy) ts_mat_float(&d.materials[m], "exponent", 100.0f);
     ts_add_sphere(&d, f3s(0.0f), 1.0f, m);
     add_env_image(&d, 32, 16, sky_texel, f3(0.0f, 40.0f, 0.0f));
     ts_set_camera(&d, f3(0, 0.5f, -3), f3(0, 0, 0), f3(0, 1, 0), 20.0f, 16, 16);
@@ -557,7 +558,7 @@ static void test_image_sky_agreement(void **state)
         pm_render_settings_default(&rs);
         snprintf(rs.integrator, sizeof rs.integrator, "%s", integrators[i]);
         rs.seed = 9;
-        rs.spp = i == 0 ? 128 : (i == 3 ? 256 : 256);
+        rs.spp = i == 0 ? 128 : (glossy && i == 1 ? 1024 : 256); /* path is the noisiest on the glossy lobe */
         rs.shadow_rays = 16;
         rs.photons.global = 20000;
         rs.sppm.photons_per_pass = 500;
@@ -565,13 +566,19 @@ static void test_image_sky_agreement(void **state)
         render(&job, s, &rs);
         double got = mean_beauty(&job.film);
         if (i == 0) ref = got;
-        print_message("image sky %-10s %.5f (%+.3f%% from direct)\n", integrators[i], got, 100.0 * (got / ref - 1.0));
-        if (!(fabs(got / ref - 1.0) < 0.01)) fail_msg("%s: %.5f, direct %.5f", integrators[i], got, ref);
+        print_message("image sky, %s sphere: %-10s %.5f (%+.3f%% from direct)\n", glossy ? "glossy" : "diffuse",
+                      integrators[i], got, 100.0 * (got / ref - 1.0));
+        if (!(fabs(got / ref - 1.0) < (glossy ? 0.015 : 0.01))) fail_msg("%s: %.5f, direct %.5f", integrators[i], got, ref);
         assert_true(has_decision(&job.stats, "environment light: 32 x 16 image"));
         pm_film_free(&job.film);
         pm_photon_maps_free(job.maps);
     }
     pm_scene_free(s);
+}
+static void test_image_sky_agreement(void **state)
+{
+    sky_agreement(false);
+    sky_agreement(true); /* direct, photonmap and sppm join light and BSDF samples by MIS there */
 }
 
 /* ---- closed rooms ---- */
