@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "cli.h"
 #include "pm_image_io.h"
@@ -173,8 +174,33 @@ static void print_summary(const pm_render_job *job, const pm_render_settings *rs
     for (int i = 0; i < s->ndecisions; i++) printf("decision: %s\n", s->decisions[i]);
 }
 
+/* When this process started, on the pm_now_ns() clock: a render's time budget covers the
+ * whole command, including loading the program's libraries (~0.4 s here) and the scene.
+ * Falls back to now when /proc cannot tell. */
+static int64_t process_start_ns(void)
+{
+    int64_t now = pm_now_ns();
+    FILE *f = fopen("/proc/self/stat", "r");
+    char buf[1024];
+    size_t n = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
+    if (f) fclose(f);
+    buf[n] = 0;
+    char *p = strrchr(buf, ')'); /* the command name may hold spaces */
+    unsigned long long start = 0;
+    /* after ")": state, then fields 4..21; starttime is field 22 */
+    if (!p || sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %*u %*u %*d %*d %*d %*d %*d %*d %llu", &start) != 1)
+        return now;
+    struct timespec bt;
+    if (clock_gettime(CLOCK_BOOTTIME, &bt) != 0) return now;
+    double since_boot = (double)bt.tv_sec + bt.tv_nsec * 1e-9;
+    double age = since_boot - (double)start / (double)sysconf(_SC_CLK_TCK);
+    if (!(age >= 0.0 && age < 60.0)) return now;
+    return now - (int64_t)(age * 1e9);
+}
+
 int pm_cmd_render(int argc, char **argv)
 {
+    int64_t t_start = process_start_ns();
     render_args a;
     if (parse_args(argc, argv, &a) != 0) return usage();
     pm_error err;
@@ -188,23 +214,40 @@ int pm_cmd_render(int argc, char **argv)
         pm_scene_desc_free(&desc);
         return pm_cli_exit_code(st);
     }
-    char photon_key[65], view_key[65];
-    pm_proto_photon_key(&desc, &rs, photon_key);
-    pm_proto_view_key(&desc, &rs, view_key);
-
     pm_scene *scene = NULL;
     st = pm_scene_build(&desc, &scene, &err);
-    pm_scene_desc_free(&desc);
     if (st != PM_OK) {
+        pm_scene_desc_free(&desc);
         pm_cli_print_error(&err);
         return pm_cli_exit_code(st);
     }
     pm_pool *pool = pm_pool_new(rs.threads);
     if (!pool) {
         fprintf(stderr, "photon: cannot start render threads\n");
+        pm_scene_desc_free(&desc);
         pm_scene_free(scene);
         return PM_EXIT_FAILED;
     }
+    static pm_progress progress;
+    pm_render_job job;
+    memset(&job, 0, sizeof job);
+    job.scene = scene;
+    job.settings = rs;
+    job.pool = pool;
+    job.progress = &progress;
+    job.start_ns = t_start;
+    /* The keys name the resolved settings (automatic photon counts, radii: what the maps are). */
+    if ((st = pm_render_resolve(&job, &err)) != PM_OK) {
+        pm_cli_print_error(&err);
+        pm_scene_desc_free(&desc);
+        pm_pool_free(pool);
+        pm_scene_free(scene);
+        return pm_cli_exit_code(st);
+    }
+    char photon_key[65], view_key[65];
+    pm_proto_photon_key(&desc, &job.settings, photon_key);
+    pm_proto_view_key(&desc, &job.settings, view_key);
+    pm_scene_desc_free(&desc);
     /* A reference image: the render records its true error after every pass. */
     pm_film ref;
     memset(&ref, 0, sizeof ref);
@@ -226,13 +269,6 @@ int pm_cmd_render(int argc, char **argv)
             return PM_EXIT_USAGE;
         }
     }
-    static pm_progress progress;
-    pm_render_job job;
-    memset(&job, 0, sizeof job);
-    job.scene = scene;
-    job.settings = rs;
-    job.pool = pool;
-    job.progress = &progress;
     job.reference = a.reference ? &ref : NULL;
     atomic_store(&progress.phase_start_ns, pm_now_ns());
     pm_cli_progress *cp = pm_cli_progress_start(&progress, a.quiet);

@@ -117,7 +117,7 @@ typedef struct {
     unsigned char *tile_done_map; /* optional: tiles_total bytes, set to 1 when a tile finishes */
 } pm_progress;
 
-enum { PM_MAX_DECISIONS = 16, PM_MAX_CURVE = 512 };
+enum { PM_MAX_DECISIONS = 24, PM_MAX_CURVE = 512 };
 
 /* One point of the run-time-against-error curve (after each pass). */
 typedef struct {
@@ -170,7 +170,42 @@ typedef struct {
      * preview while the phase is RENDERING (unfinished pixels read as 0). */
     pm_film film;
     pm_render_stats stats;
+    /* The job's clock: its time budget (render.stop.max_seconds) counts from start_ns (set by
+     * the caller, e.g. when the daemon's scheduler picks the job; 0: pm_render_resolve sets
+     * it). reserve_s: seconds the caller needs after pm_render_run returns (writing the
+     * outputs), which the budget keeps free; 0: estimated from the image size. */
+    int64_t start_ns;
+    double reserve_s;
+    /* With maps on entry: who built them ("job 1a2b..."), for the reuse decision. Borrowed. */
+    const char *maps_origin;
+    /* Set by pm_render_resolve. Deadlines are pm_now_ns() times, 0 without a budget:
+     * photons and preprocessing should end by prep_deadline_ns, the render by deadline_ns. */
+    bool resolved;
+    int64_t prep_deadline_ns, deadline_ns;
 } pm_render_job;
+
+/* The share of a time budget that photon tracing and preprocessing may use (the photon
+ * counts are chosen to need at most PM_BUDGET_PHOTON_SHARE of it). */
+#define PM_BUDGET_PREP_SHARE 0.30
+#define PM_BUDGET_PHOTON_SHARE 0.20
+
+/* Resolves everything the job leaves automatic into plain settings, so that job->settings
+ * then names exactly what the render does: photon counts from the image size (when
+ * photons_auto), photons.max_emitted, the lookup radii (from the scene's area and the map
+ * sizes a short deterministic pilot trace predicts; left automatic with importons, whose
+ * radii depend on the importons), and under a time budget the photon counts that fit
+ * PM_BUDGET_PHOTON_SHARE of it (measured from the pilot) and the deadlines. Every choice is
+ * a decision in job->stats (kept by pm_render_run). Call it before keying the photon maps
+ * (pm_proto_photon_key hashes the resolved settings); pm_render_run calls it if the caller
+ * did not. Needs job->scene, settings and pool. Idempotent. */
+pm_status pm_render_resolve(pm_render_job *job, pm_error *err);
+
+/* True if the job has a time budget and, starting now, work taking `cost_s` seconds would
+ * end after its render deadline. */
+bool pm_render_over_budget(const pm_render_job *job, double cost_s);
+
+/* Integrators that use (cacheable) photon maps: photonmap, photonmap-direct. */
+bool pm_integrator_uses_photon_maps(const char *name);
 
 /* Append a point to the job's error curve (comparing the film with job->reference when
  * set). For integrators that drive their own passes. */

@@ -79,6 +79,7 @@ typedef struct {
     uint64_t *neg_counts;
     accum *acc;
     uint32_t s0, s1;           /* this pass renders sample indices [s0, s1) */
+    int64_t deadline_ns;       /* 0, or the time after which this pass leaves its pixels as they are */
 } tile_work;
 
 #define PAD 8 /* uint64 slots per thread counter: one cache line */
@@ -234,6 +235,9 @@ static void render_tile(void *ctx, int64_t item, int thread_index)
     for (int y = y0; y < y1; y++)
         for (int x = x0; x < x1; x++) {
             if (cancel && atomic_load_explicit(cancel, memory_order_relaxed)) return;
+            /* A pass after the first stops at the budget's deadline: every pixel keeps the
+             * samples it has (the image is the per-pixel mean, so still unbiased). */
+            if (w->deadline_ns && pm_now_ns() > w->deadline_ns) return;
             render_pixel(w, tc, thread_index, x, y);
         }
     if (job->progress) {
@@ -358,48 +362,33 @@ void pm_render_record_pass(pm_render_job *job, double t, int spp, double est_rms
     st->ncurve++;
 }
 
-/* Photon counts the job did not give, chosen from the image and the scene, and reported.
- * The global map feeds final gathering at secondary hits: about two stored photons per
- * pixel (at least 50k, at most 2M) keeps its blur below what the gather averages away. The
- * caustic map is seen directly: one photon per pixel (20k..1M). Emission is bounded at 30
- * emitted per stored global photon, so a caustic map that only a rare path can reach stops
- * early instead of tracing for minutes (its size is then reported). */
-static void resolve_auto(pm_render_job *job, int W, int H)
-{
-    pm_render_settings *rs = &job->settings;
-    if (!rs->photons_auto) return;
-    double px = (double)W * (double)H;
-    if (!(rs->photons_given & PM_GIVEN_GLOBAL)) {
-        rs->photons.global = (uint64_t)fmin(2e6, fmax(5e4, 2.0 * px));
-        pm_stats_decide(&job->stats, "photons.global %llu (auto: 2 per pixel)", (unsigned long long)rs->photons.global);
-    }
-    if (!(rs->photons_given & PM_GIVEN_CAUSTIC)) {
-        rs->photons.caustic = (uint64_t)fmin(1e6, fmax(2e4, px));
-        pm_stats_decide(&job->stats, "photons.caustic %llu (auto: 1 per pixel)", (unsigned long long)rs->photons.caustic);
-    }
-    if (!(rs->photons_given & PM_GIVEN_MAX_EMITTED) && rs->photons.max_emitted == 0)
-        rs->photons.max_emitted = 30 * (rs->photons.global > rs->photons.caustic ? rs->photons.global : rs->photons.caustic);
-}
-
-
 pm_status pm_render_run(pm_render_job *job, pm_error *err)
 {
-    int64_t t_start = pm_now_ns();
     pm_render_settings *rs = &job->settings;
-    memset(&job->stats, 0, sizeof job->stats);
     memset(&job->film, 0, sizeof job->film);
+    pm_status st;
+    if (!job->resolved && (st = pm_render_resolve(job, err)) != PM_OK) return st;
+    /* The statistics start afresh, keeping the decisions pm_render_resolve made. */
+    {
+        int nd = job->stats.ndecisions;
+        char kept[PM_MAX_DECISIONS][sizeof job->stats.decisions[0]];
+        memcpy(kept, job->stats.decisions, sizeof kept);
+        memset(&job->stats, 0, sizeof job->stats);
+        memcpy(job->stats.decisions, kept, sizeof kept);
+        job->stats.ndecisions = nd;
+    }
+    int64_t t_start = job->start_ns; /* the job's clock (its budget counts from here) */
     const pm_integrator_type *it = pm_integrator_find(rs->integrator);
     if (!it) return pm_error_set(err, PM_ERR_INVALID, "render.integrator", "unknown integrator \"%s\"", rs->integrator);
     if (rs->spp < 1) return pm_error_set(err, PM_ERR_INVALID, "render.spp", "must be >= 1");
     const pm_scene *scene = job->scene;
     int W = scene->width, H = scene->height;
     int rx0, ry0, rx1, ry1;
-    pm_status st = pm_render_region(rs, W, H, &rx0, &ry0, &rx1, &ry1, err);
+    st = pm_render_region(rs, W, H, &rx0, &ry0, &rx1, &ry1, err);
     if (st != PM_OK) return st;
     pm_camera cam;
     st = pm_camera_init(&cam, &scene->camera, W, H, err);
     if (st != PM_OK) return st;
-    resolve_auto(job, W, H);
 
     const char *names[PM_MAX_LAYERS];
     int nlayers = 0;
@@ -457,6 +446,10 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
     job->settings.spp = spp_max; /* adaptive pixels read their cap from here */
     int pass_spp = spp_max;
     if (stop_mode) pass_spp = rs->stop.pass_spp > 0 ? rs->stop.pass_spp : 4;
+    /* Under a time budget with automatic passes the first pass is 1 spp (the least work that
+     * gives every pixel a value); later ones are sized to the time left. */
+    bool budget = rs->stop.max_seconds > 0.0f && job->deadline_ns;
+    int first_pass_spp = budget && rs->stop.pass_spp <= 0 && !adaptive ? 1 : pass_spp;
     int planned = adaptive ? 0 : (spp_max + pass_spp - 1) / pass_spp;
     if (stop_mode && rs->stop.max_seconds > 0.0f) planned = 0;
     accum acc;
@@ -475,7 +468,7 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
         atomic_store(&job->progress->phase_start_ns, pm_now_ns());
         atomic_store(&job->progress->phase, PM_PHASE_RENDERING);
     }
-    tile_work w = {&rc, it, job, tile, tiles_x, it_layers, spp_layer, threads, nan_counts, neg_counts, &acc, 0, 0};
+    tile_work w = {&rc, it, job, tile, tiles_x, it_layers, spp_layer, threads, nan_counts, neg_counts, &acc, 0, 0, 0};
     int64_t t_render = pm_now_ns();
     const volatile int *cancel = job->progress ? (const volatile int *)&job->progress->cancel : NULL;
     job->stats.stop_reason = "spp";
@@ -506,13 +499,27 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
         } else if (done_spp >= (uint32_t)spp_max) {
             break;
         }
-        /* A time budget stops before a pass that would overrun it (after at least one). */
-        if (rs->stop.max_seconds > 0.0f && pass > 0 && secs_since(t_render) + last_pass_s > rs->stop.max_seconds) {
-            job->stats.stop_reason = "max_seconds";
-            break;
+        /* A time budget (from the job's start, ending where the outputs must be written)
+         * stops before a pass that would overrun it, after at least one; a pass of whole
+         * samples is shrunk to what the time left holds at the rate measured so far. */
+        int this_spp = pass == 0 ? first_pass_spp : pass_spp;
+        if (budget && pass > 0) {
+            double left = (double)(job->deadline_ns - pm_now_ns()) * 1e-9;
+            if (!adaptive && done_spp > 0) {
+                double per_spp = secs_since(t_render) / (double)done_spp;
+                int fit = per_spp > 0.0 ? (int)fmin(left / per_spp, (double)this_spp) : this_spp;
+                if (fit < this_spp) this_spp = fit;
+            } else if (left < last_pass_s) {
+                this_spp = 0;
+            }
+            if (this_spp < 1) {
+                job->stats.stop_reason = "max_seconds";
+                break;
+            }
         }
+        w.deadline_ns = budget && pass > 0 ? job->deadline_ns : 0;
         w.s0 = done_spp;
-        w.s1 = done_spp + (uint32_t)pass_spp < (uint32_t)spp_max ? done_spp + (uint32_t)pass_spp : (uint32_t)spp_max;
+        w.s1 = done_spp + (uint32_t)this_spp < (uint32_t)spp_max ? done_spp + (uint32_t)this_spp : (uint32_t)spp_max;
         if (job->progress && planned == 0) {
             atomic_store(&job->progress->tiles_done, 0);
             atomic_store(&job->progress->tiles_total, ntiles);
@@ -521,6 +528,7 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
         pm_pool_run(job->pool, ntiles, render_tile, &w, cancel);
         last_pass_s = secs_since(tp);
         if (cancel && *cancel) break;
+        bool cut = w.deadline_ns && pm_now_ns() > w.deadline_ns; /* the deadline ended this pass */
         done_spp = w.s1;
         job->stats.passes = pass + 1;
         double ermse = -1, erel = -1;
@@ -539,6 +547,10 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
         }
         if (rs->stop.target_error > 0.0f && erel >= 0.0 && sqrt(erel) <= rs->stop.target_error) {
             job->stats.stop_reason = "target_error";
+            break;
+        }
+        if (cut) {
+            job->stats.stop_reason = "max_seconds";
             break;
         }
         if (adaptive) pass_spp = rs->adaptive.step;
@@ -562,6 +574,10 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
     }
 
 finished:
+    if (job->deadline_ns && pm_now_ns() > job->deadline_ns + 50000000LL)
+        pm_stats_decide(&job->stats, "time budget overrun: the render ended %.2f s after its deadline (%.3g s budget); the "
+                        "least work (photons, the first pass) did not fit", (double)(pm_now_ns() - job->deadline_ns) * 1e-9,
+                        (double)rs->stop.max_seconds);
     for (int t = 0; t < nthreads; t++) {
         job->stats.nan_samples += nan_counts[t * PAD];
         job->stats.negative_samples += neg_counts[t * PAD];

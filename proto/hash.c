@@ -3,8 +3,12 @@
  * matter. Every value is written field by field through the parameter tables (name, then a
  * little-endian fixed-size value), so padding and stale bytes never enter, and a new table
  * parameter is covered without a change here.
- *   photon_key: materials, shapes (incl. mesh arrays, CSG trees and transforms), lights, photons.*, seed.
- *   view_key:   camera, image size, every other render setting. */
+ *   photon_key: materials, shapes (incl. mesh arrays, CSG trees and transforms), lights, seed and
+ *               the photons.* settings that shape the maps — after pm_render_resolve, the
+ *               resolved ones (counts, max_emitted, radii), so the key names exactly what
+ *               the maps contain; before it, also the image size and time budget the
+ *               automatic counts will come from.
+ *   view_key:   camera, image size, every other render setting (incl. lookup-only photons.*). */
 #include <nettle/sha2.h>
 #include <stdint.h>
 #include <string.h>
@@ -153,6 +157,24 @@ static int is_photon_setting(const pm_param *p)
     return strncmp(p->name, "photons.", 8) == 0 || strcmp(p->name, "seed") == 0;
 }
 
+/* Does this photon setting shape the maps (what is traced, stored, precomputed), given the
+ * others? The rest of photons.* only steers lookups at render time and belongs to the view
+ * key, so jobs that would build the same maps share them. */
+static int shapes_maps(const pm_param *p, const pm_render_settings *rs)
+{
+    if (!is_photon_setting(p)) return 0;
+    const pm_photon_settings *ps = &rs->photons;
+    const char *n = p->name;
+    bool irradiance = ps->irradiance_stride > 0; /* precomputed with estimate, envelope, filter, cone_k */
+    if (!strcmp(n, "photons.shadow_estimate")) return 0;
+    if (!strcmp(n, "photons.importon_depth")) return ps->importons > 0;
+    if (!strcmp(n, "photons.estimate")) /* also an automatic radius (with importons: at build) */
+        return irradiance || ps->max_radius <= 0.0f || ps->importons > 0;
+    if (!strcmp(n, "photons.caustic_estimate")) return ps->caustic_max_radius <= 0.0f;
+    if (!strcmp(n, "photons.envelope") || !strcmp(n, "photons.filter") || !strcmp(n, "photons.cone_k")) return irradiance;
+    return 1;
+}
+
 static void finish(hctx *c, char out[65])
 {
     uint8_t d[SHA256_DIGEST_SIZE];
@@ -169,7 +191,7 @@ void pm_proto_photon_key(const pm_scene_desc *desc, const pm_render_settings *rs
 {
     hctx c;
     sha256_init(&c);
-    h_str(&c, "photond photon_key v1", 64);
+    h_str(&c, "photond photon_key v2", 64);
 
     h_u64(&c, (uint64_t)desc->nmaterials);
     for (int i = 0; i < desc->nmaterials; i++) {
@@ -204,9 +226,18 @@ void pm_proto_photon_key(const pm_scene_desc *desc, const pm_render_settings *rs
 
     const pm_param *rt = pm_render_params();
     for (const pm_param *p = rt; p->name; p++)
-        if (is_photon_setting(p)) h_param(&c, rt, p, rs, sizeof *rs);
-    /* Which photon settings were given (the others are chosen from the scene at render time). */
-    h_u64(&c, (uint64_t)rs->photons_given);
+        if (shapes_maps(p, rs)) h_param(&c, rt, p, rs, sizeof *rs);
+    /* Settings not yet resolved (pm_render_resolve): the automatic counts will come from the
+     * image size and the time budget, so both are in the key (which then never joins jobs
+     * whose maps would differ, but may separate some whose maps would not). */
+    bool unresolved = rs->photons_auto != 0;
+    h_u64(&c, unresolved);
+    if (unresolved) {
+        h_u64(&c, (uint64_t)rs->photons_given);
+        h_u64(&c, (uint64_t)(int64_t)desc->width);
+        h_u64(&c, (uint64_t)(int64_t)desc->height);
+        h_f32(&c, rs->stop.max_seconds);
+    }
     /* Importons (visual importance) make the maps depend on what the camera sees. */
     if (rs->photons.importons > 0) {
         h_table(&c, pm_camera_params(), &desc->camera, sizeof desc->camera);
@@ -226,6 +257,6 @@ void pm_proto_view_key(const pm_scene_desc *desc, const pm_render_settings *rs, 
     h_u64(&c, (uint64_t)(int64_t)desc->height);
     const pm_param *rt = pm_render_params();
     for (const pm_param *p = rt; p->name; p++)
-        if (!is_photon_setting(p)) h_param(&c, rt, p, rs, sizeof *rs);
+        if (!shapes_maps(p, rs)) h_param(&c, rt, p, rs, sizeof *rs);
     finish(&c, out);
 }

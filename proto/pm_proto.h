@@ -34,8 +34,11 @@ pm_status pm_proto_set_override(json_t *root, const char *assignment, pm_error *
 pm_status pm_proto_check_render(const pm_render_settings *rs, const pm_scene_desc *desc, pm_error *err);
 
 /* Canonical hashes (hex, 64 chars + NUL): photon_key covers everything photon maps depend on
- * (shapes incl. mesh bytes, materials, lights, photon settings, seed) and never the camera;
- * view_key covers the camera, image and the other render settings. */
+ * (shapes incl. mesh bytes, materials, lights, the photon settings that shape the maps, seed)
+ * and never the camera (unless importons); view_key covers the camera, image and the other
+ * render settings. Key settings resolved by pm_render_resolve: then two jobs share a photon
+ * key exactly when they would build the same maps. Unresolved settings (automatic counts)
+ * add the image size and time budget they will be resolved from. */
 void pm_proto_photon_key(const pm_scene_desc *desc, const pm_render_settings *rs, char out[65]);
 void pm_proto_view_key(const pm_scene_desc *desc, const pm_render_settings *rs, char out[65]);
 

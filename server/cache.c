@@ -14,6 +14,7 @@
 
 struct pm_cache_ref {
     char key[160];
+    char origin[96];
     struct pm_photon_maps *maps;
     size_t bytes;
     int refs;
@@ -108,7 +109,7 @@ pm_cache_ref *pm_cache_get(const char *key)
     return e;
 }
 
-pm_cache_ref *pm_cache_put(const char *key, struct pm_photon_maps *maps)
+pm_cache_ref *pm_cache_put(const char *key, struct pm_photon_maps *maps, const char *origin)
 {
     pm_cache_ref *e = calloc(1, sizeof *e);
     if (!e) {
@@ -116,6 +117,7 @@ pm_cache_ref *pm_cache_put(const char *key, struct pm_photon_maps *maps)
         return NULL;
     }
     snprintf(e->key, sizeof e->key, "%s", key);
+    snprintf(e->origin, sizeof e->origin, "%s", origin ? origin : "");
     e->maps = maps;
     e->bytes = pm_photon_maps_bytes(maps);
     e->refs = 1;
@@ -151,6 +153,7 @@ pm_cache_ref *pm_cache_put(const char *key, struct pm_photon_maps *maps)
 }
 
 struct pm_photon_maps *pm_cache_maps(const pm_cache_ref *r) { return r ? r->maps : NULL; }
+const char *pm_cache_origin(const pm_cache_ref *r) { return r && r->origin[0] ? r->origin : NULL; }
 
 void pm_cache_release(pm_cache_ref *r)
 {

@@ -69,6 +69,9 @@ static pm_status write_outputs(pm_job *j, pm_render_job *rj, pm_error *err)
 
 static void run_job(pm_job *j)
 {
+    /* The job's clock starts here, when the scheduler takes it (queue wait is not part of its
+     * time budget; loading the scene, photons, preprocessing, rendering and writing are). */
+    int64_t t_job = pm_now_ns();
     pm_error err;
     memset(&err, 0, sizeof err);
     pm_spec sp;
@@ -81,20 +84,40 @@ static void run_job(pm_job *j)
     pm_status st = load_spec(j, &sp, &err);
     if (st != PM_OK)
         goto end;
-    char key[160], pk[65], vk[65];
-    pm_proto_photon_key(&sp.desc, &sp.rs, pk);
-    pm_proto_view_key(&sp.desc, &sp.rs, vk);
-    snprintf(key, sizeof key, "%s", pk);
-    /* maps are specific to the integrator that built them (it decides which maps exist) */
-    size_t kl = strlen(key);
-    snprintf(key + kl, sizeof key - kl, "/%s", sp.rs.integrator);
+    char key[160], pk[65], vk[65], origin[96];
     st = pm_scene_build(&sp.desc, &scene, &err);
-    pm_render_settings rs = sp.rs;
     char refname[sizeof sp.reference];
     snprintf(refname, sizeof refname, "%s", sp.reference);
-    pm_spec_free(&sp);
-    if (st != PM_OK)
+    if (st != PM_OK) {
+        pm_spec_free(&sp);
         goto end;
+    }
+    rj = calloc(1, sizeof *rj);
+    if (!rj) {
+        pm_spec_free(&sp);
+        st = pm_error_set(&err, PM_ERR_NOMEM, NULL, "out of memory");
+        goto end;
+    }
+    rj->scene = scene;
+    rj->settings = sp.rs;
+    rj->pool = pool;
+    rj->progress = &j->progress;
+    rj->start_ns = t_job;
+    /* Automatic photon settings (counts from the image size, max_emitted, radii, a budget's
+     * share) become plain settings first, so the photon key names exactly the maps this job
+     * would build: jobs that would build different maps never share them. */
+    st = pm_render_resolve(rj, &err);
+    if (st != PM_OK) {
+        pm_spec_free(&sp);
+        goto end;
+    }
+    pm_proto_photon_key(&sp.desc, &rj->settings, pk);
+    pm_proto_view_key(&sp.desc, &rj->settings, vk);
+    pm_spec_free(&sp);
+    /* The maps depend on the resolved settings only, not on which photon integrator asks
+     * (every one builds the maps the scene can use), so the key alone names them. */
+    snprintf(key, sizeof key, "%s", pk);
+    snprintf(origin, sizeof origin, "job %s", j->id);
     /* A reference image: the render records its true error after every pass. */
     if (refname[0]) {
         char path[PATH_MAX];
@@ -107,20 +130,11 @@ static void run_job(pm_job *j)
             goto end;
         have_ref = true;
     }
-
-    rj = calloc(1, sizeof *rj);
-    if (!rj) {
-        st = pm_error_set(&err, PM_ERR_NOMEM, NULL, "out of memory");
-        goto end;
-    }
-    rj->scene = scene;
-    rj->settings = rs;
-    rj->pool = pool;
-    rj->progress = &j->progress;
     rj->reference = have_ref ? &ref_film : NULL;
-    if (pm_integrator_uses_photons(rs.integrator)) {
+    if (pm_integrator_uses_photon_maps(rj->settings.integrator)) {
         ref = pm_cache_get(key);
         rj->maps = pm_cache_maps(ref);
+        rj->maps_origin = pm_cache_origin(ref);
     }
     pm_jobs_lock();
     j->photon_cache = ref ? PM_CACHE_HIT : PM_CACHE_NONE;
@@ -146,7 +160,7 @@ static void run_job(pm_job *j)
     } else if (rj->maps) {
         use = PM_CACHE_MISS;
         if (st == PM_OK)
-            ref = pm_cache_put(key, rj->maps);
+            ref = pm_cache_put(key, rj->maps, origin);
         else
             pm_photon_maps_free(rj->maps);
     }

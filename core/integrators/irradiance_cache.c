@@ -1,5 +1,6 @@
 /* irradiance_cache.c — the irradiance cache (see irradiance_cache.h): record computation with
  * gradients, the loose octree, interpolation, and the deterministic level-by-level fill. */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -22,6 +23,8 @@ struct pm_irr_cache {
     pm_ic_record *recs;
     size_t nrecs, caprecs;
     float a;           /* the error bound the octree was built for */
+    int finest;        /* the finest stride whose level was filled completely (0: none yet) */
+    int min_rays;      /* the fewest gather rays a record of the fill got */
 };
 
 static int new_node(pm_irr_cache *c, float3 center, float h)
@@ -64,6 +67,8 @@ void pm_ic_free(pm_irr_cache *c)
 }
 
 size_t pm_ic_count(const pm_irr_cache *c) { return c->nrecs; }
+int pm_ic_finest_stride(const pm_irr_cache *c) { return c->finest; }
+int pm_ic_min_rays(const pm_irr_cache *c) { return c->min_rays; }
 
 /* Insert record index ri: at the deepest node whose half size still covers its validity
  * radius and whose cube contains its centre. */
@@ -315,6 +320,9 @@ static void fill_row(void *ctx, int64_t item, int thread_index)
         size_t slot = (size_t)item * (size_t)fc->cols + (size_t)ci;
         fc->have[slot] = 0;
         if (fc->cancel && *fc->cancel) continue; /* a cancelled job stops within one record */
+        /* Past the deadline a level after the first stops within one record (the records of
+         * the coarser levels cover the image; the render gathers where none is valid). */
+        if (!fc->first_level && fc->ics->hard_deadline_ns && pm_now_ns() > fc->ics->hard_deadline_ns) continue;
         /* Finer levels only visit the lattice points the coarser ones did not. */
         if (!fc->first_level && (x % (2 * fc->stride)) == 0 && (y % (2 * fc->stride)) == 0) continue;
         pm_sampler s = pm_sampler_make(rc->settings->seed, PM_DOMAIN_CACHE, (uint64_t)y * (uint64_t)W + (uint64_t)x, 0);
@@ -337,11 +345,26 @@ pm_status pm_ic_fill(pm_irr_cache *c, const pm_render_ctx *rc, const pm_ic_setti
                      pm_thread_ctx *threads, const volatile int *cancel, pm_error *err)
 {
     c->a = ics->a;
+    c->min_rays = ics->rays;
     int W = rc->camera->width, H = rc->camera->height;
     int first = 1;
+    double last_level_s = 0.0;
+    pm_ic_settings lv = *ics; /* this level's settings (rays shrink under a deadline) */
     for (int stride = ics->stride; stride >= 1; stride /= 2) {
+        /* Under a deadline: a finer level has up to 4x the candidates of the one before. If
+         * that would not fit in the time left, its records get fewer rays (noisier, never
+         * fewer records: where the cache has no record the render gathers, which costs more). */
+        if (!first && ics->deadline_ns) {
+            double left = (double)(ics->deadline_ns - pm_now_ns()) * 1e-9, cost = 4.0 * last_level_s;
+            if (cost > left) {
+                int rays = (int)((double)lv.rays * fmax(left, 0.0) / cost);
+                lv.rays = rays < 16 ? 16 : rays;
+                if (lv.rays < c->min_rays) c->min_rays = lv.rays;
+            }
+        }
+        int64_t t_level = pm_now_ns();
         int cols = (W + stride - 1) / stride, rows = (H + stride - 1) / stride;
-        fill_ctx fc = {c, rc, ics, radiance, threads, stride, first, cols, rows, NULL, NULL, cancel};
+        fill_ctx fc = {c, rc, &lv, radiance, threads, stride, first, cols, rows, NULL, NULL, cancel};
         fc.out = malloc((size_t)cols * rows * sizeof *fc.out);
         fc.have = calloc((size_t)cols * rows, 1);
         if (!fc.out || !fc.have) {
@@ -357,6 +380,8 @@ pm_status pm_ic_fill(pm_irr_cache *c, const pm_render_ctx *rc, const pm_ic_setti
         free(fc.have);
         if (fail) return pm_error_set(err, PM_ERR_NOMEM, "", "out of memory filling the irradiance cache");
         if (cancel && *cancel) return pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
+        if (first || !ics->hard_deadline_ns || pm_now_ns() <= ics->hard_deadline_ns) c->finest = stride;
+        last_level_s = (double)(pm_now_ns() - t_level) * 1e-9 * ((double)ics->rays / (double)lv.rays);
         first = 0;
     }
     return PM_OK;

@@ -8,7 +8,11 @@
  * Determinism: the cache is filled before rendering in levels of pixel strides (coarse to
  * fine). Within a level every candidate looks only at records of earlier levels, candidates
  * are computed in parallel, and new records are inserted after the level in pixel order. The
- * render then only reads the cache, so the image does not depend on thread count. */
+ * render then only reads the cache, so the image does not depend on thread count. Under a
+ * deadline (a job's time budget) a level whose predicted time (4x the previous level's) does
+ * not fit gets proportionally fewer rays per record (at least 16), and past a hard deadline
+ * the fill stops refining (the first level always completes); then the cache, and the
+ * image, depend on timing. */
 #ifndef PM_IRRADIANCE_CACHE_H
 #define PM_IRRADIANCE_CACHE_H
 
@@ -34,11 +38,18 @@ typedef struct {
     float min_px, max_px;/* R clamp in pixel footprints */
     int stride;          /* coarsest pixel stride of the fill */
     bool gradients;
+    int64_t deadline_ns; /* 0, or the pm_now_ns() time the fill should end by (records get fewer rays) */
+    int64_t hard_deadline_ns; /* 0, or the time after which the fill stops refining */
 } pm_ic_settings;
 
 pm_irr_cache *pm_ic_new(float3 lo, float3 hi);
 void pm_ic_free(pm_irr_cache *c);
 size_t pm_ic_count(const pm_irr_cache *c);
+/* The finest pixel stride the fill completed (the coarsest level always completes; under a
+ * deadline the fill may stop before stride 1). */
+int pm_ic_finest_stride(const pm_irr_cache *c);
+/* The fewest gather rays a record got (ics->rays unless a deadline shrank the later levels). */
+int pm_ic_min_rays(const pm_irr_cache *c);
 /* Interpolate at (x, n); false when no record has weight > 1/a. */
 bool pm_ic_lookup(const pm_irr_cache *c, float a, float3 x, float3 n, rgb *e);
 

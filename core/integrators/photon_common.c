@@ -67,6 +67,35 @@ bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit 
     return true;
 }
 
+pm_photon_needs pm_pm_scene_needs(const pm_scene *scene, const pm_photon_settings *ps, bool *any_nondelta, bool *any_delta,
+                                  bool *any_transmission, bool *black)
+{
+    bool nondelta = false, delta = false, transmission = false;
+    /* Only materials some shape uses count: a defined but unused mirror would otherwise ask
+     * for a caustic map no photon can reach, and tracing would run on to max_emitted (found by
+     * the stress suite: 20 M photons and 30 s for a scene that needed 33 k). */
+    for (int si = 0; si < scene->nshapes; si++) {
+        int i = scene->shapes[si].material;
+        if (i < 0 || i >= scene->nmaterials) continue;
+        unsigned f = pm_material_flags(&scene->materials[i]);
+        if (f & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) nondelta = true;
+        if (f & PM_BSDF_SPECULAR) delta = true;
+        if (f & PM_BSDF_TRANSMISSION) transmission = true;
+    }
+    bool dark = f3_is_zero(pm_scene_total_power(scene));
+    if (any_nondelta) *any_nondelta = nondelta;
+    if (any_delta) *any_delta = delta;
+    if (any_transmission) *any_transmission = transmission;
+    if (black) *black = dark;
+    pm_photon_needs n;
+    n.global = nondelta && !dark && ps->global > 0;
+    /* The caustic map is built whenever the scene can have caustics, whichever integrator
+     * asks, so cached maps always carry what any job needs. */
+    n.caustic = delta && nondelta && !dark && ps->caustic > 0;
+    n.shadow = ps->shadow && n.global;
+    return n;
+}
+
 pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
 {
     const pm_scene *scene = rc->scene;
@@ -78,24 +107,10 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
     rc->data = d;
 
     /* What does this scene need? */
-    bool any_nondelta = false, any_delta = false, any_transmission = false;
-    /* Only materials some shape uses count: a defined but unused mirror would otherwise ask
-     * for a caustic map no photon can reach, and tracing would run on to max_emitted (found by
-     * the stress suite: 20 M photons and 30 s for a scene that needed 33 k). */
-    for (int si = 0; si < scene->nshapes; si++) {
-        int i = scene->shapes[si].material;
-        if (i < 0 || i >= scene->nmaterials) continue;
-        unsigned f = pm_material_flags(&scene->materials[i]);
-        if (f & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) any_nondelta = true;
-        if (f & PM_BSDF_SPECULAR) any_delta = true;
-        if (f & PM_BSDF_TRANSMISSION) any_transmission = true;
-    }
-    rgb power = pm_scene_total_power(scene);
-    bool black = f3_is_zero(power);
-    d->use_global = any_nondelta && !black && ps->global > 0;
-    /* The caustic map is built whenever the scene can have caustics, whichever integrator
-     * asks, so cached maps (keyed without the integrator) always carry what any job needs. */
-    bool build_caustic = any_delta && any_nondelta && !black && ps->caustic > 0;
+    bool any_nondelta, any_delta, any_transmission, black;
+    pm_photon_needs needs = pm_pm_scene_needs(scene, ps, &any_nondelta, &any_delta, &any_transmission, &black);
+    d->use_global = needs.global;
+    bool build_caustic = needs.caustic;
     d->use_caustic = want_caustic && build_caustic;
     if (black) pm_stats_decide(st, "skipped photon tracing: the lights emit no power");
     else if (!any_nondelta) pm_stats_decide(st, "skipped photon maps: no diffuse or glossy surface can store photons");
@@ -108,12 +123,12 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
             pm_stats_decide(st, "projection map: light %d aims its photons at the scene (%.3g of its emission)", i, f);
     }
 
+    bool reused = job->maps != NULL;
     if ((d->use_global || d->use_caustic) && !job->maps) {
         if (job->progress) {
             atomic_store(&job->progress->phase_start_ns, pm_now_ns());
             atomic_store(&job->progress->phase, PM_PHASE_PHOTONS);
         }
-        pm_photon_needs needs = {d->use_global, build_caustic, ps->shadow && d->use_global};
         int64_t t0 = pm_now_ns();
         pm_status s = pm_photon_maps_build(scene, ps, rc->settings->seed, needs, rc->pool, job->progress, &job->maps, err);
         st->photons_s = (double)(pm_now_ns() - t0) * 1e-9;
@@ -127,6 +142,13 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
         st->photons_emitted = d->maps->emitted;
         st->photons_global = d->maps->global ? pm_photon_map_count(d->maps->global) : 0;
         st->photons_caustic = d->maps->caustic ? pm_photon_map_count(d->maps->caustic) : 0;
+        /* Maps from the cache were built for exactly these (resolved) settings: their facts,
+         * once, and who built them. */
+        if (reused)
+            pm_stats_decide(st, "photon maps reused (built by %s): %llu global, %llu caustic photons from %llu emitted; radii %.4g, %.4g",
+                            job->maps_origin ? job->maps_origin : "an earlier render", (unsigned long long)st->photons_global,
+                            (unsigned long long)st->photons_caustic, (unsigned long long)d->maps->emitted,
+                            d->maps->global_radius, d->maps->caustic_radius);
         if (d->maps->global && pm_photon_map_count(d->maps->global) < ps->global)
             pm_stats_decide(st, "global map stopped at %zu photons: %llu emitted (photons.max_emitted)",
                             pm_photon_map_count(d->maps->global), (unsigned long long)d->maps->emitted);
@@ -141,12 +163,15 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
         if (d->maps->irradiance && rc->settings->fg_precomputed)
             pm_stats_decide(st, "final gathering reads precomputed irradiance (%zu records, every %d-th photon)",
                             pm_photon_map_count(d->maps->irradiance), ps->irradiance_stride);
-        if (d->use_global) pm_stats_decide(st, "global lookup radius %.4g (%s)", d->maps->global_radius,
-                                           ps->max_radius > 0 ? "given"
-                                           : d->maps->importons ? "from the area the importons cover and photon count"
-                                                                : "from scene area and photon count");
-        if (d->use_caustic) pm_stats_decide(st, "caustic lookup radius %.4g (%s)", d->maps->caustic_radius,
-                                            ps->caustic_max_radius > 0 ? "given" : "from scene area and photon count");
+        /* Automatic radii were resolved (and reported) before the render, except with
+         * importons: those radii come from the area the importons cover. */
+        if (d->use_global && ps->max_radius <= 0)
+            pm_stats_decide(st, "global lookup radius %.4g (%s)", d->maps->global_radius,
+                            d->maps->importons ? "from the area the importons cover and photon count"
+                                               : "from scene area and photon count");
+        if (d->use_caustic && ps->caustic_max_radius <= 0)
+            pm_stats_decide(st, "caustic lookup radius %.4g (from %s and photon count)", d->maps->caustic_radius,
+                            d->maps->importons ? "the area the importons cover" : "scene area");
     }
     if (d->maps && d->maps->shadow) {
         rc->visibility = shadow_visibility;

@@ -17,6 +17,11 @@ typedef struct {
     pm_ic_settings ics;
 } pm_pm_data;
 
+/* Which maps a scene's photon settings build (the same for every photon-map integrator, so
+ * cached maps carry what any of them needs), and why (each out-pointer may be NULL). */
+pm_photon_needs pm_pm_scene_needs(const pm_scene *scene, const pm_photon_settings *ps, bool *any_nondelta, bool *any_delta,
+                                  bool *any_transmission, bool *black);
+
 /* want_caustic: the integrator uses a separate caustic map. Builds the maps into
  * rc->job->maps unless the job already carries them (a cache hit). */
 pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err);

@@ -69,7 +69,8 @@ static pm_status prepare(pm_render_ctx *rc, pm_error *err)
         pm_stats_decide(&rc->job->stats, "no irradiance cache: no Lambertian surface");
         return PM_OK;
     }
-    d->ics = (pm_ic_settings){rs->ic.a, rs->ic.rays, rs->ic.min_px, rs->ic.max_px, rs->ic.stride, rs->ic.gradients != 0};
+    d->ics = (pm_ic_settings){rs->ic.a, rs->ic.rays, rs->ic.min_px, rs->ic.max_px, rs->ic.stride, rs->ic.gradients != 0,
+                              rc->job->prep_deadline_ns, rc->job->deadline_ns};
     float3 lo, hi;
     pm_scene_bounds(rc->scene, &lo, &hi);
     d->ic = pm_ic_new(lo, hi);
@@ -83,6 +84,14 @@ static pm_status prepare(pm_render_ctx *rc, pm_error *err)
     if (st != PM_OK) return st;
     pm_stats_decide(&rc->job->stats, "irradiance cache: %zu records (a = %.3g, %d rays each%s)", pm_ic_count(d->ic),
                     d->ics.a, d->ics.rays, d->ics.gradients ? ", gradients" : "");
+    if (pm_ic_min_rays(d->ic) < d->ics.rays)
+        pm_stats_decide(&rc->job->stats, "irradiance cache: the finer levels' records got down to %d rays, not %d, to end within "
+                        "the preprocessing budget (%.2f s from the job's start)", pm_ic_min_rays(d->ic), d->ics.rays,
+                        (double)(rc->job->prep_deadline_ns - rc->job->start_ns) * 1e-9);
+    if (pm_ic_finest_stride(d->ic) > 1)
+        pm_stats_decide(&rc->job->stats, "irradiance cache: refined to a %d-pixel stride, not 1, before the job's deadline "
+                        "(%.2f s from its start); final gathering fills in", pm_ic_finest_stride(d->ic),
+                        (double)(rc->job->deadline_ns - rc->job->start_ns) * 1e-9);
     return PM_OK;
 }
 

@@ -203,13 +203,13 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
         atomic_store(&pg->tiles_done, 0);
     }
     sppm_ctx c = {rc, film, px, 0, NULL, rs->sppm.alpha};
-    int64_t t0 = pm_now_ns(), t_start = t0 - (int64_t)((job->stats.photons_s + job->stats.preprocess_s) * 1e9);
+    int64_t t0 = pm_now_ns(), t_start = job->start_ns ? job->start_ns : t0; /* the job's clock */
     double last = 0.0;
     pm_status st = PM_OK;
     job->stats.stop_reason = "spp";
     int pass;
     for (pass = 0; pass < passes; pass++) {
-        if (stop_mode && pass > 0 && secs_since(t0) + last > rs->stop.max_seconds) {
+        if (stop_mode && pass > 0 && pm_render_over_budget(job, last)) { /* the job's deadline (pm_render_resolve) */
             job->stats.stop_reason = "max_seconds";
             break;
         }

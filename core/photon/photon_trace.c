@@ -600,3 +600,5 @@ pm_status pm_photon_pass(const pm_scene *scene, const pm_photon_settings *ps, ui
     free(all.v);
     return st;
 }
+
+float pm_photon_default_radius(const pm_scene *scene, int k, uint64_t n) { return default_radius(scene, k, n); }

@@ -54,5 +54,9 @@ pm_status pm_photon_pass(const pm_scene *scene, const pm_photon_settings *ps, ui
 
 /* Total surface area of the scene's shapes (for default lookup radii). */
 float pm_scene_surface_area(const pm_scene *s);
+/* The lookup radius chosen when none is given, for estimates of k photons from a map of n:
+ * twice the radius of a disc holding k photons spread evenly over the scene's surfaces
+ * (at most half the scene's radius). */
+float pm_photon_default_radius(const pm_scene *scene, int k, uint64_t n);
 
 #endif

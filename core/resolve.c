@@ -1,0 +1,180 @@
+/* resolve.c — a job's automatic settings turned into plain ones before anything is keyed or
+ * rendered (pm_render_resolve): photon counts from the image size, photons.max_emitted, the
+ * lookup radii, and under a time budget (render.stop.max_seconds) the deadlines and the photon
+ * counts that fit the budget's photon share, from the rates a short pilot trace measures.
+ * The render path then only reads the settings; every choice is reported as a decision. */
+#include <math.h>
+#include <string.h>
+
+#include "integrators/photon_common.h"
+#include "pm_integrator.h"
+#include "scene_internal.h"
+
+/* Emitted photons of the pilot: few enough to cost milliseconds, enough for the stored
+ * fractions to be known to about 1%. Fixed, so the radii it predicts are deterministic. */
+enum { PILOT_EMITTED = 16384 };
+/* The smallest maps a budget may shrink automatic counts to. */
+enum { BUDGET_MIN_GLOBAL = 5000, BUDGET_MIN_CAUSTIC = 2000 };
+
+bool pm_integrator_uses_photon_maps(const char *name) { return strncmp(name, "photonmap", 9) == 0; }
+
+static double secs(int64_t ns) { return (double)ns * 1e-9; }
+
+bool pm_render_over_budget(const pm_render_job *job, double cost_s)
+{
+    if (!job->deadline_ns) return false;
+    return pm_now_ns() + (int64_t)(cost_s * 1e9) > job->deadline_ns;
+}
+
+/* Writing EXR (float, every layer) and PNG: measured ~0.2 us per pixel and layer for EXR and
+ * ~0.5 us per pixel for PNG on the build machine, doubled for a loaded one. */
+static double output_estimate_s(const pm_render_job *job)
+{
+    const pm_integrator_type *it = pm_integrator_find(job->settings.integrator);
+    int layers = 1;
+    for (int i = 0; it && it->layers && it->layers[i]; i++) layers++;
+    if (job->settings.adaptive.enabled) layers++;
+    int x0, y0, x1, y1;
+    pm_error e;
+    if (pm_render_region(&job->settings, job->scene->width, job->scene->height, &x0, &y0, &x1, &y1, &e) != PM_OK)
+        x0 = y0 = 0, x1 = job->scene->width, y1 = job->scene->height;
+    double px = (double)(x1 - x0) * (double)(y1 - y0);
+    return 0.05 + 2.0 * px * (0.2e-6 * layers + 0.5e-6);
+}
+
+/* Emitted photons the build needs for targets tg, tc, given the stored fractions. */
+static double emitted_for(uint64_t tg, uint64_t tc, double fg, double fc, uint64_t max_emitted)
+{
+    double e = 0.0;
+    if (tg) e = fmax(e, fg > 0.0 ? (double)tg / fg : (double)max_emitted);
+    if (tc) e = fmax(e, fc > 0.0 ? (double)tc / fc : (double)max_emitted);
+    return fmin(e, (double)max_emitted);
+}
+
+static uint64_t auto_max_emitted(const pm_render_settings *rs)
+{
+    uint64_t m = rs->photons.global > rs->photons.caustic ? rs->photons.global : rs->photons.caustic;
+    /* Through the JSON formats: 30 emitted per stored photon of the larger map, so a map only
+     * a rare path reaches stops early instead of tracing for minutes. C callers: the build's
+     * old bound. */
+    return rs->photons_auto ? 30 * m : 200 * m + 100000;
+}
+
+pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
+{
+    if (job->resolved) return PM_OK;
+    if (!job->start_ns) job->start_ns = pm_now_ns();
+    pm_render_settings *rs = &job->settings;
+    pm_render_stats *st = &job->stats;
+    memset(st, 0, sizeof *st);
+    const pm_integrator_type *it = pm_integrator_find(rs->integrator);
+    if (!it) return pm_error_set(err, PM_ERR_INVALID, "render.integrator", "unknown integrator \"%s\"", rs->integrator);
+    const pm_scene *scene = job->scene;
+    int W = scene->width, H = scene->height;
+    double budget = rs->stop.max_seconds > 0.0f ? (double)rs->stop.max_seconds : 0.0;
+    double reserve = job->reserve_s > 0.0 ? job->reserve_s : job->reserve_s < 0.0 ? 0.0 : output_estimate_s(job);
+    if (budget > 0.0) {
+        job->deadline_ns = job->start_ns + (int64_t)((budget - reserve) * 1e9);
+        job->prep_deadline_ns = job->start_ns + (int64_t)(PM_BUDGET_PREP_SHARE * budget * 1e9);
+        double used = secs(pm_now_ns() - job->start_ns);
+        pm_stats_decide(st, "time budget %.3g s from the job's start (%.2f s used loading the scene); %.2f s kept for writing "
+                        "the outputs", budget, used, reserve);
+    }
+    if (!pm_integrator_uses_photon_maps(rs->integrator)) goto done;
+
+    pm_photon_settings *ps = &rs->photons;
+    double px = (double)W * (double)H;
+    bool auto_g = rs->photons_auto && !(rs->photons_given & PM_GIVEN_GLOBAL);
+    bool auto_c = rs->photons_auto && !(rs->photons_given & PM_GIVEN_CAUSTIC);
+    bool auto_e = !(rs->photons_given & PM_GIVEN_MAX_EMITTED) && ps->max_emitted == 0;
+    /* The global map feeds final gathering at secondary hits: about two stored photons per
+     * pixel (at least 50k, at most 2M) keeps its blur below what the gather averages away. The
+     * caustic map is seen directly: one photon per pixel (20k..1M). */
+    if (auto_g) ps->global = (uint64_t)fmin(2e6, fmax(5e4, 2.0 * px));
+    if (auto_c) ps->caustic = (uint64_t)fmin(1e6, fmax(2e4, px));
+    bool nondelta, delta, transmission, black;
+    pm_photon_needs needs = pm_pm_scene_needs(scene, ps, &nondelta, &delta, &transmission, &black);
+    if (!needs.global) auto_g = false;
+    if (!needs.caustic) auto_c = false;
+    if (!needs.global && !needs.caustic) goto done; /* no maps: prepare says why */
+    if (auto_e) ps->max_emitted = auto_max_emitted(rs);
+
+    /* The pilot: the first PILOT_EMITTED photons of the real trace (same streams, no targets),
+     * for the fraction of emitted photons each map stores and the time per emitted photon. */
+    bool want_radius = ps->importons == 0 && ((needs.global && ps->max_radius <= 0.0f) || (needs.caustic && ps->caustic_max_radius <= 0.0f));
+    double fg = 0.0, fc = 0.0, t_per = 0.0;
+    if (want_radius || budget > 0.0) {
+        pm_photon_settings pilot = *ps;
+        pilot.global = pilot.caustic = (uint64_t)PILOT_EMITTED * (uint64_t)(ps->max_depth + 2);
+        pilot.max_emitted = PILOT_EMITTED;
+        pilot.importons = 0;
+        struct pm_photon_maps *m = NULL;
+        int64_t t0 = pm_now_ns();
+        pm_status s = pm_photon_maps_build(scene, &pilot, rs->seed, needs, job->pool, NULL, &m, err);
+        double dt = secs(pm_now_ns() - t0);
+        if (s != PM_OK) return s;
+        double e = m->emitted ? (double)m->emitted : 1.0;
+        fg = m->global ? (double)pm_photon_map_count(m->global) / e : 0.0;
+        fc = m->caustic ? (double)pm_photon_map_count(m->caustic) / e : 0.0;
+        t_per = dt / e;
+        pm_photon_maps_free(m);
+        pm_stats_decide(st, "photon pilot: %llu photons in %.3f s; the global map stores %.3g, the caustic map %.3g per emitted photon",
+                        (unsigned long long)e, dt, fg, fc);
+    }
+
+    /* Under a budget: halve the automatic counts until the predicted trace (with a 25% margin
+     * for the kd-tree builds) fits the photon share. Halving keeps repeated jobs on the same
+     * counts, so they share cached maps. */
+    if (budget > 0.0) {
+        double share = PM_BUDGET_PHOTON_SHARE * budget;
+        double left = budget * PM_BUDGET_PREP_SHARE - secs(pm_now_ns() - job->start_ns);
+        if (left < share) share = left > 0.0 ? left : 0.0;
+        double cost = 1.25 * t_per * emitted_for(needs.global ? ps->global : 0, needs.caustic ? ps->caustic : 0, fg, fc, ps->max_emitted);
+        int halvings = 0;
+        while (cost > share && ((auto_g && ps->global / 2 >= BUDGET_MIN_GLOBAL) || (auto_c && ps->caustic / 2 >= BUDGET_MIN_CAUSTIC))) {
+            if (auto_g && ps->global / 2 >= BUDGET_MIN_GLOBAL) ps->global /= 2;
+            if (auto_c && ps->caustic / 2 >= BUDGET_MIN_CAUSTIC) ps->caustic /= 2;
+            if (auto_e) ps->max_emitted = auto_max_emitted(rs);
+            cost = 1.25 * t_per * emitted_for(needs.global ? ps->global : 0, needs.caustic ? ps->caustic : 0, fg, fc, ps->max_emitted);
+            halvings++;
+        }
+        if (cost > share)
+            pm_stats_decide(st, "photon budget cannot be met: the %s maps need about %.2f s, more than the %.2f s (%.0f%% of %.3g s) "
+                            "photons may use", halvings ? "smallest automatic" : auto_g || auto_c ? "automatic" : "given",
+                            cost, share, 100.0 * share / budget, budget);
+        else
+            pm_stats_decide(st, "photon budget: about %.2f s of %.3g s (%.0f%%; photons may use %.0f%%, photons and "
+                            "preprocessing %.0f%%)%s", cost, budget, 100.0 * cost / budget, 100.0 * PM_BUDGET_PHOTON_SHARE,
+                            100.0 * PM_BUDGET_PREP_SHARE, halvings ? "" : "; automatic counts kept");
+        if (halvings) pm_stats_decide(st, "photon counts 1/%d of the automatic ones to fit the budget", 1 << halvings);
+    }
+    if (auto_g) pm_stats_decide(st, "photons.global %llu (auto: %s)", (unsigned long long)ps->global,
+                                ps->global == (uint64_t)fmin(2e6, fmax(5e4, 2.0 * px)) ? "2 per pixel" : "reduced for the budget");
+    if (auto_c) pm_stats_decide(st, "photons.caustic %llu (auto: %s)", (unsigned long long)ps->caustic,
+                                ps->caustic == (uint64_t)fmin(1e6, fmax(2e4, px)) ? "1 per pixel" : "reduced for the budget");
+    if (auto_e && rs->photons_auto) pm_stats_decide(st, "photons.max_emitted %llu (auto: 30 per stored photon of the larger map)",
+                                                    (unsigned long long)ps->max_emitted);
+
+    /* The radii from the map sizes the build will reach: the target, or fewer where the
+     * pilot's stored fraction says max_emitted stops the map first. */
+    if (want_radius) {
+        if (needs.global && ps->max_radius <= 0.0f) {
+            double n = fmin((double)ps->global, floor(fg * (double)ps->max_emitted));
+            ps->max_radius = pm_photon_default_radius(scene, ps->estimate, (uint64_t)n);
+            pm_stats_decide(st, "global lookup radius %.4g (auto: from the scene area and %.0f photons%s)", ps->max_radius, n,
+                            n < (double)ps->global ? ", where max_emitted will stop the map" : "");
+        }
+        if (needs.caustic && ps->caustic_max_radius <= 0.0f) {
+            double n = fmin((double)ps->caustic, floor(fc * (double)ps->max_emitted));
+            ps->caustic_max_radius = pm_photon_default_radius(scene, ps->caustic_estimate, (uint64_t)n);
+            pm_stats_decide(st, "caustic lookup radius %.4g (auto: from the scene area and %.0f photons%s)",
+                            ps->caustic_max_radius, n, n < (double)ps->caustic ? ", where max_emitted will stop the map" : "");
+        }
+    }
+done:
+    /* Resolved: the counts are plain settings now (a key of them names the maps exactly). */
+    rs->photons_auto = 0;
+    rs->photons_given = 0;
+    job->resolved = true;
+    return PM_OK;
+}
