@@ -108,9 +108,15 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
         pilot.global = pilot.caustic = (uint64_t)PILOT_EMITTED * (uint64_t)(ps->max_depth + 2);
         pilot.max_emitted = PILOT_EMITTED;
         pilot.importons = 0;
+        if (budget <= 0.0) { /* only the stored fractions are needed: skip what costs time */
+            pilot.irradiance_stride = 0;
+            pilot.shadow = 0;
+        }
         struct pm_photon_maps *m = NULL;
         int64_t t0 = pm_now_ns();
-        pm_status s = pm_photon_maps_build(scene, &pilot, rs->seed, needs, job->pool, NULL, &m, err);
+        pm_photon_needs pneeds = needs;
+        pneeds.shadow = pneeds.shadow && pilot.shadow;
+        pm_status s = pm_photon_maps_build(scene, &pilot, rs->seed, pneeds, job->pool, NULL, &m, err);
         double dt = secs(pm_now_ns() - t0);
         if (s != PM_OK) return s;
         double e = m->emitted ? (double)m->emitted : 1.0;

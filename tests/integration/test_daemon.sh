@@ -180,6 +180,59 @@ else
     skip "cache hit/miss (integrator photonmap is not registered)"
 fi
 
+# ---- photon-map cache with automatic photon counts: the image size is part of what the maps
+# are (issue 15: a 512x512 job reused a 64x64 job's 50k-photon maps) ----
+if echo " $INTEGRATORS " | grep -q " photonmap "; then
+    # auto_job WIDTH DX: cornell-specular inline at WIDTH x WIDTH, camera moved by DX; automatic
+    # photon counts, cheap gathering
+    auto_job() {
+        python3 - "$ROOT/scenes/cornell-specular.json" "$1" "$2" <<'EOF'
+import json, sys
+s = json.load(open(sys.argv[1])); w = int(sys.argv[2])
+s["image"] = {"width": w, "height": w}
+s["camera"]["position"][0] += float(sys.argv[3])
+s.pop("render", None)
+print(json.dumps({"scene": s, "outputs": ["exr"],
+                  "render": {"integrator": "photonmap", "spp": 1, "seed": 5, "final_gather": {"rays": 4},
+                             "irradiance_cache": {"enabled": False}}}))
+EOF
+    }
+    AUTO_IDS=""
+    for spec in "64 0" "200 0" "200 1"; do
+        read -r AW AC <<<"$spec"
+        body=$(auto_job "$AW" "$((AC * 20))")
+        post_job "$body"
+        if [ "$CODE" != 202 ]; then bad "auto cache $spec: submit answered $CODE: $(head -c 300 "$TMP/body")"; continue; fi
+        AUTO_IDS="$AUTO_IDS $ID"
+        st=$(wait_for "$ID" 240 done failed cancelled)
+        req GET "/v1/jobs/$ID"
+        cp "$TMP/body" "$TMP/auto_${AW}_$AC.json"
+        pc=$(jget "$TMP/body" 'd["stats"]["photon_cache"]')
+        g=$(jget "$TMP/body" 'd["stats"]["photons"]["global"]')
+        case "$spec" in
+        "64 0") check "auto counts: the 64x64 job is a miss with 50000 global photons ($st, $pc, $g)" \
+                    [ "$st" = done -a "$pc" = miss -a "$g" = 50000 ] ;;
+        "200 0") check "auto counts: the 200x200 job is a miss too, with its own 80000 photons ($st, $pc, $g)" \
+                    [ "$st" = done -a "$pc" = miss -a "$g" = 80000 ] ;;
+        "200 1") check "auto counts: another camera at 200x200 is a hit on the same maps ($st, $pc, $g)" \
+                    [ "$st" = done -a "$pc" = hit -a "$g" = 80000 ] ;;
+        esac
+    done
+    # The hit reports the maps' own facts once, naming the job that built them, and nothing
+    # contradicts its own decisions (no "stopped at" against a larger target).
+    B=$(echo $AUTO_IDS | awk '{print $2}')
+    check "auto counts: the hit names the job that built the maps, once" \
+        python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); s=d["stats"]["skipped"]
+r=[x for x in s if x.startswith("photon maps reused")]
+sys.exit(not (len(r)==1 and ("job "+sys.argv[2]) in r[0] and "80000 global" in r[0]))' "$TMP/auto_200_1.json" "$B"
+    check "auto counts: the hit's decisions do not contradict its maps" \
+        python3 -c 'import json,sys; s=json.load(open(sys.argv[1]))["stats"]["skipped"]
+sys.exit(not ("photons.global 80000 (auto: 2 per pixel)" in s and not any("stopped at" in x for x in s)))' "$TMP/auto_200_1.json"
+    check "auto counts: the 200x200 miss decided 80000 (auto: 2 per pixel)" \
+        python3 -c 'import json,sys; s=json.load(open(sys.argv[1]))["stats"]["skipped"]
+sys.exit("photons.global 80000 (auto: 2 per pixel)" not in s)' "$TMP/auto_200_0.json"
+fi
+
 # ---- client errors ----
 J='-H Content-Type:application/json'
 req POST /v1/jobs $J --data-binary '{"scene_name":'

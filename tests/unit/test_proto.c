@@ -20,6 +20,7 @@
 
 #include "pm_mesh_load.h"
 #include "pm_proto.h"
+#include "pm_render.h"
 
 static char root_dir[PATH_MAX];
 
@@ -301,9 +302,11 @@ static void test_hashes(void **state)
     assert_string_equal(vk, vk2);
     free(t);
 
-    /* Camera, image and non-photon render settings change only the view key. */
-    const char *view_only[] = {"camera.position=[278,273,-700]", "camera.fov_y_deg=30", "image.width=128",
-                               "render.spp=64", "render.integrator=photonmap", "render.max_depth=8"};
+    /* Camera and non-photon render settings change only the view key; so do the photon
+     * settings that only steer lookups. (The image size changes both before the automatic
+     * photon counts are resolved: they come from it; see test_photon_key_resolved.) */
+    const char *view_only[] = {"camera.position=[278,273,-700]", "camera.fov_y_deg=30", "render.spp=64",
+                               "render.integrator=photonmap", "render.max_depth=8", "render.photons.shadow_estimate=40"};
     for (size_t i = 0; i < sizeof view_only / sizeof *view_only; i++) {
         t = with(text, view_only[i]);
         keys_of(t, pk2, vk2);
@@ -323,6 +326,104 @@ static void test_hashes(void **state)
         if (strcmp(vk, vk2) != 0) fail_msg("%s changed the view key", photon[i]);
         free(t);
     }
+    /* Unresolved automatic counts will come from the image size: it is in the photon key. */
+    t = with(text, "image.width=128");
+    keys_of(t, pk2, vk2);
+    assert_string_not_equal(pk, pk2);
+    assert_string_not_equal(vk, vk2);
+    free(t);
+    free(text);
+}
+
+/* The resolved photon key of a scene text with overrides (NULL-terminated), and the job's
+ * resolved settings. */
+static void resolved_key(const char *text, const char *const *sets, pm_pool *pool, char pk[65], pm_render_settings *out)
+{
+    char *t = strdup(text);
+    for (int i = 0; sets && sets[i]; i++) {
+        char *t2 = with(t, sets[i]);
+        free(t);
+        t = t2;
+    }
+    pm_scene_desc d;
+    pm_render_settings rs;
+    parse_ok(t, NULL, &d, &rs);
+    free(t);
+    pm_scene *scene = NULL;
+    pm_error err;
+    assert_int_equal(pm_scene_build(&d, &scene, &err), PM_OK);
+    pm_render_job job;
+    memset(&job, 0, sizeof job);
+    job.scene = scene;
+    job.settings = rs;
+    job.pool = pool;
+    assert_int_equal(pm_render_resolve(&job, &err), PM_OK);
+    assert_true(job.resolved);
+    pm_proto_photon_key(&d, &job.settings, pk);
+    if (out) *out = job.settings;
+    pm_scene_free(scene);
+    pm_scene_desc_free(&d);
+}
+
+/* Jobs that would build different photon maps never share a key; jobs that would build the
+ * same maps always do (issue 15: a 512x512 job reused the maps of a 64x64 one). */
+static void test_photon_key_resolved(void **state)
+{
+    char path[PATH_MAX];
+    src_path(path, sizeof path, "scenes/cornell-specular.json");
+    char *text = slurp(path);
+    pm_pool *pool = pm_pool_new(2), *pool1 = pm_pool_new(1);
+    assert_non_null(pool);
+    assert_non_null(pool1);
+    char k64[65], k512[65], k512b[65], k[65];
+    pm_render_settings r64, r512, r;
+    const char *s64[] = {"render.integrator=photonmap", "image.width=64", "image.height=64", NULL};
+    const char *s512[] = {"render.integrator=photonmap", "image.width=512", "image.height=512", NULL};
+    resolved_key(text, s64, pool, k64, &r64);
+    resolved_key(text, s512, pool, k512, &r512);
+    /* Two image sizes: different automatic counts, different keys. */
+    assert_int_equal(r64.photons.global, 50000);   /* the floor: 2 x 4096 pixels is less */
+    assert_int_equal(r512.photons.global, 524288); /* 2 per pixel */
+    assert_int_equal(r512.photons.caustic, 262144);
+    assert_int_equal(r512.photons.max_emitted, 30 * 524288);
+    assert_true(r512.photons.max_radius > 0.0f && r512.photons.max_radius < r64.photons.max_radius);
+    assert_string_not_equal(k64, k512);
+    /* The same size, another camera and spp: the same maps, the same key. */
+    const char *s512cam[] = {"render.integrator=photonmap", "image.width=512", "image.height=512",
+                             "camera.position=[300,250,-700]", "render.spp=7", NULL};
+    resolved_key(text, s512cam, pool, k512b, NULL);
+    assert_string_equal(k512, k512b);
+    /* photonmap-direct builds the same maps. */
+    const char *s512pd[] = {"render.integrator=photonmap-direct", "image.width=512", "image.height=512", NULL};
+    resolved_key(text, s512pd, pool, k, NULL);
+    assert_string_equal(k512, k);
+    /* A band of the same image: the same maps (the counts come from the whole image). */
+    const char *s512band[] = {"render.integrator=photonmap", "image.width=512", "image.height=512", "render.split.count=4",
+                              "render.split.index=1", NULL};
+    resolved_key(text, s512band, pool, k, NULL);
+    assert_string_equal(k512, k);
+    /* Giving the values the automatic choice resolves to builds the same maps: same key. */
+    char g[64], c[64], e[64], rg[64], rc[64];
+    snprintf(g, sizeof g, "render.photons.global=%llu", (unsigned long long)r512.photons.global);
+    snprintf(c, sizeof c, "render.photons.caustic=%llu", (unsigned long long)r512.photons.caustic);
+    snprintf(e, sizeof e, "render.photons.max_emitted=%llu", (unsigned long long)r512.photons.max_emitted);
+    snprintf(rg, sizeof rg, "render.photons.max_radius=%.9g", r512.photons.max_radius);
+    snprintf(rc, sizeof rc, "render.photons.caustic_max_radius=%.9g", r512.photons.caustic_max_radius);
+    const char *given[] = {"render.integrator=photonmap", "image.width=512", "image.height=512", g, c, e, rg, rc, NULL};
+    resolved_key(text, given, pool, k, &r);
+    assert_string_equal(k512, k);
+    /* ... but another count is another key. */
+    const char *other[] = {"render.integrator=photonmap", "image.width=512", "image.height=512",
+                           "render.photons.global=500000", NULL};
+    resolved_key(text, other, pool, k, NULL);
+    assert_string_not_equal(k512, k);
+    /* The resolution (pilot included) does not depend on the thread count. */
+    resolved_key(text, s512, pool1, k, &r);
+    assert_string_equal(k512, k);
+    assert_float_equal(r.photons.max_radius, r512.photons.max_radius, 0);
+    assert_float_equal(r.photons.caustic_max_radius, r512.photons.caustic_max_radius, 0);
+    pm_pool_free(pool);
+    pm_pool_free(pool1);
     free(text);
 }
 
@@ -554,7 +655,7 @@ int main(void)
 
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bundled_scenes), cmocka_unit_test(test_defaults),  cmocka_unit_test(test_bad_scenes),
-        cmocka_unit_test(test_hashes),         cmocka_unit_test(test_overrides), cmocka_unit_test(test_mesh_load),
+        cmocka_unit_test(test_hashes),         cmocka_unit_test(test_photon_key_resolved), cmocka_unit_test(test_overrides), cmocka_unit_test(test_mesh_load),
         cmocka_unit_test(test_schema_and_docs),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
