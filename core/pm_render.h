@@ -200,6 +200,9 @@ typedef struct {
  * did not. Needs job->scene, settings and pool. Idempotent. */
 pm_status pm_render_resolve(pm_render_job *job, pm_error *err);
 
+/* The automatic photon counts of a width x height image (before any budget halves them). */
+void pm_render_auto_photons(int width, int height, uint64_t *global, uint64_t *caustic);
+
 /* True if the job has a time budget and, starting now, work taking `cost_s` seconds would
  * end after its render deadline. */
 bool pm_render_over_budget(const pm_render_job *job, double cost_s);

@@ -20,6 +20,16 @@ bool pm_integrator_uses_photon_maps(const char *name) { return strncmp(name, "ph
 
 static double secs(int64_t ns) { return (double)ns * 1e-9; }
 
+/* The global map feeds final gathering at secondary hits: about two stored photons per pixel
+ * (at least 50k, at most 2M) keeps its blur below what the gather averages away. The caustic
+ * map is seen directly: one photon per pixel (20k..1M). */
+void pm_render_auto_photons(int width, int height, uint64_t *global, uint64_t *caustic)
+{
+    double px = (double)width * (double)height;
+    if (global) *global = (uint64_t)fmin(2e6, fmax(5e4, 2.0 * px));
+    if (caustic) *caustic = (uint64_t)fmin(1e6, fmax(2e4, px));
+}
+
 bool pm_render_over_budget(const pm_render_job *job, double cost_s)
 {
     if (!job->deadline_ns) return false;
@@ -40,6 +50,23 @@ static double output_estimate_s(const pm_render_job *job)
         x0 = y0 = 0, x1 = job->scene->width, y1 = job->scene->height;
     double px = (double)(x1 - x0) * (double)(y1 - y0);
     return 0.05 + 2.0 * px * (0.2e-6 * layers + 0.5e-6);
+}
+
+typedef struct {
+    double fg, fc;              /* stored per emitted photon */
+    double t_emit, t_store, t_irr; /* seconds per emitted photon, stored photon, irradiance record */
+    int stride;                 /* photons.irradiance_stride */
+} photon_rates;
+
+static double emitted_for(uint64_t tg, uint64_t tc, double fg, double fc, uint64_t max_emitted);
+
+/* Predicted seconds to build maps of tg, tc photons, with a 25% margin. */
+static double photon_cost(const photon_rates *r, uint64_t tg, uint64_t tc, uint64_t max_emitted)
+{
+    double e = emitted_for(tg, tc, r->fg, r->fc, max_emitted);
+    double ng = fmin((double)tg, r->fg * e), nc = fmin((double)tc, r->fc * e);
+    double irr = r->stride > 0 ? ng / r->stride * r->t_irr : 0.0;
+    return 1.25 * (e * r->t_emit + (ng + nc) * r->t_store + irr);
 }
 
 /* Emitted photons the build needs for targets tg, tc, given the stored fractions. */
@@ -83,15 +110,13 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
     if (!pm_integrator_uses_photon_maps(rs->integrator)) goto done;
 
     pm_photon_settings *ps = &rs->photons;
-    double px = (double)W * (double)H;
+    uint64_t full_g, full_c;
+    pm_render_auto_photons(W, H, &full_g, &full_c);
     bool auto_g = rs->photons_auto && !(rs->photons_given & PM_GIVEN_GLOBAL);
     bool auto_c = rs->photons_auto && !(rs->photons_given & PM_GIVEN_CAUSTIC);
     bool auto_e = !(rs->photons_given & PM_GIVEN_MAX_EMITTED) && ps->max_emitted == 0;
-    /* The global map feeds final gathering at secondary hits: about two stored photons per
-     * pixel (at least 50k, at most 2M) keeps its blur below what the gather averages away. The
-     * caustic map is seen directly: one photon per pixel (20k..1M). */
-    if (auto_g) ps->global = (uint64_t)fmin(2e6, fmax(5e4, 2.0 * px));
-    if (auto_c) ps->caustic = (uint64_t)fmin(1e6, fmax(2e4, px));
+    if (auto_g) ps->global = full_g;
+    if (auto_c) ps->caustic = full_c;
     bool nondelta, delta, transmission, black;
     pm_photon_needs needs = pm_pm_scene_needs(scene, ps, &nondelta, &delta, &transmission, &black);
     if (!needs.global) auto_g = false;
@@ -99,33 +124,51 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
     if (!needs.global && !needs.caustic) goto done; /* no maps: prepare says why */
     if (auto_e) ps->max_emitted = auto_max_emitted(rs);
 
-    /* The pilot: the first PILOT_EMITTED photons of the real trace (same streams, no targets),
-     * for the fraction of emitted photons each map stores and the time per emitted photon. */
+    /* The pilot: the first PILOT_EMITTED photons of the real trace (same streams, no targets,
+     * no precomputation), for the fraction of emitted photons each map stores and, under a
+     * budget, the time per emitted photon, per stored photon (kd-tree builds) and per
+     * precomputed irradiance record (timed on the pilot's global map). */
     bool want_radius = ps->importons == 0 && ((needs.global && ps->max_radius <= 0.0f) || (needs.caustic && ps->caustic_max_radius <= 0.0f));
-    double fg = 0.0, fc = 0.0, t_per = 0.0;
+    double fg = 0.0, fc = 0.0, t_emit = 0.0, t_store = 0.0, t_irr = 0.0;
     if (want_radius || budget > 0.0) {
         pm_photon_settings pilot = *ps;
         pilot.global = pilot.caustic = (uint64_t)PILOT_EMITTED * (uint64_t)(ps->max_depth + 2);
         pilot.max_emitted = PILOT_EMITTED;
         pilot.importons = 0;
-        if (budget <= 0.0) { /* only the stored fractions are needed: skip what costs time */
-            pilot.irradiance_stride = 0;
-            pilot.shadow = 0;
-        }
+        pilot.irradiance_stride = 0;
+        pilot.shadow = 0;
+        pm_photon_needs pneeds = needs;
+        pneeds.shadow = false;
         struct pm_photon_maps *m = NULL;
         int64_t t0 = pm_now_ns();
-        pm_photon_needs pneeds = needs;
-        pneeds.shadow = pneeds.shadow && pilot.shadow;
         pm_status s = pm_photon_maps_build(scene, &pilot, rs->seed, pneeds, job->pool, NULL, &m, err);
-        double dt = secs(pm_now_ns() - t0);
         if (s != PM_OK) return s;
         double e = m->emitted ? (double)m->emitted : 1.0;
-        fg = m->global ? (double)pm_photon_map_count(m->global) / e : 0.0;
-        fc = m->caustic ? (double)pm_photon_map_count(m->caustic) / e : 0.0;
-        t_per = dt / e;
+        size_t ng = m->global ? pm_photon_map_count(m->global) : 0, nc = m->caustic ? pm_photon_map_count(m->caustic) : 0;
+        fg = (double)ng / e;
+        fc = (double)nc / e;
+        t_emit = m->trace_s / e;
+        t_store = ng + nc ? m->build_s / (double)(ng + nc) : 0.0;
+        if (budget > 0.0 && ps->irradiance_stride > 0 && ng > 0) {
+            enum { PROBES = 256 };
+            pm_knn_scratch ks;
+            if (pm_knn_scratch_init(&ks, ps->estimate, err) != PM_OK) {
+                pm_photon_maps_free(m);
+                return PM_ERR_NOMEM;
+            }
+            const pm_photon *ph = pm_photon_map_photons(m->global);
+            int64_t ti = pm_now_ns();
+            for (int i = 0; i < PROBES; i++) {
+                const pm_photon *p = &ph[(size_t)i * ng / PROBES];
+                (void)pm_photon_irradiance(m->global, pm_photon_pos(p), f3_neg(pm_photon_dir(p)), ps->estimate, m->global_radius,
+                                           ps->envelope, ps->filter, ps->cone_k, &ks);
+            }
+            t_irr = secs(pm_now_ns() - ti) / PROBES / (double)pm_pool_size(job->pool);
+            pm_knn_scratch_release(&ks);
+        }
         pm_photon_maps_free(m);
         pm_stats_decide(st, "photon pilot: %llu photons in %.3f s; the global map stores %.3g, the caustic map %.3g per emitted photon",
-                        (unsigned long long)e, dt, fg, fc);
+                        (unsigned long long)e, secs(pm_now_ns() - t0), fg, fc);
     }
 
     /* Under a budget: halve the automatic counts until the predicted trace (with a 25% margin
@@ -135,13 +178,14 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
         double share = PM_BUDGET_PHOTON_SHARE * budget;
         double left = budget * PM_BUDGET_PREP_SHARE - secs(pm_now_ns() - job->start_ns);
         if (left < share) share = left > 0.0 ? left : 0.0;
-        double cost = 1.25 * t_per * emitted_for(needs.global ? ps->global : 0, needs.caustic ? ps->caustic : 0, fg, fc, ps->max_emitted);
+        photon_rates pr = {fg, fc, t_emit, t_store, t_irr, ps->irradiance_stride};
+        double cost = photon_cost(&pr, needs.global ? ps->global : 0, needs.caustic ? ps->caustic : 0, ps->max_emitted);
         int halvings = 0;
         while (cost > share && ((auto_g && ps->global / 2 >= BUDGET_MIN_GLOBAL) || (auto_c && ps->caustic / 2 >= BUDGET_MIN_CAUSTIC))) {
             if (auto_g && ps->global / 2 >= BUDGET_MIN_GLOBAL) ps->global /= 2;
             if (auto_c && ps->caustic / 2 >= BUDGET_MIN_CAUSTIC) ps->caustic /= 2;
             if (auto_e) ps->max_emitted = auto_max_emitted(rs);
-            cost = 1.25 * t_per * emitted_for(needs.global ? ps->global : 0, needs.caustic ? ps->caustic : 0, fg, fc, ps->max_emitted);
+            cost = photon_cost(&pr, needs.global ? ps->global : 0, needs.caustic ? ps->caustic : 0, ps->max_emitted);
             halvings++;
         }
         if (cost > share)
@@ -152,12 +196,15 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
             pm_stats_decide(st, "photon budget: about %.2f s of %.3g s (%.0f%%; photons may use %.0f%%, photons and "
                             "preprocessing %.0f%%)%s", cost, budget, 100.0 * cost / budget, 100.0 * PM_BUDGET_PHOTON_SHARE,
                             100.0 * PM_BUDGET_PREP_SHARE, halvings ? "" : "; automatic counts kept");
-        if (halvings) pm_stats_decide(st, "photon counts 1/%d of the automatic ones to fit the budget", 1 << halvings);
+        if (halvings)
+            pm_stats_decide(st, "photon counts for the budget: global 1/%llu, caustic 1/%llu of the automatic ones",
+                            (unsigned long long)(auto_g && ps->global ? full_g / ps->global : 1),
+                            (unsigned long long)(auto_c && ps->caustic ? full_c / ps->caustic : 1));
     }
     if (auto_g) pm_stats_decide(st, "photons.global %llu (auto: %s)", (unsigned long long)ps->global,
-                                ps->global == (uint64_t)fmin(2e6, fmax(5e4, 2.0 * px)) ? "2 per pixel" : "reduced for the budget");
+                                ps->global == full_g ? "2 per pixel" : "reduced for the budget");
     if (auto_c) pm_stats_decide(st, "photons.caustic %llu (auto: %s)", (unsigned long long)ps->caustic,
-                                ps->caustic == (uint64_t)fmin(1e6, fmax(2e4, px)) ? "1 per pixel" : "reduced for the budget");
+                                ps->caustic == full_c ? "1 per pixel" : "reduced for the budget");
     if (auto_e && rs->photons_auto) pm_stats_decide(st, "photons.max_emitted %llu (auto: 30 per stored photon of the larger map)",
                                                     (unsigned long long)ps->max_emitted);
 

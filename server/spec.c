@@ -213,7 +213,14 @@ uint64_t pm_spec_estimate_bytes(const pm_spec *s)
     uint64_t bytes = w * h * 3 * sizeof(float) * layers;
     if (pm_integrator_uses_photons(rs->integrator)) {
         /* a stored photon is ~20 bytes; the kd-tree build and tracing buffers about as much again */
-        uint64_t photons = rs->photons.global + rs->photons.caustic;
+        uint64_t g = rs->photons.global, c = rs->photons.caustic, ag, ac;
+        /* automatic counts come from the image size (pm_render_resolve; a budget only lowers them) */
+        pm_render_auto_photons(s->desc.width, s->desc.height, &ag, &ac);
+        if (rs->photons_auto && !(rs->photons_given & PM_GIVEN_GLOBAL))
+            g = ag;
+        if (rs->photons_auto && !(rs->photons_given & PM_GIVEN_CAUSTIC))
+            c = ac;
+        uint64_t photons = g + c;
         bytes += photons * 40;
     }
     return bytes;

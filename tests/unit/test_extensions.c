@@ -334,7 +334,11 @@ static void test_auto_photon_counts(void **state)
     assert_int_equal(rs.photons_given, PM_GIVEN_GLOBAL | PM_GIVEN_CAUSTIC);
     render(&job, s, &rs, NULL);
     assert_true(pm_photon_map_count(job.maps->global) >= 12345 && pm_photon_map_count(job.maps->global) < 12345 + 64);
-    assert_false(decided(&job.stats, "(auto"));
+    assert_false(decided(&job.stats, "photons.global"));
+    assert_false(decided(&job.stats, "photons.caustic"));
+    /* What was not given still is chosen (before the render) and reported: the radii. */
+    assert_true(decided(&job.stats, "global lookup radius"));
+    assert_float_equal(job.maps->global_radius, job.settings.photons.max_radius, 0);
     done(&job);
     pm_scene_free(s);
 }
@@ -358,6 +362,58 @@ static void test_max_seconds(void **state)
     pm_scene_free(s);
 }
 
+/* The budget counts from the job's start (job.start_ns), not from the render's: a job that
+ * already used 0.6 s of a 1.2 s budget before pm_render_run ends by its start + 1.2 s. */
+static void test_budget_from_job_start(void **state)
+{
+    const char *sets[] = {"image.width=64", "image.height=64", "render.integrator=path", "render.stop.max_seconds=1.2", NULL};
+    pm_render_settings rs;
+    pm_scene *s = ts_load_bundled("cornell-diffuse", sets, &rs);
+    pm_render_job job;
+    memset(&job, 0, sizeof job);
+    job.scene = s;
+    job.settings = rs;
+    job.pool = g_pool;
+    job.start_ns = pm_now_ns() - 600000000LL;
+    job.reserve_s = -1.0; /* nothing to write after the render */
+    pm_error err;
+    assert_int_equal(pm_render_run(&job, &err), PM_OK);
+    double wall = (double)(pm_now_ns() - job.start_ns) * 1e-9;
+    print_message("budget 1.2 s, 0.6 s used before the render: ended %.3f s after the job's start (render %.3f s, %d passes)\n",
+                  wall, job.stats.render_s, job.stats.passes);
+    assert_string_equal(job.stats.stop_reason, "max_seconds");
+    assert_true(wall <= 1.2 + 0.15);
+    assert_true(job.stats.render_s <= 0.6 + 0.15);
+    assert_true(decided(&job.stats, "time budget 1.2 s from the job's start"));
+    assert_false(decided(&job.stats, "overrun"));
+    done(&job);
+    pm_scene_free(s);
+}
+
+/* Automatic photon counts that do not fit a budget's photon share are halved until they do,
+ * and the render builds exactly what was resolved. */
+static void test_budget_photon_counts(void **state)
+{
+    const char *sets[] = {"image.width=512", "image.height=512", "render.integrator=photonmap", "render.stop.max_seconds=1",
+                          "render.irradiance_cache.enabled=false", "render.final_gather.rays=2", "render.region.x1=32",
+                          "render.region.y1=32", NULL};
+    pm_render_settings rs;
+    pm_scene *s = ts_load_bundled("cornell-specular", sets, &rs);
+    pm_render_job job;
+    render(&job, s, &rs, NULL);
+    for (int i = 0; i < job.stats.ndecisions; i++) print_message("decision: %s\n", job.stats.decisions[i]);
+    assert_true(decided(&job.stats, "photon pilot"));
+    /* 524288 global photons take ~3.4M emitted: more than 0.2 s on any machine we have. */
+    assert_true(job.settings.photons.global < 524288);
+    assert_true(decided(&job.stats, "photon counts for the budget: global 1/"));
+    assert_true(decided(&job.stats, "(auto: reduced for the budget)"));
+    assert_true(pm_photon_map_count(job.maps->global) >= job.settings.photons.global);
+    assert_true(pm_photon_map_count(job.maps->global) < job.settings.photons.global + 64);
+    assert_float_equal(job.maps->global_radius, job.settings.photons.max_radius, 0);
+    done(&job);
+    pm_scene_free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -366,6 +422,7 @@ int main(void)
         cmocka_unit_test(test_adaptive),        cmocka_unit_test(test_error_estimate_honest),
         cmocka_unit_test(test_long_curve_spans_run),
         cmocka_unit_test(test_auto_photon_counts), cmocka_unit_test(test_max_seconds),
+        cmocka_unit_test(test_budget_from_job_start), cmocka_unit_test(test_budget_photon_counts),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
