@@ -12,7 +12,7 @@ curves come from build/bench/bench_curve, which lets the render compare itself w
 reference after every pass (same formulas); its last point is checked against photon diff.
 
 Sections (--sections a,b,...; default all): rates photons kdtree knn thesis equal scaling
-targets complete jobs auto. Environment: PHOTON (the photon binary, default bin/photon), BENCH_BIN
+targets complete jobs auto budget. Environment: PHOTON (the photon binary, default bin/photon), BENCH_BIN
 (the directory of the bench tools, default build/bench).
 """
 import argparse
@@ -662,9 +662,26 @@ def sec_auto(b):
     o.close()
 
 
+def sec_budget(b):
+    """Issue 15: render.stop.max_seconds bounds the whole job. The wall time of `photon render`
+    (process start to outputs written) against the budget, for every integrator; the ratio
+    should stay <= 1.1 (test_budget.sh allows 1.1 x budget + 0.3 s)."""
+    budgets = (2,) if b.quick else (2, 5)
+    o = CsvOut(os.path.join(b.out, "budget.csv"), ["scene", "integrator", "budget_s", "wall_s", "ratio", "total_s",
+                                                  "photons_s", "preprocess_s", "render_s", "spp", "cpu_share",
+                                                  "photons_global", "cmd"])
+    for s in [x for x in ("cornell-diffuse", "cornell-specular", "cornell-refraction") if x in b.scenes]:
+        for integ in ("direct", "path", "photonmap", "photonmap-direct", "sppm"):
+            for S in budgets:
+                r = b.render(s, [f"render.stop.max_seconds={S}"], integrator=integ, tag="budget")
+                o.row(scene=s, integrator=integ, budget_s=S, ratio=r["wall_s"] / S, **r)
+                log(f"budget {s} {integ} {S}s: wall {r['wall_s']:.2f} s (ratio {r['wall_s'] / S:.3f}), {r.get('spp')} spp")
+    o.close()
+
+
 SECTIONS = {"rates": sec_rates, "photons": sec_photons, "kdtree": sec_kdtree, "knn": sec_knn, "thesis": sec_thesis,
             "targets": sec_targets, "complete": sec_complete, "scaling": sec_scaling, "equal": sec_equal,
-            "jobs": sec_jobs, "auto": sec_auto}
+            "jobs": sec_jobs, "auto": sec_auto, "budget": sec_budget}
 
 
 def main():

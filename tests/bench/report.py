@@ -336,6 +336,17 @@ def main():
         w(table(["scene", "setting", "stored global", "stored caustic", "total s", "RMSE", "RMSE (ref-corrected)",
                  "vs best", "command"], rows))
 
+    bu = read(res, "budget.csv")
+    if bu:
+        w("### Time budgets: wall time against `render.stop.max_seconds`\n")
+        w("The wall time of `photon render` (process start to outputs written: loading, photons, preprocessing, passes, "
+          "writing) divided by the budget. The budget covers the whole job; `tests/integration/test_budget.sh` allows "
+          "1.1 × budget + 0.3 s.\n")
+        rows = [[r["scene"], r["integrator"], r["budget_s"], secs(r["wall_s"]), f(r["ratio"]), secs(r["photons_s"]),
+                 secs(r["preprocess_s"]), secs(r["render_s"]), r["spp"], f(r["cpu_share"])] for r in bu]
+        w(table(["scene", "integrator", "budget s", "wall s", "wall / budget", "photons s", "preprocess s", "render s", "spp",
+                 "CPU share"], rows))
+
     # ---- thesis
     th = read(res, "thesis.csv")
     if th:
