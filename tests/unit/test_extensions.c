@@ -414,6 +414,36 @@ static void test_budget_photon_counts(void **state)
     pm_scene_free(s);
 }
 
+/* A job whose preprocessing share is already used up: the photon maps shrink to the floor
+ * and say the budget cannot be met; the irradiance cache still covers the image (every level),
+ * its finer levels' records with the fewest rays, and says so. */
+static void test_budget_preprocess_share(void **state)
+{
+    const char *sets[] = {"image.width=64", "image.height=64", "render.integrator=photonmap", "render.stop.max_seconds=30",
+                          "render.stop.max_spp=2", "render.final_gather.rays=8", NULL};
+    pm_render_settings rs;
+    pm_scene *s = ts_load_bundled("cornell-diffuse", sets, &rs);
+    pm_render_job job;
+    memset(&job, 0, sizeof job);
+    job.scene = s;
+    job.settings = rs;
+    job.pool = g_pool;
+    job.start_ns = pm_now_ns() - 10000000000LL; /* 10 s of 30 used: past the 30% mark */
+    pm_error err;
+    assert_int_equal(pm_render_run(&job, &err), PM_OK);
+    for (int i = 0; i < job.stats.ndecisions; i++) print_message("decision: %s\n", job.stats.decisions[i]);
+    assert_true(decided(&job.stats, "photon budget cannot be met"));
+    assert_int_equal(job.settings.photons.global, 6250); /* 50000 halved to the 5000 floor */
+    assert_true(decided(&job.stats, "got down to 16 rays, not 512"));
+    assert_false(decided(&job.stats, "refined to a"));
+    assert_string_equal(job.stats.stop_reason, "spp");
+    double sum = 0.0;
+    for (size_t k = 0; k < (size_t)64 * 64 * 3; k++) sum += job.film.layers[0][k];
+    assert_true(sum > 0.0 && isfinite(sum));
+    done(&job);
+    pm_scene_free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -423,6 +453,7 @@ int main(void)
         cmocka_unit_test(test_long_curve_spans_run),
         cmocka_unit_test(test_auto_photon_counts), cmocka_unit_test(test_max_seconds),
         cmocka_unit_test(test_budget_from_job_start), cmocka_unit_test(test_budget_photon_counts),
+        cmocka_unit_test(test_budget_preprocess_share),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
