@@ -113,7 +113,7 @@ typedef struct {
     atomic_int passes_done;       /* progressive passes finished */
     atomic_int passes_total;      /* planned passes (0 when a time budget decides) */
     _Atomic double est_error;     /* estimated relative error (sqrt of relMSE) after the last pass, or -1 */
-    _Atomic double budget_s;      /* the time budget, if any (for progress fractions) */
+    _Atomic double budget_s;      /* the rendering phase's part of a time budget, if any (for progress fractions) */
     unsigned char *tile_done_map; /* optional: tiles_total bytes, set to 1 when a tile finishes */
 } pm_progress;
 

@@ -464,7 +464,9 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
         atomic_store(&job->progress->passes_total, planned);
         atomic_store(&job->progress->passes_done, 0);
         atomic_store(&job->progress->est_error, -1.0);
-        atomic_store(&job->progress->budget_s, (double)rs->stop.max_seconds);
+        /* the render's part of a time budget (from now to the job's deadline), for progress */
+        atomic_store(&job->progress->budget_s, job->deadline_ns ? fmax((double)(job->deadline_ns - pm_now_ns()) * 1e-9, 1e-3)
+                                                                : (double)rs->stop.max_seconds);
         atomic_store(&job->progress->phase_start_ns, pm_now_ns());
         atomic_store(&job->progress->phase, PM_PHASE_RENDERING);
     }
