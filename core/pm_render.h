@@ -176,6 +176,10 @@ typedef struct {
      * outputs), which the budget keeps free; 0: estimated from the image size. */
     int64_t start_ns;
     double reserve_s;
+    /* CLOCK_THREAD_CPUTIME_ID of the calling thread at start_ns (0 for a thread that began
+     * then, e.g. a CLI's main thread): with reserve_s = 0 the estimate is scaled by how much
+     * slower than its CPU time the job's start ran (a loaded machine). */
+    int64_t start_cpu_ns;
     /* With maps on entry: who built them ("job 1a2b..."), for the reuse decision. Borrowed. */
     const char *maps_origin;
     /* Set by pm_render_resolve. Deadlines are pm_now_ns() times, 0 without a budget:

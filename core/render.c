@@ -576,10 +576,10 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
     }
 
 finished:
-    if (job->deadline_ns && pm_now_ns() > job->deadline_ns + 50000000LL)
-        pm_stats_decide(&job->stats, "time budget overrun: the render ended %.2f s after its deadline (%.3g s budget); the "
-                        "least work (photons, the first pass) did not fit", (double)(pm_now_ns() - job->deadline_ns) * 1e-9,
-                        (double)rs->stop.max_seconds);
+    if (job->deadline_ns && pm_now_ns() > job->deadline_ns + 100000000LL)
+        pm_stats_decide(&job->stats, "time budget overrun: the render ended %.2f s after its deadline (%.3g s budget)%s",
+                        (double)(pm_now_ns() - job->deadline_ns) * 1e-9, (double)rs->stop.max_seconds,
+                        job->stats.passes <= 1 ? "; the least work (loading, photons, preprocessing, one pass) did not fit" : "");
     for (int t = 0; t < nthreads; t++) {
         job->stats.nan_samples += nan_counts[t * PAD];
         job->stats.negative_samples += neg_counts[t * PAD];

@@ -4,7 +4,9 @@
  * counts that fit the budget's photon share, from the rates a short pilot trace measures.
  * The render path then only reads the settings; every choice is reported as a decision. */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
+#include <time.h>
 
 #include "integrators/photon_common.h"
 #include "pm_integrator.h"
@@ -100,12 +102,26 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
     int W = scene->width, H = scene->height;
     double budget = rs->stop.max_seconds > 0.0f ? (double)rs->stop.max_seconds : 0.0;
     double reserve = job->reserve_s > 0.0 ? job->reserve_s : job->reserve_s < 0.0 ? 0.0 : output_estimate_s(job);
+    /* A loaded machine writes slower too: the estimate grows by how much longer than its CPU
+     * time loading took on this thread (mostly single-threaded work), when that was measurable. */
+    double slow = 1.0;
+    if (job->reserve_s == 0.0) {
+        struct timespec ts;
+        double wall = secs(pm_now_ns() - job->start_ns);
+        if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) == 0) {
+            double cpu = (double)ts.tv_sec + ts.tv_nsec * 1e-9 - secs(job->start_cpu_ns);
+            if (wall > 0.05 && cpu > 0.0) slow = fmin(fmax(wall / cpu, 1.0), 8.0);
+        }
+        reserve *= slow;
+    }
     if (budget > 0.0) {
         job->deadline_ns = job->start_ns + (int64_t)((budget - reserve) * 1e9);
         job->prep_deadline_ns = job->start_ns + (int64_t)(PM_BUDGET_PREP_SHARE * budget * 1e9);
         double used = secs(pm_now_ns() - job->start_ns);
+        char why[64] = "";
+        if (slow > 1.2) snprintf(why, sizeof why, " (%.1fx the estimate: the machine is loaded)", slow);
         pm_stats_decide(st, "time budget %.3g s from the job's start (%.2f s used loading the scene); %.2f s kept for writing "
-                        "the outputs", budget, used, reserve);
+                        "the outputs%s", budget, used, reserve, why);
     }
     if (!pm_integrator_uses_photon_maps(rs->integrator)) goto done;
 

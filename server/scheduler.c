@@ -72,6 +72,8 @@ static void run_job(pm_job *j)
     /* The job's clock starts here, when the scheduler takes it (queue wait is not part of its
      * time budget; loading the scene, photons, preprocessing, rendering and writing are). */
     int64_t t_job = pm_now_ns();
+    struct timespec cpu0;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu0);
     pm_error err;
     memset(&err, 0, sizeof err);
     pm_spec sp;
@@ -103,6 +105,7 @@ static void run_job(pm_job *j)
     rj->pool = pool;
     rj->progress = &j->progress;
     rj->start_ns = t_job;
+    rj->start_cpu_ns = (int64_t)cpu0.tv_sec * 1000000000LL + cpu0.tv_nsec;
     /* Automatic photon settings (counts from the image size, max_emitted, radii, a budget's
      * share) become plain settings first, so the photon key names exactly the maps this job
      * would build: jobs that would build different maps never share them. */

@@ -28,7 +28,7 @@ try:
     d=json.load(open(sys.argv[1])); v=eval(sys.argv[2])
     print(json.dumps(v) if isinstance(v,(dict,list,bool)) or v is None else v)
 except Exception: print("")' "$1" "$2"; }
-now() { python3 -c 'import time; print(time.monotonic())'; }
+now() { echo "$EPOCHREALTIME"; } # bash's clock: no process start in the measurement
 LIMIT=$(python3 -c "print(1.1 * $BUDGET + 0.3)")
 
 echo "# time budget $BUDGET s: wall <= $LIMIT s (ratio = wall / budget)"
