@@ -67,6 +67,11 @@ static pm_status write_outputs(pm_job *j, pm_render_job *rj, pm_error *err)
     return s;
 }
 
+/* Seconds per pixel the last job took to write its outputs and clean up (0: none yet): the
+ * next budgeted job keeps that much time free (a calibrated estimate that follows the
+ * machine's load). Only the scheduler thread touches it. */
+static double write_s_per_px;
+
 static void run_job(pm_job *j)
 {
     /* The job's clock starts here, when the scheduler takes it (queue wait is not part of its
@@ -106,6 +111,9 @@ static void run_job(pm_job *j)
     rj->progress = &j->progress;
     rj->start_ns = t_job;
     rj->start_cpu_ns = (int64_t)cpu0.tv_sec * 1000000000LL + cpu0.tv_nsec;
+    double npx = (double)scene_w(scene) * (double)scene_h(scene);
+    if (write_s_per_px > 0.0)
+        rj->reserve_s = 0.02 + 1.5 * write_s_per_px * npx;
     /* Automatic photon settings (counts from the image size, max_emitted, radii, a budget's
      * share) become plain settings first, so the photon key names exactly the maps this job
      * would build: jobs that would build different maps never share them. */
@@ -181,7 +189,10 @@ static void run_job(pm_job *j)
         pm_film_set_meta(&rj->film, "photond_job", "%s", j->id);
         atomic_store(&j->progress.phase, PM_PHASE_WRITING);
         pm_jobs_notify();
+        int64_t tw = pm_now_ns();
         st = write_outputs(j, rj, &err);
+        if (st == PM_OK && rj->film.width > 0)
+            write_s_per_px = (double)(pm_now_ns() - tw) * 1e-9 / ((double)rj->film.width * (double)rj->film.height);
         if (st == PM_OK)
             atomic_store(&j->progress.phase, PM_PHASE_DONE);
     }

@@ -2,15 +2,17 @@
 # test_budget.sh — render.stop.max_seconds bounds the whole job, not only its passes: from the
 # command's (or the daemon job's) start to the result written, photon tracing, preprocessing
 # (irradiance cache) and rendering included. For every integrator on three 256x256 scenes the
-# CLI's wall time must be <= 1.1 x budget + 0.3 s (a loose bound for noisy machines; BUDGET=s
-# sets the budget, default 4), and a daemon job's started..finished likewise. Prints the
-# measured ratios (wall / budget). The last line is "N passed, M failed".
+# CLI's wall time must be <= 1.1 x budget + 0.3 s (a loose bound for noisy machines), and a
+# daemon job's started..finished likewise. Prints the measured ratios (wall / budget).
+# BUDGET=s sets the budget (default 4); PARTS=cli or PARTS=daemon runs one part. The last line
+# is "N passed, M failed".
 set -u
 cd "$(dirname "$0")/../.." || exit 2
 ROOT=$PWD
 PHOTON=$ROOT/bin/photon
 PHOTOND=${PHOTOND:-$ROOT/bin/photond}
 BUDGET=${BUDGET:-4}
+PARTS=${PARTS:-cli,daemon}
 TMP=$(mktemp -d "${TMPDIR:-/tmp}/photond-budget.XXXXXX")
 PASS=0 FAIL=0
 PID=""
@@ -28,60 +30,76 @@ try:
     d=json.load(open(sys.argv[1])); v=eval(sys.argv[2])
     print(json.dumps(v) if isinstance(v,(dict,list,bool)) or v is None else v)
 except Exception: print("")' "$1" "$2"; }
-now() { echo "$EPOCHREALTIME"; } # bash's clock: no process start in the measurement
 LIMIT=$(python3 -c "print(1.1 * $BUDGET + 0.3)")
+within() { python3 -c "import sys; sys.exit(0 if float('${1:-inf}') <= $LIMIT else 1)"; }
 
 echo "# time budget $BUDGET s: wall <= $LIMIT s (ratio = wall / budget)"
-# 1. the CLI: the wall time of the whole command (process start to outputs written)
-for scene in cornell-diffuse cornell-specular cornell-refraction; do
-    for it in direct path photonmap photonmap-direct sppm; do
-        t0=$(now)
-        "$PHOTON" render "$ROOT/scenes/$scene.json" --integrator "$it" --set render.stop.max_seconds="$BUDGET" \
-            -o "$TMP/out.exr" --png "$TMP/out.png" >"$TMP/log" 2>/dev/null
-        rc=$?
-        t1=$(now)
-        wall=$(python3 -c "print(f'{$t1 - $t0:.2f}')")
-        ratio=$(python3 -c "print(f'{($t1 - $t0) / $BUDGET:.3f}')")
-        spp=$(sed -n 's/.*, \([0-9]*\) spp (mean.*/\1/p' "$TMP/log")
-        echo "budget-ratio $scene $it $ratio (wall $wall s, $spp spp)"
-        if [ $rc != 0 ] || ! python3 -c "import sys; sys.exit(0 if $t1 - $t0 <= $LIMIT else 1)"; then
-            bad "$scene $it: exit $rc, wall $wall s (limit $LIMIT s)"
-            grep '^decision: \(time\|photon budget\|irradiance\)' "$TMP/log" | sed 's/^/     /'
-        else
-            ok "$scene $it: wall $wall s <= $LIMIT s"
-        fi
+
+# 1. the CLI: the wall time of the whole command (process start to outputs written), measured
+# with bash's own clock (no process start inside the measurement)
+if [[ ",$PARTS," == *,cli,* ]]; then
+    for scene in cornell-diffuse cornell-specular cornell-refraction; do
+        for it in direct path photonmap photonmap-direct sppm; do
+            t0=$EPOCHREALTIME
+            "$PHOTON" render "$ROOT/scenes/$scene.json" --integrator "$it" --set render.stop.max_seconds="$BUDGET" \
+                -o "$TMP/out.exr" --png "$TMP/out.png" >"$TMP/log" 2>/dev/null
+            rc=$?
+            t1=$EPOCHREALTIME
+            wall=$(python3 -c "print('%.2f' % ($t1 - $t0))")
+            ratio=$(python3 -c "print('%.3f' % (($t1 - $t0) / $BUDGET))")
+            spp=$(sed -n 's/.*, \([0-9]*\) spp (mean.*/\1/p' "$TMP/log")
+            echo "budget-ratio $scene $it $ratio (wall $wall s, $spp spp)"
+            if [ $rc = 0 ] && within "$wall"; then
+                ok "$scene $it: wall $wall s <= $LIMIT s"
+            else
+                bad "$scene $it: exit $rc, wall $wall s (limit $LIMIT s)"
+                grep '^decision: \(time\|photon budget\|irradiance\)' "$TMP/log" | sed 's/^/     /'
+            fi
+        done
     done
-done
-# Photon counts under a budget are chosen to fit it, and the choice is reported.
-"$PHOTON" render "$ROOT/scenes/cornell-specular.json" --integrator photonmap --set render.stop.max_seconds="$BUDGET" \
-    -o "$TMP/out.exr" >"$TMP/log" 2>/dev/null
-check "the photon budget is a reported decision" grep -q '^decision: photon budget' "$TMP/log"
-check "the time budget is a reported decision" grep -q '^decision: time budget .* from the job.s start' "$TMP/log"
+    # Photon counts under a budget are chosen to fit it, and the choice is reported.
+    "$PHOTON" render "$ROOT/scenes/cornell-specular.json" --integrator photonmap --set render.stop.max_seconds="$BUDGET" \
+        -o "$TMP/out.exr" >"$TMP/log" 2>/dev/null
+    check "the photon budget is a reported decision" grep -q '^decision: photon budget' "$TMP/log"
+    check "the time budget is a reported decision" grep -q '^decision: time budget .* from the job.s start' "$TMP/log"
+fi
 
 # 2. the daemon: a job's time from started (the scheduler took it; queue wait is not counted)
 # to finished (outputs written)
-PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1]); s.close()')
-BASE="http://127.0.0.1:$PORT"
-"$PHOTOND" --listen 127.0.0.1 --port "$PORT" --threads 2 --data-dir "$TMP/data" --scenes "$ROOT/scenes" 2>>"$TMP/daemon.log" &
-PID=$!
-for _ in $(seq 1 100); do curl -s -o /dev/null --max-time 1 "$BASE/v1/health" && break; sleep 0.1; done
-for it in photonmap sppm path; do
-    CODE=$(curl -s -o "$TMP/body" -w '%{http_code}' --max-time 20 -H 'Content-Type: application/json' \
-        -d "{\"scene_name\": \"cornell-specular\", \"render\": {\"integrator\": \"$it\"}, \"stop\": {\"max_seconds\": $BUDGET}}" "$BASE/v1/jobs")
-    ID=$(jget "$TMP/body" 'd["id"]')
-    if [ "$CODE" != 202 ]; then bad "daemon $it: submit answered $CODE"; continue; fi
-    for _ in $(seq 1 60); do
-        curl -s --max-time 40 -o "$TMP/st" "$BASE/v1/jobs/$ID?wait=30"
-        case "$(jget "$TMP/st" 'd["state"]')" in done|failed|cancelled) break ;; esac
-    done
-    W=$(python3 -c 'import json,sys,datetime as dt
+if [[ ",$PARTS," == *,daemon,* ]]; then
+    PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1]); s.close()')
+    BASE="http://127.0.0.1:$PORT"
+    "$PHOTOND" --listen 127.0.0.1 --port "$PORT" --threads 2 --data-dir "$TMP/data" --scenes "$ROOT/scenes" 2>>"$TMP/daemon.log" &
+    PID=$!
+    for _ in $(seq 1 100); do curl -s -o /dev/null --max-time 1 "$BASE/v1/health" && break; sleep 0.1; done
+    for it in photonmap sppm path; do
+        CODE=$(curl -s -o "$TMP/body" -w '%{http_code}' --max-time 20 -H 'Content-Type: application/json' \
+            -d "{\"scene_name\": \"cornell-specular\", \"render\": {\"integrator\": \"$it\"}, \"stop\": {\"max_seconds\": $BUDGET}}" \
+            "$BASE/v1/jobs")
+        ID=$(jget "$TMP/body" 'd["id"]')
+        if [ "$CODE" != 202 ]; then bad "daemon $it: submit answered $CODE"; continue; fi
+        for _ in $(seq 1 60); do
+            curl -s --max-time 40 -o "$TMP/st" "$BASE/v1/jobs/$ID?wait=30"
+            case "$(jget "$TMP/st" 'd["state"]')" in done|failed|cancelled) break ;; esac
+        done
+        W=$(python3 -c 'import json,sys,datetime as dt
 d=json.load(open(sys.argv[1])); p=lambda s: dt.datetime.fromisoformat(s.replace("Z","+00:00"))
-print(f"{(p(d[\"finished\"])-p(d[\"started\"])).total_seconds():.2f}")' "$TMP/st" 2>/dev/null)
-    echo "budget-ratio daemon:cornell-specular $it $(python3 -c "print(f'{${W:-0} / $BUDGET:.3f}')") (started..finished $W s)"
-    check "daemon $it: done, started..finished $W s <= $LIMIT s" python3 -c "import sys; sys.exit(0 if '$W' and $W <= $LIMIT else 1)"
-    [ "$it" = photonmap ] && check "daemon photonmap: the photon budget is a decision" \
-        python3 -c 'import json,sys; s=json.load(open(sys.argv[1]))["stats"]["skipped"]; sys.exit(not any(x.startswith("photon budget") for x in s))' "$TMP/st"
-done
+print("%.2f" % (p(d["finished"]) - p(d["started"])).total_seconds())' "$TMP/st" 2>/dev/null)
+        echo "budget-ratio daemon:cornell-specular $it $(python3 -c "print('%.3f' % (float('${W:-0}') / $BUDGET))") (started..finished $W s)"
+        if within "$W"; then
+            ok "daemon $it: $(jget "$TMP/st" 'd["state"]'), started..finished ${W:-?} s <= $LIMIT s"
+        else
+            bad "daemon $it: $(jget "$TMP/st" 'd["state"]'), started..finished ${W:-?} s (limit $LIMIT s)"
+            python3 -c 'import json,sys; d=json.load(open(sys.argv[1]))["stats"]; print("     times", d["times"])
+for x in d["skipped"]:
+    if x.startswith(("time", "photon budget", "irradiance")): print("     decision:", x)' "$TMP/st"
+        fi
+        if [ "$it" = photonmap ]; then
+            check "daemon photonmap: the photon budget is a decision" python3 -c 'import json,sys
+s=json.load(open(sys.argv[1]))["stats"]["skipped"]; sys.exit(not any(x.startswith("photon budget") for x in s))' "$TMP/st"
+        fi
+    done
+fi
 
 echo "$PASS passed, $FAIL failed"
 [ "$FAIL" = 0 ]
