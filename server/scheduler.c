@@ -113,7 +113,7 @@ static void run_job(pm_job *j)
     rj->start_cpu_ns = (int64_t)cpu0.tv_sec * 1000000000LL + cpu0.tv_nsec;
     double npx = (double)scene_w(scene) * (double)scene_h(scene);
     if (write_s_per_px > 0.0)
-        rj->reserve_s = 0.02 + 1.5 * write_s_per_px * npx;
+        rj->reserve_s = 0.02 + write_s_per_px * npx;
     /* Automatic photon settings (counts from the image size, max_emitted, radii, a budget's
      * share) become plain settings first, so the photon key names exactly the maps this job
      * would build: jobs that would build different maps never share them. */
@@ -191,8 +191,10 @@ static void run_job(pm_job *j)
         pm_jobs_notify();
         int64_t tw = pm_now_ns();
         st = write_outputs(j, rj, &err);
-        if (st == PM_OK && rj->film.width > 0)
-            write_s_per_px = (double)(pm_now_ns() - tw) * 1e-9 / ((double)rj->film.width * (double)rj->film.height);
+        if (st == PM_OK && rj->film.width > 0) { /* smoothed over jobs: one slow write moves it halfway */
+            double w = (double)(pm_now_ns() - tw) * 1e-9 / ((double)rj->film.width * (double)rj->film.height);
+            write_s_per_px = write_s_per_px > 0.0 ? 0.5 * (write_s_per_px + w) : w;
+        }
         if (st == PM_OK)
             atomic_store(&j->progress.phase, PM_PHASE_DONE);
     }
