@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # test_daemon.sh — photond over real HTTP: starts bin/photond on a free loopback port with a
 # temporary data dir and drives it with curl (python3 parses JSON). Covers submit/poll/fetch for
-# every bundled scene, CLI equality, the photon-map cache, cancel, long-poll, previews, error
+# every bundled scene, CLI equality, the photon-map cache (also: automatic photon counts at two image
+# sizes are two misses, two cameras at one size a hit), cancel, long-poll, previews, error
 # statuses (400/401/404/405/409/413/415/429), kill -9 recovery, SIGTERM shutdown and 50
 # concurrent pollers. Every wait is bounded; the daemons are killed on exit. The last line is
 # "N passed, M failed[, K skipped]"; the exit status is non-zero on any failure.
