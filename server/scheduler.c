@@ -19,6 +19,7 @@
 #include "log.h"
 #include "metrics.h"
 #include "pm_image_io.h"
+#include "pm_light.h"
 #include "pm_proto.h"
 #include "spec.h"
 
@@ -67,8 +68,18 @@ static pm_status write_outputs(pm_job *j, pm_render_job *rj, pm_error *err)
     return s;
 }
 
+/* Seconds per pixel the last job took to write its outputs and clean up (0: none yet): the
+ * next budgeted job keeps that much time free (a calibrated estimate that follows the
+ * machine's load). Only the scheduler thread touches it. */
+static double write_s_per_px;
+
 static void run_job(pm_job *j)
 {
+    /* The job's clock starts here, when the scheduler takes it (queue wait is not part of its
+     * time budget; loading the scene, photons, preprocessing, rendering and writing are). */
+    int64_t t_job = pm_now_ns();
+    struct timespec cpu0;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu0);
     pm_error err;
     memset(&err, 0, sizeof err);
     pm_spec sp;
@@ -81,20 +92,49 @@ static void run_job(pm_job *j)
     pm_status st = load_spec(j, &sp, &err);
     if (st != PM_OK)
         goto end;
-    char key[160], pk[65], vk[65];
-    pm_proto_photon_key(&sp.desc, &sp.rs, pk);
-    pm_proto_view_key(&sp.desc, &sp.rs, vk);
-    snprintf(key, sizeof key, "%s", pk);
-    /* maps are specific to the integrator that built them (it decides which maps exist) */
-    size_t kl = strlen(key);
-    snprintf(key + kl, sizeof key - kl, "/%s", sp.rs.integrator);
+    char key[160], pk[65], vk[65], origin[96];
     st = pm_scene_build(&sp.desc, &scene, &err);
-    pm_render_settings rs = sp.rs;
     char refname[sizeof sp.reference];
     snprintf(refname, sizeof refname, "%s", sp.reference);
-    pm_spec_free(&sp);
-    if (st != PM_OK)
+    if (st != PM_OK) {
+        pm_spec_free(&sp);
         goto end;
+    }
+    rj = calloc(1, sizeof *rj);
+    if (!rj) {
+        pm_spec_free(&sp);
+        st = pm_error_set(&err, PM_ERR_NOMEM, NULL, "out of memory");
+        goto end;
+    }
+    rj->scene = scene;
+    rj->settings = sp.rs;
+    rj->pool = pool;
+    rj->progress = &j->progress;
+    rj->start_ns = t_job;
+    rj->start_cpu_ns = (int64_t)cpu0.tv_sec * 1000000000LL + cpu0.tv_nsec;
+    double npx = (double)scene_w(scene) * (double)scene_h(scene);
+    if (write_s_per_px > 0.0)
+        rj->reserve_s = 0.02 + write_s_per_px * npx;
+    /* Automatic photon settings (counts from the image size, max_emitted, radii, a budget's
+     * share) become plain settings first, so the photon key names exactly the maps this job
+     * would build: jobs that would build different maps never share them. */
+    st = pm_render_resolve(rj, &err);
+    if (st != PM_OK) {
+        pm_spec_free(&sp);
+        goto end;
+    }
+    pm_proto_photon_key(&sp.desc, &rj->settings, pk);
+    pm_proto_view_key(&sp.desc, &rj->settings, vk);
+    pm_spec_free(&sp);
+    /* The maps depend on the resolved settings only, not on which photon integrator asks
+     * (every one builds the maps the scene can use), so the key alone names them. */
+    snprintf(key, sizeof key, "%s", pk);
+    /* An environment light that the scene analysis found cannot reach the camera (a closed
+     * room) emits no photons: the maps depend on that verdict, never on the camera itself. */
+    int env = pm_scene_env_light(scene);
+    if (env >= 0 && pm_environment_blocked(pm_scene_light(scene, env)))
+        snprintf(key + strlen(key), sizeof key - strlen(key), "/env-blocked");
+    snprintf(origin, sizeof origin, "job %s", j->id);
     /* A reference image: the render records its true error after every pass. */
     if (refname[0]) {
         char path[PATH_MAX];
@@ -107,20 +147,11 @@ static void run_job(pm_job *j)
             goto end;
         have_ref = true;
     }
-
-    rj = calloc(1, sizeof *rj);
-    if (!rj) {
-        st = pm_error_set(&err, PM_ERR_NOMEM, NULL, "out of memory");
-        goto end;
-    }
-    rj->scene = scene;
-    rj->settings = rs;
-    rj->pool = pool;
-    rj->progress = &j->progress;
     rj->reference = have_ref ? &ref_film : NULL;
-    if (pm_integrator_uses_photons(rs.integrator)) {
+    if (pm_integrator_uses_photon_maps(rj->settings.integrator)) {
         ref = pm_cache_get(key);
         rj->maps = pm_cache_maps(ref);
+        rj->maps_origin = pm_cache_origin(ref);
     }
     pm_jobs_lock();
     j->photon_cache = ref ? PM_CACHE_HIT : PM_CACHE_NONE;
@@ -146,7 +177,7 @@ static void run_job(pm_job *j)
     } else if (rj->maps) {
         use = PM_CACHE_MISS;
         if (st == PM_OK)
-            ref = pm_cache_put(key, rj->maps);
+            ref = pm_cache_put(key, rj->maps, origin);
         else
             pm_photon_maps_free(rj->maps);
     }
@@ -164,7 +195,12 @@ static void run_job(pm_job *j)
         pm_film_set_meta(&rj->film, "photond_job", "%s", j->id);
         atomic_store(&j->progress.phase, PM_PHASE_WRITING);
         pm_jobs_notify();
+        int64_t tw = pm_now_ns();
         st = write_outputs(j, rj, &err);
+        if (st == PM_OK && rj->film.width > 0) { /* smoothed over jobs: one slow write moves it halfway */
+            double w = (double)(pm_now_ns() - tw) * 1e-9 / ((double)rj->film.width * (double)rj->film.height);
+            write_s_per_px = write_s_per_px > 0.0 ? 0.5 * (write_s_per_px + w) : w;
+        }
         if (st == PM_OK)
             atomic_store(&j->progress.phase, PM_PHASE_DONE);
     }

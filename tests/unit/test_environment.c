@@ -691,9 +691,10 @@ static void test_env_file_hash_and_errors(void **state)
     assert_int_equal(parse_key(dir, k3, &err), PM_OK);
     assert_string_not_equal(k1, k2);
     assert_string_equal(k1, k3);
-    /* The camera position decides the closed-room analysis: it is part of the photon key. */
+    /* The camera never enters the photon key (the daemon's cache key adds only the closed-room
+     * verdict, which is the same for both cameras here). */
     assert_int_equal(parse_key_at(dir, -5.0f, k2, &err), PM_OK);
-    assert_string_not_equal(k1, k2);
+    assert_string_equal(k1, k2);
     /* A negative pixel: refused, naming the field and the pixel. */
     write_exr(path, 16, 8, -1.0f);
     assert_int_equal(parse_key(dir, k1, &err), PM_ERR_INVALID);
