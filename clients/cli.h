@@ -24,6 +24,7 @@ pm_cli_progress *pm_cli_progress_start(pm_progress *p, int quiet);
 void pm_cli_progress_stop(pm_cli_progress *cp);
 
 int pm_cmd_render(int argc, char **argv);
+int pm_cmd_photons(int argc, char **argv); /* clients/cmd_render.c: trace and write photon maps */
 int pm_cmd_diff(int argc, char **argv);
 int pm_cmd_merge(int argc, char **argv); /* clients/cmd_merge.c: farm tiles into one image */
 /* The daemon's client side (clients/cmd_submit.c, clients/cmd_jobs.c over clients/remote.h). */

@@ -1,6 +1,9 @@
 /* cmd_render.c — `photon render`: parse and validate a scene file (with --set overrides, and
  * --split I/N for one band of a farm frame), render it locally on all cores with the same core
- * path the daemon uses, write EXR (and optionally PNG), and print a summary. */
+ * path the daemon uses, write EXR (and optionally PNG), and print a summary. With --maps F it
+ * renders with the photon maps of a .pmaps file instead of tracing them (refused, exit 2,
+ * unless the file's key is this scene's and settings'). Also `photon photons`: trace the
+ * photon maps only and write them to a .pmaps file (the farm's one photon pass). */
 #include <getopt.h>
 #include <libgen.h>
 #include <math.h>
@@ -12,6 +15,7 @@
 
 #include "cli.h"
 #include "pm_image_io.h"
+#include "photon/pm_photon_map_file.h"
 #include "pm_proto.h"
 
 enum { MAX_SETS = 256 };
@@ -25,13 +29,18 @@ typedef struct {
     int quiet, half;
     float exposure;
     const char *reference, *curve_csv;
+    const char *maps; /* --maps F.pmaps */
+    int photons_only; /* `photon photons`: -o is the .pmaps output */
 } render_args;
 
 static int usage(void)
 {
     fprintf(stderr, "usage: photon render SCENE.json -o OUT.exr [--png OUT.png] [--integrator NAME] [--spp N]\n"
                     "                     [--threads N] [--seed N] [--set key.path=value]... [--exposure STOPS]\n"
-                    "                     [--split I/N] [--half] [--quiet] [--reference REF.exr] [--curve OUT.csv]\n");
+                    "                     [--split I/N] [--half] [--quiet] [--reference REF.exr] [--curve OUT.csv]\n"
+                    "                     [--maps MAPS.pmaps]\n"
+                    "       photon photons SCENE.json -o MAPS.pmaps [--integrator NAME] [--threads N] [--seed N]\n"
+                    "                     [--set key.path=value]... [--quiet]\n");
     return PM_EXIT_USAGE;
 }
 
@@ -51,8 +60,10 @@ static int parse_args(int argc, char **argv, render_args *a)
         {"set", required_argument, NULL, 'k'}, {"quiet", no_argument, NULL, 'q'},
         {"exposure", required_argument, NULL, 'e'}, {"half", no_argument, NULL, 'h'},
         {"split", required_argument, NULL, 'x'}, {"reference", required_argument, NULL, 'r'},
-        {"curve", required_argument, NULL, 'c'}, {NULL, 0, NULL, 0}};
+        {"curve", required_argument, NULL, 'c'}, {"maps", required_argument, NULL, 'm'}, {NULL, 0, NULL, 0}};
+    int photons_only = a->photons_only;
     memset(a, 0, sizeof *a);
+    a->photons_only = photons_only;
     optind = 1;
     int c;
     while ((c = getopt_long(argc, argv, "o:q", opts, NULL)) != -1) {
@@ -74,6 +85,7 @@ static int parse_args(int argc, char **argv, render_args *a)
         case 'h': a->half = 1; break;
         case 'r': a->reference = optarg; break;
         case 'c': a->curve_csv = optarg; break;
+        case 'm': a->maps = optarg; break;
         case 'x': { /* --split I/N: band I (from 0) of N, i.e. render.split.index/count */
             int i, n, used = 0;
             if (sscanf(optarg, "%d/%d%n", &i, &n, &used) != 2 || optarg[used] || i < 0 || n < 1 || i >= n) {
@@ -101,6 +113,13 @@ static int parse_args(int argc, char **argv, render_args *a)
     }
     if (optind != argc - 1) return -1;
     a->scene = argv[optind];
+    if (a->photons_only) {
+        if (!a->out_exr || a->out_png || a->maps || a->reference || a->curve_csv) {
+            fprintf(stderr, "photon: photons: give -o MAPS.pmaps (and no image options)\n");
+            return -1;
+        }
+        return 0;
+    }
     if (!a->out_exr && !a->out_png) {
         fprintf(stderr, "photon: render: give -o OUT.exr and/or --png OUT.png\n");
         return -1;
@@ -198,10 +217,62 @@ static int64_t process_start_ns(void)
     return now - (int64_t)(age * 1e9);
 }
 
-int pm_cmd_render(int argc, char **argv)
+/* `photon photons`: trace the maps the job's integrator would use and write them. */
+static int photons_only(const render_args *a, pm_render_job *job, const char *key, pm_progress *progress, pm_pool *pool,
+                        pm_scene *scene)
+{
+    pm_error err;
+    pm_error_clear(&err);
+    atomic_store(&progress->phase_start_ns, pm_now_ns());
+    pm_cli_progress *cp = pm_cli_progress_start(progress, a->quiet);
+    pm_status st = pm_render_build_photon_maps(job, &err);
+    pm_cli_progress_stop(cp);
+    int rc = PM_EXIT_OK;
+    if (st == PM_OK && !job->maps) {
+        fprintf(stderr, "photon: photons: integrator %s with this scene builds no photon maps\n", job->settings.integrator);
+        rc = PM_EXIT_USAGE;
+    } else if (st != PM_OK) {
+        pm_cli_print_error(&err);
+        rc = pm_cli_exit_code(st);
+    } else {
+        /* the decisions that shaped the maps (resolved counts, radii) travel with them */
+        char dec[PM_MAX_DECISIONS * 161 + 1];
+        size_t n = 0;
+        dec[0] = 0;
+        for (int i = 0; i < job->stats.ndecisions; i++)
+            n += (size_t)snprintf(dec + n, sizeof dec - n, "%s\n", job->stats.decisions[i]);
+        st = pm_photon_maps_write_file(a->out_exr, job->maps, key, dec, &err);
+        if (st != PM_OK) {
+            pm_cli_print_error(&err);
+            rc = PM_EXIT_FAILED;
+        } else if (!a->quiet) {
+            const struct pm_photon_maps *m = job->maps;
+            printf("photon maps for key %s: %llu emitted, global %zu, caustic %zu photons; radii %.4g, %.4g; "
+                   "traced in %.3f s\n",
+                   key, (unsigned long long)m->emitted, pm_photon_map_count(m->global), pm_photon_map_count(m->caustic),
+                   m->global_radius, m->caustic_radius, job->stats.photons_s);
+            printf("wrote %s\n", a->out_exr);
+        }
+    }
+    pm_photon_maps_free(job->maps);
+    job->maps = NULL;
+    pm_pool_free(pool);
+    pm_scene_free(scene);
+    return rc;
+}
+
+int pm_cmd_photons(int argc, char **argv);
+
+static int render_main(int argc, char **argv, int photons);
+
+int pm_cmd_render(int argc, char **argv) { return render_main(argc, argv, 0); }
+int pm_cmd_photons(int argc, char **argv) { return render_main(argc, argv, 1); }
+
+static int render_main(int argc, char **argv, int photons)
 {
     int64_t t_start = process_start_ns();
     render_args a;
+    a.photons_only = photons;
     if (parse_args(argc, argv, &a) != 0) return usage();
     pm_error err;
     pm_error_clear(&err);
@@ -244,16 +315,42 @@ int pm_cmd_render(int argc, char **argv)
         pm_scene_free(scene);
         return pm_cli_exit_code(st);
     }
-    char photon_key[65], view_key[65];
+    char photon_key[65], view_key[65], maps_key[PM_PROTO_MAPS_KEY_LEN];
     pm_proto_photon_key(&desc, &job.settings, photon_key);
     pm_proto_view_key(&desc, &job.settings, view_key);
+    pm_proto_maps_key(&desc, &job.settings, scene, maps_key);
     pm_scene_desc_free(&desc);
+    if (a.photons_only) return photons_only(&a, &job, maps_key, &progress, pool, scene);
+    /* --maps: the maps of `photon photons` (or a daemon's cache) instead of tracing */
+    struct pm_photon_maps *loaded = NULL;
+    char maps_origin[PATH_MAX + 32];
+    if (a.maps) {
+        if (!pm_integrator_uses_photon_maps(job.settings.integrator)) {
+            fprintf(stderr, "photon: --maps: integrator %s uses no photon maps\n", job.settings.integrator);
+            pm_pool_free(pool);
+            pm_scene_free(scene);
+            return PM_EXIT_USAGE;
+        }
+        pm_maps_file_info info;
+        st = pm_photon_maps_read_file(a.maps, maps_key, &loaded, &info, &err);
+        pm_maps_file_info_free(&info);
+        if (st != PM_OK) {
+            fprintf(stderr, "photon: --maps: %s\n", err.message);
+            pm_pool_free(pool);
+            pm_scene_free(scene);
+            return pm_cli_exit_code(st) == PM_EXIT_OK ? PM_EXIT_FAILED : pm_cli_exit_code(st);
+        }
+        snprintf(maps_origin, sizeof maps_origin, "file %s", a.maps);
+        job.maps = loaded;
+        job.maps_origin = maps_origin;
+    }
     /* A reference image: the render records its true error after every pass. */
     pm_film ref;
     memset(&ref, 0, sizeof ref);
     if (a.reference) {
         if ((st = pm_image_read(a.reference, &ref, &err)) != PM_OK) {
             pm_cli_print_error(&err);
+            pm_photon_maps_free(loaded);
             pm_pool_free(pool);
             pm_scene_free(scene);
             return PM_EXIT_USAGE;
@@ -264,6 +361,7 @@ int pm_cmd_render(int argc, char **argv)
             fprintf(stderr, "photon: --reference: %s is %dx%d, the image is %dx%d\n", a.reference, ref.full_width,
                     ref.full_height, w, h);
             pm_film_free(&ref);
+            pm_photon_maps_free(loaded);
             pm_pool_free(pool);
             pm_scene_free(scene);
             return PM_EXIT_USAGE;
@@ -301,7 +399,8 @@ int pm_cmd_render(int argc, char **argv)
 out:
     pm_film_free(&ref);
     pm_film_free(&job.film);
-    pm_photon_maps_free(job.maps);
+    if (job.maps != loaded) pm_photon_maps_free(job.maps); /* the render built its own */
+    pm_photon_maps_free(loaded);
     pm_pool_free(pool);
     pm_scene_free(scene);
     return rc;

@@ -15,7 +15,12 @@ static void usage(FILE *f)
             "local commands:\n"
             "  render SCENE.json -o OUT.exr [--png OUT.png] [--integrator NAME] [--spp N]\n"
             "         [--threads N] [--seed N] [--set key.path=value]... [--split I/N] [--half]\n"
-            "         [--quiet]    render locally, without a daemon (--split: band I of N only)\n"
+            "         [--quiet] [--maps MAPS.pmaps]\n"
+            "                      render locally, without a daemon (--split: band I of N only;\n"
+            "                      --maps: use the photon maps of `photon photons`, exit 2 if they\n"
+            "                      were built for another scene or other settings)\n"
+            "  photons SCENE.json -o MAPS.pmaps [--integrator NAME] [--seed N] [--set k=v]...\n"
+            "                      trace the photon maps only and write them (a farm's photon pass)\n"
             "  diff A B [--layer NAME] [--max-rmse X] [--max-relmse X] [--max-pixel-fail F]\n"
             "       [--tolerance T] [--diff-png OUT.png] [--json]\n"
             "                      compare an image with a reference (exit 3 over a threshold)\n"
@@ -74,6 +79,7 @@ static const struct {
     {"status", pm_cmd_status},   {"wait", pm_cmd_wait},     {"fetch", pm_cmd_fetch},
     {"cancel", pm_cmd_cancel},   {"list", pm_cmd_list},     {"integrators", cmd_integrators},
     {"schema", cmd_schema},      {"docs", cmd_docs},        {"merge", pm_cmd_merge},
+    {"photons", pm_cmd_photons},
 };
 
 int main(int argc, char **argv)

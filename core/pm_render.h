@@ -218,6 +218,11 @@ bool pm_integrator_uses_photon_maps(const char *name);
  * set). For integrators that drive their own passes. */
 void pm_render_record_pass(pm_render_job *job, double t, int spp, double est_rmse, double est_relmse);
 
+/* Builds the photon maps the job's integrator would build (after pm_render_resolve), into
+ * job->maps, without rendering: for `photon photons` (a farm's one photon pass). Leaves
+ * job->maps NULL when the integrator uses no cacheable maps or the scene needs none. */
+pm_status pm_render_build_photon_maps(pm_render_job *job, pm_error *err);
+
 /* Runs the whole render. Returns PM_OK, PM_ERR_CANCELLED, or an error. The film is allocated
  * by this call (free with pm_film_free) and carries metadata. */
 pm_status pm_render_run(pm_render_job *job, pm_error *err);

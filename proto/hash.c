@@ -10,10 +10,12 @@
  *               automatic counts will come from.
  *   view_key:   camera, image size, every other render setting (incl. lookup-only photons.*). */
 #include <nettle/sha2.h>
+#include <stdio.h>
 #include <stdint.h>
 #include <string.h>
 
 #include "pm_csg.h"
+#include "pm_light.h"
 #include "pm_proto.h"
 
 typedef struct sha256_ctx hctx;
@@ -259,4 +261,14 @@ void pm_proto_view_key(const pm_scene_desc *desc, const pm_render_settings *rs, 
     for (const pm_param *p = rt; p->name; p++)
         if (!shapes_maps(p, rs)) h_param(&c, rt, p, rs, sizeof *rs);
     finish(&c, out);
+}
+
+void pm_proto_maps_key(const pm_scene_desc *desc, const pm_render_settings *rs, const pm_scene *scene,
+                       char out[PM_PROTO_MAPS_KEY_LEN])
+{
+    char pk[65];
+    pm_proto_photon_key(desc, rs, pk);
+    int env = pm_scene_env_light(scene);
+    bool blocked = env >= 0 && pm_environment_blocked(pm_scene_light(scene, env));
+    snprintf(out, PM_PROTO_MAPS_KEY_LEN, "%s%s", pk, blocked ? "/env-blocked" : "");
 }

@@ -41,6 +41,12 @@ pm_status pm_proto_check_render(const pm_render_settings *rs, const pm_scene_des
  * add the image size and time budget they will be resolved from. */
 void pm_proto_photon_key(const pm_scene_desc *desc, const pm_render_settings *rs, char out[65]);
 void pm_proto_view_key(const pm_scene_desc *desc, const pm_render_settings *rs, char out[65]);
+/* The key that names a scene's photon maps in the daemon's cache and in .pmaps files: the
+ * photon key, plus "/env-blocked" when an environment light the scene analysis found cannot
+ * reach the camera (a closed room) emits no photons. Call after pm_render_resolve. */
+enum { PM_PROTO_MAPS_KEY_LEN = 80 };
+void pm_proto_maps_key(const pm_scene_desc *desc, const pm_render_settings *rs, const pm_scene *scene,
+                       char out[PM_PROTO_MAPS_KEY_LEN]);
 
 /* Read a whole file (malloc'ed, NUL-terminated). */
 pm_status pm_read_file(const char *path, char **text, size_t *len, size_t max_len, pm_error *err);

@@ -201,3 +201,21 @@ void pm_pm_cleanup(pm_render_ctx *rc)
     free(d);
     rc->data = NULL;
 }
+
+pm_status pm_render_build_photon_maps(pm_render_job *job, pm_error *err)
+{
+    pm_status s = pm_render_resolve(job, err);
+    if (s != PM_OK) return s;
+    if (job->maps || !pm_integrator_uses_photon_maps(job->settings.integrator)) return PM_OK;
+    const pm_photon_settings *ps = &job->settings.photons;
+    pm_photon_needs needs = pm_pm_scene_needs(job->scene, ps, NULL, NULL, NULL, NULL);
+    if (!needs.global && !needs.caustic) return PM_OK;
+    if (job->progress) {
+        atomic_store(&job->progress->phase_start_ns, pm_now_ns());
+        atomic_store(&job->progress->phase, PM_PHASE_PHOTONS);
+    }
+    int64_t t0 = pm_now_ns();
+    s = pm_photon_maps_build(job->scene, ps, job->settings.seed, needs, job->pool, job->progress, &job->maps, err);
+    job->stats.photons_s = (double)(pm_now_ns() - t0) * 1e-9;
+    return s;
+}
