@@ -18,6 +18,7 @@ typedef struct {
     char scenes_dir[PM_DIR_LEN]; /* bundled scenes: NAME.json each */
     char refs_dir[PM_DIR_LEN];   /* reference images for "reference": NAME.exr each */
     size_t cache_bytes;        /* photon-map cache budget */
+    size_t cache_disk_bytes;   /* photon-map files in data_dir/photon-maps/ (0: off) */
     char token[PM_TOKEN_LEN];  /* bearer token ("" = no auth) */
     int max_queue;             /* queued jobs accepted before 429 */
     size_t max_body;           /* request body limit (bytes) */

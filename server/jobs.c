@@ -206,6 +206,9 @@ static bool job_from_status(pm_job *j, json_t *st)
     if (j->has_stats) {
         const char *pc = jstr(stats, "photon_cache");
         j->photon_cache = !strcmp(pc, "hit") ? PM_CACHE_HIT : !strcmp(pc, "miss") ? PM_CACHE_MISS : PM_CACHE_NONE;
+        const char *ms = jstr(stats, "photon_maps");
+        j->maps_source = !strcmp(ms, "memory") ? PM_MAPS_MEMORY : !strcmp(ms, "disk") ? PM_MAPS_DISK
+                         : !strcmp(ms, "traced") ? PM_MAPS_TRACED : PM_MAPS_NONE;
         json_t *ph = json_object_get(stats, "photons");
         j->stats.photons_emitted = (uint64_t)jint(ph, "emitted");
         j->stats.photons_global = (uint64_t)jint(ph, "global");
@@ -633,6 +636,7 @@ pm_job *pm_jobs_next(void)
     j->cancel_requested = false;
     j->has_error = j->has_stats = false;
     j->photon_cache = PM_CACHE_NONE;
+    j->maps_source = PM_MAPS_NONE;
     memset(&j->stats, 0, sizeof j->stats);
     progress_reset(&j->progress);
     pthread_cond_broadcast(&S.changed);

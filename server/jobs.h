@@ -24,6 +24,9 @@ typedef enum {
 } pm_job_state;
 
 typedef enum { PM_CACHE_NONE = 0, PM_CACHE_HIT, PM_CACHE_MISS } pm_cache_use;
+/* Where a job's photon maps came from: the in-memory cache, the disk cache (a .pmaps file of
+ * an earlier daemon run), or traced by the job. */
+typedef enum { PM_MAPS_NONE = 0, PM_MAPS_MEMORY, PM_MAPS_DISK, PM_MAPS_TRACED } pm_maps_source;
 
 enum { PM_OUT_EXR = 1, PM_OUT_PNG = 2 };
 enum { PM_JOB_ID_LEN = 80 };
@@ -44,6 +47,7 @@ typedef struct pm_job {
     bool cancel_requested;          /* DELETE while running */
     /* results */
     pm_cache_use photon_cache;
+    pm_maps_source maps_source;
     bool has_stats;
     pm_render_stats stats;
     bool has_error;

@@ -63,6 +63,11 @@ static const char *cache_name(pm_cache_use c)
     return c == PM_CACHE_HIT ? "hit" : c == PM_CACHE_MISS ? "miss" : "none";
 }
 
+const char *pm_maps_source_name(pm_maps_source s)
+{
+    return s == PM_MAPS_MEMORY ? "memory" : s == PM_MAPS_DISK ? "disk" : s == PM_MAPS_TRACED ? "traced" : "none";
+}
+
 static const char *phase_of(const pm_job *j)
 {
     switch (j->state) {
@@ -134,6 +139,7 @@ static json_t *stats_json(const pm_job *j)
 {
     json_t *st = json_object();
     json_object_set_new(st, "photon_cache", json_string(cache_name(j->photon_cache)));
+    json_object_set_new(st, "photon_maps", json_string(pm_maps_source_name(j->maps_source)));
     json_t *ph = json_object();
     json_object_set_new(ph, "emitted", json_integer((json_int_t)j->stats.photons_emitted));
     json_object_set_new(ph, "global", json_integer((json_int_t)j->stats.photons_global));

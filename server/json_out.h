@@ -19,6 +19,8 @@ json_t *pm_error_json(const char *code, const char *message, const char *field);
 json_t *pm_json_text(const char *text);
 /* The render's run-time-against-error curve as a JSON array (one point per pass). */
 json_t *pm_json_curve(const pm_render_stats *s);
+/* "memory" | "disk" | "traced" | "none": where a job's photon maps came from. */
+const char *pm_maps_source_name(pm_maps_source s);
 /* Progress fraction (0..1) of the job's current phase, and ETA in seconds (< 0 unknown). */
 double pm_job_fraction(const pm_job *j, double *eta_s);
 

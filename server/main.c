@@ -11,6 +11,7 @@
 
 #include "auth.h"
 #include "cache.h"
+#include "diskcache.h"
 #include "catalog.h"
 #include "config.h"
 #include "http.h"
@@ -37,6 +38,8 @@ static void usage(FILE *f)
             "  --web-dir DIR            the web dashboard served at / (default: BIN/../share/photond/web,\n"
             "                           BIN/../web, then ./web: the first that has an index.html)\n"
             "  --cache-mb N             photon-map cache budget in MB (default 1024)\n"
+            "  --cache-disk-mb N        photon-map cache on disk, DIR/photon-maps/, in MB (default 4096;\n"
+            "                           0 = off); survives restarts, least recently used out first\n"
             "  --token-file FILE        require \"Authorization: Bearer TOKEN\" on /v1 (not /v1/health, /metrics)\n"
             "  --max-queue N            queued jobs before 429 (default 64)\n"
             "  --max-body-mb N          request body limit in MB (default 16)\n"
@@ -98,6 +101,7 @@ static int parse_args(int argc, char **argv, const char **token_file)
     snprintf(pm_cfg.scenes_dir, sizeof pm_cfg.scenes_dir, "scenes");
     snprintf(pm_cfg.refs_dir, sizeof pm_cfg.refs_dir, "tests/bench/ref");
     pm_cfg.cache_bytes = (size_t)1024 << 20;
+    pm_cfg.cache_disk_bytes = (size_t)4096 << 20;
     pm_cfg.max_queue = 64;
     pm_cfg.max_body = PM_MAX_SCENE_BYTES;
     pm_cfg.max_job_bytes = (size_t)8192 << 20;
@@ -107,7 +111,7 @@ static int parse_args(int argc, char **argv, const char **token_file)
     pm_cfg.conn_memory = 64 * 1024;
 
     enum { O_LISTEN = 256, O_PORT, O_THREADS, O_DATA, O_SCENES, O_CACHE, O_TOKEN, O_QUEUE, O_BODY, O_JOBMB, O_NODE,
-           O_CONNS, O_PERIP, O_TIMEOUT, O_NICE, O_WEB, O_REFS, O_VERSION, O_HELP };
+           O_CONNS, O_PERIP, O_TIMEOUT, O_NICE, O_WEB, O_REFS, O_DISKCACHE, O_VERSION, O_HELP };
     static const struct option opts[] = {
         {"listen", required_argument, NULL, O_LISTEN}, {"port", required_argument, NULL, O_PORT},
         {"threads", required_argument, NULL, O_THREADS}, {"data-dir", required_argument, NULL, O_DATA},
@@ -118,6 +122,7 @@ static int parse_args(int argc, char **argv, const char **token_file)
         {"per-ip-connections", required_argument, NULL, O_PERIP},
         {"connection-timeout", required_argument, NULL, O_TIMEOUT}, {"nice", required_argument, NULL, O_NICE},
         {"web-dir", required_argument, NULL, O_WEB}, {"references", required_argument, NULL, O_REFS},
+        {"cache-disk-mb", required_argument, NULL, O_DISKCACHE},
         {"version", no_argument, NULL, O_VERSION}, {"help", no_argument, NULL, O_HELP}, {NULL, 0, NULL, 0}};
     int c;
     long v;
@@ -136,6 +141,10 @@ static int parse_args(int argc, char **argv, const char **token_file)
         case O_SCENES: if (!set_path(pm_cfg.scenes_dir, sizeof pm_cfg.scenes_dir, "scenes", optarg)) return 0; break;
         case O_REFS: if (!set_path(pm_cfg.refs_dir, sizeof pm_cfg.refs_dir, "references", optarg)) return 0; break;
         case O_CACHE: if (!parse_long("cache-mb", optarg, 0, 1L << 24, &v)) return 0; pm_cfg.cache_bytes = (size_t)v << 20; break;
+        case O_DISKCACHE:
+            if (!parse_long("cache-disk-mb", optarg, 0, 1L << 30, &v)) return 0;
+            pm_cfg.cache_disk_bytes = (size_t)v << 20;
+            break;
         case O_TOKEN: *token_file = optarg; break;
         case O_QUEUE: if (!parse_long("max-queue", optarg, 1, 1000000, &v)) return 0; pm_cfg.max_queue = (int)v; break;
         case O_BODY:
@@ -191,11 +200,15 @@ int main(int argc, char **argv)
         fprintf(stderr, "photond: --token-file: %s\n", err.message);
         return 2;
     }
-    pm_log("photond %s starting: data dir %s, scenes %s, cache %zu MB, queue %d%s", PM_DAEMON_VERSION,
-           pm_cfg.data_dir, pm_cfg.scenes_dir, pm_cfg.cache_bytes >> 20, pm_cfg.max_queue,
+    pm_log("photond %s starting: data dir %s, scenes %s, cache %zu MB (disk %zu MB), queue %d%s", PM_DAEMON_VERSION,
+           pm_cfg.data_dir, pm_cfg.scenes_dir, pm_cfg.cache_bytes >> 20, pm_cfg.cache_disk_bytes >> 20, pm_cfg.max_queue,
            pm_auth_enabled() ? ", bearer auth on" : "");
     pm_cache_init(pm_cfg.cache_bytes);
     pm_static_init();
+    if (pm_diskcache_init(pm_cfg.data_dir, pm_cfg.cache_disk_bytes, &err) != PM_OK) {
+        pm_log("fatal: photon-map disk cache: %s", err.message);
+        return 1;
+    }
     if (pm_catalog_load(pm_cfg.scenes_dir, &err) != PM_OK || pm_jobs_init(&err) != PM_OK) {
         pm_log("fatal: %s", err.message);
         return 1;

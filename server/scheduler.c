@@ -15,6 +15,7 @@
 
 #include "cache.h"
 #include "config.h"
+#include "diskcache.h"
 #include "jobs.h"
 #include "log.h"
 #include "metrics.h"
@@ -85,6 +86,8 @@ static void run_job(pm_job *j)
     pm_spec sp;
     pm_scene *scene = NULL;
     pm_cache_ref *ref = NULL;
+    char *decisions = NULL; /* of a job that traced new maps, for their file */
+    pm_maps_source source = PM_MAPS_NONE;
     pm_render_job *rj = NULL;
     pm_film ref_film;
     memset(&ref_film, 0, sizeof ref_film);
@@ -92,7 +95,7 @@ static void run_job(pm_job *j)
     pm_status st = load_spec(j, &sp, &err);
     if (st != PM_OK)
         goto end;
-    char key[160], pk[65], vk[65], origin[96];
+    char key[PM_PROTO_MAPS_KEY_LEN], pk[65], vk[65], origin[96], disk_origin[192];
     st = pm_scene_build(&sp.desc, &scene, &err);
     char refname[sizeof sp.reference];
     snprintf(refname, sizeof refname, "%s", sp.reference);
@@ -125,15 +128,12 @@ static void run_job(pm_job *j)
     }
     pm_proto_photon_key(&sp.desc, &rj->settings, pk);
     pm_proto_view_key(&sp.desc, &rj->settings, vk);
-    pm_spec_free(&sp);
     /* The maps depend on the resolved settings only, not on which photon integrator asks
-     * (every one builds the maps the scene can use), so the key alone names them. */
-    snprintf(key, sizeof key, "%s", pk);
-    /* An environment light that the scene analysis found cannot reach the camera (a closed
-     * room) emits no photons: the maps depend on that verdict, never on the camera itself. */
-    int env = pm_scene_env_light(scene);
-    if (env >= 0 && pm_environment_blocked(pm_scene_light(scene, env)))
-        snprintf(key + strlen(key), sizeof key - strlen(key), "/env-blocked");
+     * (every one builds the maps the scene can use), so the key alone names them; plus the
+     * closed-room verdict of an environment light (it then emits no photons), never the
+     * camera itself. The same key names the maps on disk and in `photon photons` files. */
+    pm_proto_maps_key(&sp.desc, &rj->settings, scene, key);
+    pm_spec_free(&sp);
     snprintf(origin, sizeof origin, "job %s", j->id);
     /* A reference image: the render records its true error after every pass. */
     if (refname[0]) {
@@ -150,11 +150,20 @@ static void run_job(pm_job *j)
     rj->reference = have_ref ? &ref_film : NULL;
     if (pm_integrator_uses_photon_maps(rj->settings.integrator)) {
         ref = pm_cache_get(key);
+        if (ref) {
+            source = PM_MAPS_MEMORY;
+        } else {
+            /* not in memory: maybe on disk, from an earlier run of the daemon */
+            struct pm_photon_maps *dm = pm_diskcache_load(key, disk_origin, sizeof disk_origin);
+            if (dm && (ref = pm_cache_put(key, dm, disk_origin)))
+                source = PM_MAPS_DISK;
+        }
         rj->maps = pm_cache_maps(ref);
         rj->maps_origin = pm_cache_origin(ref);
     }
     pm_jobs_lock();
     j->photon_cache = ref ? PM_CACHE_HIT : PM_CACHE_NONE;
+    j->maps_source = source;
     pm_jobs_unlock();
     if (atomic_load(&j->progress.cancel)) {
         st = pm_error_set(&err, PM_ERR_CANCELLED, NULL, "cancelled before the render started");
@@ -176,14 +185,23 @@ static void run_job(pm_job *j)
             pm_photon_maps_free(rj->maps); /* the integrator built its own anyway */
     } else if (rj->maps) {
         use = PM_CACHE_MISS;
-        if (st == PM_OK)
+        source = PM_MAPS_TRACED;
+        if (st == PM_OK) {
             ref = pm_cache_put(key, rj->maps, origin);
-        else
+            size_t dl = 1;
+            for (int i = 0; i < rj->stats.ndecisions; i++) dl += strlen(rj->stats.decisions[i]) + 1;
+            if (ref && (decisions = malloc(dl))) {
+                decisions[0] = 0;
+                for (int i = 0; i < rj->stats.ndecisions; i++)
+                    strcat(strcat(decisions, rj->stats.decisions[i]), "\n");
+            }
+        } else
             pm_photon_maps_free(rj->maps);
     }
     rj->maps = NULL;
     pm_jobs_lock();
     j->photon_cache = use;
+    j->maps_source = source;
     j->stats = rj->stats;
     j->has_stats = true;
     pm_jobs_unlock();
@@ -213,7 +231,6 @@ end:
         pm_film_free(&rj->film);
         free(rj);
     }
-    pm_cache_release(ref);
     pm_scene_free(scene);
     pm_film_free(&ref_film);
     bool shutting = pm_jobs_shutting_down();
@@ -228,6 +245,12 @@ end:
         pm_jobs_finish(j, PM_JOB_CANCELLED, NULL);
     else
         pm_jobs_finish(j, PM_JOB_FAILED, &err);
+    /* New maps go to the disk cache after the job is reported done (the write is not part of
+     * its time); the next job waits for it, a shutdown too (the scheduler is joined). */
+    if (decisions && ref)
+        pm_diskcache_store(key, pm_cache_maps(ref), origin, decisions);
+    free(decisions);
+    pm_cache_release(ref);
 }
 
 static void *sched_main(void *arg)
