@@ -5,7 +5,8 @@
 # out), then sends the table of tests/integration/hostile.py (malformed JSON, limits, framing,
 # bad values; each with its expected status and message). Also checks that the daemon binds to
 # loopback by default, that the bad scenes were left out at start-up with a reason, and that
-# `photon render` refuses the escaping mesh paths. The last line is "N passed, M failed".
+# `photon render` refuses the escaping mesh paths, and that `photon render --maps` refuses
+# lying photon-map files (tests/integration/lying_maps.py). The last line is "N passed, M failed".
 set -u
 cd "$(dirname "$0")/../.." || exit 2
 ROOT=$PWD
@@ -102,6 +103,29 @@ if [ -x "$PHOTON" ]; then
         out=$("$PHOTON" render "$S/$nm.json" -o "$TMP/x.exr" --quiet 2>&1); rc=$?
         check "photon render $nm: exit 2 ($rc: $(echo "$out" | head -1 | cut -c1-120))" [ $rc = 2 ]
     done
+fi
+
+# ---- lying photon-map files (issue 20, tests/integration/lying_maps.py): counts larger than the
+# file, records not in kd-tree order, NaN radii... each with correct checksums: `photon render
+# --maps` refuses them (exit 2, the message says what is wrong); a forged but well-formed file
+# (every photon a copy of one) loads and renders without a crash
+if [ -x "$PHOTON" ]; then
+    MOPT=(--integrator photonmap --set image.width=16 --set image.height=16 --set render.photons.global=300
+          --set render.photons.caustic=120 --set render.final_gather.rays=2 --spp 1 --quiet)
+    mkdir -p "$TMP/maps"
+    "$PHOTON" photons "$ROOT/scenes/cornell-specular.json" -o "$TMP/maps/valid.pmaps" "${MOPT[@]}"
+    python3 "$ROOT/tests/integration/lying_maps.py" "$TMP/maps/valid.pmaps" "$TMP/maps" >"$TMP/maps/rows" ||
+        bad "lying_maps.py failed"
+    while IFS=$'\t' read -r nm why; do
+        out=$("$PHOTON" render "$ROOT/scenes/cornell-specular.json" -o "$TMP/x.exr" --maps "$TMP/maps/$nm.pmaps" \
+            "${MOPT[@]}" 2>&1); rc=$?
+        if [ -n "$why" ]; then
+            check "render --maps $nm: exit 2 ($rc: $(echo "$out" | head -1 | sed 's|.*pmaps: ||' | cut -c1-100))" \
+                sh -c "[ $rc = 2 ] && echo \"\$1\" | grep -q \"\$2\"" _ "$out" "$why"
+        else
+            check "render --maps $nm: well-formed, renders without a crash ($rc)" [ $rc = 0 ]
+        fi
+    done <"$TMP/maps/rows"
 fi
 
 kill -TERM "$PID"

@@ -106,6 +106,26 @@ check "truncated file: traced again ($(src e))" [ "$(src e)" = done/traced/miss 
 check "truncated file: the log says so" grep -q "rejected.*truncated or lying" "$TMP/daemon.log"
 stop_daemon
 
+# lying files (tests/integration/lying_maps.py: correct checksums, lying counts, kd order,
+# radii...) planted under the job's key: rejected, logged, traced again; the memory cache is off
+# (--cache-mb 0) so every job looks at the disk
+if cp "$MAPFILE" "$TMP/valid.pmaps" && python3 "$ROOT/tests/integration/lying_maps.py" "$TMP/valid.pmaps" "$TMP" >"$TMP/rows"; then
+    start_daemon --cache-disk-mb 64 --cache-mb 0
+    while IFS=$'\t' read -r nm why; do
+        [ -n "$why" ] || continue
+        cp "$TMP/$nm.pmaps" "$MAPFILE"
+        n0=$(grep -c "rejected" "$TMP/daemon.log")
+        run_job 7 "lie_$nm"
+        n1=$(grep -c "rejected" "$TMP/daemon.log")
+        check "planted $nm: traced again ($(src "lie_$nm")), logged ($(grep "rejected" "$TMP/daemon.log" | tail -1 | sed 's|.*pmaps: ||' | cut -c1-70))" \
+            [ "$(src "lie_$nm")" = done/traced/miss -a "$n1" -gt "$n0" ]
+    done <"$TMP/rows"
+    check "planted lies: the last rebuilt file gives the traced pixels" same_pixels "$TMP/a.exr" "$TMP/lie_other-record-layout.exr"
+    stop_daemon
+else
+    bad "lying_maps.py failed"
+fi
+
 # the disk budget: 1 MB holds one of these files (~0.6 MB) but not two: the older goes
 rm -rf "$DATA/photon-maps"
 start_daemon --cache-disk-mb 1
