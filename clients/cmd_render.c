@@ -31,6 +31,7 @@ typedef struct {
     const char *reference, *curve_csv;
     const char *maps; /* --maps F.pmaps */
     int photons_only; /* `photon photons`: -o is the .pmaps output */
+    int allow_none;   /* photons --allow-none: no maps to build is not an error (scripts) */
 } render_args;
 
 static int usage(void)
@@ -40,7 +41,7 @@ static int usage(void)
                     "                     [--split I/N] [--half] [--quiet] [--reference REF.exr] [--curve OUT.csv]\n"
                     "                     [--maps MAPS.pmaps]\n"
                     "       photon photons SCENE.json -o MAPS.pmaps [--integrator NAME] [--threads N] [--seed N]\n"
-                    "                     [--set key.path=value]... [--quiet]\n");
+                    "                     [--set key.path=value]... [--quiet] [--allow-none]\n");
     return PM_EXIT_USAGE;
 }
 
@@ -60,7 +61,8 @@ static int parse_args(int argc, char **argv, render_args *a)
         {"set", required_argument, NULL, 'k'}, {"quiet", no_argument, NULL, 'q'},
         {"exposure", required_argument, NULL, 'e'}, {"half", no_argument, NULL, 'h'},
         {"split", required_argument, NULL, 'x'}, {"reference", required_argument, NULL, 'r'},
-        {"curve", required_argument, NULL, 'c'}, {"maps", required_argument, NULL, 'm'}, {NULL, 0, NULL, 0}};
+        {"curve", required_argument, NULL, 'c'}, {"maps", required_argument, NULL, 'm'}, {"allow-none", no_argument, NULL, 'A'},
+        {NULL, 0, NULL, 0}};
     int photons_only = a->photons_only;
     memset(a, 0, sizeof *a);
     a->photons_only = photons_only;
@@ -86,6 +88,7 @@ static int parse_args(int argc, char **argv, render_args *a)
         case 'r': a->reference = optarg; break;
         case 'c': a->curve_csv = optarg; break;
         case 'm': a->maps = optarg; break;
+        case 'A': a->allow_none = 1; break;
         case 'x': { /* --split I/N: band I (from 0) of N, i.e. render.split.index/count */
             int i, n, used = 0;
             if (sscanf(optarg, "%d/%d%n", &i, &n, &used) != 2 || optarg[used] || i < 0 || n < 1 || i >= n) {
@@ -229,8 +232,9 @@ static int photons_only(const render_args *a, pm_render_job *job, const char *ke
     pm_cli_progress_stop(cp);
     int rc = PM_EXIT_OK;
     if (st == PM_OK && !job->maps) {
-        fprintf(stderr, "photon: photons: integrator %s with this scene builds no photon maps\n", job->settings.integrator);
-        rc = PM_EXIT_USAGE;
+        fprintf(stderr, "photon: photons: integrator %s with this scene builds no photon maps%s\n", job->settings.integrator,
+                a->allow_none ? "; nothing written" : "");
+        rc = a->allow_none ? PM_EXIT_OK : PM_EXIT_USAGE;
     } else if (st != PM_OK) {
         pm_cli_print_error(&err);
         rc = pm_cli_exit_code(st);

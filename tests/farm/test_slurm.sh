@@ -2,9 +2,10 @@
 # test_slurm.sh — deploy/slurm/ for real on a one-node Slurm cluster on this machine (Debian's
 # slurm-wlm and munge): munged on a private socket, slurmctld and slurmd in the foreground as
 # root with a minimal slurm.conf for localhost, all under a temporary directory on free ports.
-# submit-frame.sh renders a frame as a 4-task job array (`photon render --split I/4`) and a
-# dependent merge job; the merged EXR must equal `photon render` of the whole frame, every layer
-# bit for bit. A missing piece (not root, no slurm-wlm/munge, daemons that do not come up) is a
+# submit-frame.sh renders a frame as one photon job (`photon photons`, the maps traced once), a
+# 4-task job array depending on it (`photon render --split I/4 --maps`) and a dependent merge
+# job; the merged EXR must equal `photon render` of the whole frame, every layer bit for bit, and
+# the tasks must have used the photon job's maps (their logs say so, none traced). A missing piece (not root, no slurm-wlm/munge, daemons that do not come up) is a
 # FAILURE that says what is missing, never a pass. Run by `make test-farm`. Bounded waits.
 set -u
 cd "$(dirname "$0")/../.." || exit 2
@@ -115,8 +116,9 @@ OPTS=(--integrator photonmap --spp 2 --seed 5 --set image.width=40 --set image.h
 cd "$TMP/work" || exit 2
 ids=$(PHOTON=$PHOTON "$ROOT/deploy/slurm/submit-frame.sh" -n 4 -c 1 "$SCENE" "$TMP/work/frame.exr" "${OPTS[@]}")
 set -- $ids
-ARRAY=${1:-} MERGE=${2:-}
-check "submit-frame.sh submitted the array and the merge job ($ids)" test -n "$ARRAY" -a -n "$MERGE"
+ARRAY=${1:-} MERGE=${2:-} MAPS=${3:-}
+check "submit-frame.sh submitted the photon job, the array and the merge job ($ids)" \
+    test -n "$ARRAY" -a -n "$MERGE" -a -n "$MAPS" -a "$MAPS" != -
 mstate=""
 end=$((SECONDS + 240))
 while [ $SECONDS -lt $end ]; do
@@ -127,6 +129,15 @@ done
 check "the merge job completed (state ${mstate:-unknown})" test "$mstate" = COMPLETED
 tasks=$(scontrol show job "$ARRAY" 2>/dev/null | grep -c 'JobState=COMPLETED')
 check "all 4 array tasks completed ($tasks)" test "$tasks" -eq 4
+mapsstate=$(scontrol show job "$MAPS" 2>/dev/null | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p' | head -1)
+check "the photon job completed before the array ($mapsstate)" test "$mapsstate" = COMPLETED
+check "the photon job wrote the maps file" test -s "$TMP/work/frame.exr.tiles/maps.pmaps"
+# every band's EXR says the maps were reused from the file, i.e. no task traced photons
+reused=0
+for t in "$TMP/work/frame.exr.tiles"/tile-*.exr; do
+    grep -qa "photon maps reused (built by file" "$t" && reused=$((reused + 1))
+done
+check "all 4 tasks rendered with the photon job's maps, none traced ($reused)" test "$reused" -eq 4
 ntiles=$(ls "$TMP/work/frame.exr.tiles"/tile-*.exr 2>/dev/null | wc -l)
 check "4 tiles written" test "$ntiles" -eq 4
 if [ -f "$TMP/work/frame.exr" ]; then
