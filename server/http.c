@@ -23,6 +23,7 @@
 #include "auth.h"
 #include "catalog.h"
 #include "config.h"
+#include "diskcache.h"
 #include "fsutil.h"
 #include "http_errors.h"
 #include "jobs.h"
@@ -359,6 +360,43 @@ static enum MHD_Result h_preview(struct MHD_Connection *c, req_ctx *rq, pm_job *
     return send_text(c, rq, 200, (char *)png, len, "image/png", NULL);
 }
 
+/* GET /v1/maps/KEY: the .pmaps file of a photon key from this node's disk cache (KEY as in the
+ * file name: 64 hex digits, optionally "-env-blocked"), for a farm node that needs the maps
+ * another node built. The open descriptor keeps a file evicted meanwhile readable. */
+static enum MHD_Result h_maps(struct MHD_Connection *c, req_ctx *rq, const char *name)
+{
+    if (!is_get(rq))
+        return send_method_not_allowed(c, rq, "GET, HEAD");
+    char key[96], path[PATH_MAX];
+    size_t n = strlen(name);
+    const char *suffix = "-env-blocked";
+    size_t sl = strlen(suffix);
+    if (n >= sizeof key - 1)
+        return send_error(c, rq, 404, "not_found", NULL, "not a photon key: %.100s", name);
+    if (n > sl && !strcmp(name + n - sl, suffix))
+        snprintf(key, sizeof key, "%.*s/env-blocked", (int)(n - sl), name);
+    else
+        snprintf(key, sizeof key, "%s", name);
+    if (!pm_diskcache_path(key, path, sizeof path))
+        return send_error(c, rq, 404, "not_found", NULL,
+                          "not a photon key (64 hex digits, optionally -env-blocked), or the disk cache is off: %.100s", name);
+    int fd = open(path, O_RDONLY | O_CLOEXEC);
+    struct stat sb;
+    if (fd < 0 || fstat(fd, &sb) != 0) {
+        if (fd >= 0)
+            close(fd);
+        return send_error(c, rq, 404, "not_found", NULL, "no photon maps for key %s on this node", key);
+    }
+    struct MHD_Response *r = MHD_create_response_from_fd((uint64_t)sb.st_size, fd);
+    if (!r) {
+        close(fd);
+        return MHD_NO;
+    }
+    MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, "application/octet-stream");
+    MHD_add_response_header(r, "X-Photon-Key", key);
+    return send_response(c, rq, 200, r);
+}
+
 /* /v1/jobs/ID[/rest] */
 static enum MHD_Result route_job(struct MHD_Connection *c, req_ctx *rq, const char *tail)
 {
@@ -426,6 +464,8 @@ static enum MHD_Result route(struct MHD_Connection *c, req_ctx *rq)
     }
     if (!strncmp(url, "/v1/jobs/", 9))
         return route_job(c, rq, url + 9);
+    if (!strncmp(url, "/v1/maps/", 9))
+        return h_maps(c, rq, url + 9);
     return send_error(c, rq, 404, "not_found", NULL, "no such path: %s", url);
 }
 

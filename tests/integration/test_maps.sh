@@ -138,6 +138,22 @@ check "disk budget: the least recently used file is evicted" grep -q "evicted" "
 check "disk budget: one file left" [ "$(ls "$DATA"/photon-maps/*.pmaps 2>/dev/null | wc -l)" = 1 ]
 stop_daemon
 
+# GET /v1/maps/KEY: the node's file for a key, authenticated like the rest of /v1
+echo "maps-secret" >"$TMP/token"
+start_daemon --cache-disk-mb 64 --token-file "$TMP/token"
+KF=$(basename "$(ls "$DATA"/photon-maps/*.pmaps | head -1)" .pmaps)
+req GET "/v1/maps/$KF"
+check "GET /v1/maps/KEY without a token: 401 ($CODE)" [ "$CODE" = 401 ]
+req GET "/v1/maps/$KF" -H "Authorization: Bearer maps-secret"
+check "GET /v1/maps/KEY: 200 ($CODE)" [ "$CODE" = 200 ]
+check "GET /v1/maps/KEY: the node's file, byte for byte" cmp -s "$TMP/body" "$DATA/photon-maps/$KF.pmaps"
+cp "$TMP/body" "$TMP/fetched.pmaps"
+req GET "/v1/maps/0000000000000000000000000000000000000000000000000000000000000000" -H "Authorization: Bearer maps-secret"
+check "GET /v1/maps/ unknown key: 404 ($CODE)" [ "$CODE" = 404 ]
+req GET "/v1/maps/..%2F..%2Fetc%2Fpasswd" -H "Authorization: Bearer maps-secret"
+check "GET /v1/maps/ not a key: 404 ($CODE)" [ "$CODE" = 404 ]
+stop_daemon
+
 # ---- CLI ----
 SCENE=$ROOT/scenes/cornell-specular.json
 CLIOPT=(--integrator photonmap --spp 1 --seed 7 --set image.width=48 --set image.height=48 --set render.photons.global=20000
@@ -164,6 +180,8 @@ DKEY=$(basename "$(ls "$DATA"/photon-maps/*.pmaps | head -1)")
 "$PHOTON" render "$SCENE" -o "$TMP/dm.exr" --maps "$DATA/photon-maps/$DKEY" "${CLIOPT[@]}" --seed 8; rc=$?
 check "the daemon's map file loads in the CLI (same key; exit $rc)" [ $rc = 0 ]
 check "... and gives the daemon's pixels" same_pixels "$TMP/dm.exr" "$TMP/g.exr"
+"$PHOTON" render "$SCENE" -o "$TMP/fm.exr" --maps "$TMP/fetched.pmaps" "${CLIOPT[@]}" --seed 8; rc=$?
+check "maps fetched over GET /v1/maps/KEY render the node's pixels (exit $rc)" same_pixels "$TMP/fm.exr" "$TMP/g.exr"
 
 echo "$PASS passed, $FAIL failed"
 [ $FAIL = 0 ]
