@@ -130,3 +130,10 @@ const char *pm_film_get_meta(const pm_film *f, const char *key)
         if (strcmp(f->meta_keys[i], key) == 0) return f->meta_values[i];
     return NULL;
 }
+
+void pm_film_copy_layer_shared(const pm_film *src, int layer, float *dst)
+{
+    const float *p = src->layers[layer];
+    size_t n = (size_t)src->width * (size_t)src->height * 3;
+    for (size_t i = 0; i < n; i++) __atomic_load(&p[i], &dst[i], __ATOMIC_RELAXED);
+}

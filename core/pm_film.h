@@ -32,4 +32,17 @@ int pm_film_layer(const pm_film *f, const char *name);
 void pm_film_set_meta(pm_film *f, const char *key, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 const char *pm_film_get_meta(const pm_film *f, const char *key);
 
+/* Pixels of a film that another thread reads while it is rendered (the daemon's previews):
+ * writers store with pm_film_store3, readers copy with pm_film_copy_layer_shared. Both are
+ * relaxed atomic accesses (plain moves on x86-64 and AArch64), so the concurrent read is not a
+ * data race in the C11 sense; a reader sees each float either old or new. */
+static inline void pm_film_store3(float *dst, float r, float g, float b)
+{
+    __atomic_store(&dst[0], &r, __ATOMIC_RELAXED);
+    __atomic_store(&dst[1], &g, __ATOMIC_RELAXED);
+    __atomic_store(&dst[2], &b, __ATOMIC_RELAXED);
+}
+/* Copies layer `layer` of src (n = width*height*3 floats) into dst with relaxed loads. */
+void pm_film_copy_layer_shared(const pm_film *src, int layer, float *dst);
+
 #endif

@@ -115,7 +115,18 @@ typedef struct {
     _Atomic double est_error;     /* estimated relative error (sqrt of relMSE) after the last pass, or -1 */
     _Atomic double budget_s;      /* the time budget, if any (for progress fractions) */
     unsigned char *tile_done_map; /* optional: tiles_total bytes, set to 1 when a tile finishes */
+    /* optional: called (on the render's threads) after every phase change, so a waiter can be
+     * woken instead of polling the phase; set before the render starts */
+    void (*on_phase)(void *ctx);
+    void *on_phase_ctx;
 } pm_progress;
+
+/* Stores the phase, then calls progress->on_phase. */
+static inline void pm_progress_set_phase(pm_progress *p, int phase)
+{
+    atomic_store(&p->phase, phase);
+    if (p->on_phase) p->on_phase(p->on_phase_ctx);
+}
 
 enum { PM_MAX_DECISIONS = 16, PM_MAX_CURVE = 512 };
 
@@ -154,7 +165,7 @@ struct pm_photon_maps; /* core/photon/: immutable, shareable between renders of 
 void pm_photon_maps_free(struct pm_photon_maps *m);
 size_t pm_photon_maps_bytes(const struct pm_photon_maps *m);
 
-typedef struct {
+typedef struct pm_render_job_s {
     const pm_scene *scene;
     pm_render_settings settings;
     pm_pool *pool;
@@ -166,10 +177,18 @@ typedef struct {
      * render's after every pass and the curve recorded in stats). Borrowed. */
     const pm_film *reference;
     /* Filled by pm_render_run. The film is allocated before the RENDERING phase starts and
-     * each pixel is written once, when it is finished, so another thread may read it for a
-     * preview while the phase is RENDERING (unfinished pixels read as 0). */
+     * each pixel is written (with pm_film_store3) when a pass finishes it, so another thread
+     * that saw the phase reach RENDERING may copy it for a preview with
+     * pm_film_copy_layer_shared (unfinished pixels read as 0). */
     pm_film film;
     pm_render_stats stats;
+    /* Optional: called on the render thread after every point appended to stats.curve (the
+     * curve itself is private to the render thread while it runs: copy it here to publish). */
+    void (*on_pass)(void *ctx, const struct pm_render_job_s *job);
+    void *on_pass_ctx;
+    /* Non-zero: a failed or cancelled run leaves the film allocated (the caller frees it), for
+     * callers whose other threads may still be reading it. */
+    int keep_film;
 } pm_render_job;
 
 /* Append a point to the job's error curve (comparing the film with job->reference when

@@ -156,9 +156,8 @@ static void render_pixel(tile_work *w, pm_thread_ctx *tc, int thread_index, int 
     /* The film always holds the current mean (box filter), so previews are progressive. */
     float inv = n ? 1.0f / (float)n : 0.0f;
     for (int l = 0; l < w->nlayers; l++)
-        for (int c = 0; c < 3; c++) f->layers[l][off + c] = a->sum[l][off + c] * inv;
-    if (w->spp_layer >= 0)
-        for (int c = 0; c < 3; c++) f->layers[w->spp_layer][off + c] = (float)n;
+        pm_film_store3(&f->layers[l][off], a->sum[l][off] * inv, a->sum[l][off + 1] * inv, a->sum[l][off + 2] * inv);
+    if (w->spp_layer >= 0) pm_film_store3(&f->layers[w->spp_layer][off], (float)n, (float)n, (float)n);
 }
 
 /* Adaptive sampling: after a pass, mark the pixels whose standard error is small enough.
@@ -324,8 +323,8 @@ void pm_render_record_pass(pm_render_job *job, double t, int spp, double est_rms
     pm_render_stats *st = &job->stats;
     if (st->ncurve >= PM_MAX_CURVE) {
         /* Full: keep every second of the points so far, so the curve still spans the whole run
-         * (the past at half the time resolution, the newest pass always present). The count
-         * shrinks before points move: a live reader sees at most one curve with mixed points. */
+         * (the past at half the time resolution, the newest pass always present). Only the
+         * render thread touches the curve; others see the copies made by job->on_pass. */
         int half = PM_MAX_CURVE / 2;
         st->ncurve = half;
         for (int i = 1; i < half; i++) st->curve[i] = st->curve[2 * i];
@@ -354,8 +353,9 @@ void pm_render_record_pass(pm_render_job *job, double t, int spp, double est_rms
             cp.relmse = re / cnt;
         }
     }
-    st->curve[st->ncurve] = cp; /* written before the count grows: live readers see whole points */
+    st->curve[st->ncurve] = cp;
     st->ncurve++;
+    if (job->on_pass) job->on_pass(job->on_pass_ctx, job);
 }
 
 /* Photon counts the job did not give, chosen from the image and the scene, and reported.
@@ -473,7 +473,7 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
         atomic_store(&job->progress->est_error, -1.0);
         atomic_store(&job->progress->budget_s, (double)rs->stop.max_seconds);
         atomic_store(&job->progress->phase_start_ns, pm_now_ns());
-        atomic_store(&job->progress->phase, PM_PHASE_RENDERING);
+        pm_progress_set_phase(job->progress, PM_PHASE_RENDERING);
     }
     tile_work w = {&rc, it, job, tile, tiles_x, it_layers, spp_layer, threads, nan_counts, neg_counts, &acc, 0, 0};
     int64_t t_render = pm_now_ns();
@@ -491,7 +491,8 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
         for (int l = 0; l < job->film.nlayers; l++)
             for (size_t k = 0; k < npx * 3; k++)
                 if (!isfinite(job->film.layers[l][k])) {
-                    job->film.layers[l][k] = 0.0f;
+                    float zero = 0.0f; /* previews may be reading the film */
+                    __atomic_store(&job->film.layers[l][k], &zero, __ATOMIC_RELAXED);
                     if (l == 0) job->stats.nan_samples++;
                 }
         goto finished;
@@ -602,7 +603,7 @@ done:
     free(threads);
     free(nan_counts);
     free(neg_counts);
-    if (st != PM_OK) pm_film_free(&job->film);
-    else if (job->progress) atomic_store(&job->progress->phase, PM_PHASE_DONE);
+    if (st != PM_OK && !job->keep_film) pm_film_free(&job->film);
+    else if (st == PM_OK && job->progress) pm_progress_set_phase(job->progress, PM_PHASE_DONE);
     return st;
 }

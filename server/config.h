@@ -25,6 +25,8 @@ typedef struct {
     char node[PM_NODE_LEN];    /* optional job-id prefix ("" = none) */
     unsigned max_connections, per_ip_connections, conn_timeout_s;
     size_t conn_memory;        /* MHD per-connection memory pool */
+    long keep_jobs;            /* finished jobs kept (0 = no count limit) */
+    double keep_days;          /* finished jobs kept this long after they finished (0 = no age limit) */
 } pm_daemon_config;
 
 /* The configuration, set once by main before any thread starts. */

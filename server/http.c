@@ -28,6 +28,7 @@
 #include "jobs.h"
 #include "json_out.h"
 #include "layers.h"
+#include "live.h"
 #include "log.h"
 #include "metrics.h"
 #include "pm_render.h"
@@ -53,6 +54,7 @@ typedef struct {
     bool answered;        /* a response was queued early (limits) */
     bool too_large;       /* the body passed the limit while being read */
     unsigned status;
+    pm_job *job;          /* referenced until the response is sent: retention keeps its files */
 } req_ctx;
 
 /* ---- responses ---- */
@@ -268,6 +270,8 @@ static enum MHD_Result h_submit(struct MHD_Connection *c, req_ctx *rq)
                        sp.priority, est, &j, &err);
     pm_spec_free(&sp);
     json_decref(req);
+    if (s == PM_OK)
+        rq->job = j; /* its reference */
     if (s != PM_OK) {
         if (pm_http_status_for(&err) == 429) {
             double avg = pm_metrics_avg_job_seconds();
@@ -347,16 +351,30 @@ static enum MHD_Result h_preview(struct MHD_Connection *c, req_ctx *rq, pm_job *
         pm_job_path(j, "result.png", path, sizeof path);
         return send_file(c, rq, path, "image/png");
     }
-    unsigned char *png = NULL;
-    size_t len = 0;
+    /* the running render, held by a reference: encoded without any jobs lock held */
+    pm_live *live = pm_jobs_get_live(j);
+    if (!live)
+        return send_error(c, rq, 409, "not_ready", NULL,
+                          "no film to preview (the render phase has not started, or the job ended)");
+    pm_png_buf *png = NULL;
     pm_error err;
     memset(&err, 0, sizeof err);
-    pm_status s = pm_sched_preview(j, &png, &len, &err);
+    pm_status s = pm_live_preview(live, &png, &err);
+    pm_live_unref(live);
     if (s == PM_ERR_NOT_FOUND)
         return send_error(c, rq, 409, "not_ready", NULL, "%s", err.message);
     if (s != PM_OK)
         return send_pm_error(c, rq, &err);
-    return send_text(c, rq, 200, (char *)png, len, "image/png", NULL);
+    /* the shared buffer is sent as is; MHD drops the reference when the response is done */
+    struct MHD_Response *r =
+        MHD_create_response_from_buffer_with_free_callback_cls(png->len, png->data, pm_png_buf_release, png);
+    if (!r) {
+        pm_png_buf_release(png);
+        return MHD_NO;
+    }
+    MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, "image/png");
+    MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
+    return send_response(c, rq, 200, r);
 }
 
 /* /v1/jobs/ID[/rest] */
@@ -369,9 +387,10 @@ static enum MHD_Result route_job(struct MHD_Connection *c, req_ctx *rq, const ch
     memcpy(id, tail, n);
     id[n] = 0;
     const char *rest = tail + n;
-    pm_job *j = pm_jobs_find(id);
+    pm_job *j = pm_jobs_get(id);
     if (!j)
         return send_error(c, rq, 404, "not_found", NULL, "no job with id \"%s\"", id);
+    rq->job = j; /* released in on_completed, after the response (a result file) is sent */
     if (!*rest || !strcmp(rest, "/")) {
         if (is_get(rq))
             return h_job_get(c, rq, j);
@@ -558,6 +577,7 @@ static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls, en
         pm_metrics_request(rq->status);
     pm_log("http %s %s %u %.1fms%s", rq->method, rq->url, rq->status, ms,
            toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " (connection ended early)");
+    pm_jobs_put(rq->job);
     free(rq->body);
     free(rq);
     *con_cls = NULL;

@@ -2,13 +2,21 @@
  * persistence (data_dir/jobs/ID/spec.json and status.json, both written atomically) and
  * recovery after a restart (finished jobs are served again, unfinished ones re-queued).
  *
- * Locking: S.mu guards every job's non-atomic fields, the job list and the queue. S.persist_mu
- * serialises status.json writes (snapshot + write) so an older snapshot never overwrites a newer
- * one; it is always taken before S.mu. */
+ * Retention (pm_jobs_retain): finished jobs past --keep-jobs / --keep-days leave the id table,
+ * the job list and the finished list under S.mu, only when nobody holds a reference (an HTTP
+ * request from lookup until its response is sent, the scheduler while it runs the job); their
+ * directory is then renamed to jobs/.removed-ID (one atomic step: recovery never sees half a
+ * job) and deleted outside the lock.
+ *
+ * Locking: S.mu guards every job's non-atomic fields, the id table, the lists and the queue.
+ * S.persist_mu serialises status.json writes (snapshot + write) so an older snapshot never
+ * overwrites a newer one; it is always taken before S.mu. Nothing waits for another lock or for
+ * I/O while holding S.mu. */
 #include "jobs.h"
 
 #include <dirent.h>
 #include <errno.h>
+#include <ftw.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -19,6 +27,7 @@
 #include "config.h"
 #include "fsutil.h"
 #include "json_out.h"
+#include "live.h"
 #include "log.h"
 #include "queue.h"
 
@@ -26,14 +35,20 @@ static struct {
     pthread_mutex_t mu, persist_mu;
     pthread_cond_t changed;   /* any job's state changed (long-polls) */
     pthread_cond_t work;      /* a job was queued or shutdown began (scheduler) */
-    pm_job **all;
-    int n, cap;
+    pm_job **buckets;         /* id hash table: chains through hnext */
+    size_t nbuckets;
+    pm_job *head, *tail;      /* every job, in the order it was added */
+    int n;
+    pm_job *fhead, *ftail;    /* finished jobs, oldest finish first */
+    long nfinished;
     pm_queue queue;
     int reserved;             /* submissions persisting, holding a queue slot */
     uint64_t next_seq;
     int64_t last_id_ms;
     unsigned id_counter;
     bool shutdown;
+    pm_job **rec;             /* recovery only: jobs read from disk */
+    int nrec, caprec;
 } S = {.mu = PTHREAD_MUTEX_INITIALIZER, .persist_mu = PTHREAD_MUTEX_INITIALIZER, .next_seq = 1};
 
 const char *const pm_reported_state_names[PM_NREPORTED_STATES] = {"queued", "photons", "rendering",
@@ -76,29 +91,135 @@ static void progress_reset(pm_progress *p)
     p->tile_done_map = NULL;
 }
 
+/* The render's phase hook: wake long-polls on every phase change. */
+static void on_phase(void *ctx)
+{
+    (void)ctx;
+    pm_jobs_notify();
+}
+
 static pm_job *job_alloc(void)
 {
     pm_job *j = calloc(1, sizeof *j);
     if (!j)
         return NULL;
-    pthread_mutex_init(&j->film_mu, NULL);
     progress_reset(&j->progress);
+    j->progress.on_phase = on_phase;
     return j;
 }
 
-/* Append to the list (under S.mu). */
-static bool list_add(pm_job *j)
+/* ---- the store: id table, job list, finished list (all under S.mu) ---- */
+
+static size_t id_hash(const char *id)
 {
-    if (S.n == S.cap) {
-        int cap = S.cap ? S.cap * 2 : 64;
-        pm_job **a = realloc(S.all, (size_t)cap * sizeof *a);
-        if (!a)
-            return false;
-        S.all = a;
-        S.cap = cap;
-    }
-    S.all[S.n++] = j;
+    uint64_t h = 1469598103934665603ULL; /* FNV-1a */
+    for (const unsigned char *p = (const unsigned char *)id; *p; p++)
+        h = (h ^ *p) * 1099511628211ULL;
+    return (size_t)h;
+}
+
+static bool table_grow(void)
+{
+    size_t nb = S.nbuckets ? S.nbuckets * 2 : 256;
+    pm_job **b = calloc(nb, sizeof *b);
+    if (!b)
+        return false;
+    for (size_t i = 0; i < S.nbuckets; i++)
+        for (pm_job *j = S.buckets[i], *nx; j; j = nx) {
+            nx = j->hnext;
+            size_t k = id_hash(j->id) & (nb - 1);
+            j->hnext = b[k];
+            b[k] = j;
+        }
+    free(S.buckets);
+    S.buckets = b;
+    S.nbuckets = nb;
     return true;
+}
+
+static pm_job *table_find(const char *id)
+{
+    if (!S.nbuckets)
+        return NULL;
+    for (pm_job *j = S.buckets[id_hash(id) & (S.nbuckets - 1)]; j; j = j->hnext)
+        if (!strcmp(j->id, id))
+            return j;
+    return NULL;
+}
+
+/* Add to the id table and the job list. */
+static bool store_add(pm_job *j)
+{
+    if ((size_t)S.n + 1 > S.nbuckets && !table_grow() && !S.nbuckets)
+        return false; /* a table that cannot grow still works, with longer chains */
+    size_t k = id_hash(j->id) & (S.nbuckets - 1);
+    j->hnext = S.buckets[k];
+    S.buckets[k] = j;
+    j->prev = S.tail;
+    j->next = NULL;
+    if (S.tail)
+        S.tail->next = j;
+    else
+        S.head = j;
+    S.tail = j;
+    S.n++;
+    return true;
+}
+
+static void finished_add(pm_job *j)
+{
+    if (j->in_finished)
+        return;
+    j->in_finished = true;
+    j->fprev = S.ftail;
+    j->fnext = NULL;
+    if (S.ftail)
+        S.ftail->fnext = j;
+    else
+        S.fhead = j;
+    S.ftail = j;
+    S.nfinished++;
+}
+
+static void finished_remove(pm_job *j)
+{
+    if (!j->in_finished)
+        return;
+    if (j->fprev)
+        j->fprev->fnext = j->fnext;
+    else
+        S.fhead = j->fnext;
+    if (j->fnext)
+        j->fnext->fprev = j->fprev;
+    else
+        S.ftail = j->fprev;
+    j->fprev = j->fnext = NULL;
+    j->in_finished = false;
+    S.nfinished--;
+}
+
+static void store_remove(pm_job *j)
+{
+    pm_job **pp = &S.buckets[id_hash(j->id) & (S.nbuckets - 1)];
+    while (*pp && *pp != j)
+        pp = &(*pp)->hnext;
+    if (*pp)
+        *pp = j->hnext;
+    if (j->prev)
+        j->prev->next = j->next;
+    else
+        S.head = j->next;
+    if (j->next)
+        j->next->prev = j->prev;
+    else
+        S.tail = j->prev;
+    S.n--;
+    finished_remove(j);
+}
+
+static bool is_finished(pm_job_state st)
+{
+    return st == PM_JOB_DONE || st == PM_JOB_FAILED || st == PM_JOB_CANCELLED;
 }
 
 void pm_jobs_persist(pm_job *j)
@@ -316,7 +437,50 @@ static void recover_one(const char *name)
     }
     if (j->seq >= S.next_seq)
         S.next_seq = j->seq + 1;
-    list_add(j);
+    if (S.nrec == S.caprec) {
+        int cap = S.caprec ? S.caprec * 2 : 64;
+        pm_job **a = realloc(S.rec, (size_t)cap * sizeof *a);
+        if (!a) {
+            free(j);
+            return;
+        }
+        S.rec = a;
+        S.caprec = cap;
+    }
+    S.rec[S.nrec++] = j;
+}
+
+static int by_finish(const void *a, const void *b)
+{
+    const pm_job *x = *(pm_job *const *)a, *y = *(pm_job *const *)b;
+    if (x->finished_ms != y->finished_ms)
+        return x->finished_ms < y->finished_ms ? -1 : 1;
+    return by_seq(a, b);
+}
+
+/* Removes a job directory (renamed out of the way first, so it is gone in one step). */
+static int rm_entry(const char *path, const struct stat *sb, int flag, struct FTW *ftw)
+{
+    (void)sb;
+    (void)flag;
+    (void)ftw;
+    if (remove(path) != 0)
+        pm_log("retention: cannot remove %s: %s", path, strerror(errno));
+    return 0;
+}
+
+static void remove_tree(const char *dir) { nftw(dir, rm_entry, 16, FTW_DEPTH | FTW_PHYS); }
+
+static void remove_job_dir(const pm_job *j)
+{
+    char dir[PATH_MAX], trash[PATH_MAX];
+    pm_job_path(j, NULL, dir, sizeof dir);
+    snprintf(trash, sizeof trash, "%s/jobs/.removed-%s", pm_cfg.data_dir, j->id);
+    if (rename(dir, trash) != 0) {
+        pm_log("retention: cannot move %s away: %s", dir, strerror(errno));
+        return;
+    }
+    remove_tree(trash);
 }
 
 pm_status pm_jobs_init(pm_error *err)
@@ -338,16 +502,28 @@ pm_status pm_jobs_init(pm_error *err)
         return pm_error_set(err, PM_ERR_IO, NULL, "cannot open %s: %s", dir, strerror(errno));
     struct dirent *e;
     while ((e = readdir(d))) {
+        if (!strncmp(e->d_name, ".removed-", 9)) {
+            /* retention was deleting it when the daemon stopped */
+            char p[PATH_MAX + 256];
+            snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
+            remove_tree(p);
+            continue;
+        }
         if (e->d_name[0] == '.' || !id_is_safe(e->d_name))
             continue;
         recover_one(e->d_name);
     }
     closedir(d);
-    if (S.n > 1) /* qsort(NULL, 0, ...) is undefined (UBSan: an empty data dir) */
-        qsort(S.all, (size_t)S.n, sizeof *S.all, by_seq);
+    if (S.nrec > 1) /* qsort(NULL, 0, ...) is undefined (UBSan: an empty data dir) */
+        qsort(S.rec, (size_t)S.nrec, sizeof *S.rec, by_seq);
     int requeued = 0, finished = 0;
-    for (int i = 0; i < S.n; i++) {
-        pm_job *j = S.all[i];
+    for (int i = 0; i < S.nrec; i++) {
+        pm_job *j = S.rec[i];
+        if (!store_add(j)) {
+            free(j);
+            S.rec[i] = NULL;
+            continue;
+        }
         if (j->state == PM_JOB_QUEUED) {
             pm_queue_push(&S.queue, j);
             pm_jobs_persist(j);
@@ -356,8 +532,23 @@ pm_status pm_jobs_init(pm_error *err)
             finished++;
         }
     }
+    /* the finished list in the order the jobs finished */
+    int nf = 0;
+    for (int i = 0; i < S.nrec; i++)
+        if (S.rec[i] && is_finished(S.rec[i]->state))
+            S.rec[nf++] = S.rec[i];
+    if (nf > 1)
+        qsort(S.rec, (size_t)nf, sizeof *S.rec, by_finish);
+    for (int i = 0; i < nf; i++)
+        finished_add(S.rec[i]);
+    free(S.rec);
+    S.rec = NULL;
+    S.nrec = S.caprec = 0;
     if (S.n)
         pm_log("recovery: %d finished jobs, %d queued again", finished, requeued);
+    int removed = pm_jobs_retain();
+    if (removed)
+        pm_log("retention: removed %d finished jobs past the policy", removed);
     return PM_OK;
 }
 
@@ -468,9 +659,14 @@ pm_status pm_jobs_submit(json_t *spec, const char *scene_name, const char *integ
     }
     pthread_mutex_lock(&S.mu);
     S.reserved--;
-    if (s == PM_OK && (!list_add(j) || !pm_queue_push(&S.queue, j)))
+    if (s == PM_OK && !pm_queue_push(&S.queue, j))
         s = pm_error_set(err, PM_ERR_NOMEM, NULL, "out of memory");
+    if (s == PM_OK && !store_add(j)) {
+        pm_queue_remove(&S.queue, j);
+        s = pm_error_set(err, PM_ERR_NOMEM, NULL, "out of memory");
+    }
     if (s == PM_OK) {
+        j->refs = 1; /* the caller's */
         pthread_cond_signal(&S.work);
         pthread_cond_broadcast(&S.changed);
     }
@@ -492,17 +688,65 @@ pm_status pm_jobs_submit(json_t *spec, const char *scene_name, const char *integ
 
 /* ---- lookups ---- */
 
-pm_job *pm_jobs_find(const char *id)
+pm_job *pm_jobs_get(const char *id)
 {
-    pm_job *found = NULL;
     pthread_mutex_lock(&S.mu);
-    for (int i = S.n - 1; i >= 0; i--)
-        if (!strcmp(S.all[i]->id, id)) {
-            found = S.all[i];
-            break;
-        }
+    pm_job *j = table_find(id);
+    if (j)
+        j->refs++;
     pthread_mutex_unlock(&S.mu);
-    return found;
+    return j;
+}
+
+void pm_jobs_put(pm_job *j)
+{
+    if (!j)
+        return;
+    pthread_mutex_lock(&S.mu);
+    j->refs--;
+    pthread_mutex_unlock(&S.mu);
+}
+
+int pm_jobs_count(void)
+{
+    pthread_mutex_lock(&S.mu);
+    int n = S.n;
+    pthread_mutex_unlock(&S.mu);
+    return n;
+}
+
+int pm_jobs_retain(void)
+{
+    long keep = pm_cfg.keep_jobs;
+    double days = pm_cfg.keep_days;
+    if (keep <= 0 && days <= 0)
+        return 0;
+    int64_t cutoff = days > 0 ? pm_wall_ms() - (int64_t)(days * 86400e3) : INT64_MIN;
+    pm_job *victims = NULL; /* chained through hnext once out of the table */
+    int n = 0;
+    pthread_mutex_lock(&S.mu);
+    long excess = keep > 0 ? S.nfinished - keep : 0;
+    for (pm_job *j = S.fhead, *nx; j; j = nx) {
+        nx = j->fnext;
+        bool expired = j->finished_ms < cutoff;
+        if (excess <= 0 && !expired)
+            break; /* the list is in finishing order: the rest is newer */
+        if (j->refs > 0)
+            continue; /* in use (a fetch, a long-poll): the next sweep takes it */
+        store_remove(j);
+        excess--;
+        j->hnext = victims;
+        victims = j;
+        n++;
+    }
+    pthread_mutex_unlock(&S.mu);
+    /* nobody can find them any more: their files go outside the lock */
+    for (pm_job *j = victims, *nx; j; j = nx) {
+        nx = j->hnext;
+        remove_job_dir(j);
+        free(j);
+    }
+    return n;
 }
 
 static int by_seq_desc(const void *a, const void *b) { return -by_seq(a, b); }
@@ -514,11 +758,12 @@ pm_job **pm_jobs_list(int *n)
         *n = 0;
         return NULL;
     }
-    if (S.n > 0) { /* S.all is NULL while there is no job: memcpy(.., NULL, 0) is undefined */
-        memcpy(a, S.all, (size_t)S.n * sizeof *a);
-        qsort(a, (size_t)S.n, sizeof *a, by_seq_desc);
-    }
-    *n = S.n;
+    int k = 0;
+    for (pm_job *j = S.head; j; j = j->next)
+        a[k++] = j;
+    if (k > 1)
+        qsort(a, (size_t)k, sizeof *a, by_seq_desc);
+    *n = k;
     return a;
 }
 
@@ -526,8 +771,8 @@ void pm_jobs_counts(long counts[PM_NREPORTED_STATES], long *queue_len)
 {
     memset(counts, 0, sizeof(long) * PM_NREPORTED_STATES);
     pthread_mutex_lock(&S.mu);
-    for (int i = 0; i < S.n; i++)
-        counts[pm_job_reported_state(S.all[i])]++;
+    for (pm_job *j = S.head; j; j = j->next)
+        counts[pm_job_reported_state(j)]++;
     *queue_len = S.queue.len;
     pthread_mutex_unlock(&S.mu);
 }
@@ -547,13 +792,12 @@ bool pm_jobs_cancel(pm_job *j)
         pm_queue_remove(&S.queue, j);
         j->state = PM_JOB_CANCELLED;
         j->finished_ms = pm_wall_ms();
+        finished_add(j);
         pthread_cond_broadcast(&S.changed);
     } else if (st == PM_JOB_RUNNING) {
+        /* the film outlives the render while previews hold it (live.c): nothing to wait for */
         j->cancel_requested = true;
-        /* under film_mu: a cancelled render frees its film, so no preview may be encoding it */
-        pthread_mutex_lock(&j->film_mu);
         atomic_store(&j->progress.cancel, 1);
-        pthread_mutex_unlock(&j->film_mu);
     }
     pthread_mutex_unlock(&S.mu);
     if (st == PM_JOB_QUEUED) {
@@ -568,12 +812,9 @@ bool pm_jobs_cancel(pm_job *j)
 void pm_jobs_interrupt_running(void)
 {
     pthread_mutex_lock(&S.mu);
-    for (int i = 0; i < S.n; i++)
-        if (S.all[i]->state == PM_JOB_RUNNING) {
-            pthread_mutex_lock(&S.all[i]->film_mu);
-            atomic_store(&S.all[i]->progress.cancel, 1);
-            pthread_mutex_unlock(&S.all[i]->film_mu);
-        }
+    for (pm_job *j = S.head; j; j = j->next)
+        if (j->state == PM_JOB_RUNNING)
+            atomic_store(&j->progress.cancel, 1);
     pthread_mutex_unlock(&S.mu);
 }
 
@@ -594,7 +835,7 @@ void pm_jobs_wait_change(pm_job *j, double timeout_s)
 {
     if (timeout_s <= 0)
         return;
-    struct timespec deadline, now, slice;
+    struct timespec deadline, now;
     deadline_after(&deadline, timeout_s);
     pthread_mutex_lock(&S.mu);
     if (j->state == PM_JOB_DONE || j->state == PM_JOB_FAILED || j->state == PM_JOB_CANCELLED) {
@@ -610,9 +851,8 @@ void pm_jobs_wait_change(pm_job *j, double timeout_s)
         clock_gettime(CLOCK_MONOTONIC, &now);
         if (!ts_before(&now, &deadline))
             break;
-        /* phase changes inside the render are not signalled: look again every 50 ms */
-        deadline_after(&slice, 0.05);
-        pthread_cond_timedwait(&S.changed, &S.mu, ts_before(&slice, &deadline) ? &slice : &deadline);
+        /* every state change broadcasts S.changed, and so does the render's phase hook */
+        pthread_cond_timedwait(&S.changed, &S.mu, &deadline);
     }
     pthread_mutex_unlock(&S.mu);
 }
@@ -620,8 +860,16 @@ void pm_jobs_wait_change(pm_job *j, double timeout_s)
 pm_job *pm_jobs_next(void)
 {
     pthread_mutex_lock(&S.mu);
-    while (!S.shutdown && S.queue.len == 0)
-        pthread_cond_wait(&S.work, &S.mu);
+    while (!S.shutdown && S.queue.len == 0) {
+        /* idle: apply --keep-days once a minute even when no job finishes */
+        struct timespec t;
+        deadline_after(&t, 60.0);
+        if (pthread_cond_timedwait(&S.work, &S.mu, &t) == ETIMEDOUT) {
+            pthread_mutex_unlock(&S.mu);
+            pm_jobs_retain();
+            pthread_mutex_lock(&S.mu);
+        }
+    }
     if (S.shutdown) {
         pthread_mutex_unlock(&S.mu);
         return NULL;
@@ -635,6 +883,7 @@ pm_job *pm_jobs_next(void)
     j->photon_cache = PM_CACHE_NONE;
     memset(&j->stats, 0, sizeof j->stats);
     progress_reset(&j->progress);
+    j->refs++; /* the scheduler's */
     pthread_cond_broadcast(&S.changed);
     pthread_mutex_unlock(&S.mu);
     pm_log("job %s queued -> running", j->id);
@@ -651,6 +900,7 @@ void pm_jobs_finish(pm_job *j, pm_job_state state, const pm_error *e)
         j->has_error = true;
         j->error = *e;
     }
+    finished_add(j);
     pthread_cond_broadcast(&S.changed);
     pthread_mutex_unlock(&S.mu);
     if (e && e->code != PM_OK)
@@ -672,4 +922,30 @@ void pm_jobs_requeue_on_disk(pm_job *j)
     pthread_mutex_unlock(&S.mu);
     pm_log("job %s running -> queued (interrupted by shutdown; it runs again after a restart)", j->id);
     pm_jobs_persist(j);
+}
+
+void pm_jobs_set_live(pm_job *j, struct pm_live *l)
+{
+    pthread_mutex_lock(&S.mu);
+    j->live = l;
+    pthread_mutex_unlock(&S.mu);
+}
+
+struct pm_live *pm_jobs_take_live(pm_job *j)
+{
+    pthread_mutex_lock(&S.mu);
+    struct pm_live *l = j->live;
+    j->live = NULL;
+    pthread_mutex_unlock(&S.mu);
+    return l;
+}
+
+struct pm_live *pm_jobs_get_live(pm_job *j)
+{
+    pthread_mutex_lock(&S.mu);
+    struct pm_live *l = j->live;
+    if (l)
+        pm_live_ref(l);
+    pthread_mutex_unlock(&S.mu);
+    return l;
 }

@@ -1,8 +1,10 @@
 /* jobs.h — the job store: every job the daemon knows (queued, running, finished), their states
- * and transitions, persistence in data_dir/jobs/ID/ (spec.json, status.json, results) and
- * recovery after a restart. One mutex guards all jobs and the queue; a condition variable
- * wakes long-polls on any state change. Jobs are never freed while the daemon runs, so a
- * pm_job pointer stays valid once found. */
+ * and transitions, persistence in data_dir/jobs/ID/ (spec.json, status.json, results), recovery
+ * after a restart, and retention (--keep-jobs, --keep-days: finished jobs past the policy are
+ * removed with their files). One mutex (the jobs lock) guards all jobs and the queue; a
+ * condition variable wakes long-polls on any state or phase change. A pm_job pointer is valid
+ * while the lock is held, or while the holder has a reference (pm_jobs_get / pm_jobs_put):
+ * retention never removes a referenced job. */
 #ifndef PM_SRV_JOBS_H
 #define PM_SRV_JOBS_H
 
@@ -48,9 +50,15 @@ typedef struct pm_job {
     pm_render_stats stats;
     bool has_error;
     pm_error error;
-    /* the running render, for previews: guarded by film_mu */
-    pthread_mutex_t film_mu;
-    pm_render_job *rj;
+    /* the running render (film, published curve, preview cache), NULL when not running;
+     * the pointer is guarded by the jobs lock, the object by its own reference count */
+    struct pm_live *live;
+    /* store bookkeeping (jobs.c, under the jobs lock) */
+    int refs;                       /* HTTP requests and the scheduler using the record */
+    struct pm_job *hnext;           /* id hash chain */
+    struct pm_job *prev, *next;     /* every job */
+    struct pm_job *fprev, *fnext;   /* finished jobs, in the order they finished */
+    bool in_finished;
 } pm_job;
 
 /* Reported states: queued | photons | rendering | done | failed | cancelled. */
@@ -67,12 +75,20 @@ void pm_jobs_lock(void);
 void pm_jobs_unlock(void);
 
 /* Submit a validated request: persists spec (the request JSON) and status, then queues it.
- * Fills *out. Returns PM_ERR_TOO_LARGE when the queue is full (err->field "queue"). */
+ * Fills *out, with a reference (pm_jobs_put). Returns PM_ERR_TOO_LARGE when the queue is full (err->field "queue"). */
 pm_status pm_jobs_submit(json_t *spec, const char *scene_name, const char *integrator, int width,
                          int height, unsigned outputs, int priority, uint64_t est_bytes,
                          pm_job **out, pm_error *err);
-/* Find by id (NULL if unknown). No lock needed: the pointer stays valid. */
-pm_job *pm_jobs_find(const char *id);
+/* Find by id (NULL if unknown), O(1), with a reference the caller gives back with
+ * pm_jobs_put. Takes the lock. */
+pm_job *pm_jobs_get(const char *id);
+void pm_jobs_put(pm_job *j);
+/* Retention: removes finished jobs past --keep-jobs / --keep-days that nobody references (from
+ * memory, then their directory: renamed to jobs/.removed-ID, then deleted). Returns how many.
+ * Runs after every finished job and once a minute; callable any time (takes the lock). */
+int pm_jobs_retain(void);
+/* Jobs in memory (all states); takes the lock. */
+int pm_jobs_count(void);
 /* Snapshot of all jobs, newest first (malloc'ed array; caller frees). Call under the lock. */
 pm_job **pm_jobs_list(int *n);
 /* Counts by reported state and the queue length; takes the lock. */
@@ -87,11 +103,13 @@ bool pm_jobs_cancel(pm_job *j);
 void pm_jobs_interrupt_running(void);
 
 /* Long-poll: waits until the job's reported state or phase changes or timeout_s passes; returns at
- * once for a finished job. */
+ * once for a finished job. Woken by the change itself (pm_jobs_notify from the render's phase
+ * hook), never by polling. */
 void pm_jobs_wait_change(pm_job *j, double timeout_s);
 
-/* For the scheduler: blocks until a job is queued (returns it, now RUNNING and persisted) or
- * the daemon shuts down (returns NULL). */
+/* For the scheduler: blocks until a job is queued (returns it, now RUNNING and persisted, with
+ * a reference: pm_jobs_put) or the daemon shuts down (returns NULL). Runs retention once a
+ * minute while it waits. */
 pm_job *pm_jobs_next(void);
 /* For the scheduler: a running job ends in state (DONE, FAILED, CANCELLED) or, with
  * requeue, goes back to QUEUED on disk only (shutdown interrupted it). */
@@ -101,6 +119,12 @@ void pm_jobs_requeue_on_disk(pm_job *j);
 void pm_jobs_persist(pm_job *j);
 /* Notify long-polls of a change not made through the functions above. */
 void pm_jobs_notify(void);
+/* Sets / clears the job's live render (under the lock). Setting takes no reference; the store
+ * holds the one the caller created, clearing returns it (to pm_live_unref). */
+void pm_jobs_set_live(pm_job *j, struct pm_live *l);
+struct pm_live *pm_jobs_take_live(pm_job *j);
+/* The job's live render with a reference (pm_live_unref), or NULL. */
+struct pm_live *pm_jobs_get_live(pm_job *j);
 
 /* Paths inside the job's directory. */
 void pm_job_path(const pm_job *j, const char *file, char *buf, size_t n);

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "fsutil.h"
+#include "live.h"
 
 /* A JSON string of text that may not be valid UTF-8 (messages truncated to a fixed buffer can
  * end inside a multi-byte character): invalid bytes become '?'. */
@@ -108,14 +109,15 @@ double pm_job_fraction(const pm_job *j, double *eta_s)
     return f;
 }
 
-json_t *pm_json_curve(const pm_render_stats *s)
+json_t *pm_json_curve(const pm_curve_point *curve, int n)
 {
     /* The run-time-against-error curve: one point per pass; "rmse"/"relmse" against the
      * job's reference when it has one, the estimates from the half-buffers otherwise too. */
     json_t *a = json_array();
-    int n = s->ncurve < PM_MAX_CURVE ? s->ncurve : PM_MAX_CURVE;
+    if (n > PM_MAX_CURVE)
+        n = PM_MAX_CURVE;
     for (int i = 0; i < n; i++) {
-        const pm_curve_point *c = &s->curve[i];
+        const pm_curve_point *c = &curve[i];
         json_t *p = json_pack("{s:f,s:i}", "t", c->t, "spp", c->spp);
         if (c->rmse >= 0) {
             json_object_set_new(p, "rmse", json_real(c->rmse));
@@ -164,7 +166,7 @@ static json_t *stats_json(const pm_job *j)
         json_object_set_new(e, "rel_error", json_real(sqrt(j->stats.est_relmse)));
         json_object_set_new(st, "estimated_error", e);
     }
-    json_object_set_new(st, "curve", pm_json_curve(&j->stats));
+    json_object_set_new(st, "curve", pm_json_curve(j->stats.curve, j->stats.ncurve));
     return st;
 }
 
@@ -202,12 +204,10 @@ json_t *pm_job_json(const pm_job *j, int queue_position, int persist)
     json_object_set_new(pr, "passes", json_integer(atomic_load(&j->progress.passes_done)));
     double ee = atomic_load(&j->progress.est_error);
     json_object_set_new(pr, "est_error", ee >= 0 ? json_real(ee) : json_null());
-    if (j->state == PM_JOB_RUNNING) {
-        /* The live error curve (points are written before the count grows). */
-        pm_job *mj = (pm_job *)j;
-        pthread_mutex_lock(&mj->film_mu);
-        if (mj->rj) json_object_set_new(pr, "curve", pm_json_curve(&mj->rj->stats));
-        pthread_mutex_unlock(&mj->film_mu);
+    if (j->state == PM_JOB_RUNNING && j->live) {
+        /* The live error curve, as the render published it after its last pass (under the jobs
+         * lock, which the caller holds). */
+        json_object_set_new(pr, "curve", pm_live_curve_json(j->live));
     }
     if (queue_position >= 0)
         json_object_set_new(pr, "queue_position", json_integer(queue_position));

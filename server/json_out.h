@@ -18,7 +18,7 @@ json_t *pm_error_json(const char *code, const char *message, const char *field);
 /* A JSON string from text that may be cut inside a UTF-8 sequence (bad bytes become '?'). */
 json_t *pm_json_text(const char *text);
 /* The render's run-time-against-error curve as a JSON array (one point per pass). */
-json_t *pm_json_curve(const pm_render_stats *s);
+json_t *pm_json_curve(const pm_curve_point *curve, int n);
 /* Progress fraction (0..1) of the job's current phase, and ETA in seconds (< 0 unknown). */
 double pm_job_fraction(const pm_job *j, double *eta_s);
 

@@ -2,6 +2,7 @@
  * HTTP) and the signal-driven shutdown: SIGTERM/SIGINT stop accepting, cancel the running render
  * (it is re-queued on disk), persist state and exit 0. */
 #include <errno.h>
+#include <math.h>
 #include <getopt.h>
 #include <limits.h>
 #include <signal.h>
@@ -46,6 +47,10 @@ static void usage(FILE *f)
             "  --per-ip-connections N   concurrent connections per client address (default 128)\n"
             "  --connection-timeout S   idle connection timeout in seconds (default 30)\n"
             "  --nice N                 nice value of the render threads (default 5, 0 = unchanged)\n"
+            "  --keep-jobs N            finished jobs kept, newest first; older ones are deleted with\n"
+            "                           their files (default 1000, 0 = no limit)\n"
+            "  --keep-days D            finished jobs deleted D days after they finished (default 30,\n"
+            "                           fractions allowed, 0 = no limit)\n"
             "  --version, --help\n");
 }
 
@@ -56,6 +61,19 @@ static int parse_long(const char *opt, const char *s, long lo, long hi, long *ou
     long v = strtol(s, &end, 10);
     if (errno || *end || end == s || v < lo || v > hi) {
         fprintf(stderr, "photond: --%s must be an integer in [%ld, %ld], not \"%s\"\n", opt, lo, hi, s);
+        return 0;
+    }
+    *out = v;
+    return 1;
+}
+
+static int parse_days(const char *s, double *out)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (errno || *end || end == s || !isfinite(v) || v < 0 || v > 36500) {
+        fprintf(stderr, "photond: --keep-days must be a number of days in [0, 36500], not \"%s\"\n", s);
         return 0;
     }
     *out = v;
@@ -105,9 +123,12 @@ static int parse_args(int argc, char **argv, const char **token_file)
     pm_cfg.per_ip_connections = 128;
     pm_cfg.conn_timeout_s = 30;
     pm_cfg.conn_memory = 64 * 1024;
+    pm_cfg.keep_jobs = 1000;
+    pm_cfg.keep_days = 30;
 
     enum { O_LISTEN = 256, O_PORT, O_THREADS, O_DATA, O_SCENES, O_CACHE, O_TOKEN, O_QUEUE, O_BODY, O_JOBMB, O_NODE,
-           O_CONNS, O_PERIP, O_TIMEOUT, O_NICE, O_WEB, O_REFS, O_VERSION, O_HELP };
+           O_CONNS, O_PERIP, O_TIMEOUT, O_NICE, O_WEB, O_REFS, O_KEEPJ, O_KEEPD,
+           O_VERSION, O_HELP };
     static const struct option opts[] = {
         {"listen", required_argument, NULL, O_LISTEN}, {"port", required_argument, NULL, O_PORT},
         {"threads", required_argument, NULL, O_THREADS}, {"data-dir", required_argument, NULL, O_DATA},
@@ -118,6 +139,7 @@ static int parse_args(int argc, char **argv, const char **token_file)
         {"per-ip-connections", required_argument, NULL, O_PERIP},
         {"connection-timeout", required_argument, NULL, O_TIMEOUT}, {"nice", required_argument, NULL, O_NICE},
         {"web-dir", required_argument, NULL, O_WEB}, {"references", required_argument, NULL, O_REFS},
+        {"keep-jobs", required_argument, NULL, O_KEEPJ}, {"keep-days", required_argument, NULL, O_KEEPD},
         {"version", no_argument, NULL, O_VERSION}, {"help", no_argument, NULL, O_HELP}, {NULL, 0, NULL, 0}};
     int c;
     long v;
@@ -153,6 +175,8 @@ static int parse_args(int argc, char **argv, const char **token_file)
         case O_CONNS: if (!parse_long("max-connections", optarg, 1, 100000, &v)) return 0; pm_cfg.max_connections = (unsigned)v; break;
         case O_PERIP: if (!parse_long("per-ip-connections", optarg, 1, 100000, &v)) return 0; pm_cfg.per_ip_connections = (unsigned)v; break;
         case O_TIMEOUT: if (!parse_long("connection-timeout", optarg, 1, 86400, &v)) return 0; pm_cfg.conn_timeout_s = (unsigned)v; break;
+        case O_KEEPJ: if (!parse_long("keep-jobs", optarg, 0, 100000000, &v)) return 0; pm_cfg.keep_jobs = v; break;
+        case O_KEEPD: if (!parse_days(optarg, &pm_cfg.keep_days)) return 0; break;
         case O_NICE: if (!parse_long("nice", optarg, 0, 19, &v)) return 0; pm_cfg.nice = (int)v; break;
         case O_WEB: pm_static_set_dir(optarg); break;
         case O_VERSION: printf("photond %s\n", PM_DAEMON_VERSION); exit(0);

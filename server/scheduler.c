@@ -16,6 +16,7 @@
 #include "cache.h"
 #include "config.h"
 #include "jobs.h"
+#include "live.h"
 #include "log.h"
 #include "metrics.h"
 #include "pm_image_io.h"
@@ -75,6 +76,7 @@ static void run_job(pm_job *j)
     pm_scene *scene = NULL;
     pm_cache_ref *ref = NULL;
     pm_render_job *rj = NULL;
+    pm_live *live = NULL; /* owns rj once made */
     pm_film ref_film;
     memset(&ref_film, 0, sizeof ref_film);
     bool have_ref = false;
@@ -109,6 +111,10 @@ static void run_job(pm_job *j)
     }
 
     rj = calloc(1, sizeof *rj);
+    if (rj && !(live = pm_live_new(rj, &j->progress))) {
+        free(rj);
+        rj = NULL;
+    }
     if (!rj) {
         st = pm_error_set(&err, PM_ERR_NOMEM, NULL, "out of memory");
         goto end;
@@ -130,9 +136,8 @@ static void run_job(pm_job *j)
         goto end;
     }
     atomic_store(&j->progress.phase_start_ns, pm_now_ns());
-    pthread_mutex_lock(&j->film_mu);
-    j->rj = rj;
-    pthread_mutex_unlock(&j->film_mu);
+    pm_live_ref(live); /* the job's reference, dropped when it stops running */
+    pm_jobs_set_live(j, live);
     pm_jobs_notify();
 
     st = pm_render_run(rj, &err);
@@ -162,20 +167,17 @@ static void run_job(pm_job *j)
         pm_film_set_meta(&rj->film, "photon_key", "%s", pk);
         pm_film_set_meta(&rj->film, "view_key", "%s", vk);
         pm_film_set_meta(&rj->film, "photond_job", "%s", j->id);
-        atomic_store(&j->progress.phase, PM_PHASE_WRITING);
-        pm_jobs_notify();
+        pm_progress_set_phase(&j->progress, PM_PHASE_WRITING);
         st = write_outputs(j, rj, &err);
         if (st == PM_OK)
-            atomic_store(&j->progress.phase, PM_PHASE_DONE);
+            pm_progress_set_phase(&j->progress, PM_PHASE_DONE);
     }
 end:
-    if (rj) {
-        /* previews may read the film until here (through the writing phase) */
-        pthread_mutex_lock(&j->film_mu);
-        j->rj = NULL;
-        pthread_mutex_unlock(&j->film_mu);
-        pm_film_free(&rj->film);
-        free(rj);
+    if (live) {
+        /* previews may read the film until here (through the writing phase); the last of the
+         * references (this one, the job's, those of previews being encoded) frees it */
+        pm_live_unref(pm_jobs_take_live(j));
+        pm_live_unref(live);
     }
     pm_cache_release(ref);
     pm_scene_free(scene);
@@ -210,8 +212,11 @@ static void *sched_main(void *arg)
     }
     pm_log("scheduler: %d render threads", pm_pool_size(pool));
     pm_job *j;
-    while ((j = pm_jobs_next()))
+    while ((j = pm_jobs_next())) {
         run_job(j);
+        pm_jobs_put(j);
+        pm_jobs_retain();
+    }
     pm_pool_free(pool);
     pool = NULL;
     return NULL;
@@ -230,19 +235,4 @@ void pm_sched_join(void)
     if (started)
         pthread_join(thread, NULL);
     started = false;
-}
-
-pm_status pm_sched_preview(pm_job *j, unsigned char **png, size_t *len, pm_error *err)
-{
-    pm_status s;
-    pthread_mutex_lock(&j->film_mu);
-    pm_render_job *rj = j->rj;
-    int phase = atomic_load(&j->progress.phase);
-    /* the film exists from the RENDERING phase on; a cancelled render frees it */
-    if (!rj || phase < PM_PHASE_RENDERING || atomic_load(&j->progress.cancel) || !rj->film.layers[0])
-        s = pm_error_set(err, PM_ERR_NOT_FOUND, NULL, "no film to preview (the render phase has not started, or the job ended)");
-    else
-        s = pm_png_encode(&rj->film, 0, 0.0f, png, len, err);
-    pthread_mutex_unlock(&j->film_mu);
-    return s;
 }

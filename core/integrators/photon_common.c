@@ -111,7 +111,7 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
     if ((d->use_global || d->use_caustic) && !job->maps) {
         if (job->progress) {
             atomic_store(&job->progress->phase_start_ns, pm_now_ns());
-            atomic_store(&job->progress->phase, PM_PHASE_PHOTONS);
+            pm_progress_set_phase(job->progress, PM_PHASE_PHOTONS);
         }
         pm_photon_needs needs = {d->use_global, build_caustic, ps->shadow && d->use_global};
         int64_t t0 = pm_now_ns();

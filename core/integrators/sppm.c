@@ -158,11 +158,7 @@ static void gather_row(void *ctx, int64_t row, int thread_index)
         }
         rgb beauty = f3_add(f3_add(direct, specular), f3_add(caustic, indirect));
         rgb v[5] = {beauty, direct, specular, caustic, indirect};
-        for (int l = 0; l < 5; l++) {
-            L[l][0] = v[l].x;
-            L[l][1] = v[l].y;
-            L[l][2] = v[l].z;
-        }
+        for (int l = 0; l < 5; l++) pm_film_store3(L[l], v[l].x, v[l].y, v[l].z); /* previews read it */
     }
 }
 

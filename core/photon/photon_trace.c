@@ -532,7 +532,7 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
             m->caustic_radius = fminf(m->caustic_radius, 2.0f * sqrtf((float)ps->caustic_estimate * A / (PM_PI * (float)cv.n)));
     }
     if (m->global && ps->irradiance_stride > 0) {
-        if (progress) atomic_store(&progress->phase, PM_PHASE_PREPROCESS);
+        if (progress) pm_progress_set_phase(progress, PM_PHASE_PREPROCESS);
         m->irradiance = build_irradiance(m->global, &gv, ps, m->global_radius, pool);
         if (!m->irradiance) {
             st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory precomputing irradiance");

@@ -1,0 +1,34 @@
+# mk/tsan.mk — `make test-tsan`: the daemon built with ThreadSanitizer (-fsanitize=thread) into
+# build-tsan/ and bin-tsan/ (the normal build/ and bin/ are untouched), then the daemon
+# integration suite tests/integration/test_daemon.sh run against it (PHOTOND=bin-tsan/photond;
+# the CLI it compares with is the normal bin/photon). Every TSan report of every daemon the
+# suite starts is written to build-tsan/reports/tsan.PID; any such file fails the run, as does a
+# failing check. Suppressions (tests/tsan/tsan.supp) cover only uninstrumented libraries
+# (Embree/TBB), each with its reason.
+
+TSAN_DIR  := build-tsan
+TSAN_BIN  := bin-tsan
+TSAN_SAN  := -fsanitize=thread -fno-omit-frame-pointer
+TSAN_LOGS := $(CURDIR)/$(TSAN_DIR)/reports
+TSAN_ENV  := TSAN_OPTIONS="suppressions=$(CURDIR)/tests/tsan/tsan.supp:log_path=$(TSAN_LOGS)/tsan:history_size=4:second_deadlock_stack=1:report_signal_unsafe=0"
+
+.PHONY: test-tsan tsan-build tsan-bins
+tsan-build:
+	@$(MAKE) --no-print-directory B=$(TSAN_DIR) OPT=-O1 EXTRA_CFLAGS="$(TSAN_SAN)" EXTRA_LDFLAGS="$(TSAN_SAN)" tsan-bins
+
+# Only meaningful inside the sub-make above (B=build-tsan).
+tsan-bins: $(TSAN_BIN)/photond
+
+$(TSAN_BIN)/photond: $(SRV_OBJ) $(B)/libpmproto.a $(B)/libpmcore.a
+	@mkdir -p $(TSAN_BIN)
+	$(CC) $(ALL_CFLAGS) -o $@ $(SRV_OBJ) $(B)/libpmproto.a $(B)/libpmcore.a $(LIBS)
+
+test-tsan: deps
+	@$(MAKE) --no-print-directory bin/photon bin/photond
+	@$(MAKE) --no-print-directory tsan-build
+	@rm -rf $(TSAN_LOGS) && mkdir -p $(TSAN_LOGS)
+	@echo "== daemon integration suite against the ThreadSanitizer build"
+	@$(TSAN_ENV) PHOTOND=$(CURDIR)/$(TSAN_BIN)/photond PHOTON_SANITIZED=1 bash tests/integration/test_daemon.sh
+	@if ls $(TSAN_LOGS)/tsan.* >/dev/null 2>&1; then \
+	    echo "test-tsan: ThreadSanitizer reports:"; cat $(TSAN_LOGS)/tsan.*; exit 1; \
+	else echo "test-tsan: no ThreadSanitizer report"; fi
