@@ -4,6 +4,7 @@
 #ifndef PM_POOL_H
 #define PM_POOL_H
 
+#include <stdatomic.h>
 #include <stdint.h>
 
 typedef struct pm_pool pm_pool;
@@ -17,7 +18,7 @@ void pm_pool_free(pm_pool *p);
 int pm_pool_size(const pm_pool *p);
 /* Runs all items and returns when they are done. The calling thread takes part. One call at a
  * time per pool (callers serialise). If *cancel becomes non-zero, remaining items are skipped. */
-void pm_pool_run(pm_pool *p, int64_t count, pm_pool_fn fn, void *ctx, const volatile int *cancel);
+void pm_pool_run(pm_pool *p, int64_t count, pm_pool_fn fn, void *ctx, const atomic_int *cancel);
 int pm_cpu_count(void);
 
 #endif

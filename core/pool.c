@@ -20,7 +20,7 @@ struct pm_pool {
     pm_pool_fn fn;
     void *ctx;
     int64_t count;
-    const volatile int *cancel;
+    const atomic_int *cancel;
     atomic_llong next;
 };
 
@@ -114,7 +114,7 @@ void pm_pool_free(pm_pool *p)
 
 int pm_pool_size(const pm_pool *p) { return p->nthreads; }
 
-void pm_pool_run(pm_pool *p, int64_t count, pm_pool_fn fn, void *ctx, const volatile int *cancel)
+void pm_pool_run(pm_pool *p, int64_t count, pm_pool_fn fn, void *ctx, const atomic_int *cancel)
 {
     if (count <= 0) return;
     pthread_mutex_lock(&p->mu);

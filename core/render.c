@@ -477,7 +477,7 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
     }
     tile_work w = {&rc, it, job, tile, tiles_x, it_layers, spp_layer, threads, nan_counts, neg_counts, &acc, 0, 0};
     int64_t t_render = pm_now_ns();
-    const volatile int *cancel = job->progress ? (const volatile int *)&job->progress->cancel : NULL;
+    const atomic_int *cancel = job->progress ? &job->progress->cancel : NULL;
     job->stats.stop_reason = "spp";
     job->stats.est_rmse = job->stats.est_relmse = -1.0;
     uint32_t done_spp = 0;

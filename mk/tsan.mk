@@ -4,13 +4,17 @@
 # the CLI it compares with is the normal bin/photon). Every TSan report of every daemon the
 # suite starts is written to build-tsan/reports/tsan.PID; any such file fails the run, as does a
 # failing check. Suppressions (tests/tsan/tsan.supp) cover only uninstrumented libraries
-# (Embree/TBB), each with its reason.
+# (Embree/TBB), each with its reason. First found and fixed this way: the renderer read the
+# cancel flag through a volatile cast of the atomic (now atomic loads everywhere).
 
 TSAN_DIR  := build-tsan
 TSAN_BIN  := bin-tsan
 TSAN_SAN  := -fsanitize=thread -fno-omit-frame-pointer
 TSAN_LOGS := $(CURDIR)/$(TSAN_DIR)/reports
-TSAN_ENV  := TSAN_OPTIONS="suppressions=$(CURDIR)/tests/tsan/tsan.supp:log_path=$(TSAN_LOGS)/tsan:history_size=4:second_deadlock_stack=1:report_signal_unsafe=0"
+# ignore_noninstrumented_modules: memcpy/memcmp interceptors called from libraries that are not
+# instrumented (libstdc++ inside Embree's device set-up, TBB's workers) report nothing; every
+# access made by photond's own code (all of it instrumented) is still checked.
+TSAN_ENV  := TSAN_OPTIONS="suppressions=$(CURDIR)/tests/tsan/tsan.supp:ignore_noninstrumented_modules=1:log_path=$(TSAN_LOGS)/tsan:history_size=4:second_deadlock_stack=1"
 
 .PHONY: test-tsan tsan-build tsan-bins
 tsan-build:

@@ -277,7 +277,7 @@ typedef struct {
     int cols, rows;          /* candidates of this level, in a cols x rows lattice */
     pm_ic_record *out;
     unsigned char *have;
-    const volatile int *cancel;
+    const atomic_int *cancel;
 } fill_ctx;
 
 /* Follow the camera ray through delta scattering to the first non-delta hit. */
@@ -334,7 +334,7 @@ static void fill_row(void *ctx, int64_t item, int thread_index)
 }
 
 pm_status pm_ic_fill(pm_irr_cache *c, const pm_render_ctx *rc, const pm_ic_settings *ics, pm_ic_radiance_fn radiance,
-                     pm_thread_ctx *threads, const volatile int *cancel, pm_error *err)
+                     pm_thread_ctx *threads, const atomic_int *cancel, pm_error *err)
 {
     c->a = ics->a;
     int W = rc->camera->width, H = rc->camera->height;

@@ -12,6 +12,7 @@
 #ifndef PM_IRRADIANCE_CACHE_H
 #define PM_IRRADIANCE_CACHE_H
 
+#include <stdatomic.h>
 #include "pm_integrator.h"
 
 typedef struct {
@@ -45,7 +46,7 @@ bool pm_ic_lookup(const pm_irr_cache *c, float a, float3 x, float3 n, rgb *e);
 /* Fill the cache for a render (levels of pixel strides), using radiance() for gather rays.
  * Returns PM_OK or PM_ERR_CANCELLED/NOMEM. */
 pm_status pm_ic_fill(pm_irr_cache *c, const pm_render_ctx *rc, const pm_ic_settings *ics, pm_ic_radiance_fn radiance,
-                     pm_thread_ctx *threads, const volatile int *cancel, pm_error *err);
+                     pm_thread_ctx *threads, const atomic_int *cancel, pm_error *err);
 /* Compute a record at a hit (also used for cache misses during rendering). px_size is the
  * pixel footprint at the hit. */
 void pm_ic_compute(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_ic_settings *ics, pm_ic_radiance_fn radiance,

@@ -79,7 +79,7 @@ static pm_status prepare(pm_render_ctx *rc, pm_error *err)
         atomic_store(&pg->phase_start_ns, pm_now_ns());
         atomic_store(&pg->phase, PM_PHASE_PREPROCESS);
     }
-    st = pm_ic_fill(d->ic, rc, &d->ics, ic_radiance, rc->threads, pg ? (const volatile int *)&pg->cancel : NULL, err);
+    st = pm_ic_fill(d->ic, rc, &d->ics, ic_radiance, rc->threads, pg ? &pg->cancel : NULL, err);
     if (st != PM_OK) return st;
     pm_stats_decide(&rc->job->stats, "irradiance cache: %zu records (a = %.3g, %d rays each%s)", pm_ic_count(d->ic),
                     d->ics.a, d->ics.rays, d->ics.gradients ? ", gradients" : "");

@@ -192,7 +192,7 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
     if (rs->stop.target_error > 0.0f)
         pm_stats_decide(&job->stats, "sppm has no error estimate: stop.target_error is ignored (use max_seconds or spp)");
     pm_progress *pg = job->progress;
-    const volatile int *cancel = pg ? (const volatile int *)&pg->cancel : NULL;
+    const atomic_int *cancel = pg ? &pg->cancel : NULL;
     if (pg) {
         atomic_store(&pg->passes_total, stop_mode ? 0 : passes);
         atomic_store(&pg->tiles_total, stop_mode ? 0 : passes);

@@ -478,7 +478,7 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
             bo[b].discarded = 0;
             bo[b].traced = 0;
         }
-        pm_pool_run(pool, nb, trace_batch, &rc, progress ? (const volatile int *)&progress->cancel : NULL);
+        pm_pool_run(pool, nb, trace_batch, &rc, progress ? &progress->cancel : NULL);
         if (rc.failed) {
             st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory while tracing photons");
             goto fail;
@@ -572,7 +572,7 @@ fail:
  * every non-specular hit except the first one after the light (direct light is computed by
  * light sampling), each with power divided by count. */
 pm_status pm_photon_pass(const pm_scene *scene, const pm_photon_settings *ps, uint64_t seed, uint64_t first, uint64_t count,
-                         pm_pool *pool, const volatile int *cancel, pm_photon_map **out, pm_error *err)
+                         pm_pool *pool, const atomic_int *cancel, pm_photon_map **out, pm_error *err)
 {
     *out = NULL;
     int nbatches = (int)((count + BATCH - 1) / BATCH);

@@ -11,6 +11,7 @@
 #ifndef PM_PHOTON_TRACE_H
 #define PM_PHOTON_TRACE_H
 
+#include <stdatomic.h>
 #include "pm_photon_map.h"
 #include "pm_pool.h"
 #include "pm_render.h"
@@ -50,7 +51,7 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
  * stored at every non-specular hit except the first after the light (direct light comes from
  * light sampling), power divided by count, in a map built from them. Deterministic. */
 pm_status pm_photon_pass(const pm_scene *scene, const pm_photon_settings *ps, uint64_t seed, uint64_t first, uint64_t count,
-                         pm_pool *pool, const volatile int *cancel, pm_photon_map **out, pm_error *err);
+                         pm_pool *pool, const atomic_int *cancel, pm_photon_map **out, pm_error *err);
 
 /* Total surface area of the scene's shapes (for default lookup radii). */
 float pm_scene_surface_area(const pm_scene *s);

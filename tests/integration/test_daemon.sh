@@ -289,7 +289,10 @@ req DELETE "/v1/jobs/$FIRST_DONE"
 check "409 on DELETE of a done job" [ "$CODE" = 409 ]
 
 # ---- kill -9 mid-render, then recovery ----
-post_job '{"scene_name":"cornell-specular","image":{"width":64,"height":64},"render":{"spp":512,"tile_size":8}}'
+# sanitized builds (ASan ~3x, TSan ~10x slower) render fewer samples: the job must still be
+# rendering when it is killed, and finish again within the wait below
+KSPP=$([ -n "${PHOTON_SANITIZED:-}" ] && echo 64 || echo 512)
+post_job '{"scene_name":"cornell-specular","image":{"width":64,"height":64},"render":{"spp":'$KSPP',"tile_size":8}}'
 KID=$ID
 st=$(wait_for "$KID" 30 rendering done)
 check "job to be killed is rendering ($st)" [ "$st" = rendering ]
