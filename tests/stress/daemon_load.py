@@ -18,7 +18,7 @@ retention: deterministic policy checks: --keep-jobs 2 keeps the two newest finis
   until its response is done; --keep-days removes jobs by age.
 
 Usage: daemon_load.py [--photond BIN] [--only latency,soak,retention] [--jobs N] [--size PX]
-Prints one line per check and "N passed, M failed" last; exit status 1 on any failure.
+Prints one line per check and "daemon_load: N passed, M failed" last; exit status 1 on any failure.
 """
 import argparse
 import http.client
@@ -358,7 +358,7 @@ def main():
         shutil.rmtree(tmp, ignore_errors=True)
     npass = sum(1 for r in RESULTS if r[2])
     nfail = len(RESULTS) - npass
-    print("%d passed, %d failed" % (npass, nfail))
+    print("daemon_load: %d passed, %d failed" % (npass, nfail))
     sys.exit(1 if nfail else 0)
 
 

@@ -3,7 +3,8 @@
 # at full size (numeric.py --full) and every load and fault test (faults.py --full: 1,000-job
 # burst, kill -9 in every phase and at random, full/read-only/size-limited data dir, timeouts,
 # connection limits, early 413, a 200-job soak, wrk with 64 pollers while a render uses every
-# core). Writes the measured tables to build/stress/{numeric,faults}.md (docs/ROBUSTNESS.md
+# core), then daemon_load.py (retention; 64 pollers + 8 preview clients on a 2048x2048 render;
+# a 10,000-job soak under --keep-jobs 100). Writes the measured tables to build/stress/{numeric,faults}.md (docs/ROBUSTNESS.md
 # quotes them). The last line is "N passed, M failed".
 set -u
 cd "$(dirname "$0")/../.." || exit 2
@@ -24,5 +25,6 @@ run() {
 }
 run numeric python3 tests/stress/numeric.py --full --tool "$TOOL" --table build/stress/numeric.md
 run faults python3 tests/stress/faults.py --full --photond "$PHOTOND" --tool "$TOOL" --table build/stress/faults.md
+run daemon_load python3 tests/stress/daemon_load.py --photond "$PHOTOND"
 echo "stress: $pass passed, $fail failed"
 exit $rc
