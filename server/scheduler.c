@@ -173,12 +173,6 @@ static void run_job(pm_job *j)
             pm_progress_set_phase(&j->progress, PM_PHASE_DONE);
     }
 end:
-    if (live) {
-        /* previews may read the film until here (through the writing phase); the last of the
-         * references (this one, the job's, those of previews being encoded) frees it */
-        pm_live_unref(pm_jobs_take_live(j));
-        pm_live_unref(live);
-    }
     pm_cache_release(ref);
     pm_scene_free(scene);
     pm_film_free(&ref_film);
@@ -194,6 +188,13 @@ end:
         pm_jobs_finish(j, PM_JOB_CANCELLED, NULL);
     else
         pm_jobs_finish(j, PM_JOB_FAILED, &err);
+    if (live) {
+        /* previews may read the film until here (the job is already done, so one that asks now
+         * gets result.png when there is one); the last of the references (this one, the job's,
+         * those of previews being encoded) frees it */
+        pm_live_unref(pm_jobs_take_live(j));
+        pm_live_unref(live);
+    }
 }
 
 static void *sched_main(void *arg)

@@ -4,7 +4,9 @@
 # --quick: path, direct and photonmap; finite non-negative pixels, NaN/Inf counters 0, bounded
 # time, expected images), then the quick load and fault tests against the real daemon
 # (tests/stress/faults.py --quick: a 150-job burst, a full disk, ulimit -f, idle/half-open/slow
-# connections, connection limits, early 413). The long versions run in `make stress`.
+# connections, connection limits, early 413), and tests/stress/daemon_load.py's retention checks
+# and a 1,000-job soak under --keep-jobs 100 (memory flat, disk bounded). The long versions run
+# in `make stress`.
 # The last line is "N passed, M failed"; the exit status is non-zero on any failure.
 set -u
 cd "$(dirname "$0")/../.." || exit 2
@@ -30,5 +32,6 @@ if [ ! -x "$TOOL" ]; then
 fi
 run numeric python3 tests/stress/numeric.py --quick --tool "$TOOL"
 run faults python3 tests/stress/faults.py --quick --photond "$PHOTOND" --tool "$TOOL"
+run daemon_load python3 tests/stress/daemon_load.py --only retention,soak --jobs 1000 --keep 100 --ci --photond "$PHOTOND"
 echo "$pass passed, $fail failed"
 exit $rc
