@@ -9,7 +9,9 @@
  *     1e4 and translated by 1e5;
  *   - convergence of the path tracer with spp;
  *   - no self-intersection of rays spawned with pm_scene_spawn from random triangles,
- *     spheres, disks and cylinders, near the origin and ~3e3 away, hit from near and far. */
+ *     spheres, disks and cylinders, near the origin and ~3e3 away, hit from near and far;
+ *   - the daemon's hooks: on_pass once per pass, on_phase on every phase change, the shared
+ *     copy of the film equal to it, and keep_film keeping a cancelled render's film. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -604,6 +606,95 @@ static void test_camera_conventions(void **state)
     assert_int_equal(pm_camera_init(&cam, &cd, 48, 32, &err), PM_ERR_INVALID);
 }
 
+/* ---- hooks for the daemon: curve publication, phase notification, shared film ---- */
+
+typedef struct {
+    int calls, last_ncurve, cancel_after;
+    pm_progress *progress;
+    int phases[8], nphases;
+} hook_log;
+
+static void on_pass_hook(void *ctx, const pm_render_job *job)
+{
+    hook_log *h = ctx;
+    h->calls++;
+    h->last_ncurve = job->stats.ncurve;
+    if (job->stats.ncurve != h->calls) fail_msg("on_pass call %d sees %d curve points", h->calls, job->stats.ncurve);
+    if (h->cancel_after && h->calls == h->cancel_after) atomic_store(&h->progress->cancel, 1);
+}
+
+static void on_phase_hook(void *ctx)
+{
+    hook_log *h = ctx;
+    if (h->nphases < 8) h->phases[h->nphases++] = atomic_load(&h->progress->phase);
+}
+
+static pm_status hooked_render(const pm_scene *s, hook_log *h, int keep_film, int cancel_after, pm_render_job *job,
+                               pm_progress *pg)
+{
+    memset(job, 0, sizeof *job);
+    memset(pg, 0, sizeof *pg);
+    memset(h, 0, sizeof *h);
+    h->progress = pg;
+    h->cancel_after = cancel_after;
+    pg->on_phase = on_phase_hook;
+    pg->on_phase_ctx = h;
+    job->scene = s;
+    pm_render_settings_default(&job->settings);
+    snprintf(job->settings.integrator, sizeof job->settings.integrator, "direct");
+    job->settings.seed = 3;
+    /* four passes of one sample: a target error that is never reached, capped at 4 spp */
+    job->settings.stop.target_error = 1e-12f;
+    job->settings.stop.pass_spp = 1;
+    job->settings.stop.max_spp = 4;
+    job->pool = g_pool2;
+    job->progress = pg;
+    job->on_pass = on_pass_hook;
+    job->on_pass_ctx = h;
+    job->keep_film = keep_film;
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    return pm_render_run(job, &err);
+}
+
+static void test_render_hooks(void **state)
+{
+    pm_scene_desc d;
+    ts_cornell_box(&d, 1.0f, f3s(0.0f), 24, 24, 10.0f, true);
+    pm_scene *s = build(&d);
+    pm_render_job job;
+    pm_progress pg;
+    hook_log h;
+    assert_int_equal(hooked_render(s, &h, 0, 0, &job, &pg), PM_OK);
+    /* one call per pass, each after its point was appended */
+    assert_int_equal(h.calls, 4);
+    assert_int_equal(job.stats.passes, 4);
+    assert_int_equal(h.last_ncurve, 4);
+    /* every phase change was announced, in order, ending with done */
+    assert_true(h.nphases >= 2);
+    assert_int_equal(h.phases[h.nphases - 2], PM_PHASE_RENDERING);
+    assert_int_equal(h.phases[h.nphases - 1], PM_PHASE_DONE);
+    /* the shared copy is the film, bit for bit */
+    size_t n = (size_t)job.film.width * job.film.height * 3;
+    float *copy = malloc(n * sizeof *copy);
+    assert_non_null(copy);
+    pm_film_copy_layer_shared(&job.film, 0, copy);
+    assert_memory_equal(copy, job.film.layers[0], n * sizeof *copy);
+    free(copy);
+    pm_film_free(&job.film);
+
+    /* cancelled (by the hook) after the first pass: the film survives with keep_film and is
+     * freed by the run without it */
+    for (int keep = 0; keep <= 1; keep++) {
+        assert_int_equal(hooked_render(s, &h, keep, 1, &job, &pg), PM_ERR_CANCELLED);
+        assert_int_equal(h.calls, 1);
+        if (keep) assert_non_null(job.film.layers[0]);
+        else assert_null(job.film.layers[0]);
+        pm_film_free(&job.film);
+    }
+    pm_scene_free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -616,6 +707,7 @@ int main(void)
         cmocka_unit_test(test_scale_robustness),
         cmocka_unit_test(test_path_convergence),
         cmocka_unit_test(test_no_self_intersection),
+        cmocka_unit_test(test_render_hooks),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
