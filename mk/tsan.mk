@@ -1,7 +1,9 @@
 # mk/tsan.mk — `make test-tsan`: the daemon built with ThreadSanitizer (-fsanitize=thread) into
 # build-tsan/ and bin-tsan/ (the normal build/ and bin/ are untouched), then the daemon
 # integration suite tests/integration/test_daemon.sh run against it (PHOTOND=bin-tsan/photond;
-# the CLI it compares with is the normal bin/photon). Every TSan report of every daemon the
+# the CLI it compares with is the normal bin/photon), then tests/stress/daemon_load.py --only
+# exercise (concurrent polls, long-polls, job lists and previews of a multi-pass render whose
+# curve is published after every pass, a cancel, retention sweeps). Every TSan report of every daemon the
 # suite starts is written to build-tsan/reports/tsan.PID; any such file fails the run, as does a
 # failing check. Suppressions (tests/tsan/tsan.supp) cover only uninstrumented libraries
 # (Embree/TBB), each with its reason. First found and fixed this way: the renderer read the
@@ -33,6 +35,8 @@ test-tsan: deps
 	@rm -rf $(TSAN_LOGS) && mkdir -p $(TSAN_LOGS)
 	@echo "== daemon integration suite against the ThreadSanitizer build"
 	@$(TSAN_ENV) PHOTOND=$(CURDIR)/$(TSAN_BIN)/photond PHOTON_SANITIZED=1 bash tests/integration/test_daemon.sh
+	@echo "== polls, long-polls, lists and previews of a multi-pass render, a cancel, retention (TSan)"
+	@$(TSAN_ENV) PHOTON_SANITIZED=1 python3 tests/stress/daemon_load.py --only exercise --photond $(CURDIR)/$(TSAN_BIN)/photond
 	@if ls $(TSAN_LOGS)/tsan.* >/dev/null 2>&1; then \
 	    echo "test-tsan: ThreadSanitizer reports:"; cat $(TSAN_LOGS)/tsan.*; exit 1; \
 	else echo "test-tsan: no ThreadSanitizer report"; fi

@@ -14,6 +14,8 @@ soak: N tiny jobs (8x8, direct, 1 spp) through a daemon with --keep-jobs K, a fe
   K + the jobs in flight; lookups of a kept id and of a removed id (404) keep the same latency
   (median of 100 at the end < 2x the median after warm-up + 2 ms); every removed job is 404 and
   its directory gone.
+exercise: every shared path at once for a few seconds, no timing check (test-tsan runs it
+  against the ThreadSanitizer build).
 retention: deterministic policy checks: --keep-jobs 2 keeps the two newest finished jobs (the
   others answer 404 and lose their directory); a result being fetched slowly is not removed
   until its response is done; --keep-days removes jobs by age.
@@ -185,6 +187,74 @@ def t_latency(a, tmp):
     log("latency", "render slowed < 5%% (%dx%d, %d spp)" % (a.size, a.size, a.spp), slow < 0.05,
         "render_s A %.2f, B %.2f, C %.2f, B2 %.2f, D %.2f: %+.1f%%; load average %.1f"
         % (t[0], t[1], t[2], t[3], t[4], slow * 100, os.getloadavg()[0]))
+
+
+# ------------------------------------------------------------------ exercise
+def t_exercise(a, tmp):
+    """Every shared path at once, briefly, with no timing check (for the ThreadSanitizer build,
+    `make test-tsan`): a multi-pass render (curve published after each pass) polled, long-polled
+    and previewed by concurrent clients, then a second one cancelled while clients read it."""
+    import multiprocessing as mp
+    d = Daemon(a.photond, os.path.join(tmp, "ex"), ["--threads", "2", "--keep-jobs", "3"])
+    if not d.start():
+        return log("exercise", "daemon starts", False)
+
+    def job(seed, cap):
+        return {"scene_name": "cornell-diffuse", "image": {"width": 96, "height": 96},
+                "render": {"integrator": "direct", "seed": seed, "tile_size": 16,
+                           "stop": {"target_error": 1e-9, "pass_spp": 1, "max_spp": cap}}}
+
+    errors, n = [], 0
+    for seed, cancel in ((1, False), (2, True)):
+        st, body, _ = d.post(job(seed, 100000 if cancel else 6))
+        if st != 202:
+            errors.append("POST %s" % st)
+            continue
+        jid = body["id"]
+        stop = mp.Event()
+        kids = []
+        for path, k, think, png in (("/v1/jobs/%s" % jid, 6, 0.02, False),
+                                    ("/v1/jobs/%s?wait=1" % jid, 4, 0.0, False),
+                                    ("/v1/jobs", 2, 0.05, False),
+                                    ("/v1/jobs/%s/preview.png" % jid, 3, 0.05, False)):
+            rx, tx = mp.Pipe(duplex=False)
+            p = mp.Process(target=clients, args=(d.port, path, k, think, stop, tx, png))
+            p.start()
+            kids.append((p, rx, path))
+        if cancel:
+            t0 = time.time()
+            while (d.json("/v1/jobs/%s" % jid)[1] or {}).get("state") != "rendering" and time.time() - t0 < 300:
+                time.sleep(0.1)
+            time.sleep(1)
+            c = conn(d)
+            c.request("DELETE", "/v1/jobs/%s" % jid)
+            r = c.getresponse()
+            r.read()
+            if r.status != 202:
+                errors.append("DELETE %d" % r.status)
+        s_, doc = d.wait(jid, ("done", "failed", "cancelled"), 600)
+        if s_ != ("cancelled" if cancel else "done"):
+            errors.append("job %s ended %s" % (jid, s_))
+        time.sleep(0.5)  # the clients also read the finished job
+        stop.set()
+        for p, rx, path in kids:
+            if rx.poll(120):
+                lat, errs = rx.recv()
+                n += len(lat)
+                # previews: 200 while rendering, 409 before and after (no PNG output)
+                errors.extend(e for e in errs if not (path.endswith("preview.png") and e.endswith("HTTP 409")))
+            else:
+                errors.append("a client process did not report")
+            p.join(10)
+    for i in range(4):  # a few more finish: retention removes jobs while the list is read
+        st, body, _ = d.post({"scene_name": "cornell-empty", "image": {"width": 8, "height": 8},
+                              "render": {"spp": 1}})
+        if st == 202:
+            d.wait(body["id"], ("done",), 120)
+    rc = d.term()
+    log("exercise", "multi-pass render and a cancel, concurrent clients (%d requests): no error" % n, not errors,
+        "first: %s" % errors[:3] if errors else "")
+    log("exercise", "SIGTERM: exit status 0", rc == 0, "rc %s" % rc)
 
 
 # ------------------------------------------------------------------ soak
@@ -402,7 +472,7 @@ def main():
     tmp = tempfile.mkdtemp(prefix="photond-load.")
     try:
         for name in a.only.split(","):
-            {"latency": t_latency, "soak": t_soak, "retention": t_retention}[name](a, tmp)
+            {"latency": t_latency, "soak": t_soak, "retention": t_retention, "exercise": t_exercise}[name](a, tmp)
     finally:
         for dm in Daemon.started:
             dm.kill9()
