@@ -127,7 +127,7 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
     if ((d->use_global || d->use_caustic) && !job->maps) {
         if (job->progress) {
             atomic_store(&job->progress->phase_start_ns, pm_now_ns());
-            atomic_store(&job->progress->phase, PM_PHASE_PHOTONS);
+            pm_progress_set_phase(job->progress, PM_PHASE_PHOTONS);
         }
         int64_t t0 = pm_now_ns();
         pm_status s = pm_photon_maps_build(scene, ps, rc->settings->seed, needs, rc->pool, job->progress, &job->maps, err);

@@ -158,11 +158,7 @@ static void gather_row(void *ctx, int64_t row, int thread_index)
         }
         rgb beauty = f3_add(f3_add(direct, specular), f3_add(caustic, indirect));
         rgb v[5] = {beauty, direct, specular, caustic, indirect};
-        for (int l = 0; l < 5; l++) {
-            L[l][0] = v[l].x;
-            L[l][1] = v[l].y;
-            L[l][2] = v[l].z;
-        }
+        for (int l = 0; l < 5; l++) pm_film_store3(L[l], v[l].x, v[l].y, v[l].z); /* previews read it */
     }
 }
 
@@ -197,7 +193,7 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
     if (rs->stop.target_error > 0.0f)
         pm_stats_decide(&job->stats, "sppm has no error estimate: stop.target_error is ignored (use max_seconds or spp)");
     pm_progress *pg = job->progress;
-    const volatile int *cancel = pg ? (const volatile int *)&pg->cancel : NULL;
+    const atomic_int *cancel = pg ? &pg->cancel : NULL;
     if (pg) {
         atomic_store(&pg->passes_total, stop_mode ? 0 : passes);
         atomic_store(&pg->tiles_total, stop_mode ? 0 : passes);
