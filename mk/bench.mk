@@ -7,9 +7,10 @@
 # by tests/bench/run.sh itself through deploy/install-deps.sh's PHOTON_EXTRA_PKGS.
 # Tools: exr_average (averages renders into a reference), bench_curve (a render's error-vs-time
 # curve against a reference), bench_kdtree (photon-map build and query rates), bench_knn (our
-# k-NN against brute force and nanoflann; C++ side in knn_nanoflann.cpp).
+# k-NN against brute force and nanoflann; C++ side in knn_nanoflann.cpp), exr_compare (a render
+# against its reference per layer, emitters masked: the real-geometry section).
 
-BENCH_TOOLS := $(B)/bench/exr_average $(B)/bench/bench_curve $(B)/bench/bench_kdtree
+BENCH_TOOLS := $(B)/bench/exr_average $(B)/bench/bench_curve $(B)/bench/bench_kdtree $(B)/bench/exr_compare
 BENCH_KNN   := $(B)/bench/bench_knn
 
 $(B)/bench/%: tests/bench/%.c $(B)/libpmproto.a $(B)/libpmcore.a
@@ -24,7 +25,7 @@ $(BENCH_KNN): tests/bench/bench_knn.c $(B)/bench/knn_nanoflann.o $(B)/libpmcore.
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) -o $@ $< $(B)/bench/knn_nanoflann.o $(B)/libpmproto.a $(B)/libpmcore.a $(LIBS)
 
-# exr_average, bench_curve and bench_kdtree need nothing beyond the base packages: built by `all`.
+# exr_average, bench_curve, bench_kdtree and exr_compare need nothing beyond the base packages: built by `all`.
 all: $(BENCH_TOOLS)
 
 .PHONY: bench-tools bench-quick references
