@@ -12,7 +12,7 @@ curves come from build/bench/bench_curve, which lets the render compare itself w
 reference after every pass (same formulas); its last point is checked against photon diff.
 
 Sections (--sections a,b,...; default all): rates photons kdtree knn thesis equal scaling
-targets complete jobs auto. Environment: PHOTON (the photon binary, default bin/photon), BENCH_BIN
+targets complete jobs auto real. Environment: PHOTON (the photon binary, default bin/photon), BENCH_BIN
 (the directory of the bench tools, default build/bench).
 """
 import argparse
@@ -31,6 +31,7 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 PHOTON = os.environ.get("PHOTON", os.path.join(ROOT, "bin", "photon"))
 BENCH_BIN = os.environ.get("BENCH_BIN", os.path.join(ROOT, "build", "bench"))
 SCENES = ["cornell-empty", "cornell-diffuse", "cornell-specular"]
+BUDGETS_DEFAULT = "1,4,16,64"
 # The project's targets (issue 6): RMSE the best mature renderer reaches, and its time.
 TARGETS = {"cornell-diffuse": (0.0038, 19.0, "path tracing"),
            "cornell-specular": (0.0146, 22.0, "progressive photon mapping")}
@@ -74,6 +75,10 @@ class Bench:
         self.curve_seconds = args.curve_seconds
         self.candidates = args.candidates
         self.methods = args.methods
+        self.budgets_given = args.budgets != BUDGETS_DEFAULT and "real" in args.sections.split(",")
+        self.real_scenes = args.real_scenes
+        self.real_res = args.real_res
+        self.real_reps_long = args.real_reps_long or self.reps
 
     def measure_startup(self):
         """CPU time of starting photon and exiting (libraries, static init): subtracted from runs."""
@@ -179,15 +184,17 @@ class Bench:
         out["cmd"] = runs[0]["cmd"].replace(" --set render.seed=1", "")
         return out
 
-    def curve(self, scene, sets, seconds, tag):
+    def curve(self, scene, sets, seconds, tag, scene_file=None, ref=None, res=None):
         """bench_curve: one progressive render with the reference attached."""
-        ref = self.refs.get(scene)
+        ref = ref or self.refs.get(scene)
         if not ref:
             return None, {}
         self.counter += 1
         out = os.path.join(self.tmp, f"{tag}-{self.counter}.exr")
-        cmd = [os.path.join(BENCH_BIN, "bench_curve"), self.scene_path(scene), ref, "-o", out]
-        allsets = [f"image.width={self.res}", f"image.height={self.res}", f"render.stop.max_seconds={seconds}"] + list(sets)
+        scene_file = scene_file or self.scene_path(scene)
+        res = res or self.res
+        cmd = [os.path.join(BENCH_BIN, "bench_curve"), scene_file, ref, "-o", out]
+        allsets = [f"image.width={res}", f"image.height={res}", f"render.stop.max_seconds={seconds}"] + list(sets)
         for kv in allsets:
             cmd += ["--set", kv]
         c0 = child_cpu()
@@ -207,7 +214,7 @@ class Bench:
         meta["diff_rmse"] = d["rmse"]
         meta["cpu_s"] = cpu
         meta["cpu_share"] = min(1.0, cpu / (max(float(meta.get("total_s", 1)), 1e-3) * int(meta.get("threads", 2))))
-        meta["cmd"] = shlex.join(["bench_curve", self.scene_path(scene), os.path.relpath(ref, ROOT)] + cmd[5:])
+        meta["cmd"] = shlex.join(["bench_curve", scene_file, os.path.relpath(ref, ROOT)] + cmd[5:])
         os.unlink(out)
         return pts, meta
 
@@ -662,9 +669,168 @@ def sec_auto(b):
     o.close()
 
 
+# ---- real geometry (issue 16, item 5) ------------------------------------------------------
+# The scenes of scenes/bench-real/ (meshes from make_meshes.py there), each with what it tests.
+# Their references are tests/bench/ref/real-NAME.exr (references.sh, REAL_PLAN); a scene without
+# one, or one that does not validate (env.json before environment lights exist), is skipped
+# with a printed note. mask_above: reference beauty values above this are emitters seen
+# directly and are left out of every number (with a 1-pixel rim); the scenes keep their lights
+# out of the frame, so None (no mask) is the rule.
+REAL_SCENES = [
+    ("floor", "small bright sphere light over a large floor (metres)", None),
+    ("glass", "glass bunny casting a caustic (2000-unit floor)", None),
+    ("gap", "closed room lit through a door gap (decimetres)", None),
+    ("metal", "glossy metal meshes (centimetres)", None),
+    ("window", "sun through a window into a closed room (millimetres)", None),
+    ("env", "environment light (metres)", None),
+]
+REAL_METHODS = [("path", "path", []),
+                ("photonmap", "photonmap", []),
+                ("photonmap+adaptive", "photonmap", ["render.adaptive.enabled=true", "render.adaptive.min_spp=16",
+                                                     "render.adaptive.step=8"]),
+                ("sppm", "sppm", [])]
+REAL_COLS = ["scene", "method", "budget_s", "wall_s", "total_s", "photons_s", "preprocess_s", "render_s", "cpu_s",
+             "cpu_share", "spp", "rmse", "rmse_corr", "rel_mse", "mean", "mean_ref", "energy_ratio",
+             "indirect_mean", "indirect_ref", "indirect_ratio", "caustic_ratio", "direct_ratio", "masked_pixels",
+             "ref_noise", "reps", "total_s_min", "total_s_max", "photons_global", "photons_caustic", "cmd"]
+
+
+def real_scene_ok(b, name):
+    """The scene validates and renders (one 4x4 sample), else the reason."""
+    p = subprocess.run([PHOTON, "render", os.path.join("scenes", "bench-real", name + ".json"), "-o",
+                        os.path.join(b.tmp, "validate.exr"), "--spp", "1", "--set", "image.width=4",
+                        "--set", "image.height=4", "--set", "render.integrator=path", "--quiet"],
+                       cwd=ROOT, capture_output=True, text=True)
+    return None if p.returncode == 0 else (p.stderr.strip().splitlines() or ["failed"])[-1]
+
+
+def real_compare(b, out, ref, mask_above):
+    cmd = [os.path.join(BENCH_BIN, "exr_compare"), out, ref] + (["--mask-above", str(mask_above)] if mask_above else [])
+    p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    if p.returncode != 0:
+        raise RuntimeError(f"exr_compare failed: {shlex.join(cmd)}\n{p.stderr}")
+    return json.loads(p.stdout)
+
+
+def real_numbers(cmp, noise):
+    """The row fields from exr_compare's JSON: beauty error and energy, component layers' energy."""
+    L = cmp["layers"]
+    be = L["beauty"]
+    r = {"rmse": be["rmse"], "rel_mse": be["rel_mse"], "mean": be["mean_a"], "mean_ref": be["mean_ref"],
+         "energy_ratio": be["ratio"], "masked_pixels": cmp["masked_pixels"], "ref_noise": noise}
+    r["rmse_corr"] = (max(0.0, be["rmse"] ** 2 - noise ** 2)) ** 0.5 if noise == noise else ""
+    for layer in ("indirect", "caustic", "direct"):
+        d = L.get(layer) or {}
+        r[layer + "_ratio"] = d.get("ratio") if d.get("ratio") is not None else ""
+        if layer == "indirect":
+            r["indirect_mean"], r["indirect_ref"] = d.get("mean_a", ""), d.get("mean_ref", "")
+    return r
+
+
+def real_render(b, name, sets, integ, ref, mask_above, tag):
+    """One photon render of a real scene at the reference's size, measured by exr_compare."""
+    b.counter += 1
+    out = os.path.join(b.tmp, f"{tag}-{b.counter}.exr")
+    scene = os.path.join("scenes", "bench-real", name + ".json")
+    cmd = [PHOTON, "render", scene, "-o", out, "--integrator", integ]
+    for kv in sets:
+        cmd += ["--set", kv]
+    t0 = time.monotonic()
+    c0 = child_cpu()
+    p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    wall, cpu = time.monotonic() - t0, child_cpu() - c0
+    if p.returncode != 0:
+        raise RuntimeError(f"render failed ({p.returncode}): {shlex.join(cmd)}\n{p.stderr}")
+    r = parse_summary(p.stdout)
+    r["wall_s"] = wall
+    r["cpu_s"] = max(0.0, cpu - b.startup_cpu)
+    r["cpu_share"] = min(1.0, r["cpu_s"] / (max(r.get("total_s", wall), 1e-3) * (os.cpu_count() or 2)))
+    r.update(real_numbers(real_compare(b, out, ref, mask_above), b.ref_noise.get(os.path.basename(ref), float("nan"))))
+    r["cmd"] = shlex.join(["photon", "render", scene, "-o", "out.exr"] + cmd[5:]).replace(
+        f" --set image.width={b.real_res} --set image.height={b.real_res}", "")
+    os.unlink(out)
+    return r
+
+
+def median_rows(runs):
+    out = dict(runs[0])
+    for k, v in runs[0].items():
+        vals = [x[k] for x in runs if isinstance(x.get(k), (int, float))]
+        if vals and isinstance(v, (int, float)):
+            m = statistics.median(vals)
+            out[k] = int(round(m)) if all(isinstance(x, int) for x in vals) else m
+    out["reps"] = len(runs)
+    out["total_s_min"] = min(x.get("total_s", 0) for x in runs)
+    out["total_s_max"] = max(x.get("total_s", 0) for x in runs)
+    out["cmd"] = runs[0]["cmd"].replace(" --set render.seed=1", "")
+    return out
+
+
+def sec_real(b):
+    """Real geometry: every integrator at 5 s and 20 s (render.stop.max_seconds) on the meshes of
+    scenes/bench-real/, RMSE and energy against the reference outside emitters (exr_compare),
+    and one error-vs-time curve (bench_curve) per scene and method up to the last budget.
+    quick: two scenes, path and photonmap, a 1-s budget and a 2-s curve."""
+    budgets = sel(b, (1,), (5, 20), (5, 20))
+    if b.budgets_given:
+        budgets = b.budgets
+    names = sel(b, ["floor", "gap"], [n for n, _, _ in REAL_SCENES], [n for n, _, _ in REAL_SCENES])
+    if b.real_scenes:
+        names = [n for n in names if n in b.real_scenes.split(",")]
+    methods = REAL_METHODS[:2] if b.quick else REAL_METHODS
+    if b.methods:
+        methods = [m for m in methods if m[0] in b.methods.split(",")]
+    # rows of scenes/methods not re-run are kept (a run can be done scene by scene)
+    for fname in ("real.csv", "real_curves.csv", "real_curves_meta.csv"):
+        drop_rows(os.path.join(b.out, fname), lambda r: r["scene"][5:] in names and r["method"] in [m[0] for m in methods])
+    keep = CsvOut.append
+    CsvOut.append = True
+    o = CsvOut(os.path.join(b.out, "real.csv"), REAL_COLS)
+    oc = CsvOut(os.path.join(b.out, "real_curves.csv"), ["scene", "method", "t_s", "t_idle_s", "spp", "rmse",
+                                                         "rel_mse", "est_rmse", "est_rel_mse"])
+    om = CsvOut(os.path.join(b.out, "real_curves_meta.csv"), ["scene", "method", "total_s", "photons_s",
+                                                              "preprocess_s", "render_s", "cpu_s", "cpu_share", "passes",
+                                                              "spp", "last_rmse", "diff_rmse", "cmd"])
+    CsvOut.append = keep
+    refdir = os.path.join(ROOT, "tests", "bench", "ref")
+    for name in names:
+        mask = {n: m for n, _, m in REAL_SCENES}[name]
+        ref = os.path.join(refdir, f"real-{name}.exr")
+        why = real_scene_ok(b, name)
+        if why:
+            log(f"real {name}: skipped, the scene does not validate: {why}")
+            continue
+        if not os.path.exists(ref):
+            log(f"real {name}: skipped, no reference tests/bench/ref/real-{name}.exr (make references)")
+            continue
+        for mname, integ, sets in methods:
+            for S in budgets:
+                reps = b.reps if S <= 5 else b.real_reps_long
+                size = [f"image.width={b.real_res}", f"image.height={b.real_res}"]
+                runs = [real_render(b, name, size + sets + [f"render.stop.max_seconds={S}", f"render.seed={1 + i}"], integ, ref,
+                                    mask, "real") for i in range(reps)]
+                r = median_rows(runs)
+                o.row(scene="real-" + name, method=mname, budget_s=S, **r)
+                log(f"real {name} {mname} {S}s: total {r['total_s']:.2f} s rmse {r['rmse']:.4g} energy "
+                    f"{r['energy_ratio']:.4f} indirect {r['indirect_ratio'] if r['indirect_ratio'] == '' else round(r['indirect_ratio'], 4)}")
+            # the curve: one progressive render with the reference attached, up to the last budget
+            curve_s = b.curve_seconds or sel(b, 2, budgets[-1], budgets[-1])
+            pts, meta = b.curve("real-" + name, [f"render.integrator={integ}"] + sets, curve_s, "rcurve",
+                                scene_file=os.path.join("scenes", "bench-real", name + ".json"), ref=ref, res=b.real_res)
+            share = meta["cpu_share"]
+            for p in pts:
+                oc.row(scene="real-" + name, method=mname, t_s=p[0], t_idle_s=p[0] * share, spp=p[1], rmse=p[2],
+                       rel_mse=p[3], est_rmse=p[4], est_rel_mse=p[5])
+            om.row(scene="real-" + name, method=mname, last_rmse=pts[-1][2] if pts else "", **meta)
+            log(f"real curve {name} {mname}: {len(pts)} points, last rmse {pts[-1][2] if pts else '-'}")
+    o.close()
+    oc.close()
+    om.close()
+
+
 SECTIONS = {"rates": sec_rates, "photons": sec_photons, "kdtree": sec_kdtree, "knn": sec_knn, "thesis": sec_thesis,
             "targets": sec_targets, "complete": sec_complete, "scaling": sec_scaling, "equal": sec_equal,
-            "jobs": sec_jobs, "auto": sec_auto}
+            "jobs": sec_jobs, "auto": sec_auto, "real": sec_real}
 
 
 def main():
@@ -681,7 +847,11 @@ def main():
     ap.add_argument("--methods", default="", help="equal: only these methods (comma-separated names as in the "
                     "tables); their rows replace those of the earlier run, the others are kept")
     ap.add_argument("--reps", type=int, default=0, help="repetitions for medians (default 3, quick 1)")
-    ap.add_argument("--budgets", default="1,4,16,64",
+    ap.add_argument("--real-scenes", default="", help="real: only these scenes of scenes/bench-real/ (floor,glass,...)")
+    ap.add_argument("--real-res", type=int, default=128, help="real: image size (that of the references, REAL_RES)")
+    ap.add_argument("--real-reps-long", type=int, default=0,
+                    help="real: repetitions of the runs over 5 s (default: --reps)")
+    ap.add_argument("--budgets", default=BUDGETS_DEFAULT,
                     help="equal-time budgets in s: separate runs for all but the last, curves up to the last")
     ap.add_argument("--curve-seconds", type=float, default=0, help="length of the curves (default: the last budget)")
     args = ap.parse_args()
@@ -689,7 +859,9 @@ def main():
     t0 = time.monotonic()
     info = {"date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "load_before": open("/proc/loadavg").read().split()[:3],
             "quick": b.quick, "mode": b.mode, "photon": PHOTON, "sections": args.sections, "reps": b.reps,
-            "args": shlex.join(sys.argv[1:])}
+            "args": shlex.join(sys.argv[1:]),
+            "rev": subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                                  text=True).stdout.strip()}
     for name in args.sections.split(","):
         if name not in SECTIONS:
             sys.exit(f"bench: unknown section {name}")

@@ -2,7 +2,7 @@
 """plot.py — the PNG plots of the benchmark results, drawn with gnuplot (Debian gnuplot-nox).
 usage: plot.py RESULTS_DIR. Reads the CSVs bench.py wrote there and writes, into the same
 directory: error_vs_time_SCENE.png (RMSE against total time, log-log, one line per method, from
-curves.csv), relmse_vs_time_SCENE.png (the same for relative MSE), kdtree_build.png (build time
+curves.csv, and from real_curves.csv for the real-geometry scenes, SCENE = real-NAME), relmse_vs_time_SCENE.png (the same for relative MSE), kdtree_build.png (build time
 against n with an n log n line, from kdtree.csv), photon_scaling.png (from scaling.csv),
 job_curves_SCENE.png (the curves the daemon's jobs reported, jobcurves.csv) and auto_photons.png
 (automatic photon counts against a sweep, auto_photons.csv).
@@ -38,7 +38,8 @@ def main():
     os.makedirs(dd, exist_ok=True)
     gp = ["set terminal pngcairo size 1000,700 noenhanced font ',11'" if has_cairo() else
           "set terminal png size 1000,700 noenhanced", "set datafile separator ' '", "set grid"]
-    curves = read(os.path.join(res, "curves.csv"))
+    # the Cornell scenes (section equal) and the real-geometry ones (section real, scenes "real-NAME")
+    curves = read(os.path.join(res, "curves.csv")) + read(os.path.join(res, "real_curves.csv"))
     by = OrderedDict()
     for r in curves:
         if r["rmse"] in ("", "-1"):

@@ -110,6 +110,118 @@ def error_at(pts, S):
     return best
 
 
+REAL_INFO = {  # what each scene holds (scenes/bench-real/, make_meshes.py); triangles of its meshes
+    "floor": ("sphere light r 0.05, radiance 3000, 2.5 m up", "metres", "bunny-smooth 14,696 + blob 20,480"),
+    "glass": ("sphere light r 15, radiance 2000", "2000-unit floor", "glass bunny-smooth 14,696 + torus knot 16,000"),
+    "gap": ("area light in a corridor, seen only through a 4 × 22 door gap", "decimetres", "bunny 3,674 + torus knot 16,000"),
+    "metal": ("area light 60 × 60 above", "centimetres", "copper knot 16,000 + gold blob 20,480 + silver bunny 3,674"),
+    "window": ("directional sun through a 1.2 × 1.2 m window", "millimetres", "blob 20,480 + bunny-smooth 14,696"),
+    "env": ("environment light (not yet supported: skipped)", "metres", "bunny-smooth + blob + knot"),
+}
+
+
+def pct(x):
+    return "—" if x is None else f"{(x - 1) * 100:+.2f}%"
+
+
+def real_section(res, relimg, w, info):
+    rows = read(res, "real.csv")
+    if not rows:
+        return
+    curves = OrderedDict()
+    for r in read(res, "real_curves.csv"):
+        if num(r["rmse"]) is None:
+            continue
+        curves.setdefault(r["scene"], OrderedDict()).setdefault(r["method"], []).append(
+            (num(r.get("t_idle_s")) or float(r["t_s"]), float(r["rmse"]), float(r["t_s"])))
+    refs = {r["file"]: r for r in read(os.path.join(ROOT, "tests", "bench", "ref"), "references.csv")}
+    runs = [x for x in info.get("runs", [info]) if "real" in x.get("sections", "").split(",")]
+    w("## Real geometry\n")
+    w("Issue 16, item 5: scenes with real meshes that photond was never tuned on (`scenes/bench-real/`, meshes "
+      "from `scenes/bench-real/make_meshes.py`: the Stanford bunny of npm `bunny` 1.0.1, its Loop-subdivided "
+      "version, a displaced icosphere and a torus knot, 54,850 triangles in all), each at another scale. Every "
+      "integrator (`direct` left out: it has no indirect light) renders with a time budget, "
+      "`--set render.stop.max_seconds=B` for B = 5 and 20 s, at the references' size (128×128), on the same 2 "
+      "shared cores. Numbers are `build/bench/exr_compare OUT REF` (tests/bench/exr_compare.c): RMSE and relative "
+      "MSE as `photon diff`, and the **energy ratio** = mean of the image (linear RGB, all pixels) ÷ mean of the "
+      "reference, per layer; no light is in any frame, so nothing is masked (the *masked* column would count "
+      "emitter pixels). The references are `path` with `render.max_depth=64` (low-cost set, table below); "
+      "*±* is one standard error of the energy ratio from the run's and the reference's noise, "
+      "RMSE/√(3·pixels)/mean. *indirect* is the ratio of the indirect layer's mean to the reference's (= path's) "
+      "indirect layer; *caustic* the same for the caustic layer (paths L S+ D E). Medians over *runs* seeds.\n")
+    if runs:
+        w("Run: " + "; ".join(f"`./tests/bench/run.sh {x.get('args', '')}` ({x.get('date', '')}, git "
+                                f"`{x.get('rev', '?')}`, {x.get('elapsed_s', '?')} s, load {' '.join(x.get('load_before', []))} "
+                                f"before, {' '.join(x.get('load_after', []))} after)" for x in runs) + ".\n")
+    trows = []
+    for name, (light, scale, meshes) in REAL_INFO.items():
+        rf = refs.get(f"real-{name}.exr")
+        trows.append([f"`{name}`", scale, meshes, light,
+                      f"{rf['inputs']} × {rf['spp_each']} spp, noise RMSE {f(rf['noise_rmse'])}" if rf else "none (skipped)"])
+    w(table(["scene", "units", "meshes (triangles)", "light", "reference"], trows))
+    scenes = OrderedDict()
+    for r in rows:
+        scenes.setdefault(r["scene"], []).append(r)
+    summary = []
+    for scene, rs in scenes.items():
+        name = scene[5:]
+        w(f"### {name}\n")
+        tr = []
+        for r in rs:
+            e = num(r["energy_ratio"])
+            m, mr = num(r["mean"]), num(r["mean_ref"])
+            npx = 128 * 128 * 3
+            sd = None
+            if m and mr and num(r["rmse"]) is not None:
+                sd = ((num(r["rmse"]) ** 2 + (num(r["ref_noise"]) or 0) ** 2) / npx) ** 0.5 / mr
+            tr.append([r["method"], r["budget_s"], r["reps"], f"{secs(r['total_s'])} ({secs(r['total_s_min'])}–{secs(r['total_s_max'])})",
+                       r["spp"], f(r["rmse"], 4), f(r["rmse_corr"], 4), f(r["rel_mse"], 3),
+                       f"{pct(e)} ± {sd * 100:.2f}%" if e is not None and sd is not None else pct(e),
+                       pct(num(r["indirect_ratio"])), pct(num(r["caustic_ratio"])), r["masked_pixels"], code(r["cmd"])])
+        w(table(["method", "budget s", "runs", "total s (min–max)", "spp", "RMSE", "RMSE (ref-corr.)", "rel MSE",
+                 "energy", "indirect", "caustic", "masked", "command"], tr))
+        if os.path.exists(os.path.join(res, f"error_vs_time_{scene}.png")):
+            w(f"![error vs time {name}]({relimg}/error_vs_time_{scene}.png)\n")
+        by = {(r["method"], r["budget_s"]): r for r in rs}
+        notes = []
+        for B in sorted({r["budget_s"] for r in rs}, key=float):
+            p, q = by.get(("path", B)), by.get(("photonmap", B))
+            if p and q and num(p["rmse"]) and num(q["rmse"]):
+                ratio = num(q["rmse"]) / num(p["rmse"])
+                notes.append(f"at {B} s photonmap's RMSE is {ratio:.2f}× path's ({'no worse' if ratio <= 1 else '**worse**'})")
+        cs = curves.get(scene, {})
+        for B in sorted({r["budget_s"] for r in rs}, key=float):
+            ep = error_at([(t, e, 0, 0) for t, e, _ in cs.get("path", [])], float(B))
+            eq = error_at([(t, e, 0, 0) for t, e, _ in cs.get("photonmap", [])], float(B))
+            if ep and eq:
+                notes.append(f"at equal total time {B} s on the curves (photon tracing and preprocessing included, idle "
+                             f"2-core equivalent) photonmap's RMSE is {eq[0] / ep[0]:.2f}× path's")
+        p20 = by.get(("path", "20"))
+        pm_curve = curves.get(scene, {}).get("photonmap", [])
+        reach = None
+        if p20 and num(p20["rmse"]):
+            reach = next((t for t, e, _ in pm_curve if e <= num(p20["rmse"])), None)
+            notes.append(f"photonmap's curve reaches path's 20-s RMSE {f(p20['rmse'], 4)} "
+                         + (f"at {secs(reach)} s" if reach is not None else "not within its curve"))
+        if notes:
+            w("- " + "; ".join(notes) + ".\n")
+        pm = by.get(("photonmap", "20")) or by.get(("photonmap", "5"))
+        summary.append([name,
+                        " / ".join(f"{num(by[('photonmap', B)]['rmse']) / num(by[('path', B)]['rmse']):.2f}×"
+                                   for B in ("5", "20") if ("photonmap", B) in by and ("path", B) in by) or "—",
+                        secs(reach) if reach is not None else ("not reached" if p20 else "—"),
+                        ", ".join(f"{r['method']} {pct(num(r['energy_ratio']))}" for r in rs if r["budget_s"] == "20")
+                        or ", ".join(f"{r['method']} {pct(num(r['energy_ratio']))}" for r in rs),
+                        pct(num(pm["indirect_ratio"])) if pm else "—"])
+    w("### Against the targets\n")
+    w("Targets (issue 16): photonmap no worse than path at 5 and 20 s on every real scene; on `glass` and `gap` "
+      "photonmap reaches path's 20-s error in ≤ 5 s; every integrator's mean energy within 0.5% of the reference; "
+      "photonmap's indirect layer within 1% of path's. *pm ÷ path*: RMSE ratio at 5 s / 20 s (< 1: photonmap "
+      "better). *reaches*: time on photonmap's curve (idle 2-core equivalent) to path's 20-s RMSE. *energy*: at 20 s.\n")
+    w(table(["scene", "pm ÷ path RMSE (5 s / 20 s)", "pm reaches path's 20-s RMSE", "energy vs reference (20 s)",
+             "pm indirect vs path"], summary))
+
+
 def main():
     res, out = os.path.abspath(sys.argv[1]), sys.argv[2]
     relimg = os.path.relpath(res, os.path.dirname(os.path.abspath(out)))
@@ -117,6 +229,7 @@ def main():
     if os.path.exists(os.path.join(res, "run_info.json")):
         info = json.load(open(os.path.join(res, "run_info.json")))
     model, ncpu, mem, rev = machine()
+    rev = info.get("rev", rev)  # the revision the sweep measured, when run_info.json records it
     refs = read(os.path.join(ROOT, "tests", "bench", "ref"), "references.csv")
     noise = {r["scene"]: num(r["noise_rmse"]) for r in refs if r["res"] == ("64" if info.get("quick") else "256")}
     L = []
@@ -455,11 +568,12 @@ def main():
                   f"speed-up **{t['1'] / t['2']:.2f}×** (measured back to back; on a loaded machine the second core "
                   "is only partly ours).")
         w("")
+    real_section(res, relimg, w, info)
     w("## Re-running\n")
     w("- `make bench` — everything (about an hour on 2 idle cores); `make bench-quick` — the same code paths on "
       "64×64 images and short budgets (~5 min), results in `tests/bench/results/quick/`.\n"
       "- `./tests/bench/run.sh --sections equal,targets` — some sections only (rates photons kdtree knn thesis "
-      "equal scaling targets complete jobs auto); the report is rebuilt from every CSV present.\n"
+      "equal scaling targets complete jobs auto real); the report is rebuilt from every CSV present.\n"
       "- `make references` — rebuild the references (long; see `tests/bench/references.sh`).\n"
       "- Any row: run its command, then `bin/photon diff out.exr tests/bench/ref/SCENE.exr --json` (add "
       "`--layer direct|caustic|indirect` for a component).\n")
