@@ -1,5 +1,6 @@
 # mk/bench.mk — the benchmark tools and targets (issue 6; docs/BENCHMARKS.md).
-#   make bench          the full sweep (./tests/bench/run.sh, from the main Makefile): ~75 min
+#   make bench          the full sweep (./tests/bench/run.sh, from the main Makefile): ~75 min,
+#                       plus ~35 min for the real-geometry section (scenes/bench-real)
 #   make bench-quick    a short sweep (~5 min) that exercises every part; results in
 #                       tests/bench/results/quick/, never touches docs/BENCHMARKS.md
 #   make references     regenerates tests/bench/ref/ (long: see docs/BENCHMARKS.md)

@@ -54,7 +54,9 @@ def main():
                 with open(dat, "w") as f:
                     for r in rows:
                         if float(r[metric]) > 0:
-                            f.write(f"{r.get('t_idle_s') or r['t_s']} {r[metric]}\n")
+                            # real-geometry curves: wall time, as their budgets are (see report.py)
+                            t = r["t_s"] if scene.startswith("real-") else (r.get("t_idle_s") or r["t_s"])
+                            f.write(f"{t} {r[metric]}\n")
                 plots.append(f"'{dat}' using 1:2 with linespoints pt 7 ps 0.4 lw 2 lc rgb '{COLOURS[i % len(COLOURS)]}' "
                              f"dt {1 + i // len(COLOURS)} title '{m}'")
             if metric == "rmse" and scene in TARGETS:
@@ -63,7 +65,9 @@ def main():
                 plots.append(f"{t / 2} with lines dt 3 lc rgb 'black' title 'half the target'")
             gp += [f"set output '{os.path.join(res, fname + '_' + scene + '.png')}'",
                    f"set title '{scene}: {label} against total render time'",
-                   "set logscale xy", "set xlabel 'total time incl. photons and preprocessing (s, idle 2-core equivalent)'", f"set ylabel '{label}'", "set key outside below maxrows 4",
+                   "set logscale xy", "set xlabel '" + ("total wall time incl. photons and preprocessing (s, on the shared 2 cores)"
+                                                       if scene.startswith("real-") else
+                                                       "total time incl. photons and preprocessing (s, idle 2-core equivalent)") + "'", f"set ylabel '{label}'", "set key outside below maxrows 4",
                    "set xrange [*:*]", "set yrange [*:*]",
                    "plot " + ", ".join(plots), "unset logscale"]
     # issue 12: the curves the daemon's jobs reported (true RMSE solid, their own estimate dashed)

@@ -112,7 +112,7 @@ def error_at(pts, S):
 
 REAL_INFO = {  # what each scene holds (scenes/bench-real/, make_meshes.py); triangles of its meshes
     "floor": ("sphere light r 0.05, radiance 3000, 2.5 m up", "metres", "bunny-smooth 14,696 + blob 20,480"),
-    "glass": ("sphere light r 15, radiance 2000", "2000-unit floor", "glass bunny-smooth 14,696 + torus knot 16,000"),
+    "glass": ("sphere light r 80, radiance 100", "2000-unit floor", "glass bunny-smooth 14,696 + torus knot 16,000"),
     "gap": ("area light in a corridor, seen only through a 4 × 22 door gap", "decimetres", "bunny 3,674 + torus knot 16,000"),
     "metal": ("area light 60 × 60 above", "centimetres", "copper knot 16,000 + gold blob 20,480 + silver bunny 3,674"),
     "window": ("directional sun through a 1.2 × 1.2 m window", "millimetres", "blob 20,480 + bunny-smooth 14,696"),
@@ -153,6 +153,9 @@ def real_section(res, relimg, w, info):
         w("Run: " + "; ".join(f"`./tests/bench/run.sh {x.get('args', '')}` ({x.get('date', '')}, git "
                                 f"`{x.get('rev', '?')}`, {x.get('elapsed_s', '?')} s, load {' '.join(x.get('load_before', []))} "
                                 f"before, {' '.join(x.get('load_after', []))} after)" for x in runs) + ".\n")
+    rs_md = os.path.join(ROOT, "tests", "bench", "summary_real.md")
+    if os.path.exists(rs_md) and not info.get("quick"):
+        w(open(rs_md).read().strip() + "\n")  # the hand-written reading of the real-geometry numbers
     trows = []
     for name, (light, scale, meshes) in REAL_INFO.items():
         rf = refs.get(f"real-{name}.exr")
@@ -191,18 +194,21 @@ def real_section(res, relimg, w, info):
                 notes.append(f"at {B} s photonmap's RMSE is {ratio:.2f}× path's ({'no worse' if ratio <= 1 else '**worse**'})")
         cs = curves.get(scene, {})
         for B in sorted({r["budget_s"] for r in rs}, key=float):
-            ep = error_at([(t, e, 0, 0) for t, e, _ in cs.get("path", [])], float(B))
-            eq = error_at([(t, e, 0, 0) for t, e, _ in cs.get("photonmap", [])], float(B))
+            ep = error_at([(tw, e, 0, 0) for _, e, tw in cs.get("path", [])], float(B))
+            eq = error_at([(tw, e, 0, 0) for _, e, tw in cs.get("photonmap", [])], float(B))
             if ep and eq:
-                notes.append(f"at equal total time {B} s on the curves (photon tracing and preprocessing included, idle "
-                             f"2-core equivalent) photonmap's RMSE is {eq[0] / ep[0]:.2f}× path's")
+                notes.append(f"on the curves at equal total wall time {B} s (photon tracing and preprocessing "
+                             f"included) photonmap's RMSE is {eq[0] / ep[0]:.2f}× path's")
+            elif ep and cs.get("photonmap"):
+                notes.append(f"on the curves photonmap has no image yet at {B} s of total wall time (its first pass "
+                             f"ends at {secs(cs['photonmap'][0][2])} s: photon tracing and preprocessing)")
         p20 = by.get(("path", "20"))
-        pm_curve = curves.get(scene, {}).get("photonmap", [])
+        pm_curve = cs.get("photonmap", [])
         reach = None
         if p20 and num(p20["rmse"]):
-            reach = next((t for t, e, _ in pm_curve if e <= num(p20["rmse"])), None)
+            reach = next((tw for _, e, tw in pm_curve if e <= num(p20["rmse"])), None)
             notes.append(f"photonmap's curve reaches path's 20-s RMSE {f(p20['rmse'], 4)} "
-                         + (f"at {secs(reach)} s" if reach is not None else "not within its curve"))
+                         + (f"at {secs(reach)} s (total wall time)" if reach is not None else "nowhere on its 20-s curve"))
         if notes:
             w("- " + "; ".join(notes) + ".\n")
         pm = by.get(("photonmap", "20")) or by.get(("photonmap", "5"))
@@ -217,7 +223,7 @@ def real_section(res, relimg, w, info):
     w("Targets (issue 16): photonmap no worse than path at 5 and 20 s on every real scene; on `glass` and `gap` "
       "photonmap reaches path's 20-s error in ≤ 5 s; every integrator's mean energy within 0.5% of the reference; "
       "photonmap's indirect layer within 1% of path's. *pm ÷ path*: RMSE ratio at 5 s / 20 s (< 1: photonmap "
-      "better). *reaches*: time on photonmap's curve (idle 2-core equivalent) to path's 20-s RMSE. *energy*: at 20 s.\n")
+      "better). *reaches*: total wall time on photonmap's curve (photon tracing and preprocessing included) to path's 20-s RMSE. *energy*: at 20 s.\n")
     w(table(["scene", "pm ÷ path RMSE (5 s / 20 s)", "pm reaches path's 20-s RMSE", "energy vs reference (20 s)",
              "pm indirect vs path"], summary))
 

@@ -1,10 +1,11 @@
 #!/bin/sh
-# run.sh — `make bench` (full sweep, ~1 h on 2 cores) and `make bench-quick` (--quick, ~5 min).
+# run.sh — `make bench` (full sweep, ~1.5 h on 2 cores, of which ~35 min the real-geometry section) and `make bench-quick` (--quick, ~5 min).
 # Installs the bench-only packages (nanoflann for the k-NN comparison, gnuplot for the plots)
 # through deploy/install-deps.sh, builds the bench tools, runs tests/bench/bench.py (CSV into
 # tests/bench/results/, or results/quick/ for --quick), draws the plots (plot.py) and, for the
 # full sweep, rewrites docs/BENCHMARKS.md (report.py). Extra arguments go to bench.py, e.g.
 #   ./tests/bench/run.sh --sections equal,targets      (re-run two sections, then the report)
+#   ./tests/bench/run.sh --sections real --real-scenes gap   (the real-geometry scenes, issue 16)
 # PHOTON=/path/to/photon and BENCH_BIN=/path/to/tools measure another build of the same tree.
 set -e
 cd "$(dirname "$0")/../.."
