@@ -44,7 +44,7 @@ for f in "$S"/*.json; do
             --set render.photons.global=5000 --set render.photons.caustic=2000 >"$TMP/out" 2>&1; then
             "$CMP" "$TMP/$n.$i.exr" "$TMP/$n.$i.exr" >"$TMP/self.json"
             check "$n $i: renders, finite, exr_compare of itself is exact" \
-                test "$(jget "$TMP/self.json" 'd["layers"]["beauty"]["nonfinite"] + d["layers"]["beauty"]["rmse"]')" = 0.0
+                test "$(jget "$TMP/self.json" 'int(d["layers"]["beauty"]["nonfinite"] == 0 and d["layers"]["beauty"]["rmse"] == 0)')" = 1
         else
             bad "$n $i: render failed: $(tail -1 "$TMP/out")"
         fi
