@@ -26,6 +26,15 @@ void pm_cli_progress_stop(pm_cli_progress *cp);
 int pm_cmd_render(int argc, char **argv);
 int pm_cmd_diff(int argc, char **argv);
 int pm_cmd_merge(int argc, char **argv); /* clients/cmd_merge.c: farm tiles into one image */
+/* clients/cmd_import.c: pbrt and glTF scenes into our JSON, and the temporary import that lets
+ * `photon render` take them directly (files in tmpdir: remove with pm_cli_remove_import_dir). */
+int pm_cmd_import(int argc, char **argv);
+#include <jansson.h>
+#include "pm_import.h"
+pm_status pm_cli_import_temp(const char *path, int quiet, json_t **root, char *tmpdir, size_t cap,
+                             pm_import_report *rep, pm_error *err);
+void pm_cli_remove_import_dir(const char *dir);
+void pm_cli_print_notes(const pm_import_report *rep);
 /* The daemon's client side (clients/cmd_submit.c, clients/cmd_jobs.c over clients/remote.h). */
 int pm_cmd_submit(int argc, char **argv);
 int pm_cmd_status(int argc, char **argv);

@@ -1,4 +1,5 @@
-/* cmd_render.c — `photon render`: parse and validate a scene file (with --set overrides, and
+/* cmd_render.c — `photon render`: parse and validate a scene file (JSON, or pbrt/glTF imported
+ * on the fly; with --set overrides, and
  * --split I/N for one band of a farm frame), render it locally on all cores with the same core
  * path the daemon uses, write EXR (and optionally PNG), and print a summary. */
 #include <getopt.h>
@@ -24,11 +25,12 @@ typedef struct {
     int quiet, half;
     float exposure;
     const char *reference, *curve_csv;
+    char film_out[300]; /* a pbrt scene's Film filename, when it names the output */
 } render_args;
 
 static int usage(void)
 {
-    fprintf(stderr, "usage: photon render SCENE.json -o OUT.exr [--png OUT.png] [--integrator NAME] [--spp N]\n"
+    fprintf(stderr, "usage: photon render SCENE.json|.pbrt|.gltf|.glb -o OUT.exr [--png OUT.png] [--integrator NAME] [--spp N]\n"
                     "                     [--threads N] [--seed N] [--set key.path=value]... [--exposure STOPS]\n"
                     "                     [--split I/N] [--half] [--quiet] [--reference REF.exr] [--curve OUT.csv]\n");
     return PM_EXIT_USAGE;
@@ -100,32 +102,61 @@ static int parse_args(int argc, char **argv, render_args *a)
     }
     if (optind != argc - 1) return -1;
     a->scene = argv[optind];
-    if (!a->out_exr && !a->out_png) {
+    /* a pbrt scene may name its output (Film "filename") */
+    if (!a->out_exr && !a->out_png && pm_import_kind_of(a->scene) != PM_IMPORT_PBRT) {
         fprintf(stderr, "photon: render: give -o OUT.exr and/or --png OUT.png\n");
         return -1;
     }
     return 0;
 }
 
-/* Load the scene document, apply overrides, validate into desc/rs. */
-static pm_status load_scene(const render_args *a, pm_scene_desc *desc, pm_render_settings *rs, pm_error *err)
+/* A pbrt or glTF scene: imported into a temporary directory (meshes and textures are read
+ * during validation, after which the directory is removed). A pbrt Film "filename" is the
+ * output when neither -o nor --png is given. */
+static pm_status import_scene(render_args *a, json_t **root, char *tmpdir, size_t cap, pm_error *err)
 {
-    char *text = NULL;
-    size_t len = 0;
-    pm_status st = pm_read_file(a->scene, &text, &len, PM_MAX_SCENE_BYTES, err);
-    if (st != PM_OK) return st;
-    json_error_t jerr;
-    json_t *root = json_loadb(text, len, JSON_REJECT_DUPLICATES, &jerr);
-    free(text);
-    if (!root) return pm_error_set(err, PM_ERR_INVALID, "", "%s: line %d column %d: %s", a->scene, jerr.line, jerr.column, jerr.text);
+    pm_import_report rep;
+    pm_import_report_init(&rep);
+    pm_status st = pm_cli_import_temp(a->scene, a->quiet, root, tmpdir, cap, &rep, err);
+    if (st == PM_OK && !a->out_exr && !a->out_png) {
+        const char *f = rep.film_filename[0] ? rep.film_filename : "pbrt.exr";
+        size_t n = strlen(f);
+        snprintf(a->film_out, sizeof a->film_out, "%s%s", f, n > 4 && (!strcmp(f + n - 4, ".exr") || !strcmp(f + n - 4, ".png")) ? "" : ".exr");
+        if (!strcmp(a->film_out + strlen(a->film_out) - 4, ".png")) a->out_png = a->film_out;
+        else a->out_exr = a->film_out;
+    }
+    pm_import_report_free(&rep);
+    return st;
+}
+
+/* Load the scene document, apply overrides, validate into desc/rs. */
+static pm_status load_scene(render_args *a, pm_scene_desc *desc, pm_render_settings *rs, pm_error *err)
+{
+    char tmpdir[PATH_MAX] = "";
+    json_t *root = NULL;
+    pm_status st = PM_OK;
+    if (pm_import_kind_of(a->scene) != PM_IMPORT_NONE) {
+        st = import_scene(a, &root, tmpdir, sizeof tmpdir, err);
+    } else {
+        char *text = NULL;
+        size_t len = 0;
+        st = pm_read_file(a->scene, &text, &len, PM_MAX_SCENE_BYTES, err);
+        if (st != PM_OK) return st;
+        json_error_t jerr;
+        root = json_loadb(text, len, JSON_REJECT_DUPLICATES, &jerr);
+        free(text);
+        if (!root) return pm_error_set(err, PM_ERR_INVALID, "", "%s: line %d column %d: %s", a->scene, jerr.line, jerr.column, jerr.text);
+    }
     for (int i = 0; i < a->nsets && st == PM_OK; i++) st = pm_proto_set_override(root, a->sets[i], err);
     for (int i = 0; i < a->nextra && st == PM_OK; i++) st = pm_proto_set_override(root, a->extra[i], err);
     if (st == PM_OK) {
         char path[PATH_MAX];
         const char *base = ".";
-        if (realpath(a->scene, path)) base = dirname(path);
+        if (tmpdir[0]) base = tmpdir;
+        else if (realpath(a->scene, path)) base = dirname(path);
         st = pm_proto_scene_from_json(root, base, desc, rs, err);
     }
+    pm_cli_remove_import_dir(tmpdir);
     json_decref(root);
     if (st == PM_OK) st = pm_proto_check_render(rs, desc, err);
     return st;

@@ -1,6 +1,6 @@
 /* main.c — `photon`: the command-line entry point. Owns the table of subcommands and the usage
  * text: local rendering and comparison (render, diff), the daemon's client side (submit,
- * status, wait, fetch, cancel, list), and the format tools (integrators, schema, docs). */
+ * status, wait, fetch, cancel, list), and the format tools (integrators, schema, docs, import). */
 #include <stdio.h>
 #include <string.h>
 
@@ -19,6 +19,8 @@ static void usage(FILE *f)
             "  diff A B [--layer NAME] [--max-rmse X] [--max-relmse X] [--max-pixel-fail F]\n"
             "       [--tolerance T] [--diff-png OUT.png] [--json]\n"
             "                      compare an image with a reference (exit 3 over a threshold)\n"
+            "  import SCENE.pbrt|SCENE.gltf|SCENE.glb -o OUT.json [--strict] [--camera N]\n"
+            "                      convert a pbrt or glTF scene (render also takes them directly)\n"
             "  merge -o FULL.exr TILE.exr... [--half]\n"
             "                      assemble region/split renders (farm tiles) into the full image\n"
             "  integrators         list the integrators\n"
@@ -73,7 +75,7 @@ static const struct {
     {"render", pm_cmd_render},   {"diff", pm_cmd_diff},     {"submit", pm_cmd_submit},
     {"status", pm_cmd_status},   {"wait", pm_cmd_wait},     {"fetch", pm_cmd_fetch},
     {"cancel", pm_cmd_cancel},   {"list", pm_cmd_list},     {"integrators", cmd_integrators},
-    {"schema", cmd_schema},      {"docs", cmd_docs},        {"merge", pm_cmd_merge},
+    {"schema", cmd_schema},      {"docs", cmd_docs},        {"merge", pm_cmd_merge},    {"import", pm_cmd_import},
 };
 
 int main(int argc, char **argv)
