@@ -316,7 +316,40 @@ static pm_status walk(gltf_ctx *g, const struct aiNode *n, const struct aiMatrix
     return PM_OK;
 }
 
-static void camera(gltf_ctx *g)
+/* The glTF document itself (the JSON of a .gltf, or a .glb's JSON chunk), for what assimp
+ * reports differently between versions (the camera's field of view). NULL if unreadable. */
+static json_t *gltf_document(const char *path)
+{
+    char *text = NULL;
+    size_t n = 0;
+    pm_error e;
+    if (pm_read_file(path, &text, &n, PM_MAX_MESH_BYTES, &e) != PM_OK) return NULL;
+    json_t *doc = NULL;
+    const unsigned char *u = (const unsigned char *)text;
+    if (n >= 20 && !memcmp(text, "glTF", 4)) {
+        size_t len = (size_t)u[12] | (size_t)u[13] << 8 | (size_t)u[14] << 16 | (size_t)u[15] << 24;
+        if (!memcmp(text + 16, "JSON", 4) && len <= n - 20) doc = json_loadb(text + 20, len, 0, NULL);
+    } else {
+        doc = json_loadb(text, n, 0, NULL);
+    }
+    free(text);
+    return doc;
+}
+
+/* glTF cameras and lights sit at their node's origin and look along its -z, up +y. */
+static void node_frame(const struct aiMatrix4x4 *x, double pos[3], double dir[3], double up[3])
+{
+    struct aiVector3D o = {0, 0, 0}, z = {0, 0, -1}, y = {0, 1, 0};
+    xpoint(x, &o, pos);
+    xvec(x, &z, dir);
+    norm3(dir);
+    if (up) {
+        xvec(x, &y, up);
+        norm3(up);
+    }
+}
+
+static void camera(gltf_ctx *g, const char *path)
 {
     const struct aiScene *sc = g->sc;
     int want = g->opt->camera;
@@ -328,17 +361,20 @@ static void camera(gltf_ctx *g)
         want = -2;
     }
     if (sc->mNumCameras > 0 && want != -2) {
-        const struct aiCamera *cam = sc->mCameras[want < 0 ? 0 : want];
+        int ci = want < 0 ? 0 : want;
+        const struct aiCamera *cam = sc->mCameras[ci];
         if (!find_node(sc->mRootNode, &cam->mName, &id, &x, 0)) x = id;
         double pos[3], dir[3], up[3];
-        xpoint(&x, &cam->mPosition, pos);
-        xvec(&x, &cam->mLookAt, dir);
-        xvec(&x, &cam->mUp, up);
-        norm3(dir);
-        double aspect = cam->mAspect > 0 ? cam->mAspect : 1;
-        /* assimp reports the horizontal field of view: 2 atan(tan(yfov / 2) · aspect) */
-        double yfov = 2 * atan(tan(cam->mHorizontalFOV / 2) / aspect) * 180 / M_PI;
+        node_frame(&x, pos, dir, up);
+        double aspect = cam->mAspect > 0 ? cam->mAspect : 1, yfov = -1;
+        json_t *doc = gltf_document(path);
+        const json_t *persp = json_object_get(json_array_get(json_object_get(doc, "cameras"), (size_t)ci), "perspective");
+        if (json_is_number(json_object_get(persp, "yfov"))) yfov = json_number_value(json_object_get(persp, "yfov")) * 180 / M_PI;
+        if (json_is_number(json_object_get(persp, "aspectRatio"))) aspect = json_number_value(json_object_get(persp, "aspectRatio"));
+        json_decref(doc);
+        if (yfov < 0) yfov = 2 * atan(tan(cam->mHorizontalFOV / 2) / aspect) * 180 / M_PI;
         if (!(yfov > 0 && yfov < 179)) yfov = 40;
+        if (!(aspect > 0.01 && aspect < 100)) aspect = 1;
         if (aspect >= 1) h = (int)lround(w / aspect);
         else w = (int)lround(h * aspect);
         if (h < 1) h = 1;
@@ -373,9 +409,7 @@ static void lights(gltf_ctx *g)
         const struct aiLight *l = sc->mLights[i];
         if (!find_node(sc->mRootNode, &l->mName, &id, &x, 0)) x = id;
         double pos[3], dir[3], col[3] = {fmax(l->mColorDiffuse.r, 0), fmax(l->mColorDiffuse.g, 0), fmax(l->mColorDiffuse.b, 0)};
-        xpoint(&x, &l->mPosition, pos);
-        xvec(&x, &l->mDirection, dir);
-        norm3(dir);
+        node_frame(&x, pos, dir, NULL);
         for (int k = 0; k < 3; k++) col[k] = fmin(col[k], 1e15);
         json_t *j = NULL;
         if (l->mType == aiLightSource_POINT) {
@@ -470,7 +504,7 @@ pm_status pm_import_gltf(const char *path, const pm_import_options *opt, json_t 
                 used = !strcmp(json_string_value(json_object_get(json_array_get(g.shapes, i), "material")), k);
             if (!used) json_object_del(g.materials, k);
         }
-        camera(&g);
+        camera(&g, real);
         lights(&g);
         if (sc->mNumAnimations) pm_import_add_note(g.rep, base, 0, "animations are not supported: the rest pose is rendered");
         json_object_set_new(g.root, "render", json_pack("{s:s,s:i}", "integrator", "path", "spp", 16));

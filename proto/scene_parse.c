@@ -380,7 +380,16 @@ static pm_status parse_lights(const json_t *root, pm_scene_desc *d, pm_error *er
     const json_t *arr = json_object_get(root, "lights");
     if (arr && !json_is_array(arr)) return pm_error_set(err, PM_ERR_INVALID, "lights", "lights: must be an array");
     size_t n = arr ? json_array_size(arr) : 0;
-    if (n == 0) return pm_error_set(err, PM_ERR_INVALID, "lights", "lights: at least one light is required");
+    /* a shape whose material emits is a light too (imported pbrt and glTF scenes often have only those) */
+    int emitters = 0;
+    for (int i = 0; i < d->nshapes && !emitters; i++) {
+        const pm_shape_desc *s = &d->shapes[i];
+        emitters = s->type != PM_SHAPE_CSG && s->material >= 0 && !f3_is_zero(d->materials[s->material].emission);
+    }
+    if (n == 0 && emitters) return PM_OK;
+    if (n == 0)
+        return pm_error_set(err, PM_ERR_INVALID, "lights",
+                            "lights: at least one light is required (or a shape whose material has an emission)");
     if (n > PM_MAX_LIGHTS)
         return pm_error_set(err, PM_ERR_TOO_LARGE, "lights", "lights: more than %d lights", PM_MAX_LIGHTS);
     if (!(d->lights = calloc(n, sizeof *d->lights)))
