@@ -35,6 +35,7 @@ typedef struct {
     unsigned long long ntris;
     int nmeshes, ntex;
     char (*mat_names)[64];
+    json_t *doc; /* the glTF JSON itself, for what assimp does not report (may be NULL) */
     pm_error *err;
 } gltf_ctx;
 
@@ -181,7 +182,13 @@ static pm_status convert_material(gltf_ctx *g, unsigned i)
     aiGetMaterialFloatArray(am, AI_MATKEY_ROUGHNESS_FACTOR, &roughness, NULL);
     if (!has_pbr) metallic = 0; /* not a metallic-roughness material (e.g. KHR_materials_pbrSpecularGlossiness) */
     aiGetMaterialColor(am, AI_MATKEY_COLOR_EMISSIVE, &em);
-    aiGetMaterialFloatArray(am, AI_MATKEY_EMISSIVE_INTENSITY, &strength, NULL);
+    if (aiGetMaterialFloatArray(am, AI_MATKEY_EMISSIVE_INTENSITY, &strength, NULL) != AI_SUCCESS) {
+        /* KHR_materials_emissive_strength, which older assimp versions do not read */
+        const json_t *ext = json_object_get(json_object_get(json_array_get(json_object_get(g->doc, "materials"), i), "extensions"),
+                                            "KHR_materials_emissive_strength");
+        const json_t *es = json_object_get(ext, "emissiveStrength");
+        if (json_is_number(es) && json_number_value(es) >= 0) strength = (ai_real)json_number_value(es);
+    }
     char tex[300] = "";
     struct aiString tp;
     if (aiGetMaterialTexture(am, aiTextureType_BASE_COLOR, 0, &tp, NULL, NULL, NULL, NULL, NULL, NULL) == AI_SUCCESS ||
@@ -349,7 +356,7 @@ static void node_frame(const struct aiMatrix4x4 *x, double pos[3], double dir[3]
     }
 }
 
-static void camera(gltf_ctx *g, const char *path)
+static void camera(gltf_ctx *g)
 {
     const struct aiScene *sc = g->sc;
     int want = g->opt->camera;
@@ -367,11 +374,9 @@ static void camera(gltf_ctx *g, const char *path)
         double pos[3], dir[3], up[3];
         node_frame(&x, pos, dir, up);
         double aspect = cam->mAspect > 0 ? cam->mAspect : 1, yfov = -1;
-        json_t *doc = gltf_document(path);
-        const json_t *persp = json_object_get(json_array_get(json_object_get(doc, "cameras"), (size_t)ci), "perspective");
+        const json_t *persp = json_object_get(json_array_get(json_object_get(g->doc, "cameras"), (size_t)ci), "perspective");
         if (json_is_number(json_object_get(persp, "yfov"))) yfov = json_number_value(json_object_get(persp, "yfov")) * 180 / M_PI;
         if (json_is_number(json_object_get(persp, "aspectRatio"))) aspect = json_number_value(json_object_get(persp, "aspectRatio"));
-        json_decref(doc);
         if (yfov < 0) yfov = 2 * atan(tan(cam->mHorizontalFOV / 2) / aspect) * 180 / M_PI;
         if (!(yfov > 0 && yfov < 179)) yfov = 40;
         if (!(aspect > 0.01 && aspect < 100)) aspect = 1;
@@ -470,6 +475,7 @@ pm_status pm_import_gltf(const char *path, const pm_import_options *opt, json_t 
     gltf_ctx g = {.sc = sc, .opt = opt, .rep = rep, .prefix = opt->prefix ? opt->prefix : "scene", .src_dir = dirname(dir),
                   .file = base, .err = err};
     for (int k = 0; k < 3; k++) g.lo[k] = INFINITY, g.hi[k] = -INFINITY;
+    g.doc = gltf_document(real);
     g.root = json_object();
     g.materials = json_object();
     g.shapes = json_array();
@@ -504,7 +510,7 @@ pm_status pm_import_gltf(const char *path, const pm_import_options *opt, json_t 
                 used = !strcmp(json_string_value(json_object_get(json_array_get(g.shapes, i), "material")), k);
             if (!used) json_object_del(g.materials, k);
         }
-        camera(&g, real);
+        camera(&g);
         lights(&g);
         if (sc->mNumAnimations) pm_import_add_note(g.rep, base, 0, "animations are not supported: the rest pose is rendered");
         json_object_set_new(g.root, "render", json_pack("{s:s,s:i}", "integrator", "path", "spp", 16));
@@ -515,6 +521,7 @@ pm_status pm_import_gltf(const char *path, const pm_import_options *opt, json_t 
     }
 done:
     json_decref(g.root);
+    json_decref(g.doc);
     free(g.mat_names);
     aiReleaseImport(sc);
     return st;
