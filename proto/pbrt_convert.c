@@ -590,6 +590,7 @@ static pm_status object_instance(pbrt_conv *c, pbrt_directive *d, pm_error *err)
     }
     for (int i = 0; i < o->nshapes; i++) {
         pbrt_shape_rec *r = &o->shapes[i];
+        r->d.file = r->file; /* the array may have moved since the copy was made */
         pbrt_gstate gs = r->gs;
         gs.ctm = pbrt_mat_mul(&c->gs.ctm, &r->gs.ctm);
         for (int k = 0; k < r->d.nparams; k++) r->d.params[k].used = 0;

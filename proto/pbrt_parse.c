@@ -150,6 +150,11 @@ static pm_status parse_values(pbrt_lexer *lx, pbrt_param *p, pm_error *err)
     } else if (p->kind == PBRT_V_BOOL && strcmp(p->type, "bool")) {
         return syntax(err, lx, t.line, "true/false given to a parameter that is not a bool", p->name);
     }
+    /* the value kind must fit the declared type (spectra may be numbers or a name) */
+    int want_str = !strcmp(p->type, "string") || !strcmp(p->type, "texture");
+    if (p->n && strcmp(p->type, "spectrum") && strcmp(p->type, "bool") && want_str != (p->kind == PBRT_V_STR))
+        return syntax(err, lx, t.line, want_str ? "expected quoted strings for the parameter" : "expected numbers for the parameter",
+                      p->name);
     return PM_OK;
 }
 
