@@ -386,27 +386,34 @@ static pm_status infinite_light(pbrt_conv *c, pbrt_directive *d, json_t *l, doub
     if (st != PM_OK) return st;
     json_object_set_new(l, "file", json_string(name));
     json_object_set_new(l, "scale", json_real(scale));
-    /* pbrt's map is a latitude-longitude image around the light's +z; ours is around +y. The
-     * rotation from ours to the light's frame, in our (possibly mirrored) world. */
+    /* pbrt-v3's map is a lat-long image in the light's frame: texel (u, v) looks at
+     * θ = π·v from +z and φ = 2π·u from +x toward +y. Ours (the environment light) looks at
+     * θ = π·v from +y and φ = 2π·u from -z toward +x. The same texel is the direction
+     * w_pbrt = A·w_ours with A = [[0,0,-1],[1,0,0],[0,1,0]] (a reflection), so the rotation of
+     * our environment is R = W·A, W our world from the light's frame (the mirror times the
+     * CTM). With the mirror, R is a proper rotation; without it (a file that mirrors its own
+     * camera) R is not, and the map would show mirrored. */
     pbrt_mat4 w = pbrt_world_from(c, &c->gs.ctm);
     double r[3][3], s = pbrt_similarity_scale(&w);
     if (!(s > 0)) {
         pbrt_note(c, d, "LightSource \"infinite\": the transform is not a rotation: its rotation part is used");
         s = 1;
     }
-    /* columns: our x, y, z axes of the map expressed in the light's frame are (x, z, y) */
-    static const int perm[3] = {0, 2, 1};
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) r[i][j] = w.m[i][perm[j]] / s;
+    for (int i = 0; i < 3; i++) {
+        r[i][0] = w.m[i][1] / s;
+        r[i][1] = w.m[i][2] / s;
+        r[i][2] = -w.m[i][0] / s;
+    }
     double det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0]) +
                  r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
-    json_t *xf = json_object();
-    if (det < 0) { /* a reflection: mirror the map's x first */
+    if (det < 0) {
+        pbrt_note(c, d, "LightSource \"infinite\": the file mirrors its camera: the environment map shows mirrored");
         for (int i = 0; i < 3; i++) r[i][0] = -r[i][0];
-        json_object_set_new(xf, "scale", json_pack("[f,f,f]", -1.0, 1.0, 1.0));
     }
+    pbrt_note(c, d, "LightSource \"infinite\": the map is read as a lat-long image (pbrt-v3); pbrt-v4's square equal-area maps are not converted");
     double e[3];
     euler_xyz(r, e);
+    json_t *xf = json_object();
     json_object_set_new(xf, "rotate_deg", rgb_json(e));
     json_object_set_new(l, "transform", xf);
     return PM_OK;

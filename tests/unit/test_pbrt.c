@@ -657,6 +657,70 @@ static void test_lights(void **state)
     json_decref(r);
 }
 
+
+/* An image infinite light looks, in every direction, at the texel pbrt-v3 would: pbrt's texel
+ * from its own convention (θ from the light's +z, φ from +x toward +y) against the texel the
+ * environment light's documented convention (θ from +y, φ from -z toward +x) finds after the
+ * emitted rotate_deg (about x, then y, then z). */
+static void rot_axis(double deg, const double ax[3], double m[3][3])
+{
+    double l = sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]), x = ax[0] / l, y = ax[1] / l, z = ax[2] / l;
+    double t = deg * M_PI / 180, c = cos(t), s = sin(t), k = 1 - c;
+    double r[3][3] = {{c + x * x * k, x * y * k - z * s, x * z * k + y * s},
+                      {y * x * k + z * s, c + y * y * k, y * z * k - x * s},
+                      {z * x * k - y * s, z * y * k + x * s, c + z * z * k}};
+    memcpy(m, r, sizeof r);
+}
+
+static void mul33(const double a[3][3], const double b[3][3], double o[3][3])
+{
+    double r[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) r[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+    memcpy(o, r, sizeof r);
+}
+
+static void test_infinite_orientation(void **state)
+{
+    static const struct {
+        double deg, axis[3];
+    } cases[] = {{-90, {1, 0, 0}}, {37, {0.3, 1, 0.2}}, {0, {0, 0, 1}}, {120, {-1, 0.5, 2}}};
+    for (size_t ci = 0; ci < sizeof cases / sizeof cases[0]; ci++) {
+        char text[600];
+        snprintf(text, sizeof text,
+                 "LookAt 0 0 -5 0 0 0 0 1 0\nCamera \"perspective\"\nWorldBegin\nAttributeBegin\nRotate %g %g %g %g\n"
+                 "LightSource \"infinite\" \"string filename\" \"tex.png\"\nAttributeEnd\n",
+                 cases[ci].deg, cases[ci].axis[0], cases[ci].axis[1], cases[ci].axis[2]);
+        json_t *r = imp_ok(text);
+        double e[3] = {num(r, "lights[0].transform.rotate_deg[0]"), num(r, "lights[0].transform.rotate_deg[1]"),
+                       num(r, "lights[0].transform.rotate_deg[2]")};
+        json_decref(r);
+        static const double X[3] = {1, 0, 0}, Y[3] = {0, 1, 0}, Z[3] = {0, 0, 1};
+        double rx[3][3], ry[3][3], rz[3][3], R[3][3], L[3][3];
+        rot_axis(e[0], X, rx), rot_axis(e[1], Y, ry), rot_axis(e[2], Z, rz);
+        mul33(ry, rx, R);
+        mul33(rz, R, R);
+        rot_axis(cases[ci].deg, cases[ci].axis, L);
+        for (int k = 0; k < 200; k++) {
+            /* a direction in our world, spread over the sphere */
+            double zc = 1 - 2 * (k + 0.5) / 200, ph = k * 2.399963, sr = sqrt(1 - zc * zc);
+            double d[3] = {sr * cos(ph), zc, sr * sin(ph)};
+            /* the environment light's texel: w = R^T d */
+            double w[3];
+            for (int i = 0; i < 3; i++) w[i] = R[0][i] * d[0] + R[1][i] * d[1] + R[2][i] * d[2];
+            double vh = acos(fmax(-1, fmin(1, w[1]))) / M_PI, uh = atan2(w[0], -w[2]) / (2 * M_PI);
+            /* pbrt's: its world is ours mirrored in x (this camera), then the light's frame */
+            double dp[3] = {-d[0], d[1], d[2]}, wp[3];
+            for (int i = 0; i < 3; i++) wp[i] = L[0][i] * dp[0] + L[1][i] * dp[1] + L[2][i] * dp[2];
+            double vp = acos(fmax(-1, fmin(1, wp[2]))) / M_PI, up = atan2(wp[1], wp[0]) / (2 * M_PI);
+            double du = fabs(uh - up);
+            du = fmin(du, 1 - du);
+            if (fabs(vh - vp) > 1e-6 || (du > 1e-6 && vp > 1e-4 && vp < 1 - 1e-4))
+                fail_msg("case %zu, direction %d: ours (%g, %g), pbrt (%g, %g)", ci, k, uh, vh, up, vp);
+        }
+    }
+}
+
 /* Unsupported features become notes that name the file and the line. */
 static void test_notes(void **state)
 {
@@ -768,7 +832,7 @@ int main(void)
         cmocka_unit_test(test_trianglemesh),    cmocka_unit_test(test_plymesh),
         cmocka_unit_test(test_bilinear_and_quadrics), cmocka_unit_test(test_materials),
         cmocka_unit_test(test_textures),        cmocka_unit_test(test_lights),
-        cmocka_unit_test(test_notes),           cmocka_unit_test(test_orientation_render),
+        cmocka_unit_test(test_infinite_orientation), cmocka_unit_test(test_notes),           cmocka_unit_test(test_orientation_render),
         cmocka_unit_test(test_imported_validates),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
