@@ -516,6 +516,7 @@ pm_status pm_import_gltf(const char *path, const pm_import_options *opt, json_t 
         json_object_set_new(g.root, "render", json_pack("{s:s,s:i}", "integrator", "path", "spp", 16));
         json_object_set_new(g.root, "description", json_string("imported from a glTF scene by photon import"));
         if (rep) rep->nmeshes = g.nmeshes, rep->ntriangles = g.ntris;
+        pm_import_tidy_json(g.root);
         *scene = g.root;
         g.root = NULL;
     }

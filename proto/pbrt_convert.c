@@ -756,6 +756,21 @@ static pm_status handle(void *ctx, pbrt_directive *d, pm_error *err)
 
 /* ---- the result ---- */
 
+void pm_import_tidy_json(json_t *v)
+{
+    if (json_is_real(v) && json_real_value(v) == 0) {
+        json_real_set(v, 0.0);
+    } else if (json_is_object(v)) {
+        const char *k;
+        json_t *c;
+        json_object_foreach(v, k, c) pm_import_tidy_json(c);
+    } else if (json_is_array(v)) {
+        size_t i;
+        json_t *c;
+        json_array_foreach(v, i, c) pm_import_tidy_json(c);
+    }
+}
+
 static pm_status finish(pbrt_conv *c, pm_error *err)
 {
     fix_mirror(c);
@@ -862,6 +877,7 @@ static pm_status run(const char *path, const char *text, size_t len, const char 
     st = path ? pbrt_parse_file(path, base_dir, handle, &c, err) : pbrt_parse_text(text, len, name, base_dir, handle, &c, err);
     if (st == PM_OK) st = finish(&c, err);
     if (st == PM_OK) {
+        pm_import_tidy_json(c.root);
         *scene = c.root;
         c.root = NULL;
     }

@@ -94,6 +94,9 @@ int pbrt_int(pbrt_directive *d, const char *name, int def);
 int pbrt_bool(pbrt_directive *d, const char *name, int def);
 const char *pbrt_string(pbrt_directive *d, const char *name, const char *def);
 
+/* Replace -0.0 by 0 everywhere in a document (importers' output is meant to be read and edited). */
+void pm_import_tidy_json(json_t *v);
+
 /* ---- mesh writing ---- */
 
 typedef struct {
