@@ -5,12 +5,14 @@
  * --strict makes any of them an error (exit 2, nothing written). Also the in-memory import that
  * lets `photon render` take a .pbrt/.gltf/.glb directly (into a temporary directory). */
 #include <dirent.h>
+#include <errno.h>
 #include <getopt.h>
 #include <libgen.h>
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "cli.h"
@@ -114,6 +116,10 @@ int pm_cmd_import(int argc, char **argv)
     snprintf(prefix, sizeof prefix, "%s", basename(basebuf));
     prefix[strlen(prefix) - 5] = '\0';
 
+    if (mkdir(dir, 0777) != 0 && errno != EEXIST) { /* one level, like the files it will hold */
+        fprintf(stderr, "photon: import: cannot create \"%s\": %s\n", dir, strerror(errno));
+        return PM_EXIT_FAILED;
+    }
     pm_error err;
     pm_error_clear(&err);
     pm_import_report rep;
