@@ -13,7 +13,7 @@ static void usage(FILE *f)
             "usage: photon COMMAND [options]\n"
             "\n"
             "local commands:\n"
-            "  render SCENE.json -o OUT.exr [--png OUT.png] [--integrator NAME] [--spp N]\n"
+            "  render SCENE.json|.pbrt|.gltf|.glb -o OUT.exr [--png OUT.png] [--integrator NAME] [--spp N]\n"
             "         [--threads N] [--seed N] [--set key.path=value]... [--split I/N] [--half]\n"
             "         [--quiet]    render locally, without a daemon (--split: band I of N only)\n"
             "  diff A B [--layer NAME] [--max-rmse X] [--max-relmse X] [--max-pixel-fail F]\n"
