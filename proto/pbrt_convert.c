@@ -494,6 +494,24 @@ static pm_status light_source(pbrt_conv *c, pbrt_directive *d, pm_error *err)
         json_object_set_new(l, "irradiance", rgb_json(L));
     } else if (!strcmp(type, "infinite")) {
         st = infinite_light(c, d, l, scale, err);
+        /* our scenes hold one environment light: uniform ones add up, a second image is dropped */
+        json_t *prev = NULL;
+        for (size_t i = 0; i < json_array_size(c->lights) && !prev; i++)
+            if (!strcmp(json_string_value(json_object_get(json_array_get(c->lights, i), "type")), "environment"))
+                prev = json_array_get(c->lights, i);
+        if (st == PM_OK && prev) {
+            json_t *a = json_object_get(prev, "radiance"), *b = json_object_get(l, "radiance");
+            if (a && b) {
+                for (size_t k = 0; k < 3; k++)
+                    json_array_set_new(a, k, json_real(json_number_value(json_array_get(a, k)) + json_number_value(json_array_get(b, k))));
+                pbrt_note(c, d, "LightSource \"infinite\": a second uniform environment is added to the first");
+            } else {
+                pbrt_note(c, d, "LightSource \"infinite\": only one environment light per scene: this one is skipped");
+            }
+            pbrt_note_unused(c, d, "LightSource");
+            json_decref(l);
+            return PM_OK;
+        }
     } else {
         pbrt_note(c, d, "LightSource \"%s\" is not supported: skipped", type);
         json_decref(l);

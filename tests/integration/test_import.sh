@@ -39,6 +39,29 @@ has() { grep -q -- "$1" "$2"; }
 jcheck() { python3 -c 'import json,sys,math
 d=json.load(open(sys.argv[1]))
 sys.exit(0 if eval(sys.argv[2]) else 1)' "$1" "$2" 2>/dev/null; }
+# png_centre FILE: "R G B" of the centre pixel of an 8-bit PNG (RGB or RGBA), decoded here
+png_centre() { python3 -c '
+import zlib, struct, sys
+b = open(sys.argv[1], "rb").read(); p = 8; idat = b""
+while p < len(b):
+    n, t = struct.unpack(">I4s", b[p:p + 8]); d = b[p + 8:p + 8 + n]; p += 12 + n
+    if t == b"IHDR": w, h, bd, ct = struct.unpack(">IIBB", d[:10])
+    elif t == b"IDAT": idat += d
+raw = zlib.decompress(idat); bpp = {2: 3, 6: 4}[ct] * (bd // 8); stride = w * bpp
+prev = bytearray(stride); i = 0; rows = []
+for y in range(h):
+    f = raw[i]; line = bytearray(raw[i + 1:i + 1 + stride]); i += 1 + stride
+    for x in range(stride):
+        a = line[x - bpp] if x >= bpp else 0; c = prev[x - bpp] if x >= bpp else 0; up = prev[x]
+        if f == 1: line[x] = (line[x] + a) & 255
+        elif f == 2: line[x] = (line[x] + up) & 255
+        elif f == 3: line[x] = (line[x] + (a + up) // 2) & 255
+        elif f == 4:
+            pa, pb, pc = abs(up - c), abs(a - c), abs(a + up - 2 * c)
+            line[x] = (line[x] + (a if pa <= pb and pa <= pc else up if pb <= pc else c)) & 255
+    rows.append(line); prev = line
+r = rows[h // 2]; x = w // 2
+print(r[x * bpp], r[x * bpp + 1], r[x * bpp + 2])' "$1" 2>/dev/null; }
 is_exr() { python3 -c 'import sys; sys.exit(open(sys.argv[1],"rb").read(4)!=b"\x76\x2f\x31\x01")' "$1" 2>/dev/null; }
 
 [ -x "$PHOTON" ] || { echo "test_import: $PHOTON is not built"; echo "0 passed, 1 failed"; exit 1; }
@@ -126,7 +149,8 @@ check "render printed the notes" has "odd.pbrt:6:" "$TMP/err"
 
 # ---- infinite lights: the environment light's JSON ----
 mkdir -p "$TMP/env"
-printf 'P3\n2 1\n255\n255 0 0 0 0 255\n' >"$TMP/env/sky.ppm"
+# a 4 x 3 lat-long map: the middle row red, green, blue, white; the poles grey
+printf 'P3\n4 3\n255\n128 128 128 128 128 128 128 128 128 128 128 128\n255 0 0 0 255 0 0 0 255 255 255 255\n128 128 128 128 128 128 128 128 128 128 128 128\n' >"$TMP/env/sky.ppm"
 cat >"$TMP/env/env.pbrt" <<'EOF'
 LookAt 0 0 -5 0 0 0 0 1 0
 Camera "perspective"
@@ -140,12 +164,24 @@ Shape "sphere"
 EOF
 "$PHOTON" import "$TMP/env/env.pbrt" -o "$TMP/env/env.json" >"$TMP/out" 2>"$TMP/err"
 check "constant infinite light -> environment radiance" jcheck "$TMP/env/env.json" \
-    'd["lights"][0]=={"type":"environment","radiance":[0.2,0.3,0.4]}'
-check "image infinite light -> environment file, scale, transform" jcheck "$TMP/env/env.json" \
-    'd["lights"][1]["type"]=="environment" and d["lights"][1]["file"].endswith("sky.ppm") and d["lights"][1]["scale"]==2 and "rotate_deg" in d["lights"][1]["transform"]'
+    'd["lights"][0]=={"type":"environment","radiance":[0.2,0.3,0.4]} and len(d["lights"])==1'
+check "a second environment is skipped, with a note" has "env.pbrt:7: .*only one environment light" "$TMP/err"
+sed -i '4d' "$TMP/env/env.pbrt"
+"$PHOTON" import "$TMP/env/env.pbrt" -o "$TMP/env/env.json" >"$TMP/out" 2>"$TMP/err"
+check "image infinite light -> environment file, scale, rotation" jcheck "$TMP/env/env.json" \
+    'd["lights"][0]["type"]=="environment" and d["lights"][0]["file"].endswith("sky.ppm") and d["lights"][0]["scale"]==2 and max(abs(a-b) for a,b in zip(d["lights"][0]["transform"]["rotate_deg"],[0,90,0]))<1e-6'
 check "the map is copied next to the JSON" bash -c "ls '$TMP/env' | grep -q 'env-.*sky.ppm'"
 if "$PHOTON" docs | grep -q '^#### light `environment`'; then
     run 0 "render the environment-lit pbrt scene" "$PHOTON" render "$TMP/env/env.pbrt" -o "$TMP/env/env.exr" "${SMALL[@]}"
+    # pbrt-v3 looks up (u, v) = (phi / 2 pi, theta / pi) in the light's frame (theta from +z, phi
+    # from +x toward +y); under Rotate -90 1 0 0 the light's +z is the world's +y, so looking at
+    # (1, 0, -1) sees u = 1/8 (red), (-1, 0, -1) u = 3/8 (green), (-1, 0, 1) blue, (1, 0, 1) white
+    for view in "1 0 -1:255 0 0" "-1 0 -1:0 255 0" "-1 0 1:0 0 255" "1 0 1:255 255 255"; do
+        dir=${view%%:*} want=${view#*:}
+        printf 'LookAt 0 0 0  %s  0 1 0\nCamera "perspective" "float fov" 5\nFilm "rgb" "integer xresolution" 8 "integer yresolution" 8\nWorldBegin\nAttributeBegin\nRotate -90 1 0 0\nLightSource "infinite" "string filename" "sky.ppm"\nAttributeEnd\n' "$dir" >"$TMP/env/look.pbrt"
+        "$PHOTON" render "$TMP/env/look.pbrt" --png "$TMP/env/look.png" --spp 4 --quiet 2>/dev/null
+        check "looking at ($dir) shows the texel pbrt shows ($want)" test "$(png_centre "$TMP/env/look.png")" = "$want"
+    done
 else
     echo "skip render of infinite lights: this build has no environment light yet"
 fi

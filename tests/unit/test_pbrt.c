@@ -620,7 +620,7 @@ static void test_lights(void **state)
                        "LightSource \"distant\" \"rgb L\" [2 2 2] \"point3 from\" [1 1 0] \"point3 to\" [0 0 0]\n"
                        "LightSource \"point\" \"blackbody I\" 6500\n"
                        "LightSource \"infinite\" \"rgb L\" [0.5 0.6 0.7]\n"
-                       "AttributeBegin\nRotate -90 1 0 0\nLightSource \"infinite\" \"string filename\" \"tex.png\" \"float scale\" 3\nAttributeEnd\n"
+                       "AttributeBegin\nRotate -90 1 0 0\nLightSource \"infinite\" \"rgb L\" [0.5 0.4 0.3] \"float scale\" 2\nAttributeEnd\n"
                        "LightSource \"goniometric\"\n"
                        "AttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [4 4 4]\nMaterial \"diffuse\" \"rgb reflectance\" [0.1 0.1 0.1]\nShape \"disk\"\nShape \"sphere\"\nAttributeEnd\n"
                        "Shape \"sphere\"\n");
@@ -639,14 +639,12 @@ static void test_lights(void **state)
     double br = num(r, "lights[3].intensity[0]"), bg = num(r, "lights[3].intensity[1]"), bb = num(r, "lights[3].intensity[2]");
     assert_true(fabs(0.2126 * br + 0.7152 * bg + 0.0722 * bb - 1) < 0.01);
     assert_true(fabs(br - bb) < 0.1 && fabs(br - 1) < 0.1);
-    /* environment lights in the JSON of the environment light (h5's format) */
+    /* environment lights in the JSON of the environment light; one per scene: uniform ones add up */
     assert_string_equal(str(r, "lights[4].type"), "environment");
-    NEAR(num(r, "lights[4].radiance[2]"), 0.7);
-    assert_string_equal(str(r, "lights[5].type"), "environment");
-    assert_true(strstr(str(r, "lights[5].file"), "tex.png") != NULL);
-    NEAR(num(r, "lights[5].scale"), 3);
-    assert_non_null(json_object_get(json_object_get(json_array_get(json_object_get(r, "lights"), 5), "transform"), "rotate_deg"));
-    assert_int_equal(json_array_size(json_object_get(r, "lights")), 7);
+    NEAR(num(r, "lights[4].radiance[0]"), 1.5);
+    NEAR(num(r, "lights[4].radiance[2]"), 1.3);
+    assert_true(has_note("a second uniform environment is added", 11));
+    assert_int_equal(json_array_size(json_object_get(r, "lights")), 6);
     assert_true(has_note("\"goniometric\" is not supported", 13));
     /* area lights: the shapes' material emits */
     const json_t *m = mat(r, 0);
@@ -689,11 +687,17 @@ static void test_infinite_orientation(void **state)
         char text[600];
         snprintf(text, sizeof text,
                  "LookAt 0 0 -5 0 0 0 0 1 0\nCamera \"perspective\"\nWorldBegin\nAttributeBegin\nRotate %g %g %g %g\n"
-                 "LightSource \"infinite\" \"string filename\" \"tex.png\"\nAttributeEnd\n",
+                 "LightSource \"infinite\" \"string filename\" \"tex.png\"\nAttributeEnd\n"
+                 "LightSource \"infinite\" \"rgb L\" [1 1 1]\n", /* a second one: skipped */
                  cases[ci].deg, cases[ci].axis[0], cases[ci].axis[1], cases[ci].axis[2]);
         json_t *r = imp_ok(text);
+        assert_string_equal(str(r, "lights[0].type"), "environment");
+        assert_true(strstr(str(r, "lights[0].file"), "tex.png") != NULL);
+        NEAR(num(r, "lights[0].scale"), 1);
         double e[3] = {num(r, "lights[0].transform.rotate_deg[0]"), num(r, "lights[0].transform.rotate_deg[1]"),
                        num(r, "lights[0].transform.rotate_deg[2]")};
+        assert_int_equal(json_array_size(json_object_get(r, "lights")), 1);
+        assert_true(has_note("only one environment light per scene", 8));
         json_decref(r);
         static const double X[3] = {1, 0, 0}, Y[3] = {0, 1, 0}, Z[3] = {0, 0, 1};
         double rx[3][3], ry[3][3], rz[3][3], R[3][3], L[3][3];
