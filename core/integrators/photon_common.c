@@ -42,7 +42,7 @@ static int shadow_visibility(const pm_render_ctx *rc, pm_thread_ctx *tc, const p
     int lit = 0, dark = 0;
     for (int i = 1; i <= found; i++) {
         const pm_photon *p = &ph[ks->heap[i].index];
-        if (p->spare != (uint8_t)(light < 255 ? light : 255)) continue;
+        if (pm_photon_light(p) != (uint32_t)light) continue;
         if (p->flags & PM_PHOTON_SHADOW) dark++;
         else lit++;
     }
@@ -57,7 +57,10 @@ bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit 
     const pm_pm_data *d = rc->data;
     pm_knn_scratch *ks = &d->scratch[tc->index];
     float3 n = sh->frame.n;
-    int found = pm_photon_map_knn_surface(d->maps->irradiance, hit->p, n, 1, d->maps->global_radius, PM_ENVELOPE_SPHERE, ks, NULL);
+    /* The disc envelope: a record must lie near the tangent plane (|h| < 0.2 r), not merely within
+     * r in 3D, or a surface facing the same way across a gap (the inside of a closed box's floor
+     * seen from the ground below it) lends its irradiance; the stored normal rejects the rest. */
+    int found = pm_photon_map_knn_surface(d->maps->irradiance, hit->p, n, 1, d->maps->global_radius, PM_ENVELOPE_DISC, ks, NULL);
     if (found < 1) return false;
     const pm_photon *rec = &pm_photon_map_photons(d->maps->irradiance)[ks->heap[1].index];
     if (f3_dot(pm_photon_dir(rec), n) < 0.9f) return false;

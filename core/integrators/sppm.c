@@ -113,6 +113,7 @@ static void visit_photon(void *ctx, const pm_photon *p, uint32_t index, float d2
     gather_acc *g = ctx;
     float3 wi = pm_photon_dir(p);
     if (f3_dot(wi, g->sp->n) <= 0.0f) return; /* arrived from behind */
+    if (!pm_photon_on_surface(p, g->sp->p, g->sp->n)) return; /* another surface (e.g. a thin wall's far side) */
     float3 wl = pm_frame_to_local(&g->sp->sh.frame, wi);
     rgb f = g->sp->mat->type->eval(g->sp->mat->params, &g->sp->sh.sctx, g->sp->sh.wo_local, wl);
     rgb c = f3_mul(f, pm_photon_power(p));

@@ -1,5 +1,5 @@
 /* photon_kdtree_query.c — queries on the photon map: k nearest neighbours (plain, or for a
- * surface point with the back-face test and the sphere/disc envelope) and the fixed-radius
+ * surface point with the back-face test, the stored-normal test and the sphere/disc envelope) and the fixed-radius
  * visit, plus the per-thread query scratch.
  *
  * The traversal is iterative with a fixed 64-entry stack (depth <= 31). Descending, each inner
@@ -110,6 +110,7 @@ static inline __attribute__((always_inline)) int knn_core(const pm_photon *restr
             float c_ = st_ * (pm_dir_cos_phi[p_->phi] * nrm.x + pm_dir_sin_phi[p_->phi] * nrm.y) +     \
                        pm_dir_cos_theta[p_->theta] * nrm.z;                                            \
             if (!(c_ > 0.0f)) break;                                                                   \
+            if (!pm_photon_on_surface(p_, x, nrm)) break;                                              \
         }                                                                                              \
         pm_knn_entry e_ = {d2_, (idx)};                                                                \
         if (found < k) {                                                                               \

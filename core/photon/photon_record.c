@@ -1,5 +1,6 @@
 /* photon_record.c — encoders of the 20-byte photon record (pm_photon_map.h): shared-exponent
- * RGBE power and the 2-byte (theta, phi) direction. Decoders are inline in the header.
+ * RGBE power, the 2-byte (theta, phi) direction and the 1-byte octahedral surface normal.
+ * Decoders are inline in the header.
  * Encoding runs once per stored photon, so it favours exactness over speed (double maths). */
 #include <math.h>
 
@@ -67,7 +68,40 @@ pm_photon pm_photon_make(float3 pos, rgb power, float3 wi, unsigned flags)
     p.pos[2] = pos.z;
     pm_rgbe_encode(power, p.rgbe);
     pm_dir_encode(wi, &p.theta, &p.phi);
-    p.flags = (uint8_t)(flags & PM_PHOTON_USER_MASK);
-    p.spare = 0;
+    p.flags = (uint8_t)(flags & PM_PHOTON_USER_MASK & ~(PM_PHOTON_NORMAL | PM_PHOTON_NORMAL_HI));
+    p.normal = 0;
     return p;
+}
+
+/* Octahedral map (Meyer et al. 2010): project onto |x| + |y| + |z| = 1, fold the lower half
+ * over the diagonals, and cut the square [-1, 1]^2 into 32 x 32 cells. */
+uint16_t pm_normal_encode(float3 n)
+{
+    double x = n.x, y = n.y, z = n.z;
+    double l1 = fabs(x) + fabs(y) + fabs(z);
+    if (!(l1 > 0.0) || !isfinite(l1)) return 0;
+    double u = x / l1, v = y / l1;
+    if (z < 0.0) {
+        double uu = (1.0 - fabs(v)) * (u < 0.0 ? -1.0 : 1.0);
+        double vv = (1.0 - fabs(u)) * (v < 0.0 ? -1.0 : 1.0);
+        u = uu;
+        v = vv;
+    }
+    int i = (int)floor((u + 1.0) * 16.0), j = (int)floor((v + 1.0) * 16.0);
+    i = i < 0 ? 0 : i > 31 ? 31 : i;
+    j = j < 0 ? 0 : j > 31 ? 31 : j;
+    return (uint16_t)(i | (j << 5));
+}
+
+float3 pm_normal_decode(unsigned c) { return f3_norm(pm_normal_decode_raw(c)); }
+
+void pm_photon_set_normal(pm_photon *p, float3 n)
+{
+    double l1 = fabs((double)n.x) + fabs((double)n.y) + fabs((double)n.z);
+    p->flags &= (uint8_t)~(PM_PHOTON_NORMAL | PM_PHOTON_NORMAL_HI);
+    p->normal = 0;
+    if (!(l1 > 0.0) || !isfinite(l1)) return;
+    unsigned c = pm_normal_encode(n);
+    p->normal = (uint8_t)(c & 0xff);
+    p->flags |= (uint8_t)(PM_PHOTON_NORMAL | ((c >> 2) & PM_PHOTON_NORMAL_HI));
 }

@@ -9,6 +9,10 @@
 #include "../scene_internal.h"
 #include "pm_integrator.h"
 #include "pm_photon_trace.h"
+#include "pm_limits.h"
+
+/* Shadow-photon records tag their light in 16 bits (pm_photon_set_light). */
+_Static_assert(PM_MAX_LIGHTS - 1 <= PM_PHOTON_LIGHT_MAX, "light index must fit a shadow photon's tag");
 
 enum { BATCH = 2048 };
 
@@ -104,7 +108,9 @@ static bool important(const round_ctx *rc, float3 p, int thread_index)
 static int trace_one(const round_ctx *rc, uint64_t i, batch_out *b, int thread_index)
 {
     const pm_scene *scene = rc->scene;
-    pm_sampler s = pm_sampler_make(rc->seed, PM_DOMAIN_PHOTON, 0, (uint32_t)i);
+    /* 64-bit emission index: the low 32 bits index the Sobol stream, the high bits pick the
+     * stream, so photons past 2^32 never repeat earlier ones (and photons below are unchanged). */
+    pm_sampler s = pm_sampler_make(rc->seed, PM_DOMAIN_PHOTON, i >> 32, (uint32_t)i);
     float pmf;
     int li = pm_scene_sample_light(scene, pm_next1(&s), &pmf);
     if (li < 0 || pmf <= 0.0f) return 0;
@@ -224,7 +230,8 @@ static uint64_t merge_round(raw_vec *dst, raw_vec *shadow_dst, batch_out *out, i
     return stop;
 }
 
-static pm_photon_map *finish_map(raw_vec *v, uint64_t emitted, int nthreads)
+/* shadow: the map is of shadow photons, whose records carry the light index instead of a power. */
+static pm_photon_map *finish_map(raw_vec *v, uint64_t emitted, int nthreads, bool shadow)
 {
     pm_photon *ph = malloc((v->n ? v->n : 1) * sizeof *ph);
     if (!ph) return NULL;
@@ -232,7 +239,8 @@ static pm_photon_map *finish_map(raw_vec *v, uint64_t emitted, int nthreads)
     for (size_t k = 0; k < v->n; k++) {
         const raw_photon *r = &v->v[k];
         ph[k] = pm_photon_make(f3(r->pos[0], r->pos[1], r->pos[2]), f3_scale(r->flux, inv), r->wi, r->flags);
-        ph[k].spare = (uint8_t)(r->light < 255 ? r->light : 255);
+        pm_photon_set_normal(&ph[k], r->n);
+        if (shadow) pm_photon_set_light(&ph[k], r->light);
     }
     pm_photon_map *m = pm_photon_map_build_threads(ph, v->n, nthreads);
     free(ph);
@@ -262,6 +270,7 @@ static void irradiance_chunk(void *ctx, int64_t item, int thread_index)
         rgb e = pm_photon_irradiance(c->global, x, r->n, c->ps->estimate, c->radius, c->ps->envelope, c->ps->filter,
                                      c->ps->cone_k, &c->scratch[thread_index]);
         c->out[j] = pm_photon_make(x, e, r->n, 0);
+        pm_photon_set_normal(&c->out[j], r->n);
     }
 }
 
@@ -399,7 +408,7 @@ static pm_status build_importons(const pm_scene *scene, const pm_photon_settings
             if (vec_push(&all, &vs[b].v[k])) c.failed = 1;
     for (int b = 0; b < nb; b++) free(vs[b].v);
     free(vs);
-    if (!c.failed) *out = finish_map(&all, 1, pm_pool_size(pool));
+    if (!c.failed) *out = finish_map(&all, 1, pm_pool_size(pool), false);
     free(all.v);
     if (c.failed || !*out) return pm_error_set(err, PM_ERR_NOMEM, "", "out of memory tracing importons");
     return PM_OK;
@@ -424,7 +433,6 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
     if (!m) return pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
     uint64_t tg = needs.global ? ps->global : 0, tc = needs.caustic ? ps->caustic : 0;
     uint64_t max_emit = ps->max_emitted ? ps->max_emitted : 200 * (tg > tc ? tg : tc) + 100000;
-    if (max_emit > 0xfffffff0ULL) max_emit = 0xfffffff0ULL; /* 32-bit photon streams */
     raw_vec gv = {0}, cv = {0}, sv = {0};
     bool gdone = tg == 0, cdone = tc == 0;
     uint64_t eg = 0, ec = 0, emitted = 0;
@@ -508,14 +516,14 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
     m->trace_s = (double)(pm_now_ns() - t0) * 1e-9;
     int64_t t1 = pm_now_ns();
     if (needs.global) {
-        m->global = finish_map(&gv, eg, nthreads);
+        m->global = finish_map(&gv, eg, nthreads, false);
         if (!m->global) {
             st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory building the global photon map");
             goto fail;
         }
     }
     if (needs.caustic) {
-        m->caustic = finish_map(&cv, ec, nthreads);
+        m->caustic = finish_map(&cv, ec, nthreads, false);
         if (!m->caustic) {
             st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory building the caustic photon map");
             goto fail;
@@ -540,7 +548,7 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
         }
     }
     if (needs.shadow && m->global) {
-        m->shadow = finish_map(&sv, eg, nthreads);
+        m->shadow = finish_map(&sv, eg, nthreads, true);
         if (!m->shadow) {
             st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory building the shadow photon map");
             goto fail;
@@ -593,7 +601,7 @@ pm_status pm_photon_pass(const pm_scene *scene, const pm_photon_settings *ps, ui
         }
     if (st == PM_OK && cancel && *cancel) st = pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
     if (st == PM_OK) {
-        *out = finish_map(&all, count, pm_pool_size(pool));
+        *out = finish_map(&all, count, pm_pool_size(pool), false);
         if (!*out) st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory building the photon map");
     }
     free_batches(bo, nbatches);

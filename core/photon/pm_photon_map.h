@@ -9,6 +9,8 @@
 #ifndef PM_PHOTON_MAP_H
 #define PM_PHOTON_MAP_H
 
+#include <math.h>
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <string.h>
@@ -28,16 +30,27 @@
  *   offset 17  uint8 phi      phi = atan2(w.y, w.x) quantised to 256 bins (decode: bin centre;
  *                             angle error <= ~0.8 degrees)
  *   offset 18  uint8 flags    bits 0-1: kd split axis (written by the build);
- *                             bits 2-7: PM_PHOTON_* flags below (kept by the build)
- *   offset 19  uint8 spare    free for the tracer (e.g. a light index for shadow photons)
+ *                             bits 2-5: PM_PHOTON_* flags below (kept by the build);
+ *                             bits 6-7: the normal's top two bits (kept by the build)
+ *   offset 19  uint8 normal   with PM_PHOTON_NORMAL: the surface normal on the side the photon
+ *                             arrived from, a 10-bit octahedral code (5 + 5 bits; the low 8 here,
+ *                             the top 2 in flags bits 6-7; pm_normal_encode; angle error <= 7.5
+ *                             degrees); surface queries reject a photon whose normal is more
+ *                             than 45 degrees (PM_PHOTON_NORMAL_COS) from the query's, so photons
+ *                             on the far side of a thin wall, on a perpendicular face at its
+ *                             edges or on another object across a gap do not leak into an
+ *                             estimate (issue 15)
  * The direction w stored is the direction the photon came FROM: a unit vector pointing away
- * from the surface on the lit side (= -ray direction at the hit). */
+ * from the surface on the lit side (= -ray direction at the hit).
+ *
+ * Shadow-photon maps never read a record's power: there rgbe[0..1] hold the index of the light
+ * (16 bits, little-endian; pm_photon_set_light) and rgbe[3] = 0, so the power decodes as black. */
 typedef struct {
     float pos[3];
     uint8_t rgbe[4];
     uint8_t theta, phi;
     uint8_t flags;
-    uint8_t spare;
+    uint8_t normal;
 } pm_photon;
 
 _Static_assert(sizeof(pm_photon) <= 20, "photon record must stay within 20 bytes");
@@ -47,8 +60,18 @@ enum {
     PM_PHOTON_CAUSTIC = 0x04,   /* path L S+ D */
     PM_PHOTON_DIRECT = 0x08,    /* first hit after leaving the light */
     PM_PHOTON_SHADOW = 0x10,    /* shadow photon (Jensen & Christensen 1995) */
+    PM_PHOTON_NORMAL = 0x20,    /* `normal` (and flags bits 6-7) hold the surface normal */
+    PM_PHOTON_NORMAL_HI = 0xc0, /* the normal code's top two bits */
     PM_PHOTON_USER_MASK = 0xfc  /* bits the build preserves */
 };
+
+/* A photon whose stored normal n_p has n_p . n < PM_PHOTON_NORMAL_COS (45 degrees) is not part
+ * of the surface queried at normal n. 45 degrees holds every surface the disc envelope is made
+ * for (curvature radius >= 2.5 r turns the normal by <= 23 degrees across the disc) plus the
+ * 7.5-degree quantisation, and rejects the inside of a thin closed object (180 degrees), the
+ * perpendicular faces at its edges (90 degrees) and a neighbour whose tangent plane merely
+ * passes near the photons (a ball under a box, measured at ~55 degrees in the stress case). */
+#define PM_PHOTON_NORMAL_COS 0.70710678f
 
 /* RGBE with round-to-nearest. Negative, NaN and zero channels encode as 0; values above the
  * format's range (~1.7e38) saturate; below ~1e-38 flush to black. */
@@ -77,8 +100,63 @@ static inline float3 pm_dir_decode(uint8_t theta, uint8_t phi)
     return f3(st * pm_dir_cos_phi[phi], st * pm_dir_sin_phi[phi], pm_dir_cos_theta[theta]);
 }
 
-/* Fill a record. wi: direction the photon came from (normalised here); flags: PM_PHOTON_*. */
+/* Octahedral normal codec, 5 bits per axis (32 x 32 cells over the folded octahedron): a
+ * 10-bit code, u in bits 0-4, v in bits 5-9. pm_normal_decode returns a unit vector (the cell
+ * centre). */
+uint16_t pm_normal_encode(float3 n);
+static inline float3 pm_normal_decode_raw(unsigned c) /* not normalised */
+{
+    float u = ((float)(c & 31) + 0.5f) * 0.0625f - 1.0f, v = ((float)((c >> 5) & 31) + 0.5f) * 0.0625f - 1.0f;
+    float z = 1.0f - fabsf(u) - fabsf(v);
+    if (z < 0.0f) {
+        float uu = (1.0f - fabsf(v)) * (u < 0.0f ? -1.0f : 1.0f);
+        float vv = (1.0f - fabsf(u)) * (v < 0.0f ? -1.0f : 1.0f);
+        u = uu;
+        v = vv;
+    }
+    return f3(u, v, z);
+}
+float3 pm_normal_decode(unsigned c);
+static inline unsigned pm_photon_normal_code(const pm_photon *p)
+{
+    return (unsigned)p->normal | ((unsigned)(p->flags & PM_PHOTON_NORMAL_HI) << 2);
+}
+
+/* Fill a record. wi: direction the photon came from (normalised here); flags: PM_PHOTON_*.
+ * The record has no normal (PM_PHOTON_NORMAL clear) until pm_photon_set_normal. */
 pm_photon pm_photon_make(float3 pos, rgb power, float3 wi, unsigned flags);
+/* Store the surface normal n (any length > 0; a zero or non-finite n leaves the record without). */
+void pm_photon_set_normal(pm_photon *p, float3 n);
+/* Could the photon lie on the surface through x with unit normal n? Without a stored normal:
+ * yes. With one, m: its normal must be within 45 degrees of n (PM_PHOTON_NORMAL_COS), and x
+ * must lie near the photon's own tangent plane: the chord from the photon to x may rise at
+ * most ~20 degrees out of it (|(x - p) . m| <= PM_PHOTON_CHORD_SIN |x - p|). A smooth surface
+ * of curvature radius >= 2.5 r (what the disc envelope is made for) tilts a chord of length
+ * <= r by <= 11.5 degrees, the quantised normal adds <= 7.5. The chord test rejects a photon of
+ * another surface that faces the same way but is offset along its normal, whose plane merely
+ * passes near x: the inside of a closed box seen from a ball beside its edge (issue 15). */
+#define PM_PHOTON_CHORD_SIN 0.35f
+static inline bool pm_photon_on_surface(const pm_photon *p, float3 x, float3 n)
+{
+    if (!(p->flags & PM_PHOTON_NORMAL)) return true;
+    float3 m = pm_normal_decode_raw(pm_photon_normal_code(p));
+    float m2 = m.x * m.x + m.y * m.y + m.z * m.z;
+    float c = m.x * n.x + m.y * n.y + m.z * n.z;
+    if (!(c > 0.0f) || c * c < PM_PHOTON_NORMAL_COS * PM_PHOTON_NORMAL_COS * m2) return false;
+    float dx = x.x - p->pos[0], dy = x.y - p->pos[1], dz = x.z - p->pos[2];
+    float h = dx * m.x + dy * m.y + dz * m.z;
+    return h * h <= PM_PHOTON_CHORD_SIN * PM_PHOTON_CHORD_SIN * (dx * dx + dy * dy + dz * dz) * m2;
+}
+/* Shadow-photon maps: the emitting light's index in place of the power (see the layout). */
+static inline void pm_photon_set_light(pm_photon *p, uint32_t light)
+{
+    p->rgbe[0] = (uint8_t)(light & 0xff);
+    p->rgbe[1] = (uint8_t)((light >> 8) & 0xff);
+    p->rgbe[2] = 0;
+    p->rgbe[3] = 0;
+}
+static inline uint32_t pm_photon_light(const pm_photon *p) { return (uint32_t)p->rgbe[0] | ((uint32_t)p->rgbe[1] << 8); }
+#define PM_PHOTON_LIGHT_MAX 65535u
 static inline float3 pm_photon_pos(const pm_photon *p) { return f3(p->pos[0], p->pos[1], p->pos[2]); }
 static inline rgb pm_photon_power(const pm_photon *p) { return pm_rgbe_decode(p->rgbe); }
 static inline float3 pm_photon_dir(const pm_photon *p) { return pm_dir_decode(p->theta, p->phi); }
@@ -134,7 +212,8 @@ int pm_photon_map_knn(const pm_photon_map *m, float3 x, int k, float max_radius,
                       float *r2);
 
 /* The k nearest photons that can light the surface at x with unit normal n: photons arriving
- * from behind (w_p . n <= 0) are skipped, and envelope PM_ENVELOPE_DISC ranks by the disc
+ * from behind (w_p . n <= 0) and photons of another surface (pm_photon_on_surface: stored normal
+ * more than 45 degrees from n, or x off the photon's tangent plane) are skipped, and envelope PM_ENVELOPE_DISC ranks by the disc
  * distance described below instead of the 3D distance (PM_ENVELOPE_SPHERE: 3D distance). */
 int pm_photon_map_knn_surface(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius,
                               int envelope, pm_knn_scratch *s, float *r2);

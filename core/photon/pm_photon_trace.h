@@ -24,7 +24,7 @@ struct pm_photon_maps {
      * normal on the lit side. NULL when off. */
     pm_photon_map *irradiance;
     /* Shadow photons (Jensen & Christensen 1995): illumination photons (PM_PHOTON_DIRECT) and
-     * shadow photons (PM_PHOTON_SHADOW), each with its light index in `spare`. NULL when off. */
+     * shadow photons (PM_PHOTON_SHADOW), each with its light index in place of the power (pm_photon_light). NULL when off. */
     pm_photon_map *shadow;
     /* Importons (visual importance), when on: where the camera's paths land. NULL when off. */
     pm_photon_map *importons;

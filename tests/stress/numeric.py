@@ -227,21 +227,26 @@ def cases(full):
     cm = base_scene(closed=True, albedo=1.0, spheres=("mirror",))
     cm["materials"]["mirror"]["reflectance"] = [1, 1, 1]
     add("closed box albedo 1 with a perfect mirror", cm, {"kind": "finite", "max_s": 30})
-    # a light inside a closed object: black
+    # a light inside a closed object: black, for every integrator. The photon-map ones reject
+    # photons whose stored surface normal or tangent plane disagrees with the query's (issue 15:
+    # before, photons on the inner faces leaked out at the edges, mean 0.02-0.57). What is left
+    # is the limit of any density estimate: surfaces closer than ~r/5 (r the lookup radius) cannot
+    # be told apart. Here the diffuse ball passes 0.04 below the box and the small sphere sits 0.05
+    # below the ceiling, so these cases trace enough photons to bring the automatic radius below
+    # that (80000: r = 0.095; 20000: r = 0.19; the quick mode's 1500 would give r = 0.43, wider
+    # than the objects themselves). docs/ROBUSTNESS.md, "Photon leak".
+    ENCLOSED = INTEGRATORS + ["photonmap-direct", "sppm"]
     li = base_scene()
     li["lights"] = [{"type": "sphere", "center": [0.5, 0.5, 0.5], "radius": 0.05, "radiance": [100, 100, 100]}]
     li["shapes"].append({"type": "box", "min": [0.4, 0.4, 0.4], "max": [0.6, 0.6, 0.6], "material": "white"})
-    LEAK = ("known limitation: k-NN density estimation leaks photons from the inside of a thin closed object "
-            "to its outside near edges (photons on the perpendicular inner faces pass the back-face test); "
-            "see docs/ROBUSTNESS.md")
-    add("light inside a closed box", li, {"kind": "black", "xfail": {"photonmap": LEAK}})
+    add("light inside a closed box", li, {"kind": "black"}, sets=["render.photons.global=80000"], ints=ENCLOSED)
     lp = base_scene(light="point", radiance=(1, 1, 1))
     lp["shapes"].append({"type": "sphere", "center": [0.5, 0.9, 0.5], "radius": 0.05, "material": "white"})
-    add("point light inside a closed sphere", lp, {"kind": "black", "xfail": {"photonmap": LEAK}})
+    add("point light inside a closed sphere", lp, {"kind": "black"}, sets=["render.photons.global=20000"], ints=ENCLOSED)
     # the camera inside an object
     ci = base_scene()
     ci["shapes"].append({"type": "sphere", "center": [0.5, 0.5, -1.4], "radius": 0.1, "material": "white"})
-    add("camera inside a diffuse sphere", ci, {"kind": "black", "xfail": {"photonmap": LEAK}})
+    add("camera inside a diffuse sphere", ci, {"kind": "black"}, ints=ENCLOSED)
     cg = base_scene()
     cg["shapes"].append({"type": "sphere", "center": [0.5, 0.5, -1.4], "radius": 0.1, "material": "glass"})
     add("camera inside a glass sphere", cg)
