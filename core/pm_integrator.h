@@ -72,6 +72,15 @@ rgb pm_hit_emission(const pm_scene *scene, const pm_hit *hit, float3 d);
  * point on_light of light `light` (solid angle), for MIS of BSDF-sampled hits on lights. */
 float pm_direct_light_pdf(const pm_scene *scene, int light, float3 p, float3 wi, const pm_hit *on_light);
 
+/* Russian roulette on the path throughput, after rr_depth bounces (k: the vertex just
+ * scattered, 1-based): survive with q = min(PM_RR_MAX_SURVIVAL, max channel of beta) and divide
+ * beta by q (unbiased). Survival equal to the throughput keeps the variance finite for any albedo
+ * < 1 (E[X^2] grows by albedo^2 / q per bounce); the 0.99 cap ends lossless chains (perfect mirrors,
+ * glass, albedo 1) after ~100 bounces on average, so max_depth is only a safety net. Returns
+ * false when the path ends. */
+#define PM_RR_MAX_SURVIVAL 0.99f
+bool pm_russian_roulette(const pm_render_settings *rs, int k, pm_sampler *s, rgb *beta);
+
 /* Record the light-sampling decisions every integrator shares (one shadow ray per delta
  * light; every light sampled at each point, or one picked by power). */
 void pm_note_light_decisions(pm_render_ctx *rc);

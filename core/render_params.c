@@ -18,8 +18,10 @@ static const pm_param render_params[] = {
      "direct | path | photonmap-direct | photonmap (default path)"},
     {"spp", PM_P_INT, RP(spp), {16, 0, 0}, 1, 1 << 20, 0, NULL, "samples per pixel"},
     {"seed", PM_P_U64, RP(seed), {1, 0, 0}, 0, 9007199254740992.0, 0, NULL, "random seed"},
-    {"max_depth", PM_P_INT, RP(max_depth), {16, 0, 0}, 1, 1024, 0, NULL, "maximum path length (bounces)"},
-    {"rr_depth", PM_P_INT, RP(rr_depth), {3, 0, 0}, 1, 1024, 0, NULL, "bounces before Russian roulette starts"},
+    {"max_depth", PM_P_INT, RP(max_depth), {1024, 0, 0}, 1, 65536, 0, NULL,
+     "safety bound on path length (bounces). Russian roulette ends paths (survival = path throughput, "
+     "at most 0.99); the default drops < 1e-4 of the light for albedo <= 0.99 (0.99^1024 = 3.4e-5)"},
+    {"rr_depth", PM_P_INT, RP(rr_depth), {3, 0, 0}, 1, 65536, 0, NULL, "bounces before Russian roulette starts"},
     {"shadow_rays", PM_P_INT, RP(shadow_rays), {1, 0, 0}, 1, 4096, 0, NULL,
      "shadow rays per area light and shading point (direct, photonmap)"},
     {"threads", PM_P_INT, RP(threads), {0, 0, 0}, 0, 1024, 0, NULL, "render threads (0 = all cores)"},
@@ -37,7 +39,9 @@ static const pm_param render_params[] = {
      "estimate region: sphere or disc (flattened along the normal)"},
     {"photons.filter", PM_P_ENUM, PP(filter), {0, 0, 0}, 0, 3, 0, filters, "density kernel"},
     {"photons.cone_k", PM_P_FLOAT, PP(cone_k), {1.1, 0, 0}, 1, 100, 0, NULL, "cone filter constant k >= 1"},
-    {"photons.max_depth", PM_P_INT, PP(max_depth), {64, 0, 0}, 1, 1024, 0, NULL, "safety bound on photon bounces"},
+    {"photons.max_depth", PM_P_INT, PP(max_depth), {1024, 0, 0}, 1, 65536, 0, NULL,
+     "safety bound on photon bounces. Russian roulette ends photon paths (survival = albedo, at most 0.99); "
+     "the default drops < 1e-4 of the power for albedo <= 0.99"},
     {"photons.max_emitted", PM_P_U64, PP(max_emitted), {0, 0, 0}, 0, 1e11, 0, NULL,
      "safety bound on emitted photons (0 = 100 x the stored targets)"},
     {"photons.irradiance_stride", PM_P_INT, PP(irradiance_stride), {4, 0, 0}, 0, 1000, 0, NULL,

@@ -35,6 +35,15 @@ rgb pm_hit_emission(const pm_scene *scene, const pm_hit *hit, float3 d)
     return le;
 }
 
+bool pm_russian_roulette(const pm_render_settings *rs, int k, pm_sampler *s, rgb *beta)
+{
+    if (k < rs->rr_depth) return true;
+    float q = fminf(PM_RR_MAX_SURVIVAL, f3_maxc(*beta));
+    if (!(q > 0.0f) || pm_next1(s) >= q) return false;
+    *beta = f3_scale(*beta, 1.0f / q);
+    return true;
+}
+
 void pm_note_light_decisions(pm_render_ctx *rc)
 {
     const pm_scene *scene = rc->scene;

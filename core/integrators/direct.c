@@ -46,6 +46,7 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
         if (!(bs.lobe & PM_BSDF_SPECULAR)) break; /* only delta lobes are followed */
         beta = f3_mul(beta, f3_scale(bs.weight, 1.0f));
         if (f3_is_zero(beta)) break;
+        if (!pm_russian_roulette(rs, k, s, &beta)) break;
         through_specular = true;
         float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
         o = pm_scene_spawn(scene, &hit, wi);

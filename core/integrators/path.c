@@ -1,5 +1,6 @@
 /* path.c — unidirectional path tracing: BSDF importance sampling, next-event estimation with
- * multiple importance sampling (power heuristic), Russian roulette after rr_depth bounces.
+ * multiple importance sampling (power heuristic), Russian roulette after rr_depth bounces
+ * (pm_russian_roulette: survival = throughput, so paths end by roulette, not by max_depth).
  * Contributions are split into the component layers by the eye path's scattering events. */
 #include "../scene_internal.h"
 #include "pm_integrator.h"
@@ -79,11 +80,7 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
         prev_delta = delta;
         prev_pdf = bs.pdf;
         prev_p = hit.p;
-        if (k >= rs->rr_depth) {
-            float q = fminf(0.95f, f3_maxc(beta));
-            if (pm_next1(s) >= q) break;
-            beta = f3_scale(beta, 1.0f / q);
-        }
+        if (!pm_russian_roulette(rs, k, s, &beta)) break;
         o = pm_scene_spawn(scene, &hit, wi);
         d = wi;
     }

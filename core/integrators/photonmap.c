@@ -43,6 +43,7 @@ static rgb gather_ray(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s,
         if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) return f3s(0.0f);
         beta = f3_mul(beta, bs.weight);
         if (f3_is_zero(beta)) return beta;
+        if (!pm_russian_roulette(rs, depth + 1, s, &beta)) return f3s(0.0f);
         float3 w = pm_frame_to_world(&sh.frame, bs.wi);
         o = pm_scene_spawn(scene, &hit, w);
         d = w;
@@ -178,6 +179,7 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
         if (gathers && !(bs.lobe & PM_BSDF_SPECULAR)) return;
         beta = f3_mul(beta, bs.weight);
         if (f3_is_zero(beta)) return;
+        if (!pm_russian_roulette(rs, k, s, &beta)) return;
         through_specular = true;
         float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
         o = pm_scene_spawn(scene, &hit, wi);

@@ -37,6 +37,7 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
         if (gathers && !(bs.lobe & PM_BSDF_SPECULAR)) break;
         beta = f3_mul(beta, bs.weight);
         if (f3_is_zero(beta)) break;
+        if (!pm_russian_roulette(rs, k, s, &beta)) break;
         float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
         o = pm_scene_spawn(scene, &hit, wi);
         d = wi;

@@ -94,6 +94,7 @@ static void eye_row(void *ctx, int64_t row, int thread_index)
             if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) break;
             beta = f3_mul(beta, bs.weight);
             if (f3_is_zero(beta)) break;
+            if (!pm_russian_roulette(rs, k, &s, &beta)) break;
             spec = true;
             float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
             o = pm_scene_spawn(scene, &hit, wi);

@@ -157,10 +157,12 @@ static int trace_one(const round_ctx *rc, uint64_t i, batch_out *b, int thread_i
         /* Only caustic photons still wanted: a path that left the specular chain is done. */
         if (!rc->want_global && !specular_path) break;
         /* Russian roulette relative to the photon's power keeps stored powers nearly equal:
-         * survive with q = max(Φ·w)/max(Φ) and scale by w/q (Jensen 2001). */
+         * survive with q = max(Φ·w)/max(Φ) and scale by w/q (Jensen 2001). q is at most
+         * PM_RR_MAX_SURVIVAL (0.99), so lossless chains (glass, perfect mirrors, albedo 1) end
+         * after ~100 bounces on average and photons.max_depth is only a safety net. */
         rgb nf = f3_mul(flux, w);
         float mf = f3_maxc(flux);
-        float q = mf > 0.0f ? fminf(1.0f, f3_maxc(nf) / mf) : 0.0f;
+        float q = mf > 0.0f ? fminf(PM_RR_MAX_SURVIVAL, f3_maxc(nf) / mf) : 0.0f;
         if (!(q > 0.0f) || pm_next1(&s) >= q) break;
         flux = f3_scale(nf, 1.0f / q);
         float3 wi = pm_frame_to_world(&sh.frame, bs.wi);

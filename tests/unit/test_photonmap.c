@@ -214,6 +214,94 @@ static void test_final_gather_furnace(void **state)
     }
 }
 
+/* ---- furnace for every integrator (issue 15) ----
+ * An inward-facing sphere (radius 1, Lambertian albedo ρ) with an isotropic point light of
+ * intensity I = π (1 - ρ) / ρ at its centre: the direct irradiance is E0 = I = π (1 - ρ) / ρ,
+ * and L = ρ/π (E0 + π L) gives L = 1 exactly, everywhere, for every ρ. `direct` sees only the
+ * first term, ρ E0 / π = 1 - ρ. Expected values of the photon-map integrators are corrected for
+ * one known, deterministic effect and nothing else: in a furnace every photon carries the same
+ * power, so the RGBE rounding of that one value (<= 0.39%) is a common factor c, measured here
+ * from the map (c = decoded / exact power). The sphere envelope is used: on a sphere a ball of
+ * radius r cuts a cap of area exactly π r² (Archimedes), whereas the disc envelope counts
+ * projected area and is bright by ~(r/R)²/4 (+0.8% at the default radius here; test_photon_map
+ * measures it). Noise: at ρ = 0.99 a photon path stores ~100 photons, so the map's total power
+ * fluctuates with the number of emitted paths E (relative sd ~ 1/sqrt(E)); that bound, 3/sqrt(E),
+ * is added to the 0.5% for the photon-map integrators and printed. */
+static pm_scene *unit_furnace(float rho)
+{
+    pm_scene_desc d;
+    memset(&d, 0, sizeof d);
+    int m = ts_add_lambert(&d, "wall", rho, rho, rho);
+    ts_add_sphere(&d, f3s(0.0f), 1.0f, m);
+    ts_add_point_light(&d, f3s(0.0f), f3s(PM_PI * (1.0f - rho) / rho));
+    ts_set_camera(&d, f3(0.1f, -0.2f, 0.05f), f3(0.3f, 0.4f, 1.0f), f3(0, 1, 0), 60.0f, 16, 16);
+    return build(&d);
+}
+
+static double rgbe_factor(const pm_photon_map *m, double exact)
+{
+    const pm_photon *ph = pm_photon_map_photons(m);
+    size_t n = pm_photon_map_count(m);
+    double sum = 0.0;
+    for (size_t i = 0; i < n; i++) sum += pm_photon_power(&ph[i]).x;
+    return n ? sum / (double)n / exact : 1.0;
+}
+
+static void furnace_one(const char *integrator, float rho)
+{
+    pm_scene *s = unit_furnace(rho);
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    snprintf(rs.integrator, sizeof rs.integrator, "%s", integrator);
+    bool photons = strcmp(integrator, "path") != 0 && strcmp(integrator, "direct") != 0;
+    rs.spp = strcmp(integrator, "path") == 0 ? (rho > 0.8f ? 1024 : 256) : 4;
+    rs.photons.global = rho > 0.95f ? 400000 : 100000;
+    rs.photons.estimate = 200;
+    rs.photons.envelope = PM_ENVELOPE_SPHERE;
+    rs.fg_rays = 32;
+    rs.ic.enabled = 0;
+    rs.fg_precomputed = 0;
+    if (strcmp(integrator, "sppm") == 0) {
+        rs.spp = 16;
+        rs.sppm.photons_per_pass = rho > 0.95f ? 200000 : 50000;
+    }
+    pm_render_job job;
+    render(&job, s, &rs, g_pool2);
+    double mean = layer_mean(&job.film, 0);
+    double expect = strcmp(integrator, "direct") == 0 ? 1.0 - rho : 1.0, c = 1.0, tol = 0.005;
+    const double power = 4.0 * PM_PI * PM_PI * (1.0 - rho) / rho; /* 4π I */
+    if (photons && strcmp(integrator, "sppm") != 0) {
+        assert_non_null(job.maps);
+        c = rgbe_factor(job.maps->global, power / (double)job.maps->emitted_global);
+        tol += 3.0 / sqrt((double)job.maps->emitted_global);
+    } else if (photons) {
+        uint8_t e[4];
+        pm_rgbe_encode(f3s((float)(power / (double)rs.sppm.photons_per_pass)), e);
+        c = pm_rgbe_decode(e).x / (power / (double)rs.sppm.photons_per_pass);
+        /* only the indirect part (ρ of the total) comes from photons; the passes add up */
+        c = (1.0 - rho) + rho * c;
+        tol += 3.0 / sqrt((double)rs.sppm.photons_per_pass * rs.spp);
+    }
+    expect *= c;
+    print_message("furnace %-16s rho=%.2f: %.5f (exact %.5f, rgbe factor %.5f, %+.3f%%, tolerance %.2f%%)\n", integrator,
+                  rho, mean, expect, c, 100.0 * (mean / expect - 1.0), 100.0 * tol);
+    if (!(fabs(mean / expect - 1.0) < tol))
+        fail_msg("furnace %s rho=%g: mean %g, expected %g (tolerance %g)", integrator, rho, mean, expect, tol);
+    pm_film_free(&job.film);
+    pm_photon_maps_free(job.maps);
+    pm_scene_free(s);
+}
+
+static void test_furnace_every_integrator(void **state)
+{
+    const char *only = getenv("PM_FURNACE_ONLY");
+    const char *const ints[] = {"direct", "path", "photonmap-direct", "photonmap", "sppm", NULL};
+    const float rhos[] = {0.5f, 0.9f, 0.99f};
+    for (int i = 0; ints[i]; i++)
+        for (int r = 0; r < 3; r++)
+            if (!only || strcmp(only, ints[i]) == 0) furnace_one(ints[i], rhos[r]);
+}
+
 /* ---- layers, map reuse, analysis ---- */
 
 static void test_layers_sum_and_reuse(void **state)
@@ -372,7 +460,8 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_photon_pass_deterministic), cmocka_unit_test(test_photon_power_conserved),
-        cmocka_unit_test(test_final_gather_furnace),      cmocka_unit_test(test_layers_sum_and_reuse),
+        cmocka_unit_test(test_final_gather_furnace),      cmocka_unit_test(test_furnace_every_integrator),
+        cmocka_unit_test(test_layers_sum_and_reuse),
         cmocka_unit_test(test_scene_analysis),            cmocka_unit_test(test_consistency),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
