@@ -9,16 +9,18 @@
 #define PM_INTEGRATOR_H
 
 #include "pm_light.h"
+#include "pm_pool.h"
 #include "pm_render.h"
 #include "pm_rng.h"
 #include "pm_scene.h"
 
-/* Per-thread state: counters summed after the render (no atomics on the hot path). */
+/* Per-thread state: counters summed after the render (no atomics on the hot path). Written on
+ * every ray, so each thread's lies on its own cache line (allocated with pm_alloc_lines). */
 typedef struct {
-    pm_ray_counts rays;
+    _Alignas(PM_CACHE_LINE) pm_ray_counts rays;
     int index;       /* 0 .. pool size - 1: indexes per-thread scratch an integrator keeps */
-    uint64_t pad[4]; /* keep threads' counters on separate cache lines */
 } pm_thread_ctx;
+_Static_assert(sizeof(pm_thread_ctx) % PM_CACHE_LINE == 0, "pm_thread_ctx must fill whole cache lines");
 
 typedef struct pm_render_ctx {
     const pm_scene *scene;

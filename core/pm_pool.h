@@ -20,4 +20,13 @@ int pm_pool_size(const pm_pool *p);
 void pm_pool_run(pm_pool *p, int64_t count, pm_pool_fn fn, void *ctx, const volatile int *cancel);
 int pm_cpu_count(void);
 
+/* Per-thread state written on every ray or query lives on its own cache line(s), so threads do
+ * not invalidate each other's lines (false sharing). Types meant for per-thread arrays declare
+ * their first member _Alignas(PM_CACHE_LINE), which makes their size a multiple of it too;
+ * pm_alloc_lines returns zeroed storage for n of them aligned to PM_CACHE_LINE (release with
+ * free), or NULL. */
+#define PM_CACHE_LINE 64
+#include <stddef.h>
+void *pm_alloc_lines(size_t n, size_t size);
+
 #endif

@@ -8,6 +8,19 @@
 
 #include "pm_pool.h"
 
+#include <string.h>
+
+void *pm_alloc_lines(size_t n, size_t size)
+{
+    if (n == 0) n = 1;
+    if (size == 0 || n > SIZE_MAX / size) return NULL;
+    size_t bytes = n * size;
+    bytes = (bytes + PM_CACHE_LINE - 1) / PM_CACHE_LINE * PM_CACHE_LINE; /* aligned_alloc wants a multiple */
+    void *p = aligned_alloc(PM_CACHE_LINE, bytes);
+    if (p) memset(p, 0, bytes);
+    return p;
+}
+
 struct pm_pool {
     int nthreads;           /* including the caller */
     pthread_t *threads;

@@ -421,7 +421,7 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
     for (int i = 0; i < scene->nmaterials; i++) rc.scene_flags |= pm_material_flags(&scene->materials[i]);
 
     int nthreads = pm_pool_size(job->pool);
-    pm_thread_ctx *threads = calloc((size_t)nthreads, sizeof *threads);
+    pm_thread_ctx *threads = pm_alloc_lines((size_t)nthreads, sizeof *threads);
     uint64_t *nan_counts = calloc((size_t)nthreads * PAD, sizeof(uint64_t));
     uint64_t *neg_counts = calloc((size_t)nthreads * PAD, sizeof(uint64_t));
     if (!threads || !nan_counts || !neg_counts) {

@@ -160,7 +160,7 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
     if (ps->shadow_estimate > kmax) kmax = ps->shadow_estimate;
     if (rc->settings->fg_guide_photons > kmax) kmax = rc->settings->fg_guide_photons;
     d->nscratch = pm_pool_size(rc->pool);
-    d->scratch = calloc((size_t)d->nscratch, sizeof *d->scratch);
+    d->scratch = pm_alloc_lines((size_t)d->nscratch, sizeof *d->scratch);
     if (!d->scratch) return pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
     for (int i = 0; i < d->nscratch; i++) {
         pm_status s = pm_knn_scratch_init(&d->scratch[i], kmax, err);

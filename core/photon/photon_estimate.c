@@ -33,14 +33,14 @@ float pm_filter_normalisation(int filter, float cone_k)
 
 /* Sum of f * power * W over the found photons, specialised per filter and envelope so the
  * loop carries no switch. u2 = (d / r)^2 with d the 3D (sphere) or in-plane (disc) distance. */
-static inline __attribute__((always_inline)) rgb gather(const pm_photon *ph, const pm_knn_scratch *s, float3 x,
-                                                        float3 n, float inv_r2, const int filter, const int disc,
-                                                        float inv_cone_k, pm_brdf_fn f, void *ctx)
+static inline __attribute__((always_inline)) rgb gather(const pm_photon *ph, const pm_knn_scratch *s, int first,
+                                                        float3 x, float3 n, float inv_r2, const int filter,
+                                                        const int disc, float inv_cone_k, pm_brdf_fn f, void *ctx)
 {
     const float ga = (float)GAUSS_ALPHA, gb2 = (float)(-0.5 * GAUSS_BETA);
     const float ginv = (float)(1.0 / (1.0 - exp(-GAUSS_BETA)));
     float sr = 0.0f, sg = 0.0f, sb = 0.0f;
-    for (int i = 1; i <= s->count; i++) {
+    for (int i = first; i <= s->count; i++) {
         const pm_photon *p = ph + s->heap[i].index;
         float u2;
         if (disc) {
@@ -72,10 +72,12 @@ static inline __attribute__((always_inline)) rgb gather(const pm_photon *ph, con
 
 #define GATHER_FILTERS(disc)                                                                              \
     switch (filter) {                                                                                     \
-    case PM_FILTER_CONE: sum = gather(ph, s, x, n, inv_r2, PM_FILTER_CONE, disc, ick, f, ctx); break;     \
-    case PM_FILTER_GAUSS: sum = gather(ph, s, x, n, inv_r2, PM_FILTER_GAUSS, disc, ick, f, ctx); break;   \
-    case PM_FILTER_SIMPSON: sum = gather(ph, s, x, n, inv_r2, PM_FILTER_SIMPSON, disc, ick, f, ctx); break; \
-    default: sum = gather(ph, s, x, n, inv_r2, PM_FILTER_NONE, disc, ick, f, ctx); break;                 \
+    case PM_FILTER_CONE: sum = gather(ph, s, first, x, n, inv_r2, PM_FILTER_CONE, disc, ick, f, ctx); break; \
+    case PM_FILTER_GAUSS: sum = gather(ph, s, first, x, n, inv_r2, PM_FILTER_GAUSS, disc, ick, f, ctx); break; \
+    case PM_FILTER_SIMPSON:                                                                               \
+        sum = gather(ph, s, first, x, n, inv_r2, PM_FILTER_SIMPSON, disc, ick, f, ctx);                   \
+        break;                                                                                            \
+    default: sum = gather(ph, s, first, x, n, inv_r2, PM_FILTER_NONE, disc, ick, f, ctx); break;          \
     }
 
 static rgb estimate(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius, int envelope, int filter,
@@ -89,6 +91,12 @@ static rgb estimate(const pm_photon_map *m, float3 x, float3 n, int k, float max
     const pm_photon *ph = m->ph;
     float inv_r2 = 1.0f / r2;
     float ick = 1.0f / cone_constant(cone_k);
+    /* k found: the farthest (heap[1], the max-heap's root) only defines r. Conditioned on r the
+     * other k - 1 are spread over the region like the photon density, so leaving it out makes
+     * the estimate unbiased; counting it (Jensen's k / (pi r^2)) is bright by k / (k - 1): +0.5%
+     * at k = 200, +2% for a 50-photon caustic estimate (issue 15). */
+    int kc = k < s->kmax ? k : s->kmax;
+    int first = cnt == kc && kc >= 2 ? 2 : 1;
     rgb sum;
     if (envelope == PM_ENVELOPE_DISC) {
         GATHER_FILTERS(1)

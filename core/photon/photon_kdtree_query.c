@@ -14,6 +14,7 @@
 #include <stdlib.h>
 
 #include "photon_map_internal.h"
+#include "pm_pool.h"
 #include "pm_render.h"
 
 pm_status pm_knn_scratch_init(pm_knn_scratch *s, int kmax, pm_error *err)
@@ -24,7 +25,7 @@ pm_status pm_knn_scratch_init(pm_knn_scratch *s, int kmax, pm_error *err)
     s->heap = NULL;
     if (kmax < 1 || kmax > (1 << 24))
         return pm_error_set(err, PM_ERR_INVALID, "", "photon lookup count %d outside [1, %d]", kmax, 1 << 24);
-    s->heap = malloc(((size_t)kmax + 1) * sizeof *s->heap);
+    s->heap = pm_alloc_lines((size_t)kmax + 1, sizeof *s->heap); /* its own cache lines */
     if (!s->heap) return pm_error_set(err, PM_ERR_NOMEM, "", "no memory for a %d-photon lookup", kmax);
     s->kmax = kmax;
     return PM_OK;

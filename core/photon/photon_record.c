@@ -9,8 +9,13 @@
 /* Ward's RGBE (Graphics Gems II, "Real pixels") but rounding to nearest instead of truncating,
  * so the decoder uses the mantissa itself (no +0.5) and the largest channel's relative error
  * is at most 0.5/128. */
-void pm_rgbe_encode(rgb c, uint8_t out[4])
+void pm_rgbe_encode(rgb c, uint8_t out[4]) { pm_rgbe_encode_dither(c, 0.5f, out); }
+
+/* Mantissas are floor(v * scale + u): u = 0.5 rounds to nearest, u uniform in [0, 1) rounds
+ * stochastically (E[floor(x + u)] = x). */
+void pm_rgbe_encode_dither(rgb c, float u, uint8_t out[4])
 {
+    double du = u >= 0.0f && u < 1.0f ? (double)u : 0.5; /* also NaN */
     double v[3] = {c.x, c.y, c.z};
     double m = 0.0;
     for (int i = 0; i < 3; i++) {
@@ -23,7 +28,7 @@ void pm_rgbe_encode(rgb c, uint8_t out[4])
     int e;
     (void)frexp(m, &e);             /* m = f 2^e, f in [0.5, 1) */
     double scale = ldexp(1.0, 8 - e); /* m * scale in [128, 256) */
-    if (floor(m * scale + 0.5) >= 256.0) { /* rounding carried into the exponent */
+    if (floor(m * scale + du) >= 256.0) { /* rounding carried into the exponent */
         e++;
         scale *= 0.5;
     }
@@ -33,7 +38,7 @@ void pm_rgbe_encode(rgb c, uint8_t out[4])
         scale = ldexp(1.0, 8 - e);
     }
     for (int i = 0; i < 3; i++) {
-        double q = floor(v[i] * scale + 0.5);
+        double q = floor(v[i] * scale + du);
         out[i] = (uint8_t)(q > 255.0 ? 255.0 : q);
     }
     out[3] = (uint8_t)(e + 128);

@@ -240,7 +240,10 @@ static pm_photon_map *finish_map(raw_vec *v, uint64_t emitted, int nthreads, boo
     float inv = emitted ? 1.0f / (float)emitted : 0.0f;
     for (size_t k = 0; k < v->n; k++) {
         const raw_photon *r = &v->v[k];
-        ph[k] = pm_photon_make(f3(r->pos[0], r->pos[1], r->pos[2]), f3_scale(r->flux, inv), r->wi, r->flags);
+        rgb power = f3_scale(r->flux, inv);
+        ph[k] = pm_photon_make(f3(r->pos[0], r->pos[1], r->pos[2]), power, r->wi, r->flags);
+        /* Unbiased RGBE rounding: a dither from the record's position in the map (deterministic). */
+        pm_rgbe_encode_dither(power, pm_hash_unit(0x9b1e5c3a7d24f681ULL, k, emitted), ph[k].rgbe);
         pm_photon_set_normal(&ph[k], r->n);
         if (shadow) pm_photon_set_light(&ph[k], r->light);
     }
@@ -283,7 +286,7 @@ static pm_photon_map *build_irradiance(const pm_photon_map *global, const raw_ve
     irr_ctx c = {global, raw, stride, ps, radius, NULL, raw->n / (size_t)stride, NULL};
     int nt = pm_pool_size(pool);
     c.out = malloc((c.n ? c.n : 1) * sizeof *c.out);
-    c.scratch = calloc((size_t)nt, sizeof *c.scratch);
+    c.scratch = pm_alloc_lines((size_t)nt, sizeof *c.scratch);
     pm_photon_map *m = NULL;
     if (!c.out || !c.scratch) goto done;
     for (int t = 0; t < nt; t++)
@@ -454,7 +457,7 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
         int64_t ti = pm_now_ns();
         st = build_importons(scene, ps, seed, pool, &m->importons, err);
         if (st != PM_OK) goto fail;
-        iscratch = calloc((size_t)nthreads, sizeof *iscratch);
+        iscratch = pm_alloc_lines((size_t)nthreads, sizeof *iscratch);
         if (!iscratch) {
             st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
             goto fail;

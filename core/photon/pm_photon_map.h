@@ -76,6 +76,11 @@ enum {
 /* RGBE with round-to-nearest. Negative, NaN and zero channels encode as 0; values above the
  * format's range (~1.7e38) saturate; below ~1e-38 flush to black. */
 void pm_rgbe_encode(rgb c, uint8_t out[4]);
+/* The same with the rounding offset u in [0, 1) (0.5: to nearest). With u uniform per record the
+ * decoded power is unbiased: the photon tracer dithers, because in most scenes the photons of
+ * one light all carry the same power, and rounding that one value to nearest would bias the
+ * whole map by the same <= 0.39% (measured by the furnace tests). */
+void pm_rgbe_encode_dither(rgb c, float u, uint8_t out[4]);
 static inline rgb pm_rgbe_decode(const uint8_t in[4])
 {
     if (in[3] == 0) return f3s(0.0f);
@@ -196,8 +201,10 @@ typedef struct {
     uint32_t index;
 } pm_knn_entry;
 
+/* Written on every query: per-thread arrays of scratches are cache-line aligned (allocate them
+ * with pm_alloc_lines, pm_pool.h), and so is each heap (pm_knn_scratch_init). */
 typedef struct {
-    int kmax;
+    _Alignas(64) int kmax;
     int count;
     float r2;
     pm_knn_entry *heap; /* kmax + 1 entries, heap[0] unused */
@@ -247,7 +254,9 @@ size_t pm_photon_map_range(const pm_photon_map *m, float3 x, float radius, pm_ph
  * Density estimates (Jensen 2001 eq. 7.6):
  *   L_r(x, wo) ~= sum_p f(w_p) dPhi_p W(d_p / r) / (c_W pi r^2)
  * over the k nearest photons found by pm_photon_map_knn_surface (for the disc, less those
- * outside the lens above), r^2 = s->r2, d_p the 3D
+ * outside the lens above; when k were found, less the farthest, which only defines r: the
+ * other k - 1 are spread like the density, so the estimate is unbiased where counting all k
+ * is bright by k / (k - 1)), r^2 = s->r2, d_p the 3D
  * distance (sphere envelope) or in-plane distance (disc envelope), and c_W the exact integral
  * of W over the unit disc divided by pi, so a uniform photon density gives exact irradiance
  * with every filter:

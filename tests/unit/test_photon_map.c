@@ -642,7 +642,7 @@ static void test_irradiance_uniform_plane(void **state)
     int calls = 0;
     rgb L = pm_photon_estimate(m, f3(3, -7, 0), f3(0, 0, 1), f3_norm(f3(1, 2, 3)), 500, 100.0f, PM_ENVELOPE_DISC,
                                PM_FILTER_CONE, 1.0f, lambert_white, &calls, &s);
-    assert_int_equal(calls, 500);
+    assert_int_equal(calls, 499); /* the 500th only defines the radius (unbiased k-NN estimate) */
     assert_true(fabsf(L.x * PM_PI - 1.0f) < 0.02f);
     /* radius-limited: fewer than k photons inside max_radius, divide by the max-radius disc */
     double mean = 0.0;
@@ -731,6 +731,156 @@ static void test_back_faces(void **state)
     free(ph);
 }
 
+/* The stored surface normal (issue 15): the 10-bit octahedral code, and the surface test. */
+static void test_normal_codec(void **state)
+{
+    (void)state;
+    trng r = {900};
+    double worst = 0.0;
+    for (int i = 0; i < 200000; i++) {
+        float3 n = trng_dir(&r);
+        double a = angle_deg(n, pm_normal_decode(pm_normal_encode(n)));
+        if (a > worst) worst = a;
+    }
+    const float3 axes[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    for (int i = 0; i < 6; i++) {
+        double a = angle_deg(axes[i], pm_normal_decode(pm_normal_encode(axes[i])));
+        if (a > worst) worst = a;
+    }
+    print_message("normal codec: worst angle error %.2f degrees over 200006 directions\n", worst);
+    assert_true(worst <= 7.6);
+    /* the record: flag set, user flags kept, the build keeps the code, a zero normal means none */
+    pm_photon p = pm_photon_make(f3(1, 2, 3), f3s(1.0f), f3(0, 0, 1), PM_PHOTON_CAUSTIC | PM_PHOTON_NORMAL | 0xc0);
+    assert_int_equal(p.flags, PM_PHOTON_CAUSTIC); /* the normal bits are the setter's */
+    float3 n = f3_norm(f3(-0.3f, 0.8f, -0.52f));
+    pm_photon_set_normal(&p, n);
+    assert_true(p.flags & PM_PHOTON_NORMAL);
+    assert_true(p.flags & PM_PHOTON_CAUSTIC);
+    assert_true(angle_deg(n, pm_normal_decode(pm_photon_normal_code(&p))) <= 7.6);
+    pm_photon ph[3] = {p, p, p};
+    ph[1].pos[0] = 5.0f;
+    ph[2].pos[0] = -5.0f;
+    pm_photon_map *m = pm_photon_map_build(ph, 3);
+    for (size_t i = 0; i < 3; i++)
+        assert_int_equal(pm_photon_normal_code(&pm_photon_map_photons(m)[i]), pm_photon_normal_code(&p));
+    pm_photon_map_free(m);
+    pm_photon_set_normal(&p, f3s(0.0f));
+    assert_false(p.flags & PM_PHOTON_NORMAL);
+    assert_true(pm_photon_on_surface(&p, f3(0, 0, 0), f3(0, 0, -1))); /* no normal: any surface */
+    /* shadow-photon light tags: 16 bits, the power decodes as black */
+    for (uint32_t l = 0; l < 65536; l += 97) {
+        pm_photon_set_light(&p, l);
+        assert_int_equal(pm_photon_light(&p), l);
+        assert_true(f3_is_zero(pm_photon_power(&p)));
+    }
+    pm_photon_set_light(&p, 4095);
+    assert_int_equal(pm_photon_light(&p), 4095);
+}
+
+static pm_photon at(float3 pos, float3 n)
+{
+    pm_photon p = pm_photon_make(pos, f3s(1.0f), n, 0);
+    pm_photon_set_normal(&p, n);
+    return p;
+}
+
+static bool on(pm_photon p, float3 x, float3 n) { return pm_photon_on_surface(&p, x, n); }
+
+static void test_surface_test(void **state)
+{
+    (void)state;
+    const float3 up = f3(0, 0, 1);
+    /* the same plane, at any distance */
+    for (float d = 0.01f; d < 100.0f; d *= 3.0f) {
+        pm_photon p = at(f3(d, 0.3f * d, 0), up);
+        assert_true(pm_photon_on_surface(&p, f3(0, 0, 0), up));
+    }
+    /* a sphere of radius R >= 2.5 r (what the disc envelope is for), every photon within r of
+     * the query: accepted, from outside (convex) and inside (concave) */
+    trng r = {901};
+    const float R = 2.5f, rad = 1.0f;
+    for (int i = 0; i < 20000; i++) {
+        float3 a = trng_dir(&r), b = trng_dir(&r);
+        float3 pa = f3_scale(a, R), pb = f3_scale(b, R);
+        if (f3_len(f3_sub(pa, pb)) > rad) continue;
+        assert_true(on(at(pb, b), pa, a));
+        assert_true(on(at(pb, f3_neg(b)), pa, f3_neg(a)));
+    }
+    /* the far side of a thin wall (normal opposite) and a perpendicular face at an edge */
+    assert_false(on(at(f3(0.1f, 0, -0.001f), f3(0, 0, -1)), f3(0, 0, 0), up));
+    assert_false(on(at(f3(0.05f, 0, -0.05f), f3(-1, 0, 0)), f3(0, 0, 0), up));
+    /* normals 50 degrees apart: rejected; 40: accepted (on the photon's plane) */
+    float3 n50 = f3(sinf(50.0f * PM_PI / 180.0f), 0, cosf(50.0f * PM_PI / 180.0f));
+    float3 n40 = f3(sinf(40.0f * PM_PI / 180.0f), 0, cosf(40.0f * PM_PI / 180.0f));
+    assert_false(on(at(f3(0, 0.2f, 0), n50), f3(0, 0, 0), up));
+    assert_true(on(at(f3(0, 0.2f, 0), n40), f3(0, 0, 0), up));
+    /* the stress case: a ball beside a closed box's edge; the photon inside the box faces the
+     * same way (-z) but the query lies 0.13 in front of the photon's plane at distance 0.18 */
+    float3 q = f3(0.62f, 0.27f, 0.47f), qn = f3_norm(f3(-0.33f, 0.49f, -0.8f));
+    assert_true(f3_dot(qn, f3(0, 0, -1)) > 0.75f); /* the normal test alone would accept it */
+    assert_false(on(at(f3(0.6f, 0.4f, 0.6f), f3(0, 0, -1)), q, qn));
+}
+
+/* A thin closed box lit only from inside: before issue 15 an estimate on its outer faces near an
+ * edge gathered the photons on the inner faces (of the adjacent faces: their directions point
+ * out through the query's face, so they passed the back-face test; of the same face: with the
+ * sphere envelope at a grazing normal). Now none, with either envelope. (A surface coplanar with
+ * an inner face, e.g. the floor a box stands on, still cannot be told apart by any local test:
+ * docs/ROBUSTNESS.md.) */
+static void test_thin_box_no_leak(void **state)
+{
+    (void)state;
+    trng r = {902};
+    enum { PER_FACE = 4000 };
+    pm_photon *ph = malloc(6 * PER_FACE * sizeof *ph);
+    size_t n = 0;
+    /* box [-0.1, 0.1]^2 x [0.0, 0.2]; photons on the inner faces, normals pointing into the box,
+     * coming from its centre */
+    const float3 c = f3(0, 0, 0.1f);
+    for (int f = 0; f < 6; f++) {
+        int axis = f / 2;
+        float side = (f & 1) ? 0.1f : -0.1f;
+        for (int i = 0; i < PER_FACE; i++) {
+            float u = 0.2f * trng_f(&r) - 0.1f, v = 0.2f * trng_f(&r) - 0.1f;
+            float p[3] = {u, v, 0};
+            p[axis] = side;
+            float3 pos = f3(p[0], p[1], p[2] + 0.1f);
+            float3 nin = f3(axis == 0 ? -side : 0, axis == 1 ? -side : 0, axis == 2 ? -side : 0);
+            ph[n] = pm_photon_make(pos, f3s(1.0f), f3_norm(f3_sub(c, pos)), 0);
+            pm_photon_set_normal(&ph[n], nin);
+            n++;
+        }
+    }
+    pm_photon_map *m = pm_photon_map_build(ph, n);
+    pm_knn_scratch s;
+    assert_int_equal(pm_knn_scratch_init(&s, 100, NULL), PM_OK);
+    for (int env = PM_ENVELOPE_SPHERE; env <= PM_ENVELOPE_DISC; env++) {
+        /* the outer top face (centre, near an edge, at a corner), an outer side face near the
+         * top edge and the bottom face from below */
+        const float3 xs[5] = {{0.0f, 0.0f, 0.2f}, {0.09f, 0.02f, 0.2f}, {0.099f, 0.099f, 0.2f}, {0.1f, 0.03f, 0.19f},
+                              {-0.05f, 0.08f, 0.0f}};
+        const float3 ns[5] = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}, {1, 0, 0}, {0, 0, -1}};
+        for (int q = 0; q < 5; q++) {
+            rgb e = pm_photon_irradiance(m, xs[q], ns[q], 100, 0.3f, env, PM_FILTER_NONE, 1, &s);
+            if (!f3_is_zero(e)) fail_msg("envelope %d, point %d: E %g from %d photons inside the box", env, q, e.x, s.count);
+        }
+        /* inside, the walls still see their photons */
+        rgb e = pm_photon_irradiance(m, f3(0.0f, 0.0f, 0.2f), f3(0, 0, -1), 100, 0.3f, env, PM_FILTER_NONE, 1, &s);
+        assert_true(e.x > 0.0f);
+    }
+    /* without the stored normals the same map leaks (what the old records did) */
+    for (size_t i = 0; i < n; i++) ph[i].flags &= (uint8_t)~PM_PHOTON_NORMAL;
+    pm_photon_map *old = pm_photon_map_build(ph, n);
+    rgb e = pm_photon_irradiance(old, f3(0.09f, 0.02f, 0.2f), f3(0, 0, 1), 100, 0.3f, PM_ENVELOPE_SPHERE, PM_FILTER_NONE, 1, &s);
+    rgb ed = pm_photon_irradiance(old, f3(0.09f, 0.02f, 0.2f), f3(0, 0, 1), 100, 0.3f, PM_ENVELOPE_DISC, PM_FILTER_NONE, 1, &s);
+    print_message("thin box: its top near an edge gets E %.3g (sphere) / %.3g (disc) without stored normals, 0 with them\n", e.x, ed.x);
+    assert_true(e.x > 0.0f);
+    pm_photon_map_free(old);
+    pm_knn_scratch_release(&s);
+    pm_photon_map_free(m);
+    free(ph);
+}
+
 static void test_curved_surface(void **state)
 {
     (void)state;
@@ -784,6 +934,9 @@ int main(void)
         cmocka_unit_test(test_corner_leak),
         cmocka_unit_test(test_back_faces),
         cmocka_unit_test(test_curved_surface),
+        cmocka_unit_test(test_normal_codec),
+        cmocka_unit_test(test_surface_test),
+        cmocka_unit_test(test_thin_box_no_leak),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -218,15 +218,19 @@ static void test_final_gather_furnace(void **state)
  * An inward-facing sphere (radius 1, Lambertian albedo ρ) with an isotropic point light of
  * intensity I = π (1 - ρ) / ρ at its centre: the direct irradiance is E0 = I = π (1 - ρ) / ρ,
  * and L = ρ/π (E0 + π L) gives L = 1 exactly, everywhere, for every ρ. `direct` sees only the
- * first term, ρ E0 / π = 1 - ρ. Expected values of the photon-map integrators are corrected for
- * one known, deterministic effect and nothing else: in a furnace every photon carries the same
- * power, so the RGBE rounding of that one value (<= 0.39%) is a common factor c, measured here
- * from the map (c = decoded / exact power). The sphere envelope is used: on a sphere a ball of
+ * first term, ρ E0 / π = 1 - ρ.
+ * The photon-map integrators had two biases, both fixed and checked here: in a furnace every
+ * photon carries the same power, so rounding RGBE to nearest biased the whole map by the same
+ * <= 0.39% (now dithered: the mean decoded power c must equal the exact one within 1e-3), and
+ * the k-NN estimate k/(π r_k²) counted the k-th photon, which only defines r_k (bright by
+ * k/(k-1), +0.5% at k = 200; now left out). The sphere envelope is used: on a sphere a ball of
  * radius r cuts a cap of area exactly π r² (Archimedes), whereas the disc envelope counts
  * projected area and is bright by ~(r/R)²/4 (+0.8% at the default radius here; test_photon_map
- * measures it). Noise: at ρ = 0.99 a photon path stores ~100 photons, so the map's total power
- * fluctuates with the number of emitted paths E (relative sd ~ 1/sqrt(E)); that bound, 3/sqrt(E),
- * is added to the 0.5% for the photon-map integrators and printed. */
+ * measures it on a large sphere). What remains is noise of the map's total power, bounded, not
+ * corrected: a path stores K photons, K geometric with mean 1/(1-ρ) and coefficient of variation
+ * sqrt(ρ), so the power per unit area has relative sd sqrt(ρ/E) for E emitted paths (only ~4000
+ * paths at ρ = 0.99 even with 400000 stored photons). The photon-map integrators' tolerance is
+ * 0.5% + 3 sqrt(ρ/E), printed with each result; `path` and `direct` get 0.5%. */
 static pm_scene *unit_furnace(float rho)
 {
     pm_scene_desc d;
@@ -255,7 +259,7 @@ static void furnace_one(const char *integrator, float rho)
     snprintf(rs.integrator, sizeof rs.integrator, "%s", integrator);
     bool photons = strcmp(integrator, "path") != 0 && strcmp(integrator, "direct") != 0;
     rs.spp = strcmp(integrator, "path") == 0 ? (rho > 0.8f ? 1024 : 256) : 4;
-    rs.photons.global = rho > 0.95f ? 400000 : 100000;
+    rs.photons.global = rho > 0.8f ? 400000 : 200000;
     rs.photons.estimate = 200;
     rs.photons.envelope = PM_ENVELOPE_SPHERE;
     rs.fg_rays = 32;
@@ -273,18 +277,13 @@ static void furnace_one(const char *integrator, float rho)
     if (photons && strcmp(integrator, "sppm") != 0) {
         assert_non_null(job.maps);
         c = rgbe_factor(job.maps->global, power / (double)job.maps->emitted_global);
-        tol += 3.0 / sqrt((double)job.maps->emitted_global);
+        if (!(fabs(c - 1.0) < 1e-3)) fail_msg("furnace %s rho=%g: mean decoded photon power / exact = %g", integrator, rho, c);
+        tol += 3.0 * sqrt(rho / (double)job.maps->emitted_global);
     } else if (photons) {
-        uint8_t e[4];
-        pm_rgbe_encode(f3s((float)(power / (double)rs.sppm.photons_per_pass)), e);
-        c = pm_rgbe_decode(e).x / (power / (double)rs.sppm.photons_per_pass);
-        /* only the indirect part (ρ of the total) comes from photons; the passes add up */
-        c = (1.0 - rho) + rho * c;
-        tol += 3.0 / sqrt((double)rs.sppm.photons_per_pass * rs.spp);
+        tol += 3.0 * sqrt(rho / ((double)rs.sppm.photons_per_pass * rs.spp));
     }
-    expect *= c;
-    print_message("furnace %-16s rho=%.2f: %.5f (exact %.5f, rgbe factor %.5f, %+.3f%%, tolerance %.2f%%)\n", integrator,
-                  rho, mean, expect, c, 100.0 * (mean / expect - 1.0), 100.0 * tol);
+    print_message("furnace %-16s rho=%.2f: %.5f (exact %.5f, %+.3f%%, tolerance %.2f%%; photon power / exact %.5f)\n",
+                  integrator, rho, mean, expect, 100.0 * (mean / expect - 1.0), 100.0 * tol, c);
     if (!(fabs(mean / expect - 1.0) < tol))
         fail_msg("furnace %s rho=%g: mean %g, expected %g (tolerance %g)", integrator, rho, mean, expect, tol);
     pm_film_free(&job.film);
@@ -464,5 +463,7 @@ int main(void)
         cmocka_unit_test(test_layers_sum_and_reuse),
         cmocka_unit_test(test_scene_analysis),            cmocka_unit_test(test_consistency),
     };
+    const char *filter = getenv("PM_TEST_FILTER"); /* e.g. PM_TEST_FILTER=test_furnace_every_integrator */
+    if (filter) cmocka_set_test_filter(filter);
     return cmocka_run_group_tests(tests, setup, teardown);
 }
