@@ -220,13 +220,16 @@ def cases(full):
             {"kind": "linear", "ref": "base", "k": k, "tol": 1e-3, "tol_photonmap": 0.01}, quick=k in (1e-6, 1e8))
     add("point light intensity 1e15", base_scene(light="point", radiance=(1e15,) * 3))
     add("point light intensity 1e-12", base_scene(light="point", radiance=(1e-12,) * 3), quick=False)
-    # albedo 0 and 1 in a closed box: paths and photons terminate
+    # albedo 0 and 1 in a closed box: paths and photons terminate. Russian roulette survives with
+    # the throughput, at most 0.99 (issue 15), so a lossless path ends after ~100 bounces on
+    # average (before: max_depth 16 cut it): ~3x the work of the old cut at albedo 1, ~3 s idle
+    # for path at --full; 60 s leaves room for a machine loaded 10x.
     for a in (0.0, 1.0):
         add("closed box albedo %g" % a, base_scene(closed=True, albedo=a, spheres=("diffuse",)),
-            {"kind": "finite", "max_s": 30})
+            {"kind": "finite", "max_s": 60})
     cm = base_scene(closed=True, albedo=1.0, spheres=("mirror",))
     cm["materials"]["mirror"]["reflectance"] = [1, 1, 1]
-    add("closed box albedo 1 with a perfect mirror", cm, {"kind": "finite", "max_s": 30})
+    add("closed box albedo 1 with a perfect mirror", cm, {"kind": "finite", "max_s": 60})
     # a light inside a closed object: black, for every integrator. The photon-map ones reject
     # photons whose stored surface normal or tangent plane disagrees with the query's (issue 15:
     # before, photons on the inner faces leaked out at the edges, mean 0.02-0.57). What is left
@@ -236,17 +239,19 @@ def cases(full):
     # that (80000: r = 0.095; 20000: r = 0.19; the quick mode's 1500 would give r = 0.43, wider
     # than the objects themselves). docs/ROBUSTNESS.md, "Photon leak".
     ENCLOSED = INTEGRATORS + ["photonmap-direct", "sppm"]
+    SPPM_LIGHT = "render.sppm.photons_per_pass=20000"  # sppm: 20000 photons a pass keep these cases quick
     li = base_scene()
     li["lights"] = [{"type": "sphere", "center": [0.5, 0.5, 0.5], "radius": 0.05, "radiance": [100, 100, 100]}]
     li["shapes"].append({"type": "box", "min": [0.4, 0.4, 0.4], "max": [0.6, 0.6, 0.6], "material": "white"})
-    add("light inside a closed box", li, {"kind": "black"}, sets=["render.photons.global=80000"], ints=ENCLOSED)
+    add("light inside a closed box", li, {"kind": "black"}, sets=["render.photons.global=80000", SPPM_LIGHT], ints=ENCLOSED)
     lp = base_scene(light="point", radiance=(1, 1, 1))
     lp["shapes"].append({"type": "sphere", "center": [0.5, 0.9, 0.5], "radius": 0.05, "material": "white"})
-    add("point light inside a closed sphere", lp, {"kind": "black"}, sets=["render.photons.global=20000"], ints=ENCLOSED)
+    add("point light inside a closed sphere", lp, {"kind": "black"}, sets=["render.photons.global=20000", SPPM_LIGHT],
+        ints=ENCLOSED)
     # the camera inside an object
     ci = base_scene()
     ci["shapes"].append({"type": "sphere", "center": [0.5, 0.5, -1.4], "radius": 0.1, "material": "white"})
-    add("camera inside a diffuse sphere", ci, {"kind": "black"}, ints=ENCLOSED)
+    add("camera inside a diffuse sphere", ci, {"kind": "black"}, sets=[SPPM_LIGHT], ints=ENCLOSED)
     cg = base_scene()
     cg["shapes"].append({"type": "sphere", "center": [0.5, 0.5, -1.4], "radius": 0.1, "material": "glass"})
     add("camera inside a glass sphere", cg)

@@ -162,7 +162,7 @@ static void test_defaults(void **state)
     /* render: defaults, 1e5 accepted as an integer, AUTO stays negative */
     assert_string_equal(rs.integrator, "path");
     assert_int_equal(rs.spp, 16);
-    assert_int_equal(rs.max_depth, 16);
+    assert_int_equal(rs.max_depth, 1024);
     assert_int_equal(rs.photons.global, 100000);
     assert_int_equal(rs.photons.caustic, 100000);
     assert_true(rs.photons.max_radius < 0);
@@ -295,7 +295,7 @@ static void test_hashes(void **state)
     json_decref(root);
 
     /* Explicit defaults hash like absent keys. */
-    char *t = with(text, "render.max_depth=16");
+    char *t = with(text, "render.max_depth=1024");
     keys_of(t, pk2, vk2);
     assert_string_equal(pk, pk2);
     assert_string_equal(vk, vk2);
