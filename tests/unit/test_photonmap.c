@@ -301,6 +301,125 @@ static void test_furnace_every_integrator(void **state)
             if (!only || strcmp(only, ints[i]) == 0) furnace_one(ints[i], rhos[r]);
 }
 
+/* ---- a light inside a thin closed box (issue 15) ----
+ * A point light inside a closed box of six one-sided-thin quads (0.3 on a side), floating 0.35
+ * above a floor, seen from outside: no light leaves the box, so every pixel is exactly black.
+ * Before the photon record kept a surface normal, the estimates on the box's outer faces near
+ * its edges gathered the photons of the inner faces (mean ~0.02-0.6 in the stress suite). */
+static void test_enclosed_light_black(void **state)
+{
+    pm_scene_desc d;
+    memset(&d, 0, sizeof d);
+    int m = ts_add_lambert(&d, "white", 0.8f, 0.8f, 0.8f);
+    const float a = 0.15f;
+    ts_add_quad(&d, f3(-a, -a, -a), f3(0, 0, 2 * a), f3(2 * a, 0, 0), m);
+    ts_add_quad(&d, f3(-a, a, -a), f3(2 * a, 0, 0), f3(0, 0, 2 * a), m);
+    ts_add_quad(&d, f3(-a, -a, -a), f3(2 * a, 0, 0), f3(0, 2 * a, 0), m);
+    ts_add_quad(&d, f3(-a, -a, a), f3(0, 2 * a, 0), f3(2 * a, 0, 0), m);
+    ts_add_quad(&d, f3(-a, -a, -a), f3(0, 2 * a, 0), f3(0, 0, 2 * a), m);
+    ts_add_quad(&d, f3(a, -a, -a), f3(0, 0, 2 * a), f3(0, 2 * a, 0), m);
+    ts_add_quad(&d, f3(-2, -0.5f, -2), f3(0, 0, 4), f3(4, 0, 0), m); /* floor */
+    ts_add_point_light(&d, f3(0.02f, 0.03f, -0.01f), f3s(5.0f));
+    ts_set_camera(&d, f3(0.5f, 0.45f, -0.9f), f3(0, -0.1f, 0), f3(0, 1, 0), 50.0f, 24, 24);
+    pm_scene *s = build(&d);
+    const char *ints[] = {"photonmap", "photonmap-direct", "sppm"};
+    for (int e = 0; e < 2; e++)
+        for (int i = 0; i < 3; i++) {
+            pm_render_settings rs;
+            pm_render_settings_default(&rs);
+            snprintf(rs.integrator, sizeof rs.integrator, "%s", ints[i]);
+            rs.spp = 4;
+            rs.photons.global = 20000;
+            rs.photons.envelope = e ? PM_ENVELOPE_DISC : PM_ENVELOPE_SPHERE;
+            rs.fg_rays = 16;
+            rs.sppm.photons_per_pass = 20000;
+            pm_render_job job;
+            render(&job, s, &rs, g_pool2);
+            assert_true(strcmp(ints[i], "sppm") == 0 || (job.maps && job.maps->global && pm_photon_map_count(job.maps->global) > 0));
+            size_t n = (size_t)job.film.width * job.film.height * 3, lit = 0;
+            for (int l = 0; l < job.film.nlayers; l++)
+                for (size_t k = 0; k < n; k++) lit += job.film.layers[l][k] != 0.0f;
+            print_message("enclosed light, %s, %s envelope: %zu non-zero values, mean %.3g\n", ints[i], e ? "disc" : "sphere",
+                          lit, layer_mean(&job.film, 0));
+            assert_int_equal(lit, 0);
+            pm_film_free(&job.film);
+            pm_photon_maps_free(job.maps);
+        }
+    pm_scene_free(s);
+}
+
+/* ---- streams and tags past their old widths (issue 15) ---- */
+
+/* Photon emission indices are 64-bit: a pass starting at 2^32 traces new photons, not those of
+ * index 0 again (the old 32-bit truncation repeated them, and SPPM stopped converging). */
+static void test_photon_streams_64bit(void **state)
+{
+    pm_scene_desc d;
+    closed_box(&d);
+    pm_scene *s = build(&d);
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    pm_photon_map *a = NULL, *b = NULL, *c = NULL;
+    pm_error err;
+    assert_int_equal(pm_photon_pass(s, &rs.photons, 3, 0, 4096, g_pool2, NULL, &a, &err), PM_OK);
+    assert_int_equal(pm_photon_pass(s, &rs.photons, 3, 1ULL << 32, 4096, g_pool2, NULL, &b, &err), PM_OK);
+    assert_int_equal(pm_photon_pass(s, &rs.photons, 3, 1ULL << 32, 4096, g_pool1, NULL, &c, &err), PM_OK);
+    size_t na = pm_photon_map_count(a), nb = pm_photon_map_count(b);
+    assert_true(na > 1000 && nb > 1000);
+    /* deterministic, and a different set: count positions of b that also occur in a */
+    assert_int_equal(nb, pm_photon_map_count(c));
+    assert_memory_equal(pm_photon_map_photons(b), pm_photon_map_photons(c), nb * sizeof(pm_photon));
+    size_t same = 0;
+    const pm_photon *pa = pm_photon_map_photons(a), *pb = pm_photon_map_photons(b);
+    for (size_t i = 0; i < nb; i++)
+        for (size_t j = 0; j < na; j++)
+            if (memcmp(pb[i].pos, pa[j].pos, sizeof pa[j].pos) == 0) {
+                same++;
+                break;
+            }
+    print_message("photon pass at 2^32: %zu of %zu photons also in the pass at 0\n", same, nb);
+    assert_true(same < nb / 100);
+    pm_photon_map_free(a);
+    pm_photon_map_free(b);
+    pm_photon_map_free(c);
+    pm_scene_free(s);
+}
+
+/* Shadow photons tag their light in 16 bits: with 300 lights, indices past 255 are kept apart. */
+static void test_shadow_photon_light_tags(void **state)
+{
+    pm_scene_desc d;
+    closed_box(&d);
+    for (int i = 0; i < 300; i++)
+        ts_add_point_light(&d, f3(-0.9f + 1.8f * (float)(i % 20) / 19.0f, 0.9f, -0.9f + 1.8f * (float)(i / 20) / 14.0f), f3s(0.05f));
+    pm_scene *s = build(&d);
+    int nl = pm_scene_nlights(s);
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    rs.photons.global = 60000;
+    rs.photons.caustic = 0;
+    pm_photon_needs needs = {true, false, true};
+    struct pm_photon_maps *m = NULL;
+    pm_error err;
+    assert_int_equal(pm_photon_maps_build(s, &rs.photons, 5, needs, g_pool2, NULL, &m, &err), PM_OK);
+    assert_non_null(m->shadow);
+    const pm_photon *ph = pm_photon_map_photons(m->shadow);
+    size_t n = pm_photon_map_count(m->shadow);
+    int *seen = calloc((size_t)nl, sizeof *seen);
+    for (size_t i = 0; i < n; i++) {
+        uint32_t l = pm_photon_light(&ph[i]);
+        assert_true(l < (uint32_t)nl);
+        seen[l]++;
+    }
+    int distinct_high = 0;
+    for (int l = 256; l < nl; l++) distinct_high += seen[l] > 0;
+    print_message("shadow photons: %zu, %d lights; %d of the lights 256..%d tagged\n", n, nl, distinct_high, nl - 1);
+    assert_true(distinct_high > (nl - 256) * 3 / 4);
+    free(seen);
+    pm_photon_maps_free(m);
+    pm_scene_free(s);
+}
+
 /* ---- layers, map reuse, analysis ---- */
 
 static void test_layers_sum_and_reuse(void **state)
@@ -460,6 +579,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_photon_pass_deterministic), cmocka_unit_test(test_photon_power_conserved),
         cmocka_unit_test(test_final_gather_furnace),      cmocka_unit_test(test_furnace_every_integrator),
+        cmocka_unit_test(test_enclosed_light_black),      cmocka_unit_test(test_photon_streams_64bit),
+        cmocka_unit_test(test_shadow_photon_light_tags),
         cmocka_unit_test(test_layers_sum_and_reuse),
         cmocka_unit_test(test_scene_analysis),            cmocka_unit_test(test_consistency),
     };
