@@ -229,8 +229,11 @@ static void test_final_gather_furnace(void **state)
  * measures it on a large sphere). What remains is noise of the map's total power, bounded, not
  * corrected: a path stores K photons, K geometric with mean 1/(1-ρ) and coefficient of variation
  * sqrt(ρ), so the power per unit area has relative sd sqrt(ρ/E) for E emitted paths (only ~4000
- * paths at ρ = 0.99 even with 400000 stored photons). The photon-map integrators' tolerance is
- * 0.5% + 3 sqrt(ρ/E), printed with each result; `path` and `direct` get 0.5%. */
+ * paths at ρ = 0.99 even with 400000 stored photons; for photonmap-direct, which sees 8% of the
+ * sphere, E is the paths landing there). The photon-map integrators' tolerance is
+ * 0.5% + 3 sqrt(ρ/E), printed with each result; `path` and `direct` get 0.5%. Measured (seeded,
+ * so fixed): path -0.02/-0.09/+0.02%, photonmap -0.03/-0.22/-0.22%, sppm -0.25/-0.07%,
+ * photonmap-direct +0.57/-0.19/+0.12% at ρ = 0.5/0.9/0.99. */
 static pm_scene *unit_furnace(float rho)
 {
     pm_scene_desc d;
@@ -278,7 +281,11 @@ static void furnace_one(const char *integrator, float rho)
         assert_non_null(job.maps);
         c = rgbe_factor(job.maps->global, power / (double)job.maps->emitted_global);
         if (!(fabs(c - 1.0) < 1e-3)) fail_msg("furnace %s rho=%g: mean decoded photon power / exact = %g", integrator, rho, c);
-        tol += 3.0 * sqrt(rho / (double)job.maps->emitted_global);
+        /* photonmap-direct reads only the photons on the part of the sphere in view: the camera's
+         * 60-degree square frustum holds 4 asin(sin² 30°) = 1.01 sr, 8% of the sphere, so its
+         * image mean averages over ~8% of the paths (final gathering reaches the whole sphere). */
+        double frac = strcmp(integrator, "photonmap-direct") == 0 ? 4.0 * asin(0.25) / (4.0 * PM_PI) : 1.0;
+        tol += 3.0 * sqrt(rho / ((double)job.maps->emitted_global * frac));
     } else if (photons) {
         tol += 3.0 * sqrt(rho / ((double)rs.sppm.photons_per_pass * rs.spp));
     }
