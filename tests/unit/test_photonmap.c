@@ -268,9 +268,9 @@ static void furnace_one(const char *integrator, float rho)
     rs.fg_rays = 32;
     rs.ic.enabled = 0;
     rs.fg_precomputed = 0;
-    if (strcmp(integrator, "sppm") == 0) {
-        rs.spp = 16;
-        rs.sppm.photons_per_pass = rho > 0.95f ? 200000 : 50000;
+    if (strcmp(integrator, "sppm") == 0) { /* at ρ = 0.99 a photon path is ~100 bounces long */
+        rs.spp = rho > 0.95f ? 8 : 16;
+        rs.sppm.photons_per_pass = 50000;
     }
     pm_render_job job;
     render(&job, s, &rs, g_pool2);
@@ -593,5 +593,7 @@ int main(void)
     };
     const char *filter = getenv("PM_TEST_FILTER"); /* e.g. PM_TEST_FILTER=test_furnace_every_integrator */
     if (filter) cmocka_set_test_filter(filter);
+    const char *skip = getenv("PM_TEST_SKIP");
+    if (skip) cmocka_set_skip_filter(skip);
     return cmocka_run_group_tests(tests, setup, teardown);
 }
