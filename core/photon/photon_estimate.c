@@ -91,12 +91,12 @@ static rgb estimate(const pm_photon_map *m, float3 x, float3 n, int k, float max
     const pm_photon *ph = m->ph;
     float inv_r2 = 1.0f / r2;
     float ick = 1.0f / cone_constant(cone_k);
-    /* k found: the farthest (heap[1], the max-heap's root) only defines r. Conditioned on r the
-     * other k - 1 are spread over the region like the photon density, so leaving it out makes
-     * the estimate unbiased; counting it (Jensen's k / (pi r^2)) is bright by k / (k - 1): +0.5%
-     * at k = 200, +2% for a 50-photon caustic estimate (issue 15). */
-    int kc = k < s->kmax ? k : s->kmax;
-    int first = cnt == kc && kc >= 2 ? 2 : 1;
+    /* Jensen's k / (pi r^2) counts the farthest photon, which only defines r: for a uniform
+     * density it is bright by k / (k - 1) (+0.5% at k = 200; the furnace tests measure it). Left
+     * so on purpose: leaving that photon out makes flat regions exact but, in the Cornell boxes,
+     * raised the indirect error against the path-traced references by ~15% (the brightening
+     * offsets part of the k-NN estimate's darkening along walls and corners), issue 15. */
+    const int first = 1;
     rgb sum;
     if (envelope == PM_ENVELOPE_DISC) {
         GATHER_FILTERS(1)

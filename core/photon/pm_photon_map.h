@@ -254,9 +254,8 @@ size_t pm_photon_map_range(const pm_photon_map *m, float3 x, float radius, pm_ph
  * Density estimates (Jensen 2001 eq. 7.6):
  *   L_r(x, wo) ~= sum_p f(w_p) dPhi_p W(d_p / r) / (c_W pi r^2)
  * over the k nearest photons found by pm_photon_map_knn_surface (for the disc, less those
- * outside the lens above; when k were found, less the farthest, which only defines r: the
- * other k - 1 are spread like the density, so the estimate is unbiased where counting all k
- * is bright by k / (k - 1)), r^2 = s->r2, d_p the 3D
+ * outside the lens above; counting the farthest, which only defines r, makes a uniform density
+ * bright by k / (k - 1), see photon_estimate.c), r^2 = s->r2, d_p the 3D
  * distance (sphere envelope) or in-plane distance (disc envelope), and c_W the exact integral
  * of W over the unit disc divided by pi, so a uniform photon density gives exact irradiance
  * with every filter:

@@ -642,7 +642,7 @@ static void test_irradiance_uniform_plane(void **state)
     int calls = 0;
     rgb L = pm_photon_estimate(m, f3(3, -7, 0), f3(0, 0, 1), f3_norm(f3(1, 2, 3)), 500, 100.0f, PM_ENVELOPE_DISC,
                                PM_FILTER_CONE, 1.0f, lambert_white, &calls, &s);
-    assert_int_equal(calls, 499); /* the 500th only defines the radius (unbiased k-NN estimate) */
+    assert_int_equal(calls, 500);
     assert_true(fabsf(L.x * PM_PI - 1.0f) < 0.02f);
     /* radius-limited: fewer than k photons inside max_radius, divide by the max-radius disc */
     double mean = 0.0;

@@ -219,11 +219,15 @@ static void test_final_gather_furnace(void **state)
  * intensity I = π (1 - ρ) / ρ at its centre: the direct irradiance is E0 = I = π (1 - ρ) / ρ,
  * and L = ρ/π (E0 + π L) gives L = 1 exactly, everywhere, for every ρ. `direct` sees only the
  * first term, ρ E0 / π = 1 - ρ.
- * The photon-map integrators had two biases, both fixed and checked here: in a furnace every
- * photon carries the same power, so rounding RGBE to nearest biased the whole map by the same
- * <= 0.39% (now dithered: the mean decoded power c must equal the exact one within 1e-3), and
- * the k-NN estimate k/(π r_k²) counted the k-th photon, which only defines r_k (bright by
- * k/(k-1), +0.5% at k = 200; now left out). The sphere envelope is used: on a sphere a ball of
+ * The photon-map integrators have two biases here. One is fixed and checked: every photon carries
+ * the same power, so rounding RGBE to nearest biased the whole map by the same <= 0.39% (now
+ * dithered: the mean decoded power c must equal the exact one within 1e-3). The other is
+ * expected, not tolerated: the k-NN estimate k/(π r_k²) counts the k-th photon, which only
+ * defines r_k, so a uniform density comes out k/(k-1) bright. photonmap-direct reads all of L
+ * from the map: expected k/(k-1). photonmap reads only the indirect part ρ through final
+ * gathering: expected 1 + ρ/(k-1). sppm has no k-NN: expected 1. (Leaving the k-th photon out
+ * made the furnaces exact but the Cornell boxes' indirect error ~15% worse: photon_estimate.c.)
+ * The sphere envelope is used: on a sphere a ball of
  * radius r cuts a cap of area exactly π r² (Archimedes), whereas the disc envelope counts
  * projected area and is bright by ~(r/R)²/4 (+0.8% at the default radius here; test_photon_map
  * measures it on a large sphere). What remains is noise of the map's total power, bounded, not
@@ -233,7 +237,7 @@ static void test_final_gather_furnace(void **state)
  * sphere, E is the paths landing there). The photon-map integrators' tolerance is
  * 0.5% + 3 sqrt(ρ/E), printed with each result; `path` and `direct` get 0.5%. Measured (seeded,
  * so fixed): path -0.02/-0.09/+0.02%, photonmap -0.03/-0.22/-0.22%, sppm -0.25/-0.07%,
- * photonmap-direct +0.57/-0.19/+0.12% at ρ = 0.5/0.9/0.99. */
+ * photonmap-direct +0.57/-0.19/+0.12% at ρ = 0.5/0.9/0.99 (these with the k-th photon left out). */
 static pm_scene *unit_furnace(float rho)
 {
     pm_scene_desc d;
@@ -276,6 +280,9 @@ static void furnace_one(const char *integrator, float rho)
     render(&job, s, &rs, g_pool2);
     double mean = layer_mean(&job.film, 0);
     double expect = strcmp(integrator, "direct") == 0 ? 1.0 - rho : 1.0, c = 1.0, tol = 0.005;
+    const double knn = 1.0 / (rs.photons.estimate - 1); /* k/(k-1) - 1 */
+    if (strcmp(integrator, "photonmap-direct") == 0) expect = 1.0 + knn;
+    if (strcmp(integrator, "photonmap") == 0) expect = 1.0 + rho * knn;
     const double power = 4.0 * PM_PI * PM_PI * (1.0 - rho) / rho; /* 4π I */
     if (photons && strcmp(integrator, "sppm") != 0) {
         assert_non_null(job.maps);
