@@ -236,8 +236,8 @@ static void test_final_gather_furnace(void **state)
  * paths at ρ = 0.99 even with 400000 stored photons; for photonmap-direct, which sees 8% of the
  * sphere, E is the paths landing there). The photon-map integrators' tolerance is
  * 0.5% + 3 sqrt(ρ/E), printed with each result; `path` and `direct` get 0.5%. Measured (seeded,
- * so fixed): path -0.02/-0.09/+0.02%, photonmap -0.03/-0.22/-0.22%, sppm -0.25/-0.07%,
- * photonmap-direct +0.57/-0.19/+0.12% at ρ = 0.5/0.9/0.99 (these with the k-th photon left out). */
+ * so fixed; relative to the expected value): path -0.02/-0.09/+0.02%, photonmap -0.03/-0.22/-0.22%, sppm -0.25/-0.07/-0.06%,
+ * photonmap-direct +0.57/-0.19/+0.12% at ρ = 0.5/0.9/0.99. */
 static pm_scene *unit_furnace(float rho)
 {
     pm_scene_desc d;
