@@ -65,6 +65,15 @@ void pm_note_env_decisions(pm_render_ctx *rc)
         pm_stats_decide(&rc->job->stats, "environment light: uniform, sampled uniformly over the sphere");
 }
 
+bool pm_russian_roulette(const pm_render_settings *rs, int k, pm_sampler *s, rgb *beta)
+{
+    if (k < rs->rr_depth) return true;
+    float q = fminf(PM_RR_MAX_SURVIVAL, f3_maxc(*beta));
+    if (!(q > 0.0f) || pm_next1(s) >= q) return false;
+    *beta = f3_scale(*beta, 1.0f / q);
+    return true;
+}
+
 void pm_note_light_decisions(pm_render_ctx *rc)
 {
     pm_note_env_decisions(rc);

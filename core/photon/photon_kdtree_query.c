@@ -1,5 +1,5 @@
 /* photon_kdtree_query.c — queries on the photon map: k nearest neighbours (plain, or for a
- * surface point with the back-face test and the sphere/disc envelope) and the fixed-radius
+ * surface point with the back-face test, the stored-normal test and the sphere/disc envelope) and the fixed-radius
  * visit, plus the per-thread query scratch.
  *
  * The traversal is iterative with a fixed 64-entry stack (depth <= 31). Descending, each inner
@@ -14,6 +14,7 @@
 #include <stdlib.h>
 
 #include "photon_map_internal.h"
+#include "pm_pool.h"
 #include "pm_render.h"
 
 pm_status pm_knn_scratch_init(pm_knn_scratch *s, int kmax, pm_error *err)
@@ -24,7 +25,7 @@ pm_status pm_knn_scratch_init(pm_knn_scratch *s, int kmax, pm_error *err)
     s->heap = NULL;
     if (kmax < 1 || kmax > (1 << 24))
         return pm_error_set(err, PM_ERR_INVALID, "", "photon lookup count %d outside [1, %d]", kmax, 1 << 24);
-    s->heap = malloc(((size_t)kmax + 1) * sizeof *s->heap);
+    s->heap = pm_alloc_lines((size_t)kmax + 1, sizeof *s->heap); /* its own cache lines */
     if (!s->heap) return pm_error_set(err, PM_ERR_NOMEM, "", "no memory for a %d-photon lookup", kmax);
     s->kmax = kmax;
     return PM_OK;
@@ -110,6 +111,7 @@ static inline __attribute__((always_inline)) int knn_core(const pm_photon *restr
             float c_ = st_ * (pm_dir_cos_phi[p_->phi] * nrm.x + pm_dir_sin_phi[p_->phi] * nrm.y) +     \
                        pm_dir_cos_theta[p_->theta] * nrm.z;                                            \
             if (!(c_ > 0.0f)) break;                                                                   \
+            if (!pm_photon_on_surface(p_, x, nrm)) break;                                              \
         }                                                                                              \
         pm_knn_entry e_ = {d2_, (idx)};                                                                \
         if (found < k) {                                                                               \
