@@ -8,6 +8,19 @@
 
 #include "pm_pool.h"
 
+#include <string.h>
+
+void *pm_alloc_lines(size_t n, size_t size)
+{
+    if (n == 0) n = 1;
+    if (size == 0 || n > SIZE_MAX / size) return NULL;
+    size_t bytes = n * size;
+    bytes = (bytes + PM_CACHE_LINE - 1) / PM_CACHE_LINE * PM_CACHE_LINE; /* aligned_alloc wants a multiple */
+    void *p = aligned_alloc(PM_CACHE_LINE, bytes);
+    if (p) memset(p, 0, bytes);
+    return p;
+}
+
 struct pm_pool {
     int nthreads;           /* including the caller */
     pthread_t *threads;
@@ -20,7 +33,7 @@ struct pm_pool {
     pm_pool_fn fn;
     void *ctx;
     int64_t count;
-    const volatile int *cancel;
+    const atomic_int *cancel;
     atomic_llong next;
 };
 
@@ -114,7 +127,7 @@ void pm_pool_free(pm_pool *p)
 
 int pm_pool_size(const pm_pool *p) { return p->nthreads; }
 
-void pm_pool_run(pm_pool *p, int64_t count, pm_pool_fn fn, void *ctx, const volatile int *cancel)
+void pm_pool_run(pm_pool *p, int64_t count, pm_pool_fn fn, void *ctx, const atomic_int *cancel)
 {
     if (count <= 0) return;
     pthread_mutex_lock(&p->mu);

@@ -94,6 +94,7 @@ static void eye_row(void *ctx, int64_t row, int thread_index)
             if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) break;
             beta = f3_mul(beta, bs.weight);
             if (f3_is_zero(beta)) break;
+            if (!pm_russian_roulette(rs, k, &s, &beta)) break;
             spec = true;
             float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
             o = pm_scene_spawn(scene, &hit, wi);
@@ -113,6 +114,7 @@ static void visit_photon(void *ctx, const pm_photon *p, uint32_t index, float d2
     gather_acc *g = ctx;
     float3 wi = pm_photon_dir(p);
     if (f3_dot(wi, g->sp->n) <= 0.0f) return; /* arrived from behind */
+    if (!pm_photon_on_surface(p, g->sp->p, g->sp->n)) return; /* another surface (e.g. a thin wall's far side) */
     float3 wl = pm_frame_to_local(&g->sp->sh.frame, wi);
     rgb f = g->sp->mat->type->eval(g->sp->mat->params, &g->sp->sh.sctx, g->sp->sh.wo_local, wl);
     rgb c = f3_mul(f, pm_photon_power(p));
@@ -158,11 +160,7 @@ static void gather_row(void *ctx, int64_t row, int thread_index)
         }
         rgb beauty = f3_add(f3_add(direct, specular), f3_add(caustic, indirect));
         rgb v[5] = {beauty, direct, specular, caustic, indirect};
-        for (int l = 0; l < 5; l++) {
-            L[l][0] = v[l].x;
-            L[l][1] = v[l].y;
-            L[l][2] = v[l].z;
-        }
+        for (int l = 0; l < 5; l++) pm_film_store3(L[l], v[l].x, v[l].y, v[l].z); /* previews read it */
     }
 }
 
@@ -197,7 +195,7 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
     if (rs->stop.target_error > 0.0f)
         pm_stats_decide(&job->stats, "sppm has no error estimate: stop.target_error is ignored (use max_seconds or spp)");
     pm_progress *pg = job->progress;
-    const volatile int *cancel = pg ? (const volatile int *)&pg->cancel : NULL;
+    const atomic_int *cancel = pg ? &pg->cancel : NULL;
     if (pg) {
         atomic_store(&pg->passes_total, stop_mode ? 0 : passes);
         atomic_store(&pg->tiles_total, stop_mode ? 0 : passes);

@@ -41,8 +41,10 @@
 #define PM_MAPS_KEY_LEN 88
 #define PM_MAPS_DECISIONS_MAX 65536u
 
-/* Record layout tag: 1 = the 20-byte record of pm_photon_map.h (pos f32x3, RGBE, theta/phi
- * bytes, flags, spare). Bump it together with any change of that layout. */
+/* Record layout tag: 1 = the 20-byte record of pm_photon_map.h as of the format's first version
+ * (pos f32x3, RGBE power or a 16-bit light index for shadow photons, theta/phi bytes, flags with
+ * the kd axis in bits 0-1 and the normal's top bits in 6-7, the normal's low byte). Bump it
+ * together with any change of that layout or of what a field means. */
 #ifndef PM_PHOTON_LAYOUT
 #define PM_PHOTON_LAYOUT 1u
 #endif

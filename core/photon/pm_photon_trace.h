@@ -11,6 +11,7 @@
 #ifndef PM_PHOTON_TRACE_H
 #define PM_PHOTON_TRACE_H
 
+#include <stdatomic.h>
 #include "pm_photon_map.h"
 #include "pm_pool.h"
 #include "pm_render.h"
@@ -24,7 +25,7 @@ struct pm_photon_maps {
      * normal on the lit side. NULL when off. */
     pm_photon_map *irradiance;
     /* Shadow photons (Jensen & Christensen 1995): illumination photons (PM_PHOTON_DIRECT) and
-     * shadow photons (PM_PHOTON_SHADOW), each with its light index in `spare`. NULL when off. */
+     * shadow photons (PM_PHOTON_SHADOW), each with its light index in place of the power (pm_photon_light). NULL when off. */
     pm_photon_map *shadow;
     /* Importons (visual importance), when on: where the camera's paths land. NULL when off. */
     pm_photon_map *importons;
@@ -50,7 +51,7 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
  * stored at every non-specular hit except the first after the light (direct light comes from
  * light sampling), power divided by count, in a map built from them. Deterministic. */
 pm_status pm_photon_pass(const pm_scene *scene, const pm_photon_settings *ps, uint64_t seed, uint64_t first, uint64_t count,
-                         pm_pool *pool, const volatile int *cancel, pm_photon_map **out, pm_error *err);
+                         pm_pool *pool, const atomic_int *cancel, pm_photon_map **out, pm_error *err);
 
 /* Total surface area of the scene's shapes (for default lookup radii). */
 float pm_scene_surface_area(const pm_scene *s);

@@ -214,6 +214,226 @@ static void test_final_gather_furnace(void **state)
     }
 }
 
+/* ---- furnace for every integrator (issue 15) ----
+ * An inward-facing sphere (radius 1, Lambertian albedo ρ) with an isotropic point light of
+ * intensity I = π (1 - ρ) / ρ at its centre: the direct irradiance is E0 = I = π (1 - ρ) / ρ,
+ * and L = ρ/π (E0 + π L) gives L = 1 exactly, everywhere, for every ρ. `direct` sees only the
+ * first term, ρ E0 / π = 1 - ρ.
+ * The photon-map integrators have two biases here. One is fixed and checked: every photon carries
+ * the same power, so rounding RGBE to nearest biased the whole map by the same <= 0.39% (now
+ * dithered: the mean decoded power c must equal the exact one within 1e-3). The other is
+ * expected, not tolerated: the k-NN estimate k/(π r_k²) counts the k-th photon, which only
+ * defines r_k, so a uniform density comes out k/(k-1) bright. photonmap-direct reads all of L
+ * from the map: expected k/(k-1). photonmap reads only the indirect part ρ through final
+ * gathering: expected 1 + ρ/(k-1). sppm has no k-NN: expected 1. (Leaving the k-th photon out
+ * made the furnaces exact but the Cornell boxes' indirect error ~15% worse: photon_estimate.c.)
+ * The sphere envelope is used: on a sphere a ball of
+ * radius r cuts a cap of area exactly π r² (Archimedes), whereas the disc envelope counts
+ * projected area and is bright by ~(r/R)²/4 (+0.8% at the default radius here; test_photon_map
+ * measures it on a large sphere). What remains is noise of the map's total power, bounded, not
+ * corrected: a path stores K photons, K geometric with mean 1/(1-ρ) and coefficient of variation
+ * sqrt(ρ), so the power per unit area has relative sd sqrt(ρ/E) for E emitted paths (only ~4000
+ * paths at ρ = 0.99 even with 400000 stored photons; for photonmap-direct, which sees 8% of the
+ * sphere, E is the paths landing there). The photon-map integrators' tolerance is
+ * 0.5% + 3 sqrt(ρ/E), printed with each result; `path` and `direct` get 0.5%. Measured (seeded,
+ * so fixed; relative to the expected value): path -0.02/-0.09/+0.02%, photonmap -0.03/-0.22/-0.22%, sppm -0.25/-0.07/-0.06%,
+ * photonmap-direct +0.57/-0.19/+0.12% at ρ = 0.5/0.9/0.99. */
+static pm_scene *unit_furnace(float rho)
+{
+    pm_scene_desc d;
+    memset(&d, 0, sizeof d);
+    int m = ts_add_lambert(&d, "wall", rho, rho, rho);
+    ts_add_sphere(&d, f3s(0.0f), 1.0f, m);
+    ts_add_point_light(&d, f3s(0.0f), f3s(PM_PI * (1.0f - rho) / rho));
+    ts_set_camera(&d, f3(0.1f, -0.2f, 0.05f), f3(0.3f, 0.4f, 1.0f), f3(0, 1, 0), 60.0f, 16, 16);
+    return build(&d);
+}
+
+static double rgbe_factor(const pm_photon_map *m, double exact)
+{
+    const pm_photon *ph = pm_photon_map_photons(m);
+    size_t n = pm_photon_map_count(m);
+    double sum = 0.0;
+    for (size_t i = 0; i < n; i++) sum += pm_photon_power(&ph[i]).x;
+    return n ? sum / (double)n / exact : 1.0;
+}
+
+static void furnace_one(const char *integrator, float rho)
+{
+    pm_scene *s = unit_furnace(rho);
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    snprintf(rs.integrator, sizeof rs.integrator, "%s", integrator);
+    bool photons = strcmp(integrator, "path") != 0 && strcmp(integrator, "direct") != 0;
+    rs.spp = strcmp(integrator, "path") == 0 ? (rho > 0.8f ? 1024 : 256) : 4;
+    rs.photons.global = rho > 0.8f ? 400000 : 200000;
+    rs.photons.estimate = 200;
+    rs.photons.envelope = PM_ENVELOPE_SPHERE;
+    rs.fg_rays = 32;
+    rs.ic.enabled = 0;
+    rs.fg_precomputed = 0;
+    if (strcmp(integrator, "sppm") == 0) { /* at ρ = 0.99 a photon path is ~100 bounces long */
+        rs.spp = rho > 0.95f ? 8 : 16;
+        rs.sppm.photons_per_pass = 50000;
+    }
+    pm_render_job job;
+    render(&job, s, &rs, g_pool2);
+    double mean = layer_mean(&job.film, 0);
+    double expect = strcmp(integrator, "direct") == 0 ? 1.0 - rho : 1.0, c = 1.0, tol = 0.005;
+    const double knn = 1.0 / (rs.photons.estimate - 1); /* k/(k-1) - 1 */
+    if (strcmp(integrator, "photonmap-direct") == 0) expect = 1.0 + knn;
+    if (strcmp(integrator, "photonmap") == 0) expect = 1.0 + rho * knn;
+    const double power = 4.0 * PM_PI * PM_PI * (1.0 - rho) / rho; /* 4π I */
+    if (photons && strcmp(integrator, "sppm") != 0) {
+        assert_non_null(job.maps);
+        c = rgbe_factor(job.maps->global, power / (double)job.maps->emitted_global);
+        if (!(fabs(c - 1.0) < 1e-3)) fail_msg("furnace %s rho=%g: mean decoded photon power / exact = %g", integrator, rho, c);
+        /* photonmap-direct reads only the photons on the part of the sphere in view: the camera's
+         * 60-degree square frustum holds 4 asin(sin² 30°) = 1.01 sr, 8% of the sphere, so its
+         * image mean averages over ~8% of the paths (final gathering reaches the whole sphere). */
+        double frac = strcmp(integrator, "photonmap-direct") == 0 ? 4.0 * asin(0.25) / (4.0 * PM_PI) : 1.0;
+        tol += 3.0 * sqrt(rho / ((double)job.maps->emitted_global * frac));
+    } else if (photons) {
+        tol += 3.0 * sqrt(rho / ((double)rs.sppm.photons_per_pass * rs.spp));
+    }
+    print_message("furnace %-16s rho=%.2f: %.5f (exact %.5f, %+.3f%%, tolerance %.2f%%; photon power / exact %.5f)\n",
+                  integrator, rho, mean, expect, 100.0 * (mean / expect - 1.0), 100.0 * tol, c);
+    if (!(fabs(mean / expect - 1.0) < tol))
+        fail_msg("furnace %s rho=%g: mean %g, expected %g (tolerance %g)", integrator, rho, mean, expect, tol);
+    pm_film_free(&job.film);
+    pm_photon_maps_free(job.maps);
+    pm_scene_free(s);
+}
+
+static void test_furnace_every_integrator(void **state)
+{
+    const char *only = getenv("PM_FURNACE_ONLY");
+    const char *const ints[] = {"direct", "path", "photonmap-direct", "photonmap", "sppm", NULL};
+    const float rhos[] = {0.5f, 0.9f, 0.99f};
+    for (int i = 0; ints[i]; i++)
+        for (int r = 0; r < 3; r++)
+            if (!only || strcmp(only, ints[i]) == 0) furnace_one(ints[i], rhos[r]);
+}
+
+/* ---- a light inside a thin closed box (issue 15) ----
+ * A point light inside a closed box of six one-sided-thin quads (0.3 on a side), floating 0.35
+ * above a floor, seen from outside: no light leaves the box, so every pixel is exactly black.
+ * Before the photon record kept a surface normal, the estimates on the box's outer faces near
+ * its edges gathered the photons of the inner faces (mean ~0.02-0.6 in the stress suite). */
+static void test_enclosed_light_black(void **state)
+{
+    pm_scene_desc d;
+    memset(&d, 0, sizeof d);
+    int m = ts_add_lambert(&d, "white", 0.8f, 0.8f, 0.8f);
+    const float a = 0.15f;
+    ts_add_quad(&d, f3(-a, -a, -a), f3(0, 0, 2 * a), f3(2 * a, 0, 0), m);
+    ts_add_quad(&d, f3(-a, a, -a), f3(2 * a, 0, 0), f3(0, 0, 2 * a), m);
+    ts_add_quad(&d, f3(-a, -a, -a), f3(2 * a, 0, 0), f3(0, 2 * a, 0), m);
+    ts_add_quad(&d, f3(-a, -a, a), f3(0, 2 * a, 0), f3(2 * a, 0, 0), m);
+    ts_add_quad(&d, f3(-a, -a, -a), f3(0, 2 * a, 0), f3(0, 0, 2 * a), m);
+    ts_add_quad(&d, f3(a, -a, -a), f3(0, 0, 2 * a), f3(0, 2 * a, 0), m);
+    ts_add_quad(&d, f3(-2, -0.5f, -2), f3(0, 0, 4), f3(4, 0, 0), m); /* floor */
+    ts_add_point_light(&d, f3(0.02f, 0.03f, -0.01f), f3s(5.0f));
+    ts_set_camera(&d, f3(0.5f, 0.45f, -0.9f), f3(0, -0.1f, 0), f3(0, 1, 0), 50.0f, 24, 24);
+    pm_scene *s = build(&d);
+    const char *ints[] = {"photonmap", "photonmap-direct", "sppm"};
+    for (int e = 0; e < 2; e++)
+        for (int i = 0; i < 3; i++) {
+            pm_render_settings rs;
+            pm_render_settings_default(&rs);
+            snprintf(rs.integrator, sizeof rs.integrator, "%s", ints[i]);
+            rs.spp = 4;
+            rs.photons.global = 20000;
+            rs.photons.envelope = e ? PM_ENVELOPE_DISC : PM_ENVELOPE_SPHERE;
+            rs.fg_rays = 16;
+            rs.sppm.photons_per_pass = 20000;
+            pm_render_job job;
+            render(&job, s, &rs, g_pool2);
+            assert_true(strcmp(ints[i], "sppm") == 0 || (job.maps && job.maps->global && pm_photon_map_count(job.maps->global) > 0));
+            size_t n = (size_t)job.film.width * job.film.height * 3, lit = 0;
+            for (int l = 0; l < job.film.nlayers; l++)
+                for (size_t k = 0; k < n; k++) lit += job.film.layers[l][k] != 0.0f;
+            print_message("enclosed light, %s, %s envelope: %zu non-zero values, mean %.3g\n", ints[i], e ? "disc" : "sphere",
+                          lit, layer_mean(&job.film, 0));
+            assert_int_equal(lit, 0);
+            pm_film_free(&job.film);
+            pm_photon_maps_free(job.maps);
+        }
+    pm_scene_free(s);
+}
+
+/* ---- streams and tags past their old widths (issue 15) ---- */
+
+/* Photon emission indices are 64-bit: a pass starting at 2^32 traces new photons, not those of
+ * index 0 again (the old 32-bit truncation repeated them, and SPPM stopped converging). */
+static void test_photon_streams_64bit(void **state)
+{
+    pm_scene_desc d;
+    closed_box(&d);
+    pm_scene *s = build(&d);
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    pm_photon_map *a = NULL, *b = NULL, *c = NULL;
+    pm_error err;
+    assert_int_equal(pm_photon_pass(s, &rs.photons, 3, 0, 4096, g_pool2, NULL, &a, &err), PM_OK);
+    assert_int_equal(pm_photon_pass(s, &rs.photons, 3, 1ULL << 32, 4096, g_pool2, NULL, &b, &err), PM_OK);
+    assert_int_equal(pm_photon_pass(s, &rs.photons, 3, 1ULL << 32, 4096, g_pool1, NULL, &c, &err), PM_OK);
+    size_t na = pm_photon_map_count(a), nb = pm_photon_map_count(b);
+    assert_true(na > 1000 && nb > 1000);
+    /* deterministic, and a different set: count positions of b that also occur in a */
+    assert_int_equal(nb, pm_photon_map_count(c));
+    assert_memory_equal(pm_photon_map_photons(b), pm_photon_map_photons(c), nb * sizeof(pm_photon));
+    size_t same = 0;
+    const pm_photon *pa = pm_photon_map_photons(a), *pb = pm_photon_map_photons(b);
+    for (size_t i = 0; i < nb; i++)
+        for (size_t j = 0; j < na; j++)
+            if (memcmp(pb[i].pos, pa[j].pos, sizeof pa[j].pos) == 0) {
+                same++;
+                break;
+            }
+    print_message("photon pass at 2^32: %zu of %zu photons also in the pass at 0\n", same, nb);
+    assert_true(same < nb / 100);
+    pm_photon_map_free(a);
+    pm_photon_map_free(b);
+    pm_photon_map_free(c);
+    pm_scene_free(s);
+}
+
+/* Shadow photons tag their light in 16 bits: with 300 lights, indices past 255 are kept apart. */
+static void test_shadow_photon_light_tags(void **state)
+{
+    pm_scene_desc d;
+    closed_box(&d);
+    for (int i = 0; i < 300; i++)
+        ts_add_point_light(&d, f3(-0.9f + 1.8f * (float)(i % 20) / 19.0f, 0.9f, -0.9f + 1.8f * (float)(i / 20) / 14.0f), f3s(0.05f));
+    pm_scene *s = build(&d);
+    int nl = pm_scene_nlights(s);
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    rs.photons.global = 60000;
+    rs.photons.caustic = 0;
+    pm_photon_needs needs = {true, false, true};
+    struct pm_photon_maps *m = NULL;
+    pm_error err;
+    assert_int_equal(pm_photon_maps_build(s, &rs.photons, 5, needs, g_pool2, NULL, &m, &err), PM_OK);
+    assert_non_null(m->shadow);
+    const pm_photon *ph = pm_photon_map_photons(m->shadow);
+    size_t n = pm_photon_map_count(m->shadow);
+    int *seen = calloc((size_t)nl, sizeof *seen);
+    for (size_t i = 0; i < n; i++) {
+        uint32_t l = pm_photon_light(&ph[i]);
+        assert_true(l < (uint32_t)nl);
+        seen[l]++;
+    }
+    int distinct_high = 0;
+    for (int l = 256; l < nl; l++) distinct_high += seen[l] > 0;
+    print_message("shadow photons: %zu, %d lights; %d of the lights 256..%d tagged\n", n, nl, distinct_high, nl - 1);
+    assert_true(distinct_high > (nl - 256) * 3 / 4);
+    free(seen);
+    pm_photon_maps_free(m);
+    pm_scene_free(s);
+}
+
 /* ---- layers, map reuse, analysis ---- */
 
 static void test_layers_sum_and_reuse(void **state)
@@ -372,8 +592,15 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_photon_pass_deterministic), cmocka_unit_test(test_photon_power_conserved),
-        cmocka_unit_test(test_final_gather_furnace),      cmocka_unit_test(test_layers_sum_and_reuse),
+        cmocka_unit_test(test_final_gather_furnace),      cmocka_unit_test(test_furnace_every_integrator),
+        cmocka_unit_test(test_enclosed_light_black),      cmocka_unit_test(test_photon_streams_64bit),
+        cmocka_unit_test(test_shadow_photon_light_tags),
+        cmocka_unit_test(test_layers_sum_and_reuse),
         cmocka_unit_test(test_scene_analysis),            cmocka_unit_test(test_consistency),
     };
+    const char *filter = getenv("PM_TEST_FILTER"); /* e.g. PM_TEST_FILTER=test_furnace_every_integrator */
+    if (filter) cmocka_set_test_filter(filter);
+    const char *skip = getenv("PM_TEST_SKIP");
+    if (skip) cmocka_set_skip_filter(skip);
     return cmocka_run_group_tests(tests, setup, teardown);
 }
