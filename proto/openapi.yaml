@@ -33,6 +33,19 @@ paths:
           content:
             text/plain:
               schema: {type: string}
+  /v1/maps/{key}:
+    get:
+      summary: A photon-map file (.pmaps) from this node's disk cache
+      parameters:
+        - {name: key, in: path, required: true, schema: {type: string, pattern: '^[0-9a-f]{64}(-env-blocked)?$'}}
+      responses:
+        "200":
+          description: The file (validated by the reader that loads it)
+          content:
+            application/octet-stream:
+              schema: {type: string, format: binary}
+        "401": {description: No or wrong bearer token}
+        "404": {description: Unknown key, not a key, or no disk cache}
   /v1/scenes:
     get:
       summary: The bundled scenes
@@ -356,6 +369,7 @@ components:
       nullable: true
       properties:
         photon_cache: {type: string, enum: [hit, miss, none]}
+        photon_maps: {type: string, enum: [memory, disk, traced, none], description: where the job's photon maps came from}
         photons:
           type: object
           properties:
