@@ -223,6 +223,11 @@ typedef struct pm_render_job_s {
  * did not. Needs job->scene, settings and pool. Idempotent. */
 pm_status pm_render_resolve(pm_render_job *job, pm_error *err);
 
+/* The `auto` integrator's choice (core/integrators/auto.c): a short deterministic pilot of
+ * path, photonmap and sppm predicts each one's error for the job; the lowest wins, replaces
+ * settings.integrator and is explained in job->stats decisions. pm_render_resolve calls it. */
+pm_status pm_auto_choose(pm_render_job *job, pm_error *err);
+
 /* The automatic photon counts of a width x height image (before any budget halves them). */
 void pm_render_auto_photons(int width, int height, uint64_t *global, uint64_t *caustic);
 

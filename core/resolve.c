@@ -123,6 +123,10 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
         pm_stats_decide(st, "time budget %.3g s from the job's start (%.2f s used loading the scene); %.2f s kept for writing "
                         "the outputs%s", budget, used, reserve, why);
     }
+    if (strcmp(rs->integrator, "auto") == 0) {
+        pm_status as = pm_auto_choose(job, err);
+        if (as != PM_OK) return as;
+    }
     if (!pm_integrator_uses_photon_maps(rs->integrator)) goto done;
 
     pm_photon_settings *ps = &rs->photons;

@@ -6,7 +6,7 @@
 const char *const pm_component_layers[] = {"direct", "specular", "caustic", "indirect", NULL};
 
 extern const pm_integrator_type pm_integrator_direct, pm_integrator_path, pm_integrator_photonmap_direct,
-    pm_integrator_photonmap, pm_integrator_sppm;
+    pm_integrator_photonmap, pm_integrator_sppm, pm_integrator_auto;
 
 static const pm_integrator_type *const all[] = {
     &pm_integrator_direct,
@@ -14,10 +14,11 @@ static const pm_integrator_type *const all[] = {
     &pm_integrator_photonmap_direct,
     &pm_integrator_photonmap,
     &pm_integrator_sppm,
+    &pm_integrator_auto,
     NULL,
 };
 
-static const char *const names[] = {"direct", "path", "photonmap-direct", "photonmap", "sppm", NULL};
+static const char *const names[] = {"direct", "path", "photonmap-direct", "photonmap", "sppm", "auto", NULL};
 _Static_assert(sizeof names == sizeof all, "names[] must list every integrator in all[]");
 
 const pm_integrator_type *pm_integrator_find(const char *name)
