@@ -27,6 +27,7 @@
 
 enum { PILOT_SIDE = 48, PILOT_SPP = 4, NCAND = 3 };
 #define PHOTON_RAYS 3.0
+#define PHOTON_DIV 8
 #define AUTO_RAYS_PER_S 4.0e6
 
 typedef struct {
@@ -52,16 +53,27 @@ static pm_status pilot(const pm_render_job *job, const window *win, const char *
     *rs = job->settings;
     snprintf(rs->integrator, sizeof rs->integrator, "%s", name);
     rs->seed = seed;
-    rs->spp = spp;
-    memset(&rs->stop, 0, sizeof rs->stop);
     rs->adaptive.enabled = 0;
     rs->region_x0 = win->x0, rs->region_y0 = win->y0, rs->region_x1 = win->x1, rs->region_y1 = win->y1;
     rs->split_index = rs->split_count = 0;
+    /* resolve with the job's budget: the photon counts and radii the real job would get */
     pm_status st = pm_render_resolve(&sj, err);
     if (st != PM_OK) return st;
-    if (radius_scale != 1.0f) {
-        rs->photons.max_radius *= radius_scale;
-        rs->photons.caustic_max_radius *= radius_scale;
+    memset(&rs->stop, 0, sizeof rs->stop);
+    sj.deadline_ns = sj.prep_deadline_ns = 0;
+    rs->spp = spp;
+    pm_photon_settings *ps = &rs->photons;
+    if (strcmp(name, "photonmap") == 0) {
+        /* maps PHOTON_DIV times smaller (radii sqrt(PHOTON_DIV) larger, so as many photons per
+         * estimate); the caller scales the bias back (bias ~ r²) and the work up */
+        ps->global = ps->global / PHOTON_DIV + 1;
+        ps->caustic = ps->caustic ? ps->caustic / PHOTON_DIV + 1 : 0;
+        ps->max_emitted = ps->max_emitted / PHOTON_DIV + 1;
+        if (ps->importons) ps->importons = ps->importons / PHOTON_DIV + 1;
+        rs->ic.enabled = 0; /* the cache's fill costs seconds; without it the gather is noisier (pessimistic) */
+        float k = sqrtf((float)PHOTON_DIV) * radius_scale;
+        if (ps->max_radius > 0.0f) ps->max_radius *= k;
+        if (ps->caustic_max_radius > 0.0f) ps->caustic_max_radius *= k;
     }
     st = pm_render_run(&sj, err);
     if (sj.maps) pm_photon_maps_free(sj.maps);
@@ -104,7 +116,7 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
     double work_budget = AUTO_RAYS_PER_S * budget * (1.0 - PM_BUDGET_PREP_SHARE);
 
     static const char *const cand[NCAND] = {"path", "photonmap", "sppm"};
-    static const int cand_spp[NCAND] = {PILOT_SPP, 1, PILOT_SPP};
+    static const int cand_spp[NCAND] = {PILOT_SPP, 1, 2};
     double pred[NCAND], noise[NCAND], bias[NCAND], spp_at[NCAND];
     pm_status st = PM_OK;
     int64_t t0 = pm_now_ns();
@@ -137,13 +149,14 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
             /* noise in the difference: half of one render's (the mean of two) plus about twice
              * one render's (half the photons in the smaller radius) */
             double sys = e2 - 2.5 * rel_mse;
-            bias[c] = sys > 0.0 ? 2.0 * sqrt(sys) : 0.0;
+            /* at the job's PHOTON_DIV times more photons r² is PHOTON_DIV times smaller */
+            bias[c] = sys > 0.0 ? 2.0 * sqrt(sys) / PHOTON_DIV : 0.0;
         }
         /* work model: photonmap's photons are a fixed cost, sppm's a cost per pass, the rest
          * a cost per sample and pixel */
         double per_px = 0.5 * (a.rays + b.rays) / ((double)sp * npx_pilot);
         double photons = PHOTON_RAYS * 0.5 * (a.photons + b.photons);
-        double fixed = photonmap ? photons : 0.0, per_pass = photonmap ? 0.0 : photons / (double)sp;
+        double fixed = photonmap ? photons * PHOTON_DIV : 0.0, per_pass = photonmap ? 0.0 : photons / (double)sp;
         double spp_full = (double)rs->spp;
         if (budget > 0.0) spp_full = (work_budget - fixed) / (per_px * npx_full + per_pass + 1e-30);
         if (spp_full < 1.0) spp_full = 1.0;
