@@ -118,6 +118,9 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
     static const char *const cand[NCAND] = {"path", "photonmap", "sppm"};
     static const int cand_spp[NCAND] = {PILOT_SPP, 1, 2};
     double pred[NCAND], noise[NCAND], bias[NCAND], spp_at[NCAND];
+    float *path_mean = malloc(n * sizeof(float));
+    double path_rel_mse = 0.0, sppm_pilot_bias = 0.0;
+    if (!path_mean) return pm_error_set(err, PM_ERR_NOMEM, "render.integrator", "out of memory for the auto pilot");
     pm_status st = PM_OK;
     int64_t t0 = pm_now_ns();
     for (int c = 0; c < NCAND; c++) {
@@ -130,6 +133,7 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
             free(a.img);
             free(b.img);
             free(r2.img);
+            free(path_mean);
             return st;
         }
         double m = 0.5 * (mean_of(a.img, n) + mean_of(b.img, n));
@@ -152,6 +156,18 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
             /* at the job's PHOTON_DIV times more photons r² is PHOTON_DIV times smaller */
             bias[c] = sys > 0.0 ? 2.0 * sqrt(sys) / PHOTON_DIV : 0.0;
         }
+        if (c == 0) { /* keep path's (unbiased) mean and noise: sppm's bias is measured against it */
+            for (size_t i = 0; i < n; i++) path_mean[i] = 0.5f * (a.img[i] + b.img[i]);
+            path_rel_mse = rel_mse;
+        } else if (strcmp(cand[c], "sppm") == 0) {
+            double e2 = 0.0;
+            for (size_t i = 0; i < n; i++) {
+                double diff = 0.5 * ((double)a.img[i] + b.img[i]) - path_mean[i];
+                e2 += diff * diff;
+            }
+            double sys = e2 / (double)n / m2 - 0.5 * (rel_mse + path_rel_mse);
+            sppm_pilot_bias = sys > 0.0 ? sqrt(sys) : 0.0;
+        }
         /* work model: photonmap's photons are a fixed cost, sppm's a cost per pass, the rest
          * a cost per sample and pixel */
         double per_px = 0.5 * (a.rays + b.rays) / ((double)sp * npx_pilot);
@@ -162,19 +178,22 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
         if (spp_full < 1.0) spp_full = 1.0;
         spp_at[c] = spp_full;
         noise[c] = sqrt(rel_mse * (double)sp / spp_full);
+        if (strcmp(cand[c], "sppm") == 0) /* progressive: R² (and the bias) ~ passes^(alpha-1) */
+            bias[c] = sppm_pilot_bias * pow(spp_full / (double)sp, (double)rs->sppm.alpha - 1.0);
         pred[c] = sqrt(noise[c] * noise[c] + bias[c] * bias[c]);
         free(a.img);
         free(b.img);
         free(r2.img);
     }
+    free(path_mean);
     int best = 0;
     for (int c = 1; c < NCAND; c++)
         if (pred[c] < pred[best]) best = c;
     char at[48];
     if (budget > 0.0) snprintf(at, sizeof at, "at %.3g s", budget);
     else snprintf(at, sizeof at, "at %d spp", rs->spp);
-    pm_stats_decide(&job->stats, "auto: chose %s - predicted rel. error %s: path %.3g, photonmap %.3g (bias %.3g), sppm %.3g",
-                    cand[best], at, pred[0], pred[1], bias[1], pred[2]);
+    pm_stats_decide(&job->stats, "auto: chose %s - predicted rel. error %s: path %.3g, photonmap %.3g (bias %.3g), sppm %.3g (bias %.3g)",
+                    cand[best], at, pred[0], pred[1], bias[1], pred[2], bias[2]);
     pm_stats_decide(&job->stats, "auto: pilot window %dx%d at the centre, 2 seeds per method (photonmap also at r/sqrt2), "
                     "%.2f s; predicted spp/passes path %.0f, photonmap %.0f, sppm %.0f", ww, wh, (double)(pm_now_ns() - t0) * 1e-9,
                     spp_at[0], spp_at[1], spp_at[2]);
