@@ -9,16 +9,18 @@
 #define PM_INTEGRATOR_H
 
 #include "pm_light.h"
+#include "pm_pool.h"
 #include "pm_render.h"
 #include "pm_rng.h"
 #include "pm_scene.h"
 
-/* Per-thread state: counters summed after the render (no atomics on the hot path). */
+/* Per-thread state: counters summed after the render (no atomics on the hot path). Written on
+ * every ray, so each thread's lies on its own cache line (allocated with pm_alloc_lines). */
 typedef struct {
-    pm_ray_counts rays;
+    _Alignas(PM_CACHE_LINE) pm_ray_counts rays;
     int index;       /* 0 .. pool size - 1: indexes per-thread scratch an integrator keeps */
-    uint64_t pad[4]; /* keep threads' counters on separate cache lines */
 } pm_thread_ctx;
+_Static_assert(sizeof(pm_thread_ctx) % PM_CACHE_LINE == 0, "pm_thread_ctx must fill whole cache lines");
 
 typedef struct pm_render_ctx {
     const pm_scene *scene;
@@ -80,6 +82,14 @@ float pm_escaped_light_pdf(const pm_scene *scene, float3 p, float3 d);
 /* Record the environment light's decisions (its sampling, or that it cannot reach the inside);
  * pm_note_light_decisions includes them. */
 void pm_note_env_decisions(pm_render_ctx *rc);
+/* Russian roulette on the path throughput, after rr_depth bounces (k: the vertex just
+ * scattered, 1-based): survive with q = min(PM_RR_MAX_SURVIVAL, max channel of beta) and divide
+ * beta by q (unbiased). Survival equal to the throughput keeps the variance finite for any albedo
+ * < 1 (E[X^2] grows by albedo^2 / q per bounce); the 0.99 cap ends lossless chains (perfect mirrors,
+ * glass, albedo 1) after ~100 bounces on average, so max_depth is only a safety net. Returns
+ * false when the path ends. */
+#define PM_RR_MAX_SURVIVAL 0.99f
+bool pm_russian_roulette(const pm_render_settings *rs, int k, pm_sampler *s, rgb *beta);
 
 /* Record the light-sampling decisions every integrator shares (one shadow ray per delta
  * light; every light sampled at each point, or one picked by power). */

@@ -94,6 +94,7 @@ static void eye_row(void *ctx, int64_t row, int thread_index)
             if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) break;
             beta = f3_mul(beta, bs.weight);
             if (f3_is_zero(beta)) break;
+            if (!pm_russian_roulette(rs, k, &s, &beta)) break;
             spec = true;
             float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
             o = pm_scene_spawn(scene, &hit, wi);
@@ -113,6 +114,7 @@ static void visit_photon(void *ctx, const pm_photon *p, uint32_t index, float d2
     gather_acc *g = ctx;
     float3 wi = pm_photon_dir(p);
     if (f3_dot(wi, g->sp->n) <= 0.0f) return; /* arrived from behind */
+    if (!pm_photon_on_surface(p, g->sp->p, g->sp->n)) return; /* another surface (e.g. a thin wall's far side) */
     float3 wl = pm_frame_to_local(&g->sp->sh.frame, wi);
     rgb f = g->sp->mat->type->eval(g->sp->mat->params, &g->sp->sh.sctx, g->sp->sh.wo_local, wl);
     rgb c = f3_mul(f, pm_photon_power(p));
