@@ -35,7 +35,9 @@ GOLDEN_DIFF_ARGS=(--max-rmse 0.002 --max-relmse 0.0005 --tolerance 0.05 --max-pi
 read -r -a GOLDEN_LAYERS <<<"${GOLDEN_LAYERS:-beauty}"
 
 golden_scenes() { for f in "$GOLDEN_ROOT"/scenes/*.json; do basename "$f" .json; done; }
-golden_integrators() { "$GOLDEN_PHOTON" integrators; }
+# auto has no golden images of its own: it renders as the integrator it picks (whose images
+# are checked), and its choice is tested in tests/unit/test_auto.c.
+golden_integrators() { "$GOLDEN_PHOTON" integrators | grep -vx auto; }
 
 # golden_render_one SCENE INTEGRATOR OUT.exr [extra photon render args...]
 golden_render_one() {
