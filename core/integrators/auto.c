@@ -70,7 +70,9 @@ static pm_status pilot(const pm_render_job *job, const window *win, const char *
         ps->caustic = ps->caustic ? ps->caustic / PHOTON_DIV + 1 : 0;
         ps->max_emitted = ps->max_emitted / PHOTON_DIV + 1;
         if (ps->importons) ps->importons = ps->importons / PHOTON_DIV + 1;
-        rs->ic.enabled = 0; /* the cache's fill costs seconds; without it the gather is noisier (pessimistic) */
+        /* the cache's fill costs seconds; without it the gather is noisier (pessimistic).
+         * Even so this pilot is the slow one (seconds on a loaded 2-core machine). */
+        rs->ic.enabled = 0;
         float k = sqrtf((float)PHOTON_DIV) * radius_scale;
         if (ps->max_radius > 0.0f) ps->max_radius *= k;
         if (ps->caustic_max_radius > 0.0f) ps->caustic_max_radius *= k;
@@ -117,7 +119,7 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
 
     static const char *const cand[NCAND] = {"path", "photonmap", "sppm"};
     static const int cand_spp[NCAND] = {PILOT_SPP, 1, 2};
-    double pred[NCAND], noise[NCAND], bias[NCAND], spp_at[NCAND];
+    double pred[NCAND], noise[NCAND], bias[NCAND], spp_at[NCAND], cand_s[NCAND];
     float *path_mean = malloc(n * sizeof(float));
     double path_rel_mse = 0.0, sppm_pilot_bias = 0.0;
     if (!path_mean) return pm_error_set(err, PM_ERR_NOMEM, "render.integrator", "out of memory for the auto pilot");
@@ -125,6 +127,7 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
     int64_t t0 = pm_now_ns();
     for (int c = 0; c < NCAND; c++) {
         int sp = cand_spp[c];
+        int64_t tc0 = pm_now_ns();
         bool photonmap = strcmp(cand[c], "photonmap") == 0;
         pilot_img a = {0}, b = {0}, r2 = {0};
         if ((st = pilot(job, &win, cand[c], sp, rs->seed, 1.0f, &a, err)) != PM_OK ||
@@ -184,6 +187,7 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
         free(a.img);
         free(b.img);
         free(r2.img);
+        cand_s[c] = (double)(pm_now_ns() - tc0) * 1e-9;
     }
     free(path_mean);
     int best = 0;
@@ -194,9 +198,9 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
     else snprintf(at, sizeof at, "at %d spp", rs->spp);
     pm_stats_decide(&job->stats, "auto: chose %s - predicted rel. error %s: path %.3g, photonmap %.3g (bias %.3g), sppm %.3g (bias %.3g)",
                     cand[best], at, pred[0], pred[1], bias[1], pred[2], bias[2]);
-    pm_stats_decide(&job->stats, "auto: pilot window %dx%d at the centre, 2 seeds per method (photonmap also at r/sqrt2), "
-                    "%.2f s; predicted spp/passes path %.0f, photonmap %.0f, sppm %.0f", ww, wh, (double)(pm_now_ns() - t0) * 1e-9,
-                    spp_at[0], spp_at[1], spp_at[2]);
+    pm_stats_decide(&job->stats, "auto: pilot %dx%d window, 2 seeds (photonmap also r/sqrt2): "
+                    "%.2f s (path %.2f, photonmap %.2f, sppm %.2f); predicted spp path %.0f, photonmap %.0f, sppm %.0f", ww, wh,
+                    (double)(pm_now_ns() - t0) * 1e-9, cand_s[0], cand_s[1], cand_s[2], spp_at[0], spp_at[1], spp_at[2]);
     snprintf(rs->integrator, sizeof rs->integrator, "%s", cand[best]);
     return PM_OK;
 }
