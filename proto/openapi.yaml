@@ -319,6 +319,12 @@ components:
         scene_name:
           type: string
           description: A bundled scene (GET /v1/scenes)
+        patch:
+          type: object
+          description: >-
+            JSON merge patch (RFC 7386) applied to the scene document before validation (camera,
+            materials, any scene value); errors in patched values name patch.KEY. The photon key is
+            computed from the patched scene (a camera-only patch reuses cached photon maps).
         image:
           type: object
           description: Overrides merged into the scene's image object before validation

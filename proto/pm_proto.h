@@ -30,6 +30,12 @@ pm_status pm_proto_apply_render(const json_t *render, const char *field_prefix, 
  * render.photons.global=1e5) or any scene path (camera.fov_y_deg=30). Applied to the JSON
  * document before validation, so the same rules hold. */
 pm_status pm_proto_set_override(json_t *root, const char *assignment, pm_error *err);
+/* RFC 7386 JSON merge patch: returns target with patch merged in (null deletes a key, a
+ * non-object replaces). Steals the reference to target; NULL on no memory. */
+json_t *pm_proto_merge_patch(json_t *target, const json_t *patch);
+/* Whether an error field path ("camera.fov_y_deg", "materials[1].albedo") lies in what the
+ * patch set (so the error can be reported as "patch.<field>"). */
+bool pm_proto_field_in_patch(const json_t *patch, const char *field);
 /* Check render settings against the scene (integrator exists, region inside the image...). */
 pm_status pm_proto_check_render(const pm_render_settings *rs, const pm_scene_desc *desc, pm_error *err);
 

@@ -1,6 +1,7 @@
 /* spec.c — validates a job request and resolves it into a scene description and render
  * settings: scene (inline, meshes forbidden) or scene_name (bundled, meshes relative to the
- * scenes dir), the "image" override merged into the scene's "image" object before validation,
+ * scenes dir), the "patch" (RFC 7386 merge patch: camera, materials, any scene value) and then
+ * the "image" override merged into the scene document before validation,
  * the "render" overrides, outputs and priority. Also the job's memory estimate. */
 #include "spec.h"
 
@@ -14,7 +15,7 @@
 #include "pm_integrator.h"
 #include "pm_proto.h"
 
-static const char *const known_keys[] = {"scene", "scene_name", "render", "image", "outputs", "priority", "stop", "reference", NULL};
+static const char *const known_keys[] = {"scene", "scene_name", "render", "image", "outputs", "priority", "stop", "reference", "patch", NULL};
 
 bool pm_integrator_uses_photons(const char *name) { return strncmp(name, "photon", 6) == 0; }
 
@@ -73,7 +74,7 @@ pm_status pm_spec_resolve(const json_t *req, pm_spec *out, pm_error *err)
             known = known || !strcmp(key, known_keys[i]);
         if (!known)
             return pm_error_set(err, PM_ERR_INVALID, key,
-                                "unknown key (expected scene, scene_name, render, image, outputs, priority, stop, reference)");
+                                "unknown key (expected scene, scene_name, patch, render, image, outputs, priority, stop, reference)");
     }
     const json_t *scene = json_object_get(req, "scene");
     const json_t *name = json_object_get(req, "scene_name");
@@ -82,6 +83,9 @@ pm_status pm_spec_resolve(const json_t *req, pm_spec *out, pm_error *err)
     const json_t *prio = json_object_get(req, "priority");
     const json_t *stop = json_object_get(req, "stop");
     const json_t *refname = json_object_get(req, "reference");
+    const json_t *patch = json_object_get(req, "patch");
+    if (patch && !json_is_object(patch))
+        return pm_error_set(err, PM_ERR_INVALID, "patch", "patch must be an object (a JSON merge patch, RFC 7386, on the scene)");
     if (stop && !json_is_object(stop))
         return pm_error_set(err, PM_ERR_INVALID, "stop", "stop must be an object (max_seconds, target_error, pass_spp, max_spp)");
     if (refname) {
@@ -142,6 +146,15 @@ pm_status pm_spec_resolve(const json_t *req, pm_spec *out, pm_error *err)
     }
     if (!doc)
         return pm_error_set(err, PM_ERR_NOMEM, NULL, "out of memory");
+    if (patch) {
+        doc = pm_proto_merge_patch(doc, patch);
+        if (!doc)
+            return pm_error_set(err, PM_ERR_NOMEM, NULL, "out of memory");
+        if (!json_is_object(doc)) {
+            json_decref(doc);
+            return pm_error_set(err, PM_ERR_INVALID, "patch", "the patched scene is not an object");
+        }
+    }
     if (image) {
         json_t *cur = json_object_get(doc, "image");
         if (json_is_object(cur)) {
@@ -154,7 +167,11 @@ pm_status pm_spec_resolve(const json_t *req, pm_spec *out, pm_error *err)
     json_decref(doc);
     if (s != PM_OK) {
         /* a problem in the image object the client overrode is reported where the client put it */
-        if (!(image && !strncmp(err->field, "image", 5)))
+        if (image && !strncmp(err->field, "image", 5) && (err->field[5] == 0 || err->field[5] == '.'))
+            ; /* named as is */
+        else if (patch && pm_proto_field_in_patch(patch, err->field))
+            prefix_field(err, "patch");
+        else
             prefix_field(err, "scene");
         /* a missing material or file named inside the scene is bad input, not a missing resource */
         if (err->code == PM_ERR_NOT_FOUND)

@@ -632,6 +632,57 @@ static void test_schema_and_docs(void **state)
     free(docs);
 }
 
+
+/* RFC 7386 Appendix A: every (target, patch, result) example of the RFC, verbatim. */
+static void test_merge_patch_rfc7386(void **state)
+{
+    (void)state;
+    static const char *const cases[][3] = {
+        {"{\"a\":\"b\"}", "{\"a\":\"c\"}", "{\"a\":\"c\"}"},
+        {"{\"a\":\"b\"}", "{\"b\":\"c\"}", "{\"a\":\"b\",\"b\":\"c\"}"},
+        {"{\"a\":\"b\"}", "{\"a\":null}", "{}"},
+        {"{\"a\":\"b\",\"b\":\"c\"}", "{\"a\":null}", "{\"b\":\"c\"}"},
+        {"{\"a\":[\"b\"]}", "{\"a\":\"c\"}", "{\"a\":\"c\"}"},
+        {"{\"a\":\"c\"}", "{\"a\":[\"b\"]}", "{\"a\":[\"b\"]}"},
+        {"{\"a\":{\"b\":\"c\"}}", "{\"a\":{\"b\":\"d\",\"c\":null}}", "{\"a\":{\"b\":\"d\"}}"},
+        {"{\"a\":[{\"b\":\"c\"}]}", "{\"a\":[1]}", "{\"a\":[1]}"},
+        {"[\"a\",\"b\"]", "[\"c\",\"d\"]", "[\"c\",\"d\"]"},
+        {"{\"a\":\"b\"}", "[\"c\"]", "[\"c\"]"},
+        {"{\"a\":\"foo\"}", "null", "null"},
+        {"{\"a\":\"foo\"}", "\"bar\"", "\"bar\""},
+        {"{\"e\":null}", "{\"a\":1}", "{\"e\":null,\"a\":1}"},
+        {"[1,2]", "{\"a\":\"b\",\"c\":null}", "{\"a\":\"b\"}"},
+        {"{}", "{\"a\":{\"bb\":{\"ccc\":null}}}", "{\"a\":{\"bb\":{}}}"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        json_t *target = json_loads(cases[i][0], JSON_DECODE_ANY, NULL);
+        json_t *patch = json_loads(cases[i][1], JSON_DECODE_ANY, NULL);
+        json_t *want = json_loads(cases[i][2], JSON_DECODE_ANY, NULL);
+        assert_non_null(target);
+        assert_non_null(patch);
+        assert_non_null(want);
+        json_t *got = pm_proto_merge_patch(target, patch);
+        assert_non_null(got);
+        if (!json_equal(got, want)) {
+            char *g = json_dumps(got, JSON_ENCODE_ANY);
+            print_error("case %zu: got %s, want %s\n", i, g, cases[i][2]);
+            free(g);
+            fail();
+        }
+        json_decref(got);
+        json_decref(patch);
+        json_decref(want);
+    }
+    /* the error-field locator: a field set by the patch, one only in the stored scene */
+    json_t *patch = json_loads("{\"camera\":{\"fov_y_deg\":-5},\"materials\":[{}]}", 0, NULL);
+    assert_true(pm_proto_field_in_patch(patch, "camera.fov_y_deg"));
+    assert_true(pm_proto_field_in_patch(patch, "materials[0].albedo"));
+    assert_false(pm_proto_field_in_patch(patch, "camera.position"));
+    assert_false(pm_proto_field_in_patch(patch, "shapes[0].radius"));
+    assert_false(pm_proto_field_in_patch(patch, ""));
+    json_decref(patch);
+}
+
 int main(void)
 {
     const char *env = getenv("PM_SOURCE_DIR");
@@ -656,7 +707,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bundled_scenes), cmocka_unit_test(test_defaults),  cmocka_unit_test(test_bad_scenes),
         cmocka_unit_test(test_hashes),         cmocka_unit_test(test_photon_key_resolved), cmocka_unit_test(test_overrides), cmocka_unit_test(test_mesh_load),
-        cmocka_unit_test(test_schema_and_docs),
+        cmocka_unit_test(test_schema_and_docs), cmocka_unit_test(test_merge_patch_rfc7386),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

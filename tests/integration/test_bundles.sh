@@ -1,0 +1,176 @@
+#!/usr/bin/env bash
+# test_bundles.sh — per-job edits of stored scenes over real HTTP: a job's "patch" (RFC 7386 JSON
+# merge patch) on a bundled scene is validated like a full scene (errors name "patch.<field>"),
+# and the photon key is recomputed from the patched scene: a camera-only patch hits the photon-map
+# cache, a material patch misses, and the patched camera really moves the image. Starts
+# bin/photond on a free loopback port with a temporary data dir. The last line is
+# "N passed, M failed[, K skipped]"; the exit status is non-zero on any failure.
+set -u
+cd "$(dirname "$0")/../.." || exit 2
+ROOT=$PWD
+PHOTOND=${PHOTOND:-$ROOT/bin/photond}   # override to test another build (e.g. with sanitizers)
+PHOTON=$ROOT/bin/photon
+TMP=$(mktemp -d "${TMPDIR:-/tmp}/photond-bundles.XXXXXX")
+DATA=$TMP/data
+PASS=0 FAIL=0 SKIP=0
+PID=""
+PID2=""
+
+cleanup() {
+    [ -n "$PID" ] && kill -9 "$PID" 2>/dev/null
+    [ -n "$PID2" ] && kill -9 "$PID2" 2>/dev/null
+    wait 2>/dev/null
+    rm -rf "$TMP"
+}
+trap cleanup EXIT
+
+ok() { PASS=$((PASS + 1)); echo "ok   $*"; }
+bad() { FAIL=$((FAIL + 1)); echo "FAIL $*"; }
+skip() { SKIP=$((SKIP + 1)); echo "SKIP $*"; }
+check() { # check DESC COND...
+    local d=$1
+    shift
+    if "$@"; then ok "$d"; else bad "$d"; fi
+}
+
+for tool in curl python3; do
+    command -v $tool >/dev/null || { echo "test_daemon: $tool is required"; echo "0 passed, 1 failed"; exit 1; }
+done
+if [ ! -x "$PHOTOND" ]; then
+    echo "test_daemon: $PHOTOND is not built"
+    echo "0 passed, 1 failed"
+    exit 1
+fi
+
+free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1]); s.close()'; }
+
+# jq-like access: jget FILE 'd["a"]["b"]'  (prints "" on any error)
+jget() { python3 -c 'import json,sys
+try:
+    d=json.load(open(sys.argv[1])); v=eval(sys.argv[2])
+    print(json.dumps(v) if isinstance(v,(dict,list,bool)) or v is None else v)
+except Exception: print("")' "$1" "$2"; }
+
+PORT=""
+BASE=""
+start_daemon() { # start_daemon [extra options...]; sets PID
+    PORT=$(free_port)
+    BASE="http://127.0.0.1:$PORT"
+    "$PHOTOND" --listen 127.0.0.1 --port "$PORT" --threads 2 --data-dir "$DATA" --scenes "$ROOT/scenes" \
+        --max-queue 6 --max-body-mb 1 --max-job-mb 256 "$@" 2>>"$TMP/daemon.log" &
+    PID=$!
+    for _ in $(seq 1 100); do
+        curl -s -o /dev/null --max-time 1 "$BASE/v1/health" && return 0
+        sleep 0.1
+    done
+    echo "daemon did not come up; log:"
+    tail -20 "$TMP/daemon.log"
+    return 1
+}
+
+# req METHOD PATH [curl args...]: sets CODE, body in $TMP/body, headers in $TMP/hdr
+req() {
+    local m=$1 p=$2
+    shift 2
+    CODE=$(curl -s -X "$m" -o "$TMP/body" -D "$TMP/hdr" -w '%{http_code}' --max-time 20 "$@" "$BASE$p")
+}
+post_job() { # post_job JSON [curl args...] -> CODE, ID
+    local body=$1
+    shift
+    req POST /v1/jobs -H 'Content-Type: application/json' --data-binary "$body" "$@"
+    ID=$(jget "$TMP/body" 'd["id"]')
+}
+state_of() { req GET "/v1/jobs/$1"; jget "$TMP/body" 'd["state"]'; }
+# wait_for ID SECONDS STATE... : long-polls until the state is one of STATE (echoes the final state)
+wait_for() {
+    local id=$1 secs=$2 st
+    shift 2
+    local deadline=$((SECONDS + secs))
+    while [ $SECONDS -lt $deadline ]; do
+        curl -s -o "$TMP/w.json" --max-time 5 "$BASE/v1/jobs/$id?wait=2"
+        st=$(jget "$TMP/w.json" 'd["state"]')
+        for want in "$@"; do [ "$st" = "$want" ] && { echo "$st"; return 0; }; done
+    done
+    echo "$st"
+    return 1
+}
+
+echo "# photond bundle/patch test (tmp $TMP)"
+start_daemon || { echo "0 passed, 1 failed"; exit 1; }
+INTEGRATORS=$(curl -s --max-time 5 "$BASE/v1/health" | python3 -c 'import json,sys; print(" ".join(json.load(sys.stdin)["integrators"]))')
+
+R='"render":{"integrator":"photonmap","spp":1,"seed":3,"photons":{"global":4000,"caustic":2000},"final_gather":{"rays":8}},"image":{"width":24,"height":24},"outputs":["exr"]'
+
+# ---- validation: a patch is checked exactly like a full scene ----
+post_job "{\"scene_name\":\"cornell-specular\",\"patch\":[1]}"
+check "patch that is not an object: 400 naming patch ($CODE)" [ "$CODE" = 400 -a "$(jget "$TMP/body" 'd["error"]["field"]')" = patch ]
+post_job "{\"scene_name\":\"cornell-specular\",\"patch\":{\"camera\":{\"fov_y_deg\":-5}}}"
+f=$(jget "$TMP/body" 'd["error"]["field"]')
+check "patched camera with a bad fov: 400 naming patch.camera.fov_y_deg ($CODE $f)" [ "$CODE" = 400 -a "$f" = patch.camera.fov_y_deg ]
+post_job "{\"scene_name\":\"cornell-specular\",\"patch\":{\"materials\":{\"red\":{\"albedo\":[2,0,0]}}}}"
+f=$(jget "$TMP/body" 'd["error"]["field"]')
+check "patched material out of range: 400 naming patch.materials.red.albedo ($CODE $f)" [ "$CODE" = 400 -a "${f#patch.materials.red}" != "$f" ]
+post_job "{\"scene_name\":\"cornell-specular\",\"patch\":{\"camera\":null}}"
+f=$(jget "$TMP/body" 'd["error"]["field"]')
+check "patch deleting the camera: 400 naming patch.camera ($CODE $f)" [ "$CODE" = 400 -a "$f" = patch.camera ]
+post_job "{\"scene_name\":\"cornell-specular\",\"patch\":{\"camera\":{\"zoom\":2}}}"
+f=$(jget "$TMP/body" 'd["error"]["field"]')
+check "patch with an unknown camera key: 400 ($CODE $f)" [ "$CODE" = 400 -a "$f" = patch.camera.zoom ]
+post_job "{\"scene_name\":\"cornell-specular\",\"camera\":{\"fov_y_deg\":30}}"
+check "top-level camera is still an unknown key (use patch): 400 ($CODE)" [ "$CODE" = 400 -a "$(jget "$TMP/body" 'd["error"]["field"]')" = camera ]
+
+# exr_attr FILE NAME: a string attribute of an EXR header (name\0 "string"\0 int32 size, bytes)
+exr_attr() { python3 -c 'import sys,struct
+b=open(sys.argv[1],"rb").read(); k=sys.argv[2].encode()+b"\0string\0"; i=b.find(k)
+if i<0: print(""); sys.exit()
+i+=len(k); n=struct.unpack("<i",b[i:i+4])[0]; print(b[i+4:i+4+n].decode())' "$1" "$2"; }
+
+# ---- the photon key follows the patched scene ----
+if echo " $INTEGRATORS " | grep -q " photonmap "; then
+    declare -A PK VK
+    for name in base cam mat; do
+        case $name in
+        base) P='{}' ;;
+        cam) P='{"camera":{"position":[378,273,-800],"fov_y_deg":30}}' ;;
+        mat) P='{"materials":{"red":{"albedo":[0.2,0.6,0.1]}}}' ;;
+        esac
+        post_job "{\"scene_name\":\"cornell-specular\",\"patch\":$P,$R}"
+        if [ "$CODE" != 202 ]; then bad "patch $name: submit answered $CODE: $(head -c 300 "$TMP/body")"; continue; fi
+        st=$(wait_for "$ID" 120 done failed cancelled)
+        req GET "/v1/jobs/$ID"
+        pc=$(jget "$TMP/body" 'd["stats"]["photon_cache"]')
+        req GET "/v1/jobs/$ID/result.exr"
+        cp "$TMP/body" "$TMP/$name.exr"
+        PK[$name]=$(exr_attr "$TMP/$name.exr" photon_key)
+        VK[$name]=$(exr_attr "$TMP/$name.exr" view_key)
+        case $name in
+        base) check "patch {}: done, photon-map miss ($st, $pc)" [ "$st" = done -a "$pc" = miss ] ;;
+        cam) check "camera-only patch: done, photon-map cache hit ($st, $pc)" [ "$st" = done -a "$pc" = hit ] ;;
+        mat) check "material patch: done, photon-map cache miss ($st, $pc)" [ "$st" = done -a "$pc" = miss ] ;;
+        esac
+    done
+    if [ -n "${PK[base]}" ]; then
+        check "camera patch keeps the photon key, changes the view key" [ "${PK[cam]}" = "${PK[base]}" -a "${VK[cam]}" != "${VK[base]}" ]
+        check "material patch changes the photon key" [ "${PK[mat]}" != "${PK[base]}" ]
+    else
+        bad "photon/view keys are not in the result EXR header"
+    fi
+    if [ -x "$PHOTON" ] && ! "$PHOTON" diff 2>&1 | grep -q "unknown command"; then
+        differs() { ! "$PHOTON" diff "$1" "$2" --max-rmse 0 >/dev/null 2>&1; }
+        check "the patched camera moves the image (diff base vs cam fails at rmse 0)" differs "$TMP/base.exr" "$TMP/cam.exr"
+        # the same patch through the CLI's --set gives the same pixels as the daemon
+        if "$PHOTON" render "$ROOT/scenes/cornell-specular.json" -o "$TMP/cam.cli.exr" --integrator photonmap --spp 1 --seed 3 \
+            --set image.width=24 --set image.height=24 --set render.photons.global=4000 --set render.photons.caustic=2000 \
+            --set render.final_gather.rays=8 --set 'camera.position=[378,273,-800]' --set camera.fov_y_deg=30 --quiet >/dev/null 2>&1; then
+            check "daemon patch == CLI --set (photon diff --max-rmse 0)" "$PHOTON" diff "$TMP/cam.exr" "$TMP/cam.cli.exr" --max-rmse 0
+        else
+            bad "local CLI render with the same camera failed"
+        fi
+    fi
+else
+    skip "patch photon cache (integrator photonmap is not registered)"
+fi
+
+kill "$PID" 2>/dev/null; wait "$PID" 2>/dev/null; PID=""
+if [ $SKIP -gt 0 ]; then echo "$PASS passed, $FAIL failed, $SKIP skipped"; else echo "$PASS passed, $FAIL failed"; fi
+[ $FAIL = 0 ]
