@@ -32,4 +32,18 @@
 #define PM_MAX_TEXTURES 256
 #define PM_MAX_TEXTURE_PIXELS (16LL * 1024 * 1024)
 
+/* Scene bundles (tar/zip bodies of POST /v1/jobs), checked while extracting, never from the
+ * archive's headers. Entries: a directory walk per entry and one file per entry, so 100,000 tiny
+ * entries cost as much as a big upload; 4096 is far more than any scene refers to. Depth and
+ * name length bound the path walk (openat per component). The extracted total bounds the disk a
+ * job may use (a mesh may be 512 MB, PM_MAX_MESH_BYTES); the ratio refuses decompression bombs
+ * early: past PM_BUNDLE_RATIO_FREE bytes, output may be at most PM_MAX_BUNDLE_RATIO times the
+ * compressed body (real meshes and EXRs compress 2-10x; bombs compress 1000x). */
+#define PM_MAX_BUNDLE_ENTRIES 4096
+#define PM_MAX_BUNDLE_DEPTH 16
+#define PM_MAX_BUNDLE_NAME 255
+#define PM_MAX_BUNDLE_BYTES (1024LL * 1024 * 1024)
+#define PM_MAX_BUNDLE_RATIO 50
+#define PM_BUNDLE_RATIO_FREE (16LL * 1024 * 1024)
+
 #endif

@@ -3,7 +3,7 @@
 # Idempotent and quiet: apt-get update runs only when something is missing.
 set -e
 PKGS="build-essential pkg-config clang libembree-dev libopenexr-dev libopenimageio-dev \
-libmicrohttpd-dev libjansson-dev libassimp-dev libcurl4-openssl-dev libcmocka-dev nettle-dev \
+libmicrohttpd-dev libjansson-dev libassimp-dev libcurl4-openssl-dev libcmocka-dev nettle-dev libarchive-dev \
 curl python3 ${PHOTON_EXTRA_PKGS:-}"
 missing=""
 for p in $PKGS; do

@@ -21,6 +21,7 @@
 #include <unistd.h>
 
 #include "auth.h"
+#include "bundle.h"
 #include "catalog.h"
 #include "config.h"
 #include "fsutil.h"
@@ -49,6 +50,7 @@ typedef struct {
     char url[200];        /* for the log (cut) */
     const char *path;     /* MHD's, valid for the request: used for routing */
     int body_kind;        /* BODY_JOB: POST /v1/jobs, the body is kept */
+    bool bundle;          /* the body is a tar/zip scene bundle (bundle.c), not JSON */
     char *body;
     size_t len, cap;
     bool answered;        /* a response was queued early (limits) */
@@ -252,24 +254,38 @@ static enum MHD_Result h_list(struct MHD_Connection *c, req_ctx *rq)
 static enum MHD_Result h_submit(struct MHD_Connection *c, req_ctx *rq)
 {
     json_error_t jerr;
-    json_t *req = json_loadb(rq->body ? rq->body : "", rq->len, JSON_REJECT_DUPLICATES, &jerr);
-    if (!req)
-        return send_error(c, rq, 400, "invalid", "", "the body is not valid JSON: %s (line %d, column %d)", jerr.text,
-                          jerr.line, jerr.column);
-    pm_spec sp;
     pm_error err;
     memset(&err, 0, sizeof err);
-    pm_status s = pm_spec_resolve(req, &sp, &err);
+    json_t *req = NULL;
+    char bdir[PATH_MAX] = ""; /* the extracted bundle, until the job owns it */
+    if (rq->bundle) {
+        char up[PATH_MAX];
+        snprintf(up, sizeof up, "%s/uploads", pm_cfg.data_dir);
+        if (pm_bundle_request(rq->body ? rq->body : "", rq->len, up, bdir, sizeof bdir, &req, &err) != PM_OK) {
+            pm_bundle_remove(bdir);
+            return send_pm_error(c, rq, &err);
+        }
+    } else {
+        req = json_loadb(rq->body ? rq->body : "", rq->len, JSON_REJECT_DUPLICATES, &jerr);
+        if (!req)
+            return send_error(c, rq, 400, "invalid", "", "the body is not valid JSON: %s (line %d, column %d)", jerr.text,
+                              jerr.line, jerr.column);
+    }
+    pm_spec sp;
+    pm_status s = pm_spec_resolve_in(req, bdir[0] ? bdir : NULL, &sp, &err);
     if (s != PM_OK) {
         json_decref(req);
+        pm_bundle_remove(bdir);
         return send_pm_error(c, rq, &err);
     }
     uint64_t est = pm_spec_estimate_bytes(&sp);
     pm_job *j = NULL;
-    s = pm_jobs_submit(req, sp.scene_name, sp.rs.integrator, sp.desc.width, sp.desc.height, sp.outputs,
+    s = pm_jobs_submit(req, bdir[0] ? bdir : NULL, sp.scene_name, sp.rs.integrator, sp.desc.width, sp.desc.height, sp.outputs,
                        sp.priority, est, &j, &err);
     pm_spec_free(&sp);
     json_decref(req);
+    if (s != PM_OK)
+        pm_bundle_remove(bdir); /* not moved into a job */
     if (s == PM_OK)
         rq->job = j; /* its reference */
     if (s != PM_OK) {
@@ -466,9 +482,12 @@ static enum MHD_Result check_job_upload(struct MHD_Connection *c, req_ctx *rq)
     if (!auth_ok(c))
         return send_unauthorized(c, rq);
     const char *ct = MHD_lookup_connection_value(c, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_TYPE);
-    if (!json_content_type(ct))
+    rq->bundle = pm_bundle_content_type(ct);
+    if (!json_content_type(ct) && !rq->bundle)
         return send_error(c, rq, 415, "unsupported_media_type", NULL,
-                          "the body must be JSON (Content-Type: application/json), not %s", ct ? ct : "unspecified");
+                          "the body must be JSON (Content-Type: application/json) or a scene bundle (application/x-tar, "
+                          "application/gzip, application/zip), not %s",
+                          ct ? ct : "unspecified");
     const char *cl = MHD_lookup_connection_value(c, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_LENGTH);
     if (cl) {
         char *end;

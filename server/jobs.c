@@ -597,7 +597,7 @@ static void make_id(char *out, size_t n)
 
 /* ---- submission ---- */
 
-pm_status pm_jobs_submit(json_t *spec, const char *scene_name, const char *integrator, int width, int height,
+pm_status pm_jobs_submit(json_t *spec, const char *bundle_dir, const char *scene_name, const char *integrator, int width, int height,
                          unsigned outputs, int priority, uint64_t est_bytes, pm_job **out, pm_error *err)
 {
     pm_job *j = job_alloc();
@@ -644,12 +644,18 @@ pm_status pm_jobs_submit(json_t *spec, const char *scene_name, const char *integ
     j->outputs = outputs;
     j->est_bytes = est_bytes;
 
-    /* persist the spec, then the status, before anyone is told the job exists */
+    /* move the bundle in, persist the spec, then the status, before anyone is told the job exists */
     char path[PATH_MAX];
+    pm_status s = PM_OK;
+    if (bundle_dir) {
+        pm_job_path(j, "bundle", path, sizeof path);
+        if (rename(bundle_dir, path) != 0)
+            s = pm_error_set(err, PM_ERR_IO, NULL, "cannot move the bundle into %s: %s", dir, strerror(errno));
+    }
     pm_job_path(j, "spec.json", path, sizeof path);
-    char *text = json_dumps(spec, JSON_COMPACT | JSON_SORT_KEYS);
-    pm_status s = text ? pm_write_file_atomic(path, text, strlen(text), err)
-                       : pm_error_set(err, PM_ERR_NOMEM, NULL, "out of memory");
+    char *text = s == PM_OK ? json_dumps(spec, JSON_COMPACT | JSON_SORT_KEYS) : NULL;
+    if (s == PM_OK)
+        s = text ? pm_write_file_atomic(path, text, strlen(text), err) : pm_error_set(err, PM_ERR_NOMEM, NULL, "out of memory");
     free(text);
     if (s == PM_OK) {
         pm_jobs_persist(j);
@@ -676,7 +682,7 @@ pm_status pm_jobs_submit(json_t *spec, const char *scene_name, const char *integ
         unlink(path);
         pm_job_path(j, "status.json", path, sizeof path);
         unlink(path);
-        rmdir(dir);
+        remove_tree(dir); /* with the bundle, if it was moved in */
         free(j);
         return s;
     }

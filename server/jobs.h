@@ -76,7 +76,9 @@ void pm_jobs_unlock(void);
 
 /* Submit a validated request: persists spec (the request JSON) and status, then queues it.
  * Fills *out, with a reference (pm_jobs_put). Returns PM_ERR_TOO_LARGE when the queue is full (err->field "queue"). */
-pm_status pm_jobs_submit(json_t *spec, const char *scene_name, const char *integrator, int width,
+/* bundle_dir: NULL, or a directory with the job's extracted bundle, moved (renamed) to
+ * jobs/ID/bundle before the job is queued (on the same file system: DATA_DIR/uploads). */
+pm_status pm_jobs_submit(json_t *spec, const char *bundle_dir, const char *scene_name, const char *integrator, int width,
                          int height, unsigned outputs, int priority, uint64_t est_bytes,
                          pm_job **out, pm_error *err);
 /* Find by id (NULL if unknown), O(1), with a reference the caller gives back with

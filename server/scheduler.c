@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
@@ -36,7 +37,11 @@ static pm_status load_spec(pm_job *j, pm_spec *sp, pm_error *err)
     json_t *root = json_load_file(path, 0, &jerr);
     if (!root)
         return pm_error_set(err, PM_ERR_IO, NULL, "cannot read the job's spec %s: %s", path, jerr.text);
-    pm_status s = pm_spec_resolve(root, sp, err);
+    char bdir[PATH_MAX];
+    struct stat sb;
+    pm_job_path(j, "bundle", bdir, sizeof bdir);
+    bool bundled = stat(bdir, &sb) == 0 && S_ISDIR(sb.st_mode);
+    pm_status s = pm_spec_resolve_in(root, bundled ? bdir : NULL, sp, err);
     json_decref(root);
     return s;
 }

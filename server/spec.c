@@ -60,7 +60,9 @@ static pm_status check_outputs(const json_t *o, unsigned *out, pm_error *err)
     return PM_OK;
 }
 
-pm_status pm_spec_resolve(const json_t *req, pm_spec *out, pm_error *err)
+pm_status pm_spec_resolve(const json_t *req, pm_spec *out, pm_error *err) { return pm_spec_resolve_in(req, NULL, out, err); }
+
+pm_status pm_spec_resolve_in(const json_t *req, const char *bundle_dir, pm_spec *out, pm_error *err)
 {
     memset(out, 0, sizeof *out);
     if (!json_is_object(req))
@@ -105,6 +107,9 @@ pm_status pm_spec_resolve(const json_t *req, pm_spec *out, pm_error *err)
         snprintf(out->reference, sizeof out->reference, "%s", r);
     }
 
+    if (bundle_dir && name)
+        return pm_error_set(err, PM_ERR_INVALID, "scene_name",
+                            "a bundle carries its own scene (" "scene.json" "); scene_name cannot be combined with it");
     if (!!scene == !!name)
         return pm_error_set(err, PM_ERR_INVALID, scene ? "scene_name" : "scene",
                             "give exactly one of \"scene\" (an object) or \"scene_name\" (a bundled scene)");
@@ -130,6 +135,7 @@ pm_status pm_spec_resolve(const json_t *req, pm_spec *out, pm_error *err)
         if (!json_is_object(scene))
             return pm_error_set(err, PM_ERR_INVALID, "scene", "scene must be an object");
         doc = json_deep_copy(scene);
+        base_dir = bundle_dir;
     } else {
         if (!json_is_string(name))
             return pm_error_set(err, PM_ERR_INVALID, "scene_name", "scene_name must be a string");

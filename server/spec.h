@@ -28,6 +28,9 @@ enum { PM_PRIORITY_MIN = -1000, PM_PRIORITY_MAX = 1000 };
 /* Validate and resolve a request. Errors name the field ("scene.shapes[2].radius",
  * "render.spp", "image.width", "outputs[1]", "priority"). On success free with pm_spec_free. */
 pm_status pm_spec_resolve(const json_t *req, pm_spec *out, pm_error *err);
+/* The same for a job with a bundle: the inline scene's files (meshes, textures, environment
+ * images) resolve relative to bundle_dir and may not leave it; scene_name is refused. */
+pm_status pm_spec_resolve_in(const json_t *req, const char *bundle_dir, pm_spec *out, pm_error *err);
 void pm_spec_free(pm_spec *s);
 /* Estimated peak memory of the render (film layers + photon maps), in bytes. */
 uint64_t pm_spec_estimate_bytes(const pm_spec *s);

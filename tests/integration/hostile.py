@@ -4,7 +4,7 @@ photond (started by test_hostile.sh). Each row: a request (method, path, headers
 expected HTTP status and a substring of the error message or field (or None). After the table
 the daemon must still answer /v1/health. Prints one line per row and "N passed, M failed" last.
 
-  hostile.py HOST PORT SCENES_DIR [--table OUT.md]
+  hostile.py HOST PORT SCENES_DIR [--table OUT.md] [--data DATA_DIR]
 """
 import json
 import socket
@@ -14,6 +14,7 @@ import time
 HOST, PORT = sys.argv[1], int(sys.argv[2])
 SCENES = sys.argv[3]
 TABLE = sys.argv[sys.argv.index("--table") + 1] if "--table" in sys.argv else None
+DATA = sys.argv[sys.argv.index("--data") + 1] if "--data" in sys.argv else None
 
 
 def raw(data, timeout=10.0, send_delay=None, read_limit=1 << 20):
@@ -246,6 +247,111 @@ for nm in ("lie-ply", "lie-stl", "lie-obj", "escape-dotdot", "escape-abs", "esca
     row("bundled scene %s is refused" % nm, J('{"scene_name":"%s"}' % nm), 400, "no bundled scene")
 
 
+# ---- scene bundles (tar / tar.gz / zip bodies, issue 18): each refused with the entry named
+import io
+import tarfile
+import zipfile
+
+
+def bscene(mesh=None, **extra):
+    s = scene()
+    s["image"] = {"width": 8, "height": 8}
+    if mesh:
+        s["shapes"].append({"type": "mesh", "file": mesh, "material": next(iter(s["materials"]))})
+    s.update(extra)
+    return json.dumps(s).encode()
+
+
+OBJ = b"v 100 0 100\nv 200 0 100\nv 150 100 100\nf 1 2 3\n"
+
+
+def tarb(entries, gz=False, fmt=tarfile.GNU_FORMAT):
+    """entries: (name, bytes) for a file, or (name, dict of TarInfo attributes)."""
+    buf = io.BytesIO()
+    with tarfile.open(fileobj=buf, mode="w:gz" if gz else "w", format=fmt, encoding="utf-8",
+                      errors="surrogateescape") as tf:
+        for name, data in entries:
+            ti = tarfile.TarInfo(name)
+            if isinstance(data, dict):
+                for k, v in data.items():
+                    setattr(ti, k, v)
+                tf.addfile(ti)
+            else:
+                ti.size = len(data)
+                tf.addfile(ti, io.BytesIO(data))
+    return buf.getvalue()
+
+
+def zipb(entries):
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+        for name, data in entries:
+            zf.writestr(name, data)
+    return buf.getvalue()
+
+
+def lying_size():
+    """A tar whose first header claims 4096 bytes of data (checksum recomputed) that are not there."""
+    b = bytearray(tarb([("scene.json", bscene())]))
+    b[124:136] = b"%011o\0" % 4096
+    b[148:156] = b" " * 8
+    b[148:156] = b"%06o\0 " % sum(b[0:512])
+    return bytes(b[:512 + 1024])
+
+
+def many_entries(n):
+    buf = io.BytesIO()
+    with tarfile.open(fileobj=buf, mode="w:gz") as tf:
+        for i in range(n):
+            ti = tarfile.TarInfo("%x" % i)
+            tf.addfile(ti, io.BytesIO(b""))
+    return buf.getvalue()
+
+
+TAR = lambda data, **kw: request("POST", "/v1/jobs", data, ctype="application/x-tar", **kw)
+GZ = lambda data: request("POST", "/v1/jobs", data, ctype="application/gzip")
+ZIP = lambda data: request("POST", "/v1/jobs", data, ctype="application/zip")
+S = ("scene.json", bscene())
+row("bundle: ../ entry name", TAR(tarb([S, ("../pwned-dotdot", b"x")])), 400, "bundle:../pwned-dotdot")
+row("bundle: nested ../ entry name", TAR(tarb([S, ("models/../../pwned-dotdot2", b"x")])), 400, "\"..\" component")
+row("bundle: absolute entry name", TAR(tarb([S, ("/tmp/photond-pwned-abs", b"x")])), 400, "bundle:/tmp/photond-pwned-abs")
+row("bundle: symbolic link", TAR(tarb([S, ("models/link.obj", {"type": tarfile.SYMTYPE, "linkname": "/etc/passwd"})])),
+    400, "symbolic links")
+row("bundle: symlink then a file through it", TAR(tarb([S, ("d", {"type": tarfile.SYMTYPE, "linkname": "/tmp"}),
+                                                        ("d/photond-pwned-link", b"x")])), 400, "bundle:d")
+row("bundle: hard link", TAR(tarb([S, ("hard.obj", {"type": tarfile.LNKTYPE, "linkname": "scene.json"})])), 400,
+    "hard links")
+row("bundle: character device", TAR(tarb([S, ("dev", {"type": tarfile.CHRTYPE, "devmajor": 1, "devminor": 3})])), 400,
+    "character device")
+row("bundle: FIFO", TAR(tarb([S, ("fifo", {"type": tarfile.FIFOTYPE})])), 400, "FIFO")
+row("bundle: duplicate names", TAR(tarb([S, ("m.obj", OBJ), ("m.obj", OBJ)])), 400, "duplicate name")
+row("bundle: an entry the scene does not name (ignored)", TAR(tarb([S, ("notes.txt", b"hello")])), 202, None)
+row("bundle: scene path to a missing file", TAR(tarb([("scene.json", bscene("models/missing.obj"))])), 400,
+    "scene.shapes[")
+row("bundle: scene path leaving the bundle", TAR(tarb([("scene.json", bscene("../../../etc/passwd"))])), 400,
+    "must not contain")
+row("bundle: OBJ mtllib leaving the bundle", TAR(tarb([("scene.json", bscene("m.obj")),
+                                                       ("m.obj", b"mtllib ../../secret.mtl\n" + OBJ)])), 400, "mtllib")
+row("bundle: MTL texture leaving the bundle", TAR(tarb([("scene.json", bscene("m.obj")), ("m.obj", b"mtllib m.mtl\n" + OBJ),
+                                                        ("m.mtl", b"newmtl a\nmap_Kd /etc/passwd\n")])), 400, "map_Kd")
+row("bundle: decompression bomb (64 MB of zeros)", GZ(tarb([S, ("bomb.bin", bytes(64 << 20))], gz=True)), 413,
+    "decompression bomb")
+row("bundle: 100,000 tiny entries", GZ(many_entries(100000)), 413, None, any_of=(413,))
+row("bundle: nested 40 directories deep", TAR(tarb([S, ("/".join(["d"] * 40) + "/f", b"x")])), 400, "nested deeper")
+row("bundle: non-UTF-8 entry name", TAR(tarb([S, ("bad\udcff\udcfe.obj", b"x")])), 400, "not UTF-8")
+row("bundle: header lies about the size", TAR(lying_size()), 400, "truncated")
+row("bundle: truncated archive", TAR(tarb([S, ("m.obj", OBJ * 200)])[:1500]), 400, "truncated")
+row("bundle: over the per-job body limit", TAR(tarb([S, ("big.bin", b"\x01" * (2 << 20))])), 413, "exceeds the limit")
+row("bundle: not an archive", TAR(b"hello, this is not a tar file" * 40), 400, "not a tar or zip")
+row("bundle: no scene.json", TAR(tarb([("m.obj", OBJ)])), 400, "bundle:scene.json")
+row("bundle: job.json with a scene_name", TAR(tarb([S, ("job.json", b'{"scene_name":"cornell-empty"}')])), 400,
+    "bundle:job.json")
+row("bundle: zip with a ../ entry", ZIP(zipb([S, ("../pwned-zip", b"x")])), 400, "bundle:../pwned-zip")
+row("bundle: zip with an absolute entry", ZIP(zipb([S, ("/tmp/photond-pwned-zip", b"x")])), 400, "absolute name")
+row("bundle: zip with a mesh (accepted)", ZIP(zipb([("scene.json", bscene("models/m.obj")), ("models/m.obj", OBJ)])),
+    202, None)
+
+
 def check_sppm():
     """If an sppm integrator exists, test alpha outside (0,1) instead of skipping."""
     st, h, b, _ = raw(request("GET", "/v1/health"))
@@ -292,6 +398,19 @@ def main():
         print("%s %s: %s %s [%.2fs]" % ("ok  " if ok else "FAIL", name, st, msg[:160], secs))
         lines.append((name, want if not kw.get("any_of") else "/".join(map(str, kw["any_of"])), st, msg[:140]))
         sys.stdout.flush()
+    # nothing of a refused bundle is left, inside or outside the data dir
+    import glob
+    import os
+    strays = [p for p in ("/tmp/photond-pwned-abs", "/tmp/photond-pwned-link", "/tmp/photond-pwned-zip") if os.path.exists(p)]
+    if DATA:
+        strays += glob.glob(DATA + "/**/pwned*", recursive=True) + glob.glob(DATA + "/../pwned*")
+        strays += glob.glob(DATA + "/uploads/*")
+    if strays:
+        failed += 1
+        print("FAIL refused bundles left files behind: %s" % strays[:5])
+    else:
+        passed += 1
+        print("ok   refused bundles left nothing behind (no stray files, the uploads dir is empty)")
     st, _, _, _ = raw(request("GET", "/v1/health"))
     if st == 200:
         passed += 1

@@ -86,7 +86,7 @@ for nm in lie-ply lie-stl lie-obj escape-dotdot escape-abs escape-link; do
 done
 
 # ---- the table
-python3 "$ROOT/tests/integration/hostile.py" 127.0.0.1 "$PORT" "$S" ${HOSTILE_TABLE:+--table "$HOSTILE_TABLE"} \
+python3 "$ROOT/tests/integration/hostile.py" 127.0.0.1 "$PORT" "$S" --data "$TMP/data" ${HOSTILE_TABLE:+--table "$HOSTILE_TABLE"} \
     >"$TMP/hostile.out" 2>&1
 rc=$?
 cat "$TMP/hostile.out" | grep -v '^hostile: '

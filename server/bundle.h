@@ -1,0 +1,39 @@
+/* bundle.h — scene bundles: a tar (optionally gzip-compressed) or zip body of POST /v1/jobs,
+ * extracted with libarchive into a fresh per-job directory. Only regular files and directories
+ * with plain relative UTF-8 names are accepted; everything else (.., absolute names, links,
+ * devices, FIFOs, duplicates, bombs, too many / too deep entries, truncated archives) is refused
+ * with the entry named in the error's field ("bundle:NAME"). Files are written with openat,
+ * O_NOFOLLOW and O_EXCL under the directory, and sizes are counted while writing. */
+#ifndef PM_SRV_BUNDLE_H
+#define PM_SRV_BUNDLE_H
+
+#include <stddef.h>
+
+#include <jansson.h>
+
+#include "pm_error.h"
+
+/* The scene document and the optional job settings inside a bundle. */
+#define PM_BUNDLE_SCENE "scene.json"
+#define PM_BUNDLE_JOB "job.json"
+
+/* Extract the archive in buf[0..len) into dir (an existing, empty directory). On error the
+ * directory may hold part of the bundle; the caller removes it. Errors: PM_ERR_INVALID (400),
+ * PM_ERR_TOO_LARGE (413: extracted total, ratio, entry count), PM_ERR_IO. */
+pm_status pm_bundle_extract(const void *buf, size_t len, const char *dir, pm_error *err);
+
+/* A job request from a bundle body: extracts into a new directory DATA_DIR/uploads/bundle-XXXXXX
+ * (its path in dir, "" if none was made) and composes the request: the optional job.json (job
+ * settings: render, image, patch, outputs, priority, stop) with "scene" set to scene.json
+ * (required). Files of the bundle that the scene does not name are kept and ignored. On error
+ * the caller removes dir (pm_bundle_remove); on success it hands dir to pm_jobs_submit. */
+pm_status pm_bundle_request(const void *buf, size_t len, const char *uploads_dir, char *dir, size_t dir_len,
+                            json_t **req, pm_error *err);
+/* rm -r of an upload directory (no links followed). */
+void pm_bundle_remove(const char *dir);
+
+/* Whether a Content-Type is one of the bundle types (application/x-tar, application/tar,
+ * application/gzip, application/x-gzip, application/zip). */
+int pm_bundle_content_type(const char *ct);
+
+#endif
