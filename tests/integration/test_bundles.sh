@@ -2,7 +2,9 @@
 # test_bundles.sh — per-job edits of stored scenes over real HTTP: a job's "patch" (RFC 7386 JSON
 # merge patch) on a bundled scene is validated like a full scene (errors name "patch.<field>"),
 # and the photon key is recomputed from the patched scene: a camera-only patch hits the photon-map
-# cache, a material patch misses, and the patched camera really moves the image. Starts
+# cache, a material patch misses, and the patched camera really moves the image. Scene bundles
+# (tar, tar.gz, zip bodies with scene.json, job.json, meshes, textures, environment images) render
+# the same pixels as the CLI on the same files. Starts
 # bin/photond on a free loopback port with a temporary data dir. The last line is
 # "N passed, M failed[, K skipped]"; the exit status is non-zero on any failure.
 set -u
@@ -170,6 +172,73 @@ if echo " $INTEGRATORS " | grep -q " photonmap "; then
 else
     skip "patch photon cache (integrator photonmap is not registered)"
 fi
+
+# ---- bundles: a scene with meshes, textures and an environment image, as tar, tar.gz and zip ----
+python3 - "$ROOT/scenes" "$TMP" <<'PY'
+import io, json, os, sys, tarfile, zipfile
+scenes, out = sys.argv[1], sys.argv[2]
+files = {}
+for name in ("sky-torus", "cornell-textured"):
+    s = json.load(open("%s/%s.json" % (scenes, name)))
+    refs = set()
+    def walk(o):
+        if isinstance(o, dict):
+            for k, v in o.items():
+                if k in ("file", "image", "texture") and isinstance(v, str) and "/" in v:
+                    refs.add(v)
+                walk(v)
+        elif isinstance(o, list):
+            for v in o: walk(v)
+    walk(s)
+    entries = [("scene.json", json.dumps(s).encode()),
+               ("job.json", json.dumps({"image": {"width": 24, "height": 24}, "render": {"spp": 2, "seed": 5},
+                                        "outputs": ["exr"]}).encode())]
+    entries += [(r, open(os.path.join(scenes, r), "rb").read()) for r in sorted(refs)]
+    for kind, mode in (("tar", "w"), ("tgz", "w:gz")):
+        buf = io.BytesIO()
+        with tarfile.open(fileobj=buf, mode=mode) as tf:
+            for n, d in entries:
+                ti = tarfile.TarInfo(n); ti.size = len(d); tf.addfile(ti, io.BytesIO(d))
+        open("%s/%s.%s" % (out, name, kind), "wb").write(buf.getvalue())
+    with zipfile.ZipFile("%s/%s.zip" % (out, name), "w", zipfile.ZIP_DEFLATED) as zf:
+        for n, d in entries: zf.writestr(n, d)
+    print(name, " ".join(sorted(refs)))
+PY
+for s in sky-torus cornell-textured; do
+    "$PHOTON" render "$ROOT/scenes/$s.json" -o "$TMP/$s.cli.exr" --spp 2 --seed 5 \
+        --set image.width=24 --set image.height=24 --quiet >/dev/null 2>&1 || bad "$s: local CLI render failed"
+    for kind in tar tgz zip; do
+        case $kind in tar) ct=application/x-tar ;; tgz) ct=application/gzip ;; zip) ct=application/zip ;; esac
+        req POST /v1/jobs -H "Content-Type: $ct" --data-binary "@$TMP/$s.$kind"
+        ID=$(jget "$TMP/body" 'd["id"]')
+        if [ "$CODE" != 202 ]; then bad "$s.$kind: submit answered $CODE: $(head -c 300 "$TMP/body")"; continue; fi
+        st=$(wait_for "$ID" 120 done failed cancelled)
+        check "$s.$kind bundle: job done ($st)" [ "$st" = done ]
+        check "$s.$kind bundle: the files are in the job's directory" [ -f "$DATA/jobs/$ID/bundle/scene.json" ]
+        req GET "/v1/jobs/$ID/result.exr"
+        cp "$TMP/body" "$TMP/$s.$kind.exr"
+        check "$s.$kind bundle: daemon EXR == CLI render of the same files (rmse 0)" \
+            "$PHOTON" diff "$TMP/$s.$kind.exr" "$TMP/$s.cli.exr" --max-rmse 0
+    done
+done
+# a patch in job.json applies to the bundle's scene as to a bundled one
+python3 - "$TMP" <<'PY'
+import io, json, sys, tarfile
+out = sys.argv[1]
+src = tarfile.open(out + "/sky-torus.tar")
+buf = io.BytesIO()
+with tarfile.open(fileobj=buf, mode="w") as tf:
+    for m in src.getmembers():
+        d = src.extractfile(m).read()
+        if m.name == "job.json":
+            j = json.loads(d); j["patch"] = {"camera": {"fov_y_deg": -1}}; d = json.dumps(j).encode()
+        ti = tarfile.TarInfo(m.name); ti.size = len(d); tf.addfile(ti, io.BytesIO(d))
+open(out + "/patched.tar", "wb").write(buf.getvalue())
+PY
+req POST /v1/jobs -H "Content-Type: application/x-tar" --data-binary "@$TMP/patched.tar"
+check "bundle with a bad patch in job.json: 400 naming patch.camera.fov_y_deg ($CODE)" \
+    [ "$CODE" = 400 -a "$(jget "$TMP/body" 'd["error"]["field"]')" = patch.camera.fov_y_deg ]
+check "refused bundles leave no upload directory behind" [ -z "$(ls -A "$DATA/uploads" 2>/dev/null)" ]
 
 kill "$PID" 2>/dev/null; wait "$PID" 2>/dev/null; PID=""
 if [ $SKIP -gt 0 ]; then echo "$PASS passed, $FAIL failed, $SKIP skipped"; else echo "$PASS passed, $FAIL failed"; fi
