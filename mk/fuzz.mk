@@ -1,6 +1,7 @@
 # mk/fuzz.mk — `make fuzz`: libFuzzer (clang) targets for the scene/job JSON parser and validator
 # (tests/fuzz/fuzz_scene.c), the HTTP request path from body to job (fuzz_request.c: server/spec.c)
-# and the image reader of `photon diff` (fuzz_image.c: pm_image_read). Everything is built with
+# the image reader of `photon diff` (fuzz_image.c: pm_image_read) and the scene-bundle reader
+# (fuzz_bundle.c: server/bundle.c, libarchive). Everything is built with
 # clang, ASan+UBSan and coverage into build-fuzz/ (the normal build is untouched). First every
 # kept regression input (tests/fuzz/regressions/TARGET/) is run once, then each target fuzzes for
 # FUZZ_SECONDS (default 30; .ci/run uses 60) from its seed corpus (tests/fuzz/corpus/TARGET/).
@@ -9,7 +10,7 @@
 FUZZ_DIR     := build-fuzz
 FUZZ_SECONDS ?= 30
 FUZZ_SAN     := -fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=undefined -fno-omit-frame-pointer
-FUZZ_TARGETS := fuzz_scene fuzz_request fuzz_image
+FUZZ_TARGETS := fuzz_scene fuzz_request fuzz_image fuzz_bundle
 FUZZ_SRV_OBJ := $(B)/server/spec.o $(B)/server/catalog.o $(B)/server/log.o $(B)/server/fsutil.o
 
 .PHONY: fuzz fuzz-build fuzz-bins fuzz-regress
@@ -26,6 +27,10 @@ $(B)/fuzz/fuzz_scene $(B)/fuzz/fuzz_image: $(B)/fuzz/%: tests/fuzz/%.c $(B)/libp
 $(B)/fuzz/fuzz_request: tests/fuzz/fuzz_request.c $(FUZZ_SRV_OBJ) $(B)/libpmproto.a $(B)/libpmcore.a
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) -Iserver -fsanitize=fuzzer -o $@ $< $(FUZZ_SRV_OBJ) $(B)/libpmproto.a $(B)/libpmcore.a $(LIBS)
+
+$(B)/fuzz/fuzz_bundle: tests/fuzz/fuzz_bundle.c $(B)/server/bundle.o $(B)/libpmproto.a $(B)/libpmcore.a
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) -Iserver -fsanitize=fuzzer -o $@ $< $(B)/server/bundle.o $(B)/libpmproto.a $(B)/libpmcore.a $(LIBS)
 
 fuzz-regress: fuzz-build
 	@./tests/fuzz/run.sh --regress $(FUZZ_DIR)

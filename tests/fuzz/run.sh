@@ -10,7 +10,7 @@ export PHOTON_FUZZ_SCENES="$PWD/scenes"
 export ASAN_OPTIONS=detect_leaks=1:halt_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     LSAN_OPTIONS=suppressions=$PWD/tests/fuzz/lsan.supp:print_suppressions=0
 pass=0 fail=0
-for t in fuzz_scene fuzz_request fuzz_image; do
+for t in fuzz_scene fuzz_request fuzz_image fuzz_bundle; do
     bin=$dir/fuzz/$t
     # OpenImageIO has no frame pointers: only the slow unwinder sees the frames lsan.supp names
     unwind=""; [ $t = fuzz_image ] && unwind=":fast_unwind_on_malloc=0"
