@@ -77,6 +77,18 @@ paths:
         content:
           application/json:
             schema: {$ref: "#/components/schemas/JobRequest"}
+          application/x-tar:
+            schema:
+              type: string
+              format: binary
+              description: >-
+                A scene bundle (proto/api.md): scene.json at the top, optional job.json (the other
+                JobRequest keys), and the files the scene names. Hostile entries are refused with
+                400/413 and error.field "bundle:NAME".
+          application/gzip:
+            schema: {type: string, format: binary, description: A gzip-compressed tar scene bundle}
+          application/zip:
+            schema: {type: string, format: binary, description: A zip scene bundle}
       responses:
         "202":
           description: Accepted and persisted; queued
