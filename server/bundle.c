@@ -375,7 +375,8 @@ static json_t *read_json(const char *dir, const char *file, bool required, pm_er
 pm_status pm_bundle_request(const void *buf, size_t len, const char *uploads_dir, char *dir, size_t dir_len,
                             json_t **req, pm_error *err)
 {
-    *req = NULL;
+    if (req)
+        *req = NULL;
     dir[0] = 0;
     if (mkdir(uploads_dir, 0755) != 0 && errno != EEXIST)
         return pm_error_set(err, PM_ERR_IO, NULL, "cannot create %s: %s", uploads_dir, strerror(errno));
@@ -383,6 +384,8 @@ pm_status pm_bundle_request(const void *buf, size_t len, const char *uploads_dir
         dir[0] = 0;
         return pm_error_set(err, PM_ERR_IO, NULL, "cannot create an upload directory in %s", uploads_dir);
     }
+    if (!req)
+        return PM_OK; /* only the directory (a JSON job with stored assets) */
     pm_status s = pm_bundle_extract(buf, len, dir, err);
     if (s != PM_OK)
         return s;
@@ -404,5 +407,30 @@ pm_status pm_bundle_request(const void *buf, size_t len, const char *uploads_dir
     }
     json_object_set_new(job, "scene", scene);
     *req = job;
+    return PM_OK;
+}
+
+pm_status pm_bundle_link(const char *dir, const char *name, const char *src, const char *field, pm_error *err)
+{
+    bool is_dir;
+    const char *why = check_name(name, &is_dir);
+    if (why || is_dir)
+        return pm_error_set(err, PM_ERR_INVALID, field, "%s: bad file name: %s", field, why ? why : "a directory");
+    int root = open(dir, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+    if (root < 0)
+        return pm_error_set(err, PM_ERR_IO, field, "cannot open the bundle directory: %s", strerror(errno));
+    char tmp[PM_MAX_BUNDLE_NAME + 2];
+    snprintf(tmp, sizeof tmp, "%s", name);
+    const char *leaf;
+    int dfd = walk_dirs(root, tmp, false, &leaf);
+    close(root);
+    if (dfd < 0)
+        return pm_error_set(err, PM_ERR_INVALID, field, "%s: its directory cannot be created (%s)", field, strerror(errno));
+    int r = linkat(AT_FDCWD, src, dfd, leaf, 0);
+    int e = errno;
+    close(dfd);
+    if (r != 0)
+        return pm_error_set(err, e == EEXIST ? PM_ERR_INVALID : PM_ERR_IO, field, "%s: %s", field,
+                            e == EEXIST ? "the bundle already has a file of that name" : strerror(e));
     return PM_OK;
 }

@@ -29,6 +29,10 @@ pm_status pm_bundle_extract(const void *buf, size_t len, const char *dir, pm_err
  * the caller removes dir (pm_bundle_remove); on success it hands dir to pm_jobs_submit. */
 pm_status pm_bundle_request(const void *buf, size_t len, const char *uploads_dir, char *dir, size_t dir_len,
                             json_t **req, pm_error *err);
+/* Hard-link src (a stored asset) into dir as the relative file name (checked like an entry
+ * name; its directories are created). field names the request key in errors. */
+pm_status pm_bundle_link(const char *dir, const char *name, const char *src, const char *field, pm_error *err);
+/* (With req NULL: only makes the directory.) */
 /* rm -r of an upload directory (no links followed). */
 void pm_bundle_remove(const char *dir);
 

@@ -5,6 +5,7 @@
 
 #include <limits.h>
 #include <stddef.h>
+#include <stdint.h>
 
 /* directories leave room below PATH_MAX for "/jobs/ID/file" */
 enum { PM_NODE_LEN = 33, PM_TOKEN_LEN = 512, PM_DIR_LEN = PATH_MAX - 512 };
@@ -27,6 +28,8 @@ typedef struct {
     size_t conn_memory;        /* MHD per-connection memory pool */
     long keep_jobs;            /* finished jobs kept (0 = no count limit) */
     double keep_days;          /* finished jobs kept this long after they finished (0 = no age limit) */
+    uint64_t asset_quota;      /* bytes of DATA_DIR/assets (0 = no limit): past it PUT answers 507 */
+    long asset_grace_s;        /* an asset no job links to is removed this long after its last use */
 } pm_daemon_config;
 
 /* The configuration, set once by main before any thread starts. */

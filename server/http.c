@@ -20,6 +20,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "assets.h"
 #include "auth.h"
 #include "bundle.h"
 #include "catalog.h"
@@ -40,7 +41,7 @@
 static struct MHD_Daemon *daemon_;
 static int64_t start_ms;
 
-enum { BODY_NONE = 0, BODY_JOB };
+enum { BODY_NONE = 0, BODY_JOB, BODY_ASSET };
 /* bytes past the body limit read and dropped before a connection is closed without an answer */
 #define DISCARD_MAX ((size_t)64 << 20)
 
@@ -271,6 +272,23 @@ static enum MHD_Result h_submit(struct MHD_Connection *c, req_ctx *rq)
             return send_error(c, rq, 400, "invalid", "", "the body is not valid JSON: %s (line %d, column %d)", jerr.text,
                               jerr.line, jerr.column);
     }
+    const json_t *assets = json_object_get(req, "assets");
+    if (assets) {
+        /* stored assets, linked into the job's bundle directory (made here for a JSON body) */
+        pm_status as = PM_OK;
+        if (!bdir[0]) {
+            char up[PATH_MAX];
+            snprintf(up, sizeof up, "%s/uploads", pm_cfg.data_dir);
+            as = pm_bundle_request(NULL, 0, up, bdir, sizeof bdir, NULL, &err);
+        }
+        if (as == PM_OK)
+            as = pm_assets_link(assets, bdir, &err);
+        if (as != PM_OK) {
+            json_decref(req);
+            pm_bundle_remove(bdir);
+            return send_pm_error(c, rq, &err);
+        }
+    }
     pm_spec sp;
     pm_status s = pm_spec_resolve_in(req, bdir[0] ? bdir : NULL, &sp, &err);
     if (s != PM_OK) {
@@ -306,6 +324,30 @@ static enum MHD_Result h_submit(struct MHD_Connection *c, req_ctx *rq)
     json_t *o = pm_job_json(j, pm_jobs_queue_position(j), 0);
     pm_jobs_unlock();
     return send_json(c, rq, 202, o, loc);
+}
+
+/* HEAD/GET /v1/assets/sha256:HEX: 200 with the size if stored, 404 if not; PUT stores the body
+ * (201 new, 200 already there, 400 wrong hash, 507 past the asset quota). */
+static enum MHD_Result h_asset(struct MHD_Connection *c, req_ctx *rq, const char *id)
+{
+    char hex[65];
+    if (!pm_asset_parse_id(id, hex))
+        return send_error(c, rq, 404, "not_found", "asset", "asset ids are sha256: and 64 lower-case hex digits");
+    uint64_t size = 0;
+    if (is_get(rq)) {
+        if (!pm_asset_exists(hex, &size))
+            return send_error(c, rq, 404, "not_found", "asset", "no stored asset %s", id);
+        return send_json(c, rq, 200, json_pack("{s:s,s:I}", "id", id, "size", (json_int_t)size), NULL);
+    }
+    if (strcmp(rq->method, "PUT") != 0)
+        return send_method_not_allowed(c, rq, "GET, HEAD, PUT");
+    bool created = false;
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    if (pm_asset_put(hex, rq->body ? rq->body : "", rq->len, &created, &err) != PM_OK)
+        return send_pm_error(c, rq, &err);
+    return send_json(c, rq, created ? 201 : 200, json_pack("{s:s,s:I,s:b}", "id", id, "size", (json_int_t)rq->len, "created", created),
+                     NULL);
 }
 
 static enum MHD_Result h_job_get(struct MHD_Connection *c, req_ctx *rq, pm_job *j)
@@ -461,6 +503,8 @@ static enum MHD_Result route(struct MHD_Connection *c, req_ctx *rq)
     }
     if (!strncmp(url, "/v1/jobs/", 9))
         return route_job(c, rq, url + 9);
+    if (!strncmp(url, "/v1/assets/", 11))
+        return h_asset(c, rq, url + 11);
     return send_error(c, rq, 404, "not_found", NULL, "no such path: %s", url);
 }
 
@@ -483,7 +527,7 @@ static enum MHD_Result check_job_upload(struct MHD_Connection *c, req_ctx *rq)
         return send_unauthorized(c, rq);
     const char *ct = MHD_lookup_connection_value(c, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_TYPE);
     rq->bundle = pm_bundle_content_type(ct);
-    if (!json_content_type(ct) && !rq->bundle)
+    if (rq->body_kind == BODY_JOB && !json_content_type(ct) && !rq->bundle)
         return send_error(c, rq, 415, "unsupported_media_type", NULL,
                           "the body must be JSON (Content-Type: application/json) or a scene bundle (application/x-tar, "
                           "application/gzip, application/zip), not %s",
@@ -542,12 +586,16 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
             rq->body_kind = BODY_JOB;
             return check_job_upload(c, rq);
         }
+        if (!strcmp(method, "PUT") && !strncmp(url, "/v1/assets/", 11)) {
+            rq->body_kind = BODY_ASSET;
+            return check_job_upload(c, rq);
+        }
         return MHD_YES;
     }
     if (*upload_data_size > 0) {
         size_t n = *upload_data_size;
         *upload_data_size = 0;
-        if (rq->answered || rq->body_kind != BODY_JOB)
+        if (rq->answered || rq->body_kind == BODY_NONE)
             return MHD_YES; /* not ours to keep: discard */
         if (rq->too_large || rq->len + n > pm_cfg.max_body) {
             /* no Content-Length (chunked): the limit holds while reading too. MHD cannot answer in

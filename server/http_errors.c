@@ -10,7 +10,7 @@ unsigned pm_http_status_for(const pm_error *e)
     case PM_OK: return 200;
     case PM_ERR_INVALID: return 400;
     case PM_ERR_NOT_FOUND: return 404;
-    case PM_ERR_TOO_LARGE: return strcmp(e->field, "queue") == 0 ? 429 : 413;
+    case PM_ERR_TOO_LARGE: return strcmp(e->field, "queue") == 0 ? 429 : strcmp(e->field, "quota") == 0 ? 507 : 413;
     case PM_ERR_CANCELLED: return 409;
     case PM_ERR_NOMEM: return 503;
     case PM_ERR_IO: return 500;
@@ -23,5 +23,7 @@ const char *pm_http_code_for(const pm_error *e)
 {
     if (e->code == PM_ERR_TOO_LARGE && strcmp(e->field, "queue") == 0)
         return "queue_full";
+    if (e->code == PM_ERR_TOO_LARGE && strcmp(e->field, "quota") == 0)
+        return "insufficient_storage";
     return pm_status_name(e->code);
 }

@@ -14,6 +14,8 @@
  * I/O while holding S.mu. */
 #include "jobs.h"
 
+#include "assets.h"
+
 #include <dirent.h>
 #include <errno.h>
 #include <ftw.h>
@@ -752,6 +754,8 @@ int pm_jobs_retain(void)
         remove_job_dir(j);
         free(j);
     }
+    if (victims)
+        pm_assets_sweep(); /* assets the removed jobs were the last users of */
     return n;
 }
 

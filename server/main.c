@@ -42,6 +42,10 @@ static void usage(FILE *f)
             "  --max-queue N            queued jobs before 429 (default 64)\n"
             "  --max-body-mb N          request body limit in MB (default 16)\n"
             "  --max-job-mb N           per-job memory estimate budget in MB (default 8192)\n"
+            "  --asset-quota-mb N       size of the content-addressed asset store in MB (default 10240;\n"
+            "                           0 = no limit); uploads past it answer 507\n"
+            "  --asset-grace-s S        an asset no job uses is removed S seconds after its last job\n"
+            "                           (default 600, so an upload survives until its job is submitted)\n"
             "  --node NAME              job-id prefix for a render farm ([A-Za-z0-9_], ids become NAME-...)\n"
             "  --max-connections N      concurrent HTTP connections (default 256)\n"
             "  --per-ip-connections N   concurrent connections per client address (default 128)\n"
@@ -119,6 +123,8 @@ static int parse_args(int argc, char **argv, const char **token_file)
     pm_cfg.max_queue = 64;
     pm_cfg.max_body = PM_MAX_SCENE_BYTES;
     pm_cfg.max_job_bytes = (size_t)8192 << 20;
+    pm_cfg.asset_quota = (uint64_t)10240 << 20;
+    pm_cfg.asset_grace_s = 600;
     pm_cfg.max_connections = 256;
     pm_cfg.per_ip_connections = 128;
     pm_cfg.conn_timeout_s = 30;
@@ -128,13 +134,13 @@ static int parse_args(int argc, char **argv, const char **token_file)
 
     enum { O_LISTEN = 256, O_PORT, O_THREADS, O_DATA, O_SCENES, O_CACHE, O_TOKEN, O_QUEUE, O_BODY, O_JOBMB, O_NODE,
            O_CONNS, O_PERIP, O_TIMEOUT, O_NICE, O_WEB, O_REFS, O_KEEPJ, O_KEEPD,
-           O_VERSION, O_HELP };
+           O_AQUOTA, O_AGRACE, O_VERSION, O_HELP };
     static const struct option opts[] = {
         {"listen", required_argument, NULL, O_LISTEN}, {"port", required_argument, NULL, O_PORT},
         {"threads", required_argument, NULL, O_THREADS}, {"data-dir", required_argument, NULL, O_DATA},
         {"scenes", required_argument, NULL, O_SCENES}, {"cache-mb", required_argument, NULL, O_CACHE},
         {"token-file", required_argument, NULL, O_TOKEN}, {"max-queue", required_argument, NULL, O_QUEUE},
-        {"max-body-mb", required_argument, NULL, O_BODY}, {"max-job-mb", required_argument, NULL, O_JOBMB},
+        {"asset-quota-mb", required_argument, NULL, O_AQUOTA}, {"asset-grace-s", required_argument, NULL, O_AGRACE}, {"max-body-mb", required_argument, NULL, O_BODY}, {"max-job-mb", required_argument, NULL, O_JOBMB},
         {"node", required_argument, NULL, O_NODE}, {"max-connections", required_argument, NULL, O_CONNS},
         {"per-ip-connections", required_argument, NULL, O_PERIP},
         {"connection-timeout", required_argument, NULL, O_TIMEOUT}, {"nice", required_argument, NULL, O_NICE},
@@ -160,6 +166,14 @@ static int parse_args(int argc, char **argv, const char **token_file)
         case O_CACHE: if (!parse_long("cache-mb", optarg, 0, 1L << 24, &v)) return 0; pm_cfg.cache_bytes = (size_t)v << 20; break;
         case O_TOKEN: *token_file = optarg; break;
         case O_QUEUE: if (!parse_long("max-queue", optarg, 1, 1000000, &v)) return 0; pm_cfg.max_queue = (int)v; break;
+        case O_AQUOTA:
+            if (!parse_long("asset-quota-mb", optarg, 0, 1L << 30, &v)) return 0;
+            pm_cfg.asset_quota = (uint64_t)v << 20;
+            break;
+        case O_AGRACE:
+            if (!parse_long("asset-grace-s", optarg, 0, 365L * 86400, &v)) return 0;
+            pm_cfg.asset_grace_s = v;
+            break;
         case O_BODY:
             if (!parse_long("max-body-mb", optarg, 1, PM_MAX_SCENE_BYTES >> 20, &v)) return 0;
             pm_cfg.max_body = (size_t)v << 20;

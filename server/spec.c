@@ -15,7 +15,7 @@
 #include "pm_integrator.h"
 #include "pm_proto.h"
 
-static const char *const known_keys[] = {"scene", "scene_name", "render", "image", "outputs", "priority", "stop", "reference", "patch", NULL};
+static const char *const known_keys[] = {"scene", "scene_name", "render", "image", "outputs", "priority", "stop", "reference", "patch", "assets", NULL};
 
 bool pm_integrator_uses_photons(const char *name) { return strncmp(name, "photon", 6) == 0; }
 
@@ -76,7 +76,7 @@ pm_status pm_spec_resolve_in(const json_t *req, const char *bundle_dir, pm_spec 
             known = known || !strcmp(key, known_keys[i]);
         if (!known)
             return pm_error_set(err, PM_ERR_INVALID, key,
-                                "unknown key (expected scene, scene_name, patch, render, image, outputs, priority, stop, reference)");
+                                "unknown key (expected scene, scene_name, patch, assets, render, image, outputs, priority, stop, reference)");
     }
     const json_t *scene = json_object_get(req, "scene");
     const json_t *name = json_object_get(req, "scene_name");

@@ -240,6 +240,89 @@ check "bundle with a bad patch in job.json: 400 naming patch.camera.fov_y_deg ($
     [ "$CODE" = 400 -a "$(jget "$TMP/body" 'd["error"]["field"]')" = patch.camera.fov_y_deg ]
 check "refused bundles leave no upload directory behind" [ -z "$(ls -A "$DATA/uploads" 2>/dev/null)" ]
 
+# ---- content-addressed assets: PUT once, jobs name them by hash, link count = users ----
+sha() { sha256sum "$1" | awk '{print $1}'; }
+H_TORUS=$(sha "$ROOT/scenes/models/torus.obj")
+req HEAD "/v1/assets/sha256:$H_TORUS"
+check "HEAD of an asset not stored: 404 ($CODE)" [ "$CODE" = 404 ]
+req PUT "/v1/assets/sha256:$(printf '%064d' 0)" --data-binary "@$ROOT/scenes/models/torus.obj"
+check "PUT with a hash the body does not have: 400 ($CODE)" [ "$CODE" = 400 -a "$(jget "$TMP/body" 'd["error"]["field"]')" = body ]
+req PUT "/v1/assets/sha256:nothex" --data-binary "x"
+check "PUT with a malformed id: 404 ($CODE)" [ "$CODE" = 404 ]
+for f in torus.obj crate.obj crate.png sky.hdr; do
+    req PUT "/v1/assets/sha256:$(sha "$ROOT/scenes/models/$f")" --data-binary "@$ROOT/scenes/models/$f"
+    check "PUT $f: 201 created ($CODE)" [ "$CODE" = 201 ]
+done
+req PUT "/v1/assets/sha256:$H_TORUS" --data-binary "@$ROOT/scenes/models/torus.obj"
+check "PUT of a stored asset again: 200, not created ($CODE)" [ "$CODE" = 200 -a "$(jget "$TMP/body" 'd["created"]')" = false ]
+req HEAD "/v1/assets/sha256:$H_TORUS"
+check "HEAD of a stored asset: 200 ($CODE)" [ "$CODE" = 200 ]
+asset_job() { # asset_job OUT [path=hash overrides as python dict text]
+    python3 - "$ROOT/scenes" "$1" "${2:-{\}}" <<'PY'
+import hashlib, json, sys
+scenes, out, over = sys.argv[1], sys.argv[2], eval(sys.argv[3])
+s = json.load(open(scenes + "/sky-torus.json"))
+assets = {}
+for f in ("torus.obj", "crate.obj", "crate.png", "sky.hdr"):
+    assets["models/" + f] = "sha256:" + hashlib.sha256(open(scenes + "/models/" + f, "rb").read()).hexdigest()
+assets.update(over)
+json.dump({"scene": s, "assets": assets, "image": {"width": 24, "height": 24}, "render": {"spp": 2, "seed": 5},
+           "outputs": ["exr"]}, open(out, "w"))
+PY
+}
+asset_job "$TMP/assets.json"
+req POST /v1/jobs -H 'Content-Type: application/json' --data-binary "@$TMP/assets.json"
+ID=$(jget "$TMP/body" 'd["id"]')
+if [ "$CODE" = 202 ]; then
+    st=$(wait_for "$ID" 120 done failed cancelled)
+    check "JSON job naming stored assets: done ($st)" [ "$st" = done ]
+    req GET "/v1/jobs/$ID/result.exr"
+    cp "$TMP/body" "$TMP/assets.exr"
+    check "stored-asset job == CLI render of the same files (rmse 0)" "$PHOTON" diff "$TMP/assets.exr" "$TMP/sky-torus.cli.exr" --max-rmse 0
+    n=$(stat -c %h "$DATA/assets/$H_TORUS")
+    check "the asset is stored once and linked by the job (link count $n)" [ "$n" = 2 ]
+else
+    bad "JSON job naming stored assets: submit answered $CODE: $(head -c 300 "$TMP/body")"
+fi
+asset_job "$TMP/assets_bad.json" "{'models/torus.obj': 'sha256:' + '1' * 64}"
+req POST /v1/jobs -H 'Content-Type: application/json' --data-binary "@$TMP/assets_bad.json"
+check "an asset that is not stored: 400 naming assets.models/torus.obj ($CODE)" \
+    [ "$CODE" = 400 -a "$(jget "$TMP/body" 'd["error"]["field"]')" = assets.models/torus.obj ]
+asset_job "$TMP/assets_esc.json" "{'../evil.obj': 'sha256:$H_TORUS'}"
+req POST /v1/jobs -H 'Content-Type: application/json' --data-binary "@$TMP/assets_esc.json"
+check "an asset path with ..: 400 naming assets.../evil.obj ($CODE)" \
+    [ "$CODE" = 400 -a "$(jget "$TMP/body" 'd["error"]["field"]')" = assets.../evil.obj ]
+check "refused asset jobs leave no upload directory behind" [ -z "$(ls -A "$DATA/uploads" 2>/dev/null)" ]
+
+# ---- a second daemon: asset quota (507) and removal with the last job (retention) ----
+kill "$PID" 2>/dev/null; wait "$PID" 2>/dev/null; PID=""
+DATA=$TMP/data2
+start_daemon --keep-jobs 1 --asset-grace-s 0 --asset-quota-mb 1 || { echo "$PASS passed, $((FAIL + 1)) failed"; exit 1; }
+head -c 700000 /dev/urandom >"$TMP/blob1"
+head -c 700000 /dev/urandom >"$TMP/blob2"
+req PUT "/v1/assets/sha256:$(sha "$TMP/blob1")" --data-binary "@$TMP/blob1"
+check "PUT within the quota: 201 ($CODE)" [ "$CODE" = 201 ]
+req PUT "/v1/assets/sha256:$(sha "$TMP/blob2")" --data-binary "@$TMP/blob2"
+check "PUT past the asset quota: 507 with a clear message ($CODE)" \
+    [ "$CODE" = 507 -a "$(jget "$TMP/body" 'd["error"]["code"]')" = insufficient_storage ]
+grep -q "quota" "$TMP/body" || bad "the 507 message does not mention the quota: $(head -c 200 "$TMP/body")"
+req PUT "/v1/assets/sha256:$H_TORUS" --data-binary "@$ROOT/scenes/models/torus.obj"
+# blob1 is used by no job: with a grace of 0 the next sweep removes it; torus.obj is used by job 1
+post_job "{\"scene\":$(python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); s["image"]={"width":8,"height":8}; s["shapes"].append({"type":"mesh","file":"models/torus.obj","material":next(iter(s["materials"])),"transform":{"scale":50,"translate":[278,200,278]}}); print(json.dumps(s))' "$ROOT/scenes/cornell-empty.json"),\"assets\":{\"models/torus.obj\":\"sha256:$H_TORUS\"},\"render\":{\"spp\":1}}"
+J1=$ID
+[ "$CODE" = 202 ] || echo "  job 1: $CODE $(head -c 300 "$TMP/body")"
+wait_for "$J1" 60 done failed cancelled >/dev/null
+check "job 1 links torus.obj (link count $(stat -c %h "$DATA/assets/$H_TORUS" 2>/dev/null))" [ "$(stat -c %h "$DATA/assets/$H_TORUS" 2>/dev/null)" -ge 2 ]
+post_job '{"scene_name":"cornell-empty","image":{"width":8,"height":8},"render":{"spp":1}}'
+J2=$ID
+wait_for "$J2" 60 done failed cancelled >/dev/null
+for _ in $(seq 1 50); do [ -d "$DATA/jobs/$J1" ] || break; sleep 0.1; done
+check "retention (--keep-jobs 1) removed job 1" [ ! -d "$DATA/jobs/$J1" ]
+req HEAD "/v1/assets/sha256:$H_TORUS"
+check "the asset went with the last job that used it (HEAD: $CODE)" [ "$CODE" = 404 ]
+req HEAD "/v1/assets/sha256:$(sha "$TMP/blob1")"
+check "an asset no job used is swept too (grace 0; HEAD: $CODE)" [ "$CODE" = 404 ]
+
 kill "$PID" 2>/dev/null; wait "$PID" 2>/dev/null; PID=""
 if [ $SKIP -gt 0 ]; then echo "$PASS passed, $FAIL failed, $SKIP skipped"; else echo "$PASS passed, $FAIL failed"; fi
 [ $FAIL = 0 ]
