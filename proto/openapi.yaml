@@ -49,6 +49,32 @@ paths:
                     type: array
                     items: {$ref: "#/components/schemas/SceneInfo"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+  /v1/assets/{id}:
+    parameters:
+      - {name: id, in: path, required: true, schema: {type: string, pattern: "^sha256:[0-9a-f]{64}$"}}
+    head:
+      summary: Whether a content-addressed asset is stored (200) or not (404)
+      responses:
+        "200": {description: Stored}
+        "404": {description: Not stored}
+    get:
+      summary: The stored asset's id and size
+      responses:
+        "200": {description: "Stored: {id, size}"}
+        "404": {description: Not stored}
+    put:
+      summary: Store a file by its SHA-256 (the body's hash must be the id)
+      requestBody:
+        required: true
+        content:
+          application/octet-stream:
+            schema: {type: string, format: binary}
+      responses:
+        "200": {description: Already stored}
+        "201": {description: Stored}
+        "400": {description: The body's SHA-256 is not the id}
+        "413": {description: Over --max-body-mb}
+        "507": {description: Over the data directory's asset quota (--asset-quota-mb)}
   /v1/jobs:
     get:
       summary: List jobs, newest first
@@ -331,6 +357,10 @@ components:
         scene_name:
           type: string
           description: A bundled scene (GET /v1/scenes)
+        assets:
+          type: object
+          additionalProperties: {type: string, pattern: "^sha256:[0-9a-f]{64}$"}
+          description: File names the scene uses -> stored assets (PUT /v1/assets/sha256:HEX)
         patch:
           type: object
           description: >-
