@@ -6,11 +6,18 @@
  * --set key=value overrides apply to the scene document exactly as `photon render --set` does
  * (pm_proto_set_override). With --scene-name the scene lives on the server, so only render.*
  * and image.* overrides can be expressed: they become the request's "render" and "image"
- * override objects, validated locally against the same parameter tables. */
+ * override objects, validated locally against the same parameter tables.
+ *
+ * A scene file that names files (meshes, image textures, environment images, an OBJ's mtllib)
+ * is packed: each file is hashed (SHA-256), the daemon is asked whether it has it
+ * (HEAD /v1/assets/sha256:HEX), only the missing ones are uploaded (PUT), and the job names
+ * them all in "assets". --dry-run lists what would be sent and sends nothing. */
 #include <getopt.h>
+#include <nettle/sha2.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "cli.h"
 #include "pm_proto.h"
@@ -25,7 +32,7 @@ typedef struct {
     char extra[MAX_EXTRA][128]; /* --integrator/--spp/--seed as render.* assignments */
     int nextra;
     long priority;
-    int has_priority, wait, quiet;
+    int has_priority, wait, quiet, dry_run;
     double timeout_s;
     pm_remote remote;
 } submit_args;
@@ -35,7 +42,7 @@ static int usage(void)
     fprintf(stderr,
             "usage: photon submit SCENE.json|--scene-name NAME [--set key.path=value]... [--integrator NAME]\n"
             "                     [--spp N] [--seed N] [--priority P] [--wait] [--timeout S] [-o OUT.exr]\n"
-            "                     [--png OUT.png] [--quiet] " PM_REMOTE_USAGE "\n");
+            "                     [--png OUT.png] [--quiet] [--dry-run] " PM_REMOTE_USAGE "\n");
     return PM_EXIT_USAGE;
 }
 
@@ -71,6 +78,7 @@ static int parse_args(int argc, char **argv, submit_args *a)
                                          {"output", required_argument, NULL, 'o'},
                                          {"png", required_argument, NULL, 'p'},
                                          {"quiet", no_argument, NULL, 'q'},
+                                         {"dry-run", no_argument, NULL, 'D'},
                                          PM_REMOTE_LONG_OPTIONS,
                                          {NULL, 0, NULL, 0}};
     memset(a, 0, sizeof *a);
@@ -104,6 +112,7 @@ static int parse_args(int argc, char **argv, submit_args *a)
         case 'o': a->out_exr = optarg; break;
         case 'p': a->out_png = optarg; break;
         case 'q': a->quiet = 1; break;
+        case 'D': a->dry_run = 1; break;
         default: return -1;
         }
     }
@@ -141,7 +150,12 @@ static pm_status scene_request(const submit_args *a, json_t *req, pm_error *err)
         pm_scene_desc desc;
         memset(&desc, 0, sizeof desc);
         pm_render_settings rs;
-        st = pm_proto_scene_from_json(root, NULL, &desc, &rs, err);
+        char dir[4096];
+        snprintf(dir, sizeof dir, "%s", a->scene_file);
+        char *slash = strrchr(dir, '/');
+        if (slash) *slash = 0;
+        else snprintf(dir, sizeof dir, ".");
+        st = pm_proto_scene_from_json(root, dir, &desc, &rs, err);
         if (st == PM_OK) st = pm_proto_check_render(&rs, &desc, err);
         pm_scene_desc_free(&desc);
     }
@@ -192,6 +206,144 @@ static pm_status named_request(const submit_args *a, json_t *req, pm_error *err)
     return st;
 }
 
+/* The files a scene names: every "file" and "texture" string (meshes, environment images, image
+ * textures), into refs (an object used as a set). */
+static void collect_refs(const json_t *o, json_t *refs)
+{
+    const char *k;
+    json_t *v;
+    size_t i;
+    if (json_is_object(o)) {
+        json_object_foreach((json_t *)o, k, v)
+        {
+            if ((!strcmp(k, "file") || !strcmp(k, "texture")) && json_is_string(v))
+                json_object_set_new(refs, json_string_value(v), json_null());
+            else
+                collect_refs(v, refs);
+        }
+    } else if (json_is_array(o)) {
+        json_array_foreach(o, i, v) collect_refs(v, refs);
+    }
+}
+
+/* An OBJ's material libraries, relative to the scene directory like the OBJ itself. */
+static void add_mtllibs(const char *dir, const char *obj, json_t *refs)
+{
+    char path[8192];
+    snprintf(path, sizeof path, "%s/%s", dir, obj);
+    FILE *f = fopen(path, "r");
+    if (!f) return;
+    char line[4096];
+    const char *slash = strrchr(obj, '/');
+    int plen = slash ? (int)(slash - obj + 1) : 0;
+    while (fgets(line, sizeof line, f)) {
+        char *s = line + strspn(line, " \t");
+        if (strncmp(s, "mtllib", 6) || (s[6] != ' ' && s[6] != '\t')) continue;
+        s += 6;
+        for (char *tok = strtok(s, " \t\r\n"); tok; tok = strtok(NULL, " \t\r\n")) {
+            char rel[4200];
+            snprintf(rel, sizeof rel, "%.*s%s", plen, obj, tok);
+            if (strstr(rel, "..") || rel[0] == '/') continue; /* the daemon refuses those; not packed */
+            char mp[8400];
+            snprintf(mp, sizeof mp, "%s/%s", dir, rel);
+            FILE *m = fopen(mp, "r");
+            if (m) {
+                fclose(m);
+                json_object_set_new(refs, rel, json_null());
+            }
+        }
+    }
+    fclose(f);
+}
+
+static void sha256_hex(const char *data, size_t len, char hex[65])
+{
+    struct sha256_ctx c;
+    uint8_t d[SHA256_DIGEST_SIZE];
+    sha256_init(&c);
+    sha256_update(&c, len, (const uint8_t *)data);
+    sha256_digest(&c, sizeof d, d);
+    for (int i = 0; i < 32; i++) snprintf(hex + 2 * i, 3, "%02x", d[i]);
+}
+
+/* Hash the scene's files, upload those the daemon lacks, name them all in "assets". */
+static int pack_assets(const submit_args *a, json_t *req)
+{
+    json_t *refs = json_object();
+    collect_refs(json_object_get(req, "scene"), refs);
+    char dir[4096];
+    snprintf(dir, sizeof dir, "%s", a->scene_file);
+    char *slash = strrchr(dir, '/');
+    if (slash) *slash = 0;
+    else snprintf(dir, sizeof dir, ".");
+    const char *k;
+    json_t *v;
+    json_t *objs = json_deep_copy(refs);
+    json_object_foreach(objs, k, v)
+    {
+        size_t n = strlen(k);
+        if (n > 4 && !strcasecmp(k + n - 4, ".obj")) add_mtllibs(dir, k, refs);
+    }
+    json_decref(objs);
+    if (json_object_size(refs) == 0) {
+        json_decref(refs);
+        return PM_EXIT_OK;
+    }
+    json_t *assets = json_object();
+    int rc = PM_EXIT_OK;
+    size_t sent = 0, total = 0, nup = 0;
+    json_object_foreach(refs, k, v)
+    {
+        char path[8192], hex[65], url[128];
+        snprintf(path, sizeof path, "%s/%s", dir, k);
+        char *data = NULL;
+        size_t len = 0;
+        pm_error err;
+        pm_error_clear(&err);
+        if (pm_read_file(path, &data, &len, PM_MAX_MESH_BYTES, &err) != PM_OK) {
+            pm_cli_print_error(&err);
+            rc = PM_EXIT_USAGE;
+            break;
+        }
+        sha256_hex(data, len, hex);
+        snprintf(url, sizeof url, "/v1/assets/sha256:%s", hex);
+        pm_http_reply rep;
+        int hrc = pm_http_request_body(&a->remote, "HEAD", url, NULL, NULL, 0, 30, &rep);
+        int stored = hrc == PM_EXIT_OK && rep.status == 200;
+        pm_http_reply_free(&rep);
+        total += len;
+        if (a->dry_run) {
+            printf("%s %s (%zu bytes, sha256:%s)\n", stored ? "stored     " : "would send ", k, len, hex);
+        } else if (!stored) {
+            if (hrc != PM_EXIT_OK) {
+                free(data);
+                rc = hrc;
+                break;
+            }
+            rc = pm_http_request_body(&a->remote, "PUT", url, "application/octet-stream", data, len, 600, &rep);
+            if (rc == PM_EXIT_OK && rep.status != 200 && rep.status != 201) rc = pm_http_report(&a->remote, "PUT", url, &rep);
+            pm_http_reply_free(&rep);
+            if (rc != PM_EXIT_OK) {
+                free(data);
+                break;
+            }
+            sent += len;
+            nup++;
+        }
+        free(data);
+        char id[80];
+        snprintf(id, sizeof id, "sha256:%s", hex);
+        json_object_set_new(assets, k, json_string(id));
+    }
+    if (!a->quiet && !a->dry_run && rc == PM_EXIT_OK)
+        fprintf(stderr, "photon: %zu files (%zu bytes); uploaded %zu (%zu bytes), the rest were stored\n",
+                json_object_size(refs), total, nup, sent);
+    json_decref(refs);
+    if (rc == PM_EXIT_OK) json_object_set_new(req, "assets", assets);
+    else json_decref(assets);
+    return rc;
+}
+
 static json_t *build_request(const submit_args *a, int *rc)
 {
     json_t *req = json_object();
@@ -226,9 +378,18 @@ int pm_cmd_submit(int argc, char **argv)
         json_decref(req);
         return rc;
     }
+    if (a.scene_file && (rc = pack_assets(&a, req)) != PM_EXIT_OK) {
+        json_decref(req);
+        return rc;
+    }
     pm_remote_route_key(req, a.remote.route_key); /* X-Photon-Key for a farm's nginx (deploy/nginx/) */
     char *body = json_dumps(req, JSON_COMPACT);
     json_decref(req);
+    if (body && a.dry_run) {
+        printf("would send   POST /v1/jobs (%zu bytes of JSON)\n", strlen(body));
+        free(body);
+        return PM_EXIT_OK;
+    }
     if (!body) {
         fprintf(stderr, "photon: out of memory\n");
         return PM_EXIT_FAILED;

@@ -161,6 +161,14 @@ static void report_transport(const char *method, const char *url, CURLcode rc, c
 int pm_http_request(const pm_remote *r, const char *method, const char *path, const char *json_body,
                     long timeout_s, pm_http_reply *out)
 {
+    return pm_http_request_body(r, method, path, json_body ? "application/json" : NULL, json_body,
+                                json_body ? strlen(json_body) : 0, timeout_s, out);
+}
+
+int pm_http_request_body(const pm_remote *r, const char *method, const char *path, const char *ctype,
+                         const void *body, size_t len, long timeout_s, pm_http_reply *out)
+{
+    const char *json_body = body;
     memset(out, 0, sizeof *out);
     char url[PM_URL_LEN + 512], errbuf[CURL_ERROR_SIZE];
     struct curl_slist *hdrs = NULL;
@@ -170,10 +178,14 @@ int pm_http_request(const pm_remote *r, const char *method, const char *path, co
         return PM_EXIT_FAILED;
     }
     if (json_body) {
-        hdrs = curl_slist_append(hdrs, "Content-Type: application/json");
+        char ct[128];
+        snprintf(ct, sizeof ct, "Content-Type: %s", ctype ? ctype : "application/octet-stream");
+        hdrs = curl_slist_append(hdrs, ct);
+        curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)len);
         curl_easy_setopt(c, CURLOPT_POSTFIELDS, json_body);
-        curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)strlen(json_body));
     }
+    if (!strcmp(method, "HEAD"))
+        curl_easy_setopt(c, CURLOPT_NOBODY, 1L);
     if (strcmp(method, "GET") != 0 && !(json_body && strcmp(method, "POST") == 0))
         curl_easy_setopt(c, CURLOPT_CUSTOMREQUEST, method);
     curl_easy_setopt(c, CURLOPT_HTTPHEADER, hdrs);

@@ -57,6 +57,9 @@ void pm_http_reply_free(pm_http_reply *r);
  * status: check it, and report a non-2xx one with pm_http_report). */
 int pm_http_request(const pm_remote *r, const char *method, const char *path, const char *json_body,
                     long timeout_s, pm_http_reply *out);
+/* The same with any body (len bytes, Content-Type ctype; body NULL for none): PUT of assets. */
+int pm_http_request_body(const pm_remote *r, const char *method, const char *path, const char *ctype,
+                         const void *body, size_t len, long timeout_s, pm_http_reply *out);
 /* GET path into the file out_path (written to a temporary file in the same directory, then
  * renamed, so a failed transfer leaves no partial file). Returns an exit code; errors from the
  * server are reported. */

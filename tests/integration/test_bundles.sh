@@ -294,6 +294,24 @@ check "an asset path with ..: 400 naming assets.../evil.obj ($CODE)" \
     [ "$CODE" = 400 -a "$(jget "$TMP/body" 'd["error"]["field"]')" = assets.../evil.obj ]
 check "refused asset jobs leave no upload directory behind" [ -z "$(ls -A "$DATA/uploads" 2>/dev/null)" ]
 
+# ---- photon submit packs the scene's files and uploads only what the daemon lacks ----
+mkdir -p "$TMP/cli/models"
+cp "$ROOT/scenes/sky-torus.json" "$TMP/cli/"
+cp "$ROOT/scenes/models/crate.obj" "$ROOT/scenes/models/crate.png" "$ROOT/scenes/models/sky.hdr" "$TMP/cli/models/"
+{ cat "$ROOT/scenes/models/torus.obj"; echo "# an edit: same geometry, new bytes"; } >"$TMP/cli/models/torus.obj"
+SUB=("$PHOTON" submit "$TMP/cli/sky-torus.json" --server "$BASE" --set image.width=24 --set image.height=24 --spp 2 --seed 5)
+"${SUB[@]}" --dry-run >"$TMP/dry.out" 2>&1
+check "submit --dry-run lists the edited torus.obj as to send, the other three as stored" \
+    [ "$(grep -c '^would send  models/torus.obj' "$TMP/dry.out")" = 1 -a "$(grep -c '^stored ' "$TMP/dry.out")" = 3 ]
+check "submit --dry-run sends no job" [ "$(grep -c 'POST /v1/jobs' "$TMP/dry.out")" = 1 ]
+"${SUB[@]}" -o "$TMP/cli1.exr" >"$TMP/sub1.out" 2>&1
+check "submit: first run uploads only the edited file ($(grep -o 'uploaded [0-9]* ([0-9]* bytes)' "$TMP/sub1.out"))" \
+    grep -q "uploaded 1 (" "$TMP/sub1.out"
+"${SUB[@]}" -o "$TMP/cli2.exr" >"$TMP/sub2.out" 2>&1
+check "submit: a re-submission uploads nothing ($(grep -o 'uploaded [0-9]* ([0-9]* bytes)' "$TMP/sub2.out"))" \
+    grep -q "uploaded 0 (0 bytes)" "$TMP/sub2.out"
+check "submit: the packed job renders the CLI's pixels (rmse 0)" "$PHOTON" diff "$TMP/cli2.exr" "$TMP/sky-torus.cli.exr" --max-rmse 0
+
 # ---- a second daemon: asset quota (507) and removal with the last job (retention) ----
 kill "$PID" 2>/dev/null; wait "$PID" 2>/dev/null; PID=""
 DATA=$TMP/data2
