@@ -2,7 +2,7 @@
 """plot.py — the PNG plots of the benchmark results, drawn with gnuplot (Debian gnuplot-nox).
 usage: plot.py RESULTS_DIR. Reads the CSVs bench.py wrote there and writes, into the same
 directory: error_vs_time_SCENE.png (RMSE against total time, log-log, one line per method, from
-curves.csv), relmse_vs_time_SCENE.png (the same for relative MSE), kdtree_build.png (build time
+curves.csv, and from real_curves.csv for the real-geometry scenes, SCENE = real-NAME), relmse_vs_time_SCENE.png (the same for relative MSE), kdtree_build.png (build time
 against n with an n log n line, from kdtree.csv), photon_scaling.png (from scaling.csv),
 job_curves_SCENE.png (the curves the daemon's jobs reported, jobcurves.csv) and auto_photons.png
 (automatic photon counts against a sweep, auto_photons.csv).
@@ -38,7 +38,8 @@ def main():
     os.makedirs(dd, exist_ok=True)
     gp = ["set terminal pngcairo size 1000,700 noenhanced font ',11'" if has_cairo() else
           "set terminal png size 1000,700 noenhanced", "set datafile separator ' '", "set grid"]
-    curves = read(os.path.join(res, "curves.csv"))
+    # the Cornell scenes (section equal) and the real-geometry ones (section real, scenes "real-NAME")
+    curves = read(os.path.join(res, "curves.csv")) + read(os.path.join(res, "real_curves.csv"))
     by = OrderedDict()
     for r in curves:
         if r["rmse"] in ("", "-1"):
@@ -53,7 +54,9 @@ def main():
                 with open(dat, "w") as f:
                     for r in rows:
                         if float(r[metric]) > 0:
-                            f.write(f"{r.get('t_idle_s') or r['t_s']} {r[metric]}\n")
+                            # real-geometry curves: wall time, as their budgets are (see report.py)
+                            t = r["t_s"] if scene.startswith("real-") else (r.get("t_idle_s") or r["t_s"])
+                            f.write(f"{t} {r[metric]}\n")
                 plots.append(f"'{dat}' using 1:2 with linespoints pt 7 ps 0.4 lw 2 lc rgb '{COLOURS[i % len(COLOURS)]}' "
                              f"dt {1 + i // len(COLOURS)} title '{m}'")
             if metric == "rmse" and scene in TARGETS:
@@ -62,7 +65,9 @@ def main():
                 plots.append(f"{t / 2} with lines dt 3 lc rgb 'black' title 'half the target'")
             gp += [f"set output '{os.path.join(res, fname + '_' + scene + '.png')}'",
                    f"set title '{scene}: {label} against total render time'",
-                   "set logscale xy", "set xlabel 'total time incl. photons and preprocessing (s, idle 2-core equivalent)'", f"set ylabel '{label}'", "set key outside below maxrows 4",
+                   "set logscale xy", "set xlabel '" + ("total wall time incl. photons and preprocessing (s, on the shared 2 cores)"
+                                                       if scene.startswith("real-") else
+                                                       "total time incl. photons and preprocessing (s, idle 2-core equivalent)") + "'", f"set ylabel '{label}'", "set key outside below maxrows 4",
                    "set xrange [*:*]", "set yrange [*:*]",
                    "plot " + ", ".join(plots), "unset logscale"]
     # issue 12: the curves the daemon's jobs reported (true RMSE solid, their own estimate dashed)
