@@ -62,6 +62,32 @@ paths:
                     type: array
                     items: {$ref: "#/components/schemas/SceneInfo"}
         "401": {$ref: "#/components/responses/Unauthorized"}
+  /v1/assets/{id}:
+    parameters:
+      - {name: id, in: path, required: true, schema: {type: string, pattern: "^sha256:[0-9a-f]{64}$"}}
+    head:
+      summary: Whether a content-addressed asset is stored (200) or not (404)
+      responses:
+        "200": {description: Stored}
+        "404": {description: Not stored}
+    get:
+      summary: The stored asset's id and size
+      responses:
+        "200": {description: "Stored: {id, size}"}
+        "404": {description: Not stored}
+    put:
+      summary: Store a file by its SHA-256 (the body's hash must be the id)
+      requestBody:
+        required: true
+        content:
+          application/octet-stream:
+            schema: {type: string, format: binary}
+      responses:
+        "200": {description: Already stored}
+        "201": {description: Stored}
+        "400": {description: The body's SHA-256 is not the id}
+        "413": {description: Over --max-body-mb}
+        "507": {description: Over the data directory's asset quota (--asset-quota-mb)}
   /v1/jobs:
     get:
       summary: List jobs, newest first
@@ -90,6 +116,18 @@ paths:
         content:
           application/json:
             schema: {$ref: "#/components/schemas/JobRequest"}
+          application/x-tar:
+            schema:
+              type: string
+              format: binary
+              description: >-
+                A scene bundle (proto/api.md): scene.json at the top, optional job.json (the other
+                JobRequest keys), and the files the scene names. Hostile entries are refused with
+                400/413 and error.field "bundle:NAME".
+          application/gzip:
+            schema: {type: string, format: binary, description: A gzip-compressed tar scene bundle}
+          application/zip:
+            schema: {type: string, format: binary, description: A zip scene bundle}
       responses:
         "202":
           description: Accepted and persisted; queued
@@ -332,6 +370,16 @@ components:
         scene_name:
           type: string
           description: A bundled scene (GET /v1/scenes)
+        assets:
+          type: object
+          additionalProperties: {type: string, pattern: "^sha256:[0-9a-f]{64}$"}
+          description: File names the scene uses -> stored assets (PUT /v1/assets/sha256:HEX)
+        patch:
+          type: object
+          description: >-
+            JSON merge patch (RFC 7386) applied to the scene document before validation (camera,
+            materials, any scene value); errors in patched values name patch.KEY. The photon key is
+            computed from the patched scene (a camera-only patch reuses cached photon maps).
         image:
           type: object
           description: Overrides merged into the scene's image object before validation
