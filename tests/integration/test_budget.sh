@@ -31,6 +31,10 @@ try:
     print(json.dumps(v) if isinstance(v,(dict,list,bool)) or v is None else v)
 except Exception: print("")' "$1" "$2"; }
 LIMIT=$(python3 -c "print(1.1 * $BUDGET + 0.3)")
+# Under ASan/UBSan (make test-asan) the fixed work a budget cannot shrink (loading, the pilot,
+# one pass, writing) runs several times slower than the optimised build the bound is about:
+# there the check is that a budgeted job still finishes and stops itself, within 2 x budget + 3 s.
+[ -n "${PHOTON_SANITIZED:-}" ] && LIMIT=$(python3 -c "print(2.0 * $BUDGET + 3.0)")
 within() { python3 -c "import sys; sys.exit(0 if float('${1:-inf}') <= $LIMIT else 1)"; }
 
 echo "# time budget $BUDGET s: wall <= $LIMIT s (ratio = wall / budget)"
