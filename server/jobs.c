@@ -3,10 +3,13 @@
  * recovery after a restart (finished jobs are served again, unfinished ones re-queued).
  *
  * Retention (pm_jobs_retain): finished jobs past --keep-jobs / --keep-days leave the id table,
- * the job list and the finished list under S.mu, only when nobody holds a reference (an HTTP
- * request from lookup until its response is sent, the scheduler while it runs the job); their
- * directory is then renamed to jobs/.removed-ID (one atomic step: recovery never sees half a
- * job) and deleted outside the lock.
+ * the job list and the finished list under S.mu, oldest first, so exactly the newest N stay
+ * findable. A job somebody still holds a reference to (an HTTP request from lookup until its
+ * response is sent, the scheduler while it runs the job) is only marked retired: new lookups
+ * miss it, and its files go when the last reference is dropped (pm_jobs_put), so a client
+ * fetching its result always gets the whole file. Removal renames the directory to
+ * jobs/.removed-ID (one atomic step: recovery never sees half a job) and deletes it outside
+ * the lock.
  *
  * Locking: S.mu guards every job's non-atomic fields, the id table, the lists and the queue.
  * S.persist_mu serialises status.json writes (snapshot + write) so an older snapshot never
@@ -714,8 +717,13 @@ void pm_jobs_put(pm_job *j)
     if (!j)
         return;
     pthread_mutex_lock(&S.mu);
-    j->refs--;
+    bool last = --j->refs == 0 && j->retired;
     pthread_mutex_unlock(&S.mu);
+    if (last) { /* retention took it out of the store while it was in use */
+        remove_job_dir(j);
+        free(j);
+        pm_assets_sweep();
+    }
 }
 
 int pm_jobs_count(void)
@@ -742,13 +750,15 @@ int pm_jobs_retain(void)
         bool expired = j->finished_ms < cutoff;
         if (excess <= 0 && !expired)
             break; /* the list is in finishing order: the rest is newer */
-        if (j->refs > 0)
-            continue; /* in use (a fetch, a long-poll): the next sweep takes it */
         store_remove(j);
         excess--;
+        n++;
+        if (j->refs > 0) {
+            j->retired = true; /* in use (a fetch, a long-poll): the last pm_jobs_put removes it */
+            continue;
+        }
         j->hnext = victims;
         victims = j;
-        n++;
     }
     pthread_mutex_unlock(&S.mu);
     /* nobody can find them any more: their files go outside the lock */

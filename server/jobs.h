@@ -63,6 +63,7 @@ typedef struct pm_job {
     struct pm_job *prev, *next;     /* every job */
     struct pm_job *fprev, *fnext;   /* finished jobs, in the order they finished */
     bool in_finished;
+    bool retired;                   /* out of the store, in use: removed by the last pm_jobs_put */
 } pm_job;
 
 /* Reported states: queued | photons | rendering | done | failed | cancelled. */

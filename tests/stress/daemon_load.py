@@ -393,7 +393,12 @@ def t_retention(a, tmp):
     ids = [run(tiny) for _ in range(4)]
     gone(ids[1])
     codes = [d.json("/v1/jobs/%s" % j)[0] for j in ids]
-    dirs = [os.path.isdir(os.path.join(data, "jobs", j)) for j in ids]
+    t0 = time.time()  # a job still referenced by a finishing poll loses its files a moment later
+    while True:
+        dirs = [os.path.isdir(os.path.join(data, "jobs", j)) for j in ids if j]
+        if dirs == [False, False, True, True] or time.time() - t0 > 10:
+            break
+        time.sleep(0.05)
     log("retention", "--keep-jobs 2: the two oldest of 4 are gone (404, no directory)",
         None not in ids and codes == [404, 404, 200, 200] and dirs == [False, False, True, True],
         "codes %s, dirs %s" % (codes, dirs))
@@ -409,9 +414,10 @@ def t_retention(a, tmp):
     s.sendall(("GET /v1/jobs/%s/result.exr HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n" % bid).encode())
     s.recv(1024)  # the response has started
     later = [run(tiny) for _ in range(3)]  # each finish sweeps: bid is past --keep-jobs 2
-    # the sweeps removed the two newer jobs in bid's place (bid is the oldest: it would go first)
-    swept = None not in later and gone(later[0]) and gone(later[1])
-    st_during = d.json("/v1/jobs/%s" % bid)[0]
+    # bid is retired at once (new lookups miss it) but its files stay while the fetch runs
+    retired = None not in later and gone(bid) and gone(later[0])
+    kept = [d.json("/v1/jobs/%s" % j)[0] for j in later[1:]] if None not in later else []
+    dir_during = bid is not None and os.path.isdir(os.path.join(data, "jobs", bid))
     got = 1024
     s.settimeout(60)
     while True:
@@ -420,13 +426,16 @@ def t_retention(a, tmp):
             break
         got += len(b)
     s.close()
-    log("retention", "a job whose result is being fetched is kept (%d KB EXR)" % (size // 1024),
-        bid is not None and swept and st_during == 200 and got > size,
-        "newer jobs swept instead: %s; GET during the fetch: %s, received %d of %d bytes" % (swept, st_during, got, size))
-    run(tiny)  # one more sweep, now that the fetch is over
-    st_after = 404 if gone(bid) else 200
-    log("retention", "... and removed once the fetch is done", st_after == 404 and
-        not os.path.exists(os.path.join(data, "jobs", bid)), "HTTP %s" % st_after)
+    log("retention", "a job whose result is being fetched keeps its files until the fetch ends (%d KB EXR)"
+        % (size // 1024), bid is not None and retired and kept == [200, 200] and dir_during and got > size,
+        "retired (404): %s; the two newest: %s; directory during the fetch: %s; received %d of %d bytes"
+        % (retired, kept, dir_during, got, size))
+    t0 = time.time()
+    while bid and os.path.exists(os.path.join(data, "jobs", bid)) and time.time() - t0 < 20:
+        time.sleep(0.05)
+    log("retention", "... and removed once the fetch is done", bid is not None and
+        not os.path.exists(os.path.join(data, "jobs", bid)), "directory: %s" %
+        (bid and os.path.exists(os.path.join(data, "jobs", bid))))
     d.term()
 
     # --keep-days by age: 0.00005 days = 4.3 s
