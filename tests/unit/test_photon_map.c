@@ -486,9 +486,12 @@ static void test_build_degenerate_large(void **state)
     pm_photon_map_free(m);
     pm_knn_scratch_release(&s);
     print_message("build 1e6: identical %.3f s, sorted line %.3f s, 3 distinct %.3f s\n", t_same, t_sorted, t_three);
-    assert_true(t_same < 3.0);
-    assert_true(t_sorted < 3.0);
-    assert_true(t_three < 3.0);
+    /* Not a speed target (that is make bench): a guard against a quadratic partition on equal
+     * keys, which at 1e6 photons takes hours; n log n takes well under a second idle and a few
+     * seconds under sanitizers on a loaded machine. */
+    assert_true(t_same < 60.0);
+    assert_true(t_sorted < 60.0);
+    assert_true(t_three < 60.0);
     free(in);
 }
 
