@@ -128,6 +128,18 @@ paths:
             schema: {type: string, format: binary, description: A gzip-compressed tar scene bundle}
           application/zip:
             schema: {type: string, format: binary, description: A zip scene bundle}
+          multipart/form-data:
+            schema:
+              type: object
+              description: >-
+                The bundle as form parts (curl -F): part "scene" is scene.json, optional part
+                "job" is job.json, every other part is a file named by its path in the scene
+                (models/bunny.obj). Bad part names are refused with 400 and error.field "part:NAME".
+              required: [scene]
+              properties:
+                scene: {type: string, format: binary}
+                job: {type: string, format: binary}
+              additionalProperties: {type: string, format: binary}
       responses:
         "202":
           description: Accepted and persisted; queued

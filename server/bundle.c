@@ -29,9 +29,9 @@
 #define PM_STR(x) STR_(x)
 
 /* The entry name as an error field: "bundle:NAME", bytes outside printable ASCII as \xNN. */
-static void entry_field(const char *name, char *out, size_t n)
+static void entry_field_p(const char *prefix, const char *name, char *out, size_t n)
 {
-    size_t o = (size_t)snprintf(out, n, "bundle:");
+    size_t o = (size_t)snprintf(out, n, "%s:", prefix);
     for (const unsigned char *p = (const unsigned char *)name; *p && o + 5 < n; p++) {
         if (*p >= 0x20 && *p < 0x7f && *p != '\\')
             out[o++] = (char)*p;
@@ -40,6 +40,8 @@ static void entry_field(const char *name, char *out, size_t n)
     }
     out[o] = 0;
 }
+
+static void entry_field(const char *name, char *out, size_t n) { entry_field_p("bundle", name, out, n); }
 
 #define FAIL(code, name, ...)                                                                                          \
     do {                                                                                                               \
@@ -195,6 +197,50 @@ int pm_bundle_content_type(const char *ct)
             return 1;
     }
     return 0;
+}
+
+int pm_bundle_create_file(int root, const char *name, const char *prefix, pm_error *err)
+{
+    char f[sizeof err->field];
+    entry_field_p(prefix, name, f, sizeof f);
+    bool is_dir;
+    const char *why = strlen(name) > PM_MAX_BUNDLE_NAME ? "name longer than " PM_STR(PM_MAX_BUNDLE_NAME) " bytes"
+                                                        : check_name(name, &is_dir);
+    if (!why && is_dir)
+        why = "a directory name (ends in '/')";
+    if (why) {
+        pm_error_set(err, PM_ERR_INVALID, f, "%s refused: %s", f, why);
+        return -1;
+    }
+    char tmp[PM_MAX_BUNDLE_NAME + 2];
+    snprintf(tmp, sizeof tmp, "%s", name);
+    const char *leaf;
+    int dfd = walk_dirs(root, tmp, false, &leaf);
+    if (dfd < 0) {
+        pm_error_set(err, PM_ERR_INVALID, f, "%s refused: its directory cannot be created (%s; a file of that name?)", f,
+                     strerror(errno));
+        return -1;
+    }
+    int fd = openat(dfd, leaf, O_RDWR | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+    int oe = errno;
+    close(dfd);
+    if (fd < 0)
+        pm_error_set(err, oe == EEXIST ? PM_ERR_INVALID : PM_ERR_IO, f, "%s refused: %s", f,
+                     oe == EEXIST ? "duplicate name" : strerror(oe));
+    return fd;
+}
+
+pm_status pm_bundle_check_refs(int fd, const char *name, const char *prefix, pm_error *err)
+{
+    if (!ends_with(name, ".obj") && !ends_with(name, ".mtl"))
+        return PM_OK;
+    char what[128] = "", f[sizeof err->field];
+    long line = scan_refs(fd, ends_with(name, ".mtl"), what, sizeof what);
+    if (line <= 0)
+        return PM_OK;
+    entry_field_p(prefix, name, f, sizeof f);
+    return pm_error_set(err, PM_ERR_INVALID, f, "%s line %ld: %s leaves the bundle (paths must be relative, without \"..\")",
+                        f, line, what);
 }
 
 pm_status pm_bundle_extract(const void *buf, size_t len, const char *dir, pm_error *err)
@@ -389,6 +435,12 @@ pm_status pm_bundle_request(const void *buf, size_t len, const char *uploads_dir
     pm_status s = pm_bundle_extract(buf, len, dir, err);
     if (s != PM_OK)
         return s;
+    return pm_bundle_compose(dir, req, err);
+}
+
+pm_status pm_bundle_compose(const char *dir, json_t **req, pm_error *err)
+{
+    *req = NULL;
     json_t *scene = read_json(dir, PM_BUNDLE_SCENE, true, err);
     if (!scene)
         return err->code;

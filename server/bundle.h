@@ -29,6 +29,16 @@ pm_status pm_bundle_extract(const void *buf, size_t len, const char *dir, pm_err
  * the caller removes dir (pm_bundle_remove); on success it hands dir to pm_jobs_submit. */
 pm_status pm_bundle_request(const void *buf, size_t len, const char *uploads_dir, char *dir, size_t dir_len,
                             json_t **req, pm_error *err);
+/* The request composed from an extracted (or multipart-uploaded) directory: job.json (optional)
+ * with "scene" set to scene.json (required); errors name "bundle:scene.json" / "bundle:job.json". */
+pm_status pm_bundle_compose(const char *dir, json_t **req, pm_error *err);
+/* Create the new file name (a relative entry name, checked like an archive entry's: no "..",
+ * absolute names, control characters, too deep or long) below the directory root (a descriptor),
+ * making its directories; O_EXCL|O_NOFOLLOW, so a duplicate is refused. Returns the descriptor
+ * (read-write) or -1 with err set, its field "PREFIX:NAME" (multipart.c uses "part"). */
+int pm_bundle_create_file(int root, const char *name, const char *prefix, pm_error *err);
+/* For an .obj or .mtl file (by name): 400 if an mtllib or texture path in it leaves the bundle. */
+pm_status pm_bundle_check_refs(int fd, const char *name, const char *prefix, pm_error *err);
 /* Hard-link src (a stored asset) into dir as the relative file name (checked like an entry
  * name; its directories are created). field names the request key in errors. */
 pm_status pm_bundle_link(const char *dir, const char *name, const char *src, const char *field, pm_error *err);

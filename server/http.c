@@ -34,6 +34,7 @@
 #include "live.h"
 #include "log.h"
 #include "metrics.h"
+#include "multipart.h"
 #include "pm_render.h"
 #include "scheduler.h"
 #include "spec.h"
@@ -53,6 +54,7 @@ typedef struct {
     const char *path;     /* MHD's, valid for the request: used for routing */
     int body_kind;        /* BODY_JOB: POST /v1/jobs, the body is kept */
     bool bundle;          /* the body is a tar/zip scene bundle (bundle.c), not JSON */
+    pm_multipart *mp;     /* a multipart/form-data job body, streamed to its upload dir (multipart.c) */
     char *body;
     size_t len, cap;
     bool answered;        /* a response was queued early (limits) */
@@ -260,7 +262,10 @@ static enum MHD_Result h_submit(struct MHD_Connection *c, req_ctx *rq)
     memset(&err, 0, sizeof err);
     json_t *req = NULL;
     char bdir[PATH_MAX] = ""; /* the extracted bundle, until the job owns it */
-    if (rq->bundle) {
+    if (rq->mp) {
+        if (pm_multipart_finish(rq->mp, bdir, sizeof bdir, &req, &err) != PM_OK)
+            return send_pm_error(c, rq, &err);
+    } else if (rq->bundle) {
         char up[PATH_MAX];
         snprintf(up, sizeof up, "%s/uploads", pm_cfg.data_dir);
         if (pm_bundle_request(rq->body ? rq->body : "", rq->len, up, bdir, sizeof bdir, &req, &err) != PM_OK) {
@@ -567,10 +572,11 @@ static enum MHD_Result check_job_upload(struct MHD_Connection *c, req_ctx *rq)
         return send_unauthorized(c, rq);
     const char *ct = MHD_lookup_connection_value(c, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_TYPE);
     rq->bundle = pm_bundle_content_type(ct);
-    if (rq->body_kind == BODY_JOB && !json_content_type(ct) && !rq->bundle)
+    bool multipart = rq->body_kind == BODY_JOB && pm_multipart_content_type(ct);
+    if (rq->body_kind == BODY_JOB && !json_content_type(ct) && !rq->bundle && !multipart)
         return send_error(c, rq, 415, "unsupported_media_type", NULL,
-                          "the body must be JSON (Content-Type: application/json) or a scene bundle (application/x-tar, "
-                          "application/gzip, application/zip), not %s",
+                          "the body must be JSON (Content-Type: application/json), a scene bundle (application/x-tar, "
+                          "application/gzip, application/zip) or multipart/form-data (curl -F scene=@scene.json), not %s",
                           ct ? ct : "unspecified");
     const char *cl = MHD_lookup_connection_value(c, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_LENGTH);
     if (cl) {
@@ -580,6 +586,15 @@ static enum MHD_Result check_job_upload(struct MHD_Connection *c, req_ctx *rq)
         if (errno || *end || n > pm_cfg.max_body)
             return send_error(c, rq, 413, "too_large", NULL, "the body (%s bytes) exceeds the limit of %zu bytes", cl,
                               pm_cfg.max_body);
+    }
+    if (multipart) {
+        pm_error err;
+        memset(&err, 0, sizeof err);
+        char up[PATH_MAX];
+        snprintf(up, sizeof up, "%s/uploads", pm_cfg.data_dir);
+        rq->mp = pm_multipart_begin(c, up, 0, NULL, &err);
+        if (!rq->mp)
+            return send_pm_error(c, rq, &err);
     }
     return MHD_YES;
 }
@@ -645,8 +660,15 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
             rq->body = NULL;
             rq->cap = 0;
             rq->too_large = true;
+            pm_multipart_free(rq->mp); /* its directory goes at once */
+            rq->mp = NULL;
             rq->len += n;
             return rq->len > pm_cfg.max_body + DISCARD_MAX ? MHD_NO : MHD_YES;
+        }
+        if (rq->mp) { /* streamed to files, not kept */
+            rq->len += n;
+            pm_multipart_feed(rq->mp, upload_data, n);
+            return MHD_YES;
         }
         if (rq->len + n + 1 > rq->cap) {
             size_t cap = rq->cap ? rq->cap : 16384;
@@ -685,6 +707,7 @@ static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls, en
     pm_log("http %s %s %u %.1fms%s", rq->method, rq->url, rq->status, ms,
            toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " (connection ended early)");
     pm_jobs_put(rq->job);
+    pm_multipart_free(rq->mp);
     free(rq->body);
     free(rq);
     *con_cls = NULL;

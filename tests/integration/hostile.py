@@ -351,6 +351,42 @@ row("bundle: zip with an absolute entry", ZIP(zipb([S, ("/tmp/photond-pwned-zip"
 row("bundle: zip with a mesh (accepted)", ZIP(zipb([("scene.json", bscene("models/m.obj")), ("models/m.obj", OBJ)])),
     202, None)
 
+# ---- multipart/form-data bodies (curl -F, issue 18): the same name checks and limits, "part:NAME"
+
+
+def mpb(parts, boundary="photondXbound", close=True):
+    """parts: (name, bytes[, filename]); names may be str with surrogates (non-UTF-8 bytes)."""
+    out = b""
+    for p in parts:
+        name, data = p[0], p[1]
+        nb = name.encode("utf-8", "surrogateescape") if isinstance(name, str) else name
+        fn = b'; filename="%s"' % p[2].encode() if len(p) > 2 else b""
+        out += b"--%s\r\nContent-Disposition: form-data; name=\"%s\"%s\r\n\r\n%s\r\n" % (
+            boundary.encode(), nb, fn, data)
+    if close:
+        out += b"--%s--\r\n" % boundary.encode()
+    return out
+
+
+MP = lambda data, **kw: request("POST", "/v1/jobs", data, ctype="multipart/form-data; boundary=photondXbound", **kw)
+SP = ("scene", bscene(), "scene.json")
+row("multipart: ../ part name", MP(mpb([SP, ("../pwned-mp-dotdot", b"x", "x")])), 400, "part:../pwned-mp-dotdot")
+row("multipart: absolute part name", MP(mpb([SP, ("/tmp/photond-pwned-mp", b"x")])), 400, "part:/tmp/photond-pwned-mp")
+row("multipart: duplicate part names", MP(mpb([SP, ("m.obj", OBJ), ("m.obj", OBJ)])), 400, "duplicate name")
+row("multipart: two scene parts", MP(mpb([SP, SP])), 400, "part:scene.json")
+row("multipart: no scene part", MP(mpb([("m.obj", OBJ)])), 400, "part:scene")
+row("multipart: a part the scene does not name (ignored)", MP(mpb([SP, ("notes.txt", b"hello")])), 202, None)
+row("multipart: scene path to a missing part", MP(mpb([("scene", bscene("models/missing.obj"))])), 400,
+    "scene.shapes")
+row("multipart: OBJ mtllib leaving the bundle", MP(mpb([("scene", bscene("m.obj")),
+                                                        ("m.obj", b"mtllib /etc/passwd\n" + OBJ)])), 400, "part:m.obj")
+row("multipart: nested 40 directories deep", MP(mpb([SP, ("/".join(["d"] * 40) + "/f", b"x")])), 400, "nested deeper")
+row("multipart: non-UTF-8 part name", MP(mpb([SP, ("bad\udcff\udcfe.obj", b"x")])), 400, "not UTF-8")
+row("multipart: empty part name", MP(mpb([SP, ("", b"x")])), 400, "empty name")
+row("multipart: truncated (no closing boundary)", MP(mpb([SP, ("m.obj", OBJ)], close=False)), 400, "truncated")
+row("multipart: over the per-job body limit", MP(mpb([SP, ("big.bin", b"\x01" * (2 << 20))])), 413, "exceeds the limit")
+row("multipart: no boundary", request("POST", "/v1/jobs", b"x" * 10, ctype="multipart/form-data"), 400, "boundary")
+
 
 def check_sppm():
     """If an sppm integrator exists, test alpha outside (0,1) instead of skipping."""
@@ -401,7 +437,8 @@ def main():
     # nothing of a refused bundle is left, inside or outside the data dir
     import glob
     import os
-    strays = [p for p in ("/tmp/photond-pwned-abs", "/tmp/photond-pwned-link", "/tmp/photond-pwned-zip") if os.path.exists(p)]
+    strays = [p for p in ("/tmp/photond-pwned-abs", "/tmp/photond-pwned-link", "/tmp/photond-pwned-zip",
+                          "/tmp/photond-pwned-mp") if os.path.exists(p)]
     if DATA:
         strays += glob.glob(DATA + "/**/pwned*", recursive=True) + glob.glob(DATA + "/../pwned*")
         strays += glob.glob(DATA + "/uploads/*")

@@ -221,6 +221,55 @@ for s in sky-torus cornell-textured; do
             "$PHOTON" diff "$TMP/$s.$kind.exr" "$TMP/$s.cli.exr" --max-rmse 0
     done
 done
+# ---- multipart/form-data bodies (curl -F): the same scene, files streamed part by part ----
+(
+    cd "$ROOT/scenes" || exit 1
+    req POST /v1/jobs -F scene=@sky-torus.json \
+        -F 'job={"image":{"width":24,"height":24},"render":{"spp":2,"seed":5},"outputs":["exr"]}' \
+        -F models/torus.obj=@models/torus.obj -F models/crate.obj=@models/crate.obj \
+        -F models/crate.png=@models/crate.png -F models/sky.hdr=@models/sky.hdr
+    echo "$CODE" >"$TMP/mp.code"
+)
+CODE=$(cat "$TMP/mp.code")
+ID=$(jget "$TMP/body" 'd["id"]')
+if [ "$CODE" = 202 ]; then
+    st=$(wait_for "$ID" 120 done failed cancelled)
+    check "multipart (curl -F) job: done ($st)" [ "$st" = done ]
+    check "multipart job: the parts are files of the job's directory" \
+        cmp -s "$DATA/jobs/$ID/bundle/models/torus.obj" "$ROOT/scenes/models/torus.obj"
+    req GET "/v1/jobs/$ID/result.exr"
+    cp "$TMP/body" "$TMP/mp.exr"
+    check "multipart job: daemon EXR == CLI render of the same files (rmse 0)" \
+        "$PHOTON" diff "$TMP/mp.exr" "$TMP/sky-torus.cli.exr" --max-rmse 0
+else
+    bad "multipart job: submit answered $CODE: $(head -c 300 "$TMP/body")"
+fi
+mp_err() { # mp_err DESC WANT_CODE WANT_FIELD curl-args...
+    local d=$1 wc=$2 wf=$3
+    shift 3
+    req POST /v1/jobs "$@"
+    local f
+    f=$(jget "$TMP/body" 'd["error"]["field"]')
+    check "$d: $wc naming ${wf:-nothing} ($CODE, field $f)" [ "$CODE" = "$wc" -a "$f" = "$wf" ]
+}
+SJ=$ROOT/scenes/sky-torus.json
+OBJF=$ROOT/scenes/models/torus.obj
+mp_err "multipart: a part named ../x" 400 "part:../x" -F "scene=@$SJ" -F "../x=@$OBJF"
+mp_err "multipart: an absolute part name" 400 "part:/tmp/photond-pwned-mp" -F "scene=@$SJ" -F "/tmp/photond-pwned-mp=@$OBJF"
+mp_err "multipart: two parts of one name" 400 "part:models/torus.obj" -F "scene=@$SJ" \
+    -F "models/torus.obj=@$OBJF" -F "models/torus.obj=@$OBJF"
+mp_err "multipart: no scene part" 400 "part:scene" -F "models/torus.obj=@$OBJF"
+mp_err "multipart: a file the scene names is missing" 400 "scene.shapes[1].file" -F "scene=@$SJ" \
+    -F "models/crate.obj=@$ROOT/scenes/models/crate.obj" -F "models/crate.png=@$ROOT/scenes/models/crate.png" \
+    -F "models/sky.hdr=@$ROOT/scenes/models/sky.hdr"
+head -c $((2 << 20)) /dev/zero >"$TMP/big.bin"
+mp_err "multipart: over the body limit (Content-Length)" 413 null -F "scene=@$SJ" -F "big.bin=@$TMP/big.bin"
+mp_err "multipart: over the body limit (chunked)" 413 null -H 'Transfer-Encoding: chunked' -F "scene=@$SJ" -F "big.bin=@$TMP/big.bin"
+mp_err "multipart: mtllib leaving the bundle" 400 "part:m.obj" -F "scene=@$SJ" -F "m.obj=<-" <<<"mtllib ../../etc/x.mtl"
+mp_err "multipart: no boundary" 400 "Content-Type" -H 'Content-Type: multipart/form-data' --data-binary 'x'
+check "refused multipart bodies leave no upload directory and nothing outside" \
+    [ -z "$(ls -A "$DATA/uploads" 2>/dev/null)" -a ! -e /tmp/photond-pwned-mp -a ! -e "$DATA/x" -a ! -e "$DATA/uploads/../x" ]
+
 # a patch in job.json applies to the bundle's scene as to a bundled one
 python3 - "$TMP" <<'PY'
 import io, json, sys, tarfile
