@@ -4,6 +4,7 @@
  * little-endian fixed-size value), so padding and stale bytes never enter, and a new table
  * parameter is covered without a change here.
  *   photon_key: materials, textures and environment images, shapes (incl. mesh arrays, CSG trees and transforms), lights, seed and
+ *               (files by their contents as loaded — mesh arrays, pixels — never their paths)
  *               the photons.* settings that shape the maps — after pm_render_resolve, the
  *               resolved ones (counts, max_emitted, radii), so the key names exactly what
  *               the maps contain; before it, also the image size and time budget the
@@ -82,6 +83,15 @@ static void h_table(hctx *c, const pm_param *t, const void *base, size_t size)
     for (const pm_param *p = t; p->name; p++) h_param(c, t, p, base, size);
 }
 
+/* A shape's or light's table without its "file" path: what a file holds enters the key as
+ * loaded (mesh arrays, texture pixels), never by its name, so the same files under other names
+ * or in another job's directory give the same key, and an edited file a different one. */
+static void h_table_contents(hctx *c, const pm_param *t, const void *base, size_t size)
+{
+    for (const pm_param *p = t; p->name; p++)
+        if (!(p->kind == PM_P_STRING && !strcmp(p->name, "file"))) h_param(c, t, p, base, size);
+}
+
 static const pm_shape_kind *shape_kind(pm_shape_type t)
 {
     for (const pm_shape_kind *k = pm_shape_kinds(); k->name; k++)
@@ -141,8 +151,7 @@ static void h_textures(hctx *c, const pm_texture_table *tt)
     for (int i = 0; i < tt->n; i++) {
         const pm_texture *t = &tt->tex[i];
         h_u64(c, (uint64_t)t->kind);
-        if (t->kind == PM_TEX_IMAGE) {
-            h_str(c, t->file, sizeof t->file);
+        if (t->kind == PM_TEX_IMAGE) { /* by its pixels, not its file name */
             h_u64(c, (uint64_t)t->width);
             h_u64(c, (uint64_t)t->height);
             if (t->px) h_bytes(c, t->px, (size_t)t->width * (size_t)t->height * 3 * sizeof(float));
@@ -210,7 +219,7 @@ void pm_proto_photon_key(const pm_scene_desc *desc, const pm_render_settings *rs
         const pm_shape_desc *s = &desc->shapes[i];
         const pm_shape_kind *k = shape_kind(s->type);
         h_str(&c, k ? k->name : "", 64);
-        if (k) h_table(&c, k->params, &s->prm, sizeof s->prm);
+        if (k) h_table_contents(&c, k->params, &s->prm, sizeof s->prm);
         h_u64(&c, (uint64_t)(int64_t)s->prm.has_transform);
         h_u64(&c, (uint64_t)(int64_t)s->material);
         h_u64(&c, (uint64_t)(int64_t)s->light);
@@ -223,7 +232,7 @@ void pm_proto_photon_key(const pm_scene_desc *desc, const pm_render_settings *rs
         const pm_light_desc *l = &desc->lights[i];
         const pm_light_kind *k = light_kind(l->type);
         h_str(&c, k ? k->name : "", 64);
-        if (k) h_table(&c, k->params, &l->prm, sizeof l->prm);
+        if (k) h_table_contents(&c, k->params, &l->prm, sizeof l->prm);
     }
 
     const pm_param *rt = pm_render_params();

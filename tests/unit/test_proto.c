@@ -496,6 +496,74 @@ static const char *tetra_obj = "# tetrahedron\n"
                                "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n"
                                "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
 
+/* The photon key takes meshes, textures and environment images by their contents, never their
+ * paths: the same files under other names in another directory (two bundle jobs) give the same
+ * key; one byte of geometry or of a pixel changed gives another; a comment-only edit of an OBJ
+ * (nothing loaded changes, so the maps would be the same) keeps it. */
+static void key_in_dir(const char *dir, const char *mesh, const char *obj, const char *tex, const char *ppm,
+                       const char *env, const char *env_ppm, char pk[65])
+{
+    char p[PATH_MAX + 64], text[2048];
+    snprintf(p, sizeof p, "%s/%s", dir, mesh);
+    write_file(p, obj);
+    snprintf(p, sizeof p, "%s/%s", dir, tex);
+    write_file(p, ppm);
+    snprintf(p, sizeof p, "%s/%s", dir, env);
+    write_file(p, env_ppm);
+    snprintf(text, sizeof text,
+             "{\"camera\": {\"position\": [0, 0, -5], \"look_at\": [0, 0, 0]},"
+             " \"materials\": {\"m\": {\"type\": \"lambert\", \"albedo\": {\"texture\": \"%s\"}}},"
+             " \"shapes\": [{\"type\": \"mesh\", \"file\": \"%s\", \"material\": \"m\"}],"
+             " \"lights\": [{\"type\": \"point\", \"position\": [0, 5, 0], \"intensity\": [1, 1, 1]},"
+             "              {\"type\": \"environment\", \"file\": \"%s\"}]}",
+             tex, mesh, env);
+    pm_scene_desc d;
+    pm_render_settings rs;
+    parse_ok(text, dir, &d, &rs);
+    pm_proto_photon_key(&d, &rs, pk);
+    pm_scene_desc_free(&d);
+}
+
+static void test_photon_key_file_contents(void **state)
+{
+    (void)state;
+    char tmpl[] = "/tmp/pm_test_key_XXXXXX";
+    char *dir = mkdtemp(tmpl);
+    assert_non_null(dir);
+    char a[PATH_MAX], b[PATH_MAX];
+    snprintf(a, sizeof a, "%s/a", dir);
+    snprintf(b, sizeof b, "%s/b", dir);
+    assert_int_equal(mkdir(a, 0700), 0);
+    assert_int_equal(mkdir(b, 0700), 0);
+    const char *obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nvt 1 0\nvt 0 1\nvt 1 1\n"
+                      "f 1/1 3/3 2/2\nf 1/1 2/2 4/4\nf 1/1 4/4 3/3\nf 2/2 3/3 4/4\n";
+    const char *obj_byte = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 2\nvt 0 0\nvt 1 0\nvt 0 1\nvt 1 1\n"
+                           "f 1/1 3/3 2/2\nf 1/1 2/2 4/4\nf 1/1 4/4 3/3\nf 2/2 3/3 4/4\n";
+    char obj_comment[1024];
+    snprintf(obj_comment, sizeof obj_comment, "# edited: a comment only\n%s", obj);
+    const char *ppm = "P3\n2 2\n255\n200 10 10  10 200 10\n10 10 200  200 200 200\n";
+    const char *ppm_byte = "P3\n2 2\n255\n200 10 10  10 200 10\n10 10 200  200 200 201\n";
+    const char *sky = "P3\n4 2\n255\n90 90 200 90 90 200 90 90 200 90 90 200\n40 40 40 40 40 40 40 40 40 40 40 40\n";
+    const char *sky_byte = "P3\n4 2\n255\n90 90 200 90 90 200 90 90 200 90 90 201\n40 40 40 40 40 40 40 40 40 40 40 40\n";
+    char k1[65], k2[65], k3[65], k4[65], k5[65], k6[65];
+    key_in_dir(a, "tet.obj", obj, "wood.ppm", ppm, "sky.ppm", sky, k1);
+    key_in_dir(b, "bunny.obj", obj, "tex.ppm", ppm, "env.ppm", sky, k2);
+    assert_string_equal(k1, k2); /* same files, other names, other directory */
+    key_in_dir(b, "bunny.obj", obj_byte, "tex.ppm", ppm, "env.ppm", sky, k3);
+    assert_string_not_equal(k1, k3); /* one byte of geometry */
+    key_in_dir(b, "bunny.obj", obj, "tex.ppm", ppm_byte, "env.ppm", sky, k4);
+    assert_string_not_equal(k1, k4); /* one byte of a texture pixel */
+    key_in_dir(b, "bunny.obj", obj, "tex.ppm", ppm, "env.ppm", sky_byte, k5);
+    assert_string_not_equal(k1, k5); /* one byte of an environment pixel */
+    assert_string_not_equal(k3, k4);
+    assert_string_not_equal(k4, k5);
+    key_in_dir(b, "bunny.obj", obj_comment, "tex.ppm", ppm, "env.ppm", sky, k6);
+    assert_string_equal(k1, k6); /* nothing loaded changed: the same maps */
+    char cmd[PATH_MAX + 16];
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    assert_int_equal(system(cmd), 0);
+}
+
 static void test_mesh_load(void **state)
 {
     char tmpl[] = "/tmp/pm_test_proto_XXXXXX";
@@ -706,7 +774,7 @@ int main(void)
 
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bundled_scenes), cmocka_unit_test(test_defaults),  cmocka_unit_test(test_bad_scenes),
-        cmocka_unit_test(test_hashes),         cmocka_unit_test(test_photon_key_resolved), cmocka_unit_test(test_overrides), cmocka_unit_test(test_mesh_load),
+        cmocka_unit_test(test_hashes),         cmocka_unit_test(test_photon_key_resolved), cmocka_unit_test(test_overrides), cmocka_unit_test(test_mesh_load), cmocka_unit_test(test_photon_key_file_contents),
         cmocka_unit_test(test_schema_and_docs), cmocka_unit_test(test_merge_patch_rfc7386),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
