@@ -10,6 +10,7 @@
 
 #include <archive.h>
 #include <archive_entry.h>
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <ftw.h>
@@ -183,6 +184,10 @@ static long scan_refs(int fd, bool mtl, char *what, size_t wn)
     return bad;
 }
 
+static unsigned long long max_file_bytes;
+
+void pm_bundle_set_max_file(unsigned long long bytes) { max_file_bytes = bytes; }
+
 int pm_bundle_content_type(const char *ct)
 {
     if (!ct)
@@ -319,6 +324,7 @@ pm_status pm_bundle_extract(const void *buf, size_t len, const char *dir, pm_err
         if (fd < 0)
             FAIL(oe == EEXIST ? PM_ERR_INVALID : PM_ERR_IO, name, "bundle entry refused: %s",
                  oe == EEXIST ? "duplicate name" : strerror(oe));
+        long long entry_bytes = 0;
         for (;;) {
             const void *p;
             size_t n;
@@ -332,6 +338,13 @@ pm_status pm_bundle_extract(const void *buf, size_t len, const char *dir, pm_err
                      archive_error_string(a) ? archive_error_string(a) : "read error");
             }
             total += (long long)n;
+            entry_bytes += (long long)n;
+            if (max_file_bytes && ((unsigned long long)entry_bytes > max_file_bytes ||
+                                   (off > 0 && (unsigned long long)off + n > max_file_bytes))) {
+                close(fd);
+                FAIL(PM_ERR_TOO_LARGE, name, "bundle entry is larger than the per-file limit --max-asset-mb %llu",
+                     max_file_bytes >> 20);
+            }
             if (total > PM_MAX_BUNDLE_BYTES) {
                 close(fd);
                 FAIL(PM_ERR_TOO_LARGE, name, "the bundle extracts to more than %lld MB", PM_MAX_BUNDLE_BYTES >> 20);
@@ -384,6 +397,26 @@ void pm_bundle_remove(const char *dir)
 {
     if (dir && dir[0])
         nftw(dir, rm_entry, 16, FTW_DEPTH | FTW_PHYS);
+}
+
+int pm_bundle_clean_uploads(const char *uploads_dir)
+{
+    DIR *d = opendir(uploads_dir);
+    if (!d)
+        return 0;
+    int n = 0;
+    struct dirent *e;
+    char p[PATH_MAX];
+    while ((e = readdir(d))) {
+        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
+            continue;
+        if ((size_t)snprintf(p, sizeof p, "%s/%s", uploads_dir, e->d_name) >= sizeof p)
+            continue;
+        nftw(p, rm_entry, 16, FTW_DEPTH | FTW_PHYS);
+        n++;
+    }
+    closedir(d);
+    return n;
 }
 
 /* Read a small JSON file of the bundle (no links: O_NOFOLLOW from the directory). */

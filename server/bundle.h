@@ -46,6 +46,13 @@ pm_status pm_bundle_link(const char *dir, const char *name, const char *src, con
 /* rm -r of an upload directory (no links followed). */
 void pm_bundle_remove(const char *dir);
 
+/* The largest single entry (file) of a bundle, in bytes (0: none but the bundle's total); past
+ * it 413 naming the entry and --max-asset-mb. Set once at start-up. */
+void pm_bundle_set_max_file(unsigned long long bytes);
+/* Remove everything in uploads_dir (a start-up's leftovers of uploads a crash cut off: a job's
+ * files are moved out of it before the job is accepted). Returns how many entries went. */
+int pm_bundle_clean_uploads(const char *uploads_dir);
+
 /* Whether a Content-Type is one of the bundle types (application/x-tar, application/tar,
  * application/gzip, application/x-gzip, application/zip). */
 int pm_bundle_content_type(const char *ct);

@@ -31,6 +31,7 @@ typedef struct {
     double keep_days;          /* finished jobs kept this long after they finished (0 = no age limit) */
     uint64_t asset_quota;      /* bytes of DATA_DIR/assets (0 = no limit): past it PUT answers 507 */
     long asset_grace_s;        /* an asset no job links to is removed this long after its last use */
+    uint64_t max_asset_bytes;  /* one file: a PUT /v1/assets body, a bundle entry, a multipart part (413) */
 } pm_daemon_config;
 
 /* The configuration, set once by main before any thread starts. */

@@ -565,6 +565,23 @@ static bool json_content_type(const char *ct)
     return strncasecmp(ct, "application/json", n) == 0 && (ct[n] == 0 || ct[n] == ';' || ct[n] == ' ');
 }
 
+/* The body limit of a request: --max-asset-mb for PUT /v1/assets (one file), --max-body-mb
+ * otherwise; and the text naming it in a 413. */
+static size_t body_limit(const req_ctx *rq)
+{
+    return rq->body_kind == BODY_ASSET ? (size_t)pm_cfg.max_asset_bytes : pm_cfg.max_body;
+}
+
+static enum MHD_Result send_too_large(struct MHD_Connection *c, req_ctx *rq, const char *size)
+{
+    if (rq->body_kind == BODY_ASSET)
+        return send_error(c, rq, 413, "too_large", "body", "the asset%s%s%s exceeds the per-asset limit --max-asset-mb %llu",
+                          size ? " (" : "", size ? size : "", size ? " bytes)" : "",
+                          (unsigned long long)(pm_cfg.max_asset_bytes >> 20));
+    return send_error(c, rq, 413, "too_large", NULL, "the body%s%s%s exceeds the limit of %zu bytes (--max-body-mb)",
+                      size ? " (" : "", size ? size : "", size ? " bytes)" : "", pm_cfg.max_body);
+}
+
 /* First call for POST /v1/jobs: refuse before reading the body when we can. */
 static enum MHD_Result check_job_upload(struct MHD_Connection *c, req_ctx *rq)
 {
@@ -583,16 +600,15 @@ static enum MHD_Result check_job_upload(struct MHD_Connection *c, req_ctx *rq)
         char *end;
         errno = 0;
         unsigned long long n = strtoull(cl, &end, 10);
-        if (errno || *end || n > pm_cfg.max_body)
-            return send_error(c, rq, 413, "too_large", NULL, "the body (%s bytes) exceeds the limit of %zu bytes", cl,
-                              pm_cfg.max_body);
+        if (errno || *end || n > body_limit(rq))
+            return send_too_large(c, rq, cl);
     }
     if (multipart) {
         pm_error err;
         memset(&err, 0, sizeof err);
         char up[PATH_MAX];
         snprintf(up, sizeof up, "%s/uploads", pm_cfg.data_dir);
-        rq->mp = pm_multipart_begin(c, up, 0, NULL, &err);
+        rq->mp = pm_multipart_begin(c, up, pm_cfg.max_asset_bytes, "the per-file limit --max-asset-mb", &err);
         if (!rq->mp)
             return send_pm_error(c, rq, &err);
     }
@@ -652,7 +668,8 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
         *upload_data_size = 0;
         if (rq->answered || rq->body_kind == BODY_NONE)
             return MHD_YES; /* not ours to keep: discard */
-        if (rq->too_large || rq->len + n > pm_cfg.max_body) {
+        size_t limit = body_limit(rq);
+        if (rq->too_large || rq->len + n > limit) {
             /* no Content-Length (chunked): the limit holds while reading too. MHD cannot answer in
              * the middle of a body, so the rest is read and dropped, up to a bound past which the
              * connection is simply closed. */
@@ -663,7 +680,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
             pm_multipart_free(rq->mp); /* its directory goes at once */
             rq->mp = NULL;
             rq->len += n;
-            return rq->len > pm_cfg.max_body + DISCARD_MAX ? MHD_NO : MHD_YES;
+            return rq->len > limit + DISCARD_MAX ? MHD_NO : MHD_YES;
         }
         if (rq->mp) { /* streamed to files, not kept */
             rq->len += n;
@@ -674,8 +691,8 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
             size_t cap = rq->cap ? rq->cap : 16384;
             while (cap < rq->len + n + 1)
                 cap *= 2;
-            if (cap > pm_cfg.max_body + 1)
-                cap = pm_cfg.max_body + 1;
+            if (cap > limit + 1)
+                cap = limit + 1;
             char *b = realloc(rq->body, cap);
             if (!b)
                 return send_error(c, rq, 503, "nomem", NULL, "out of memory reading the body");
@@ -690,7 +707,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
     if (rq->answered)
         return MHD_YES;
     if (rq->too_large)
-        return send_error(c, rq, 413, "too_large", NULL, "the body exceeds the limit of %zu bytes", pm_cfg.max_body);
+        return send_too_large(c, rq, NULL);
     return route(c, rq);
 }
 

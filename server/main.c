@@ -13,6 +13,7 @@
 #include "auth.h"
 #include "cache.h"
 #include "diskcache.h"
+#include "bundle.h"
 #include "catalog.h"
 #include "config.h"
 #include "http.h"
@@ -47,6 +48,8 @@ static void usage(FILE *f)
             "  --max-job-mb N           per-job memory estimate budget in MB (default 8192)\n"
             "  --asset-quota-mb N       size of the content-addressed asset store in MB (default 10240;\n"
             "                           0 = no limit); uploads past it answer 507\n"
+            "  --max-asset-mb N         largest single file in MB: a PUT /v1/assets body, a bundle entry or\n"
+            "                           a multipart part (default 64; 413 beyond)\n"
             "  --asset-grace-s S        an asset no job uses is removed S seconds after its last job\n"
             "                           (default 600, so an upload survives until its job is submitted)\n"
             "  --node NAME              job-id prefix for a render farm ([A-Za-z0-9_], ids become NAME-...)\n"
@@ -129,6 +132,7 @@ static int parse_args(int argc, char **argv, const char **token_file)
     pm_cfg.max_job_bytes = (size_t)8192 << 20;
     pm_cfg.asset_quota = (uint64_t)10240 << 20;
     pm_cfg.asset_grace_s = 600;
+    pm_cfg.max_asset_bytes = (uint64_t)64 << 20;
     pm_cfg.max_connections = 256;
     pm_cfg.per_ip_connections = 128;
     pm_cfg.conn_timeout_s = 30;
@@ -138,13 +142,13 @@ static int parse_args(int argc, char **argv, const char **token_file)
 
     enum { O_LISTEN = 256, O_PORT, O_THREADS, O_DATA, O_SCENES, O_CACHE, O_TOKEN, O_QUEUE, O_BODY, O_JOBMB, O_NODE,
            O_CONNS, O_PERIP, O_TIMEOUT, O_NICE, O_WEB, O_REFS, O_KEEPJ, O_KEEPD, O_DISKCACHE,
-           O_AQUOTA, O_AGRACE, O_VERSION, O_HELP };
+           O_AQUOTA, O_AGRACE, O_MAXASSET, O_VERSION, O_HELP };
     static const struct option opts[] = {
         {"listen", required_argument, NULL, O_LISTEN}, {"port", required_argument, NULL, O_PORT},
         {"threads", required_argument, NULL, O_THREADS}, {"data-dir", required_argument, NULL, O_DATA},
         {"scenes", required_argument, NULL, O_SCENES}, {"cache-mb", required_argument, NULL, O_CACHE},
         {"token-file", required_argument, NULL, O_TOKEN}, {"max-queue", required_argument, NULL, O_QUEUE},
-        {"asset-quota-mb", required_argument, NULL, O_AQUOTA}, {"asset-grace-s", required_argument, NULL, O_AGRACE}, {"max-body-mb", required_argument, NULL, O_BODY}, {"max-job-mb", required_argument, NULL, O_JOBMB},
+        {"asset-quota-mb", required_argument, NULL, O_AQUOTA}, {"asset-grace-s", required_argument, NULL, O_AGRACE}, {"max-asset-mb", required_argument, NULL, O_MAXASSET}, {"max-body-mb", required_argument, NULL, O_BODY}, {"max-job-mb", required_argument, NULL, O_JOBMB},
         {"node", required_argument, NULL, O_NODE}, {"max-connections", required_argument, NULL, O_CONNS},
         {"per-ip-connections", required_argument, NULL, O_PERIP},
         {"connection-timeout", required_argument, NULL, O_TIMEOUT}, {"nice", required_argument, NULL, O_NICE},
@@ -182,6 +186,10 @@ static int parse_args(int argc, char **argv, const char **token_file)
         case O_AGRACE:
             if (!parse_long("asset-grace-s", optarg, 0, 365L * 86400, &v)) return 0;
             pm_cfg.asset_grace_s = v;
+            break;
+        case O_MAXASSET:
+            if (!parse_long("max-asset-mb", optarg, 1, PM_MAX_BUNDLE_BYTES >> 20, &v)) return 0;
+            pm_cfg.max_asset_bytes = (uint64_t)v << 20;
             break;
         case O_BODY:
             if (!parse_long("max-body-mb", optarg, 1, PM_MAX_SCENE_BYTES >> 20, &v)) return 0;
@@ -250,6 +258,15 @@ int main(int argc, char **argv)
     if (pm_catalog_load(pm_cfg.scenes_dir, &err) != PM_OK || pm_jobs_init(&err) != PM_OK) {
         pm_log("fatal: %s", err.message);
         return 1;
+    }
+    pm_bundle_set_max_file(pm_cfg.max_asset_bytes);
+    {
+        /* uploads still in DATA_DIR/uploads/ were cut off by a crash or a kill: no job owns them */
+        char up[PATH_MAX];
+        snprintf(up, sizeof up, "%s/uploads", pm_cfg.data_dir);
+        int n = pm_bundle_clean_uploads(up);
+        if (n > 0)
+            pm_log("uploads: removed %d partial upload%s left in %s", n, n == 1 ? "" : "s", up);
     }
     if (pm_sched_start(&err) != PM_OK || pm_http_start(&err) != PM_OK) {
         pm_log("fatal: %s", err.message);

@@ -270,6 +270,48 @@ mp_err "multipart: no boundary" 400 "Content-Type" -H 'Content-Type: multipart/f
 check "refused multipart bodies leave no upload directory and nothing outside" \
     [ -z "$(ls -A "$DATA/uploads" 2>/dev/null)" -a ! -e /tmp/photond-pwned-mp -a ! -e "$DATA/x" -a ! -e "$DATA/uploads/../x" ]
 
+# ---- the photon key takes files by contents: other names share maps, one changed byte does not ----
+if echo " $INTEGRATORS " | grep -q " photonmap "; then
+    python3 - "$ROOT/scenes" "$TMP/pk" <<'PY'
+import json, os, re, sys
+scenes, out = sys.argv[1], sys.argv[2]
+os.makedirs(out + "/a/models", exist_ok=True); os.makedirs(out + "/b/m2/t", exist_ok=True)
+os.makedirs(out + "/c/models", exist_ok=True)
+text = open(scenes + "/cornell-textured.json").read()
+obj = open(scenes + "/models/crate.obj", "rb").read(); png = open(scenes + "/models/crate.png", "rb").read()
+open(out + "/a/scene.json", "w").write(text)
+open(out + "/a/models/crate.obj", "wb").write(obj); open(out + "/a/models/crate.png", "wb").write(png)
+open(out + "/b/scene.json", "w").write(text.replace("models/crate.obj", "m2/box.obj").replace("models/crate.png", "m2/t/img.png"))
+open(out + "/b/m2/box.obj", "wb").write(obj); open(out + "/b/m2/t/img.png", "wb").write(png)
+# one byte: the first digit of the first vertex line, 0-8 -> +1 (9 -> 8)
+m = re.search(rb"(?m)^v [^\n]*?([0-9])", obj)
+i = m.start(1); d = obj[i]
+obj2 = obj[:i] + bytes([d + 1 if d < ord("9") else d - 1]) + obj[i + 1:]
+assert len(obj2) == len(obj) and sum(x != y for x, y in zip(obj, obj2)) == 1
+open(out + "/c/scene.json", "w").write(text)
+open(out + "/c/models/crate.obj", "wb").write(obj2); open(out + "/c/models/crate.png", "wb").write(png)
+PY
+    J='job={"image":{"width":16,"height":16},"render":{"integrator":"photonmap","spp":1,"seed":3,"photons":{"global":3000,"caustic":1000},"final_gather":{"rays":4}},"outputs":["exr"]}'
+    declare -A FK FC
+    for v in a b c; do
+        case $v in b) MESH=m2/box.obj TEX=m2/t/img.png ;; *) MESH=models/crate.obj TEX=models/crate.png ;; esac
+        req POST /v1/jobs -F "scene=@$TMP/pk/$v/scene.json" -F "$J" -F "$MESH=@$TMP/pk/$v/$MESH" -F "$TEX=@$TMP/pk/$v/$TEX"
+        ID=$(jget "$TMP/body" 'd["id"]')
+        [ "$CODE" = 202 ] || { bad "photon key by contents ($v): submit answered $CODE: $(head -c 300 "$TMP/body")"; continue; }
+        wait_for "$ID" 120 done failed cancelled >/dev/null
+        req GET "/v1/jobs/$ID"
+        FC[$v]=$(jget "$TMP/body" 'd["stats"]["photon_cache"]')
+        req GET "/v1/jobs/$ID/result.exr"
+        FK[$v]=$(exr_attr "$TMP/body" photon_key)
+    done
+    check "the same mesh and texture under other names: the same photon key, maps shared (${FC[b]})" \
+        [ -n "${FK[a]}" -a "${FK[a]}" = "${FK[b]}" -a "${FC[b]}" = hit ]
+    check "one byte of the OBJ changed: another photon key, maps rebuilt (${FC[c]})" \
+        [ -n "${FK[c]}" -a "${FK[a]}" != "${FK[c]}" -a "${FC[c]}" = miss ]
+else
+    skip "photon key by contents (integrator photonmap is not registered)"
+fi
+
 # a patch in job.json applies to the bundle's scene as to a bundled one
 python3 - "$TMP" <<'PY'
 import io, json, sys, tarfile
@@ -389,6 +431,36 @@ req HEAD "/v1/assets/sha256:$H_TORUS"
 check "the asset went with the last job that used it (HEAD: $CODE)" [ "$CODE" = 404 ]
 req HEAD "/v1/assets/sha256:$(sha "$TMP/blob1")"
 check "an asset no job used is swept too (grace 0; HEAD: $CODE)" [ "$CODE" = 404 ]
+
+# ---- a third daemon: partial uploads of a crash are removed at start-up; the per-file limit ----
+kill "$PID" 2>/dev/null; wait "$PID" 2>/dev/null; PID=""
+DATA=$TMP/data3
+mkdir -p "$DATA/uploads/bundle-Crash1/models" "$DATA/uploads/bundle-Crash2"
+head -c 5000 "$ROOT/scenes/models/torus.obj" >"$DATA/uploads/bundle-Crash1/models/torus.obj"
+echo '{"camera":' >"$DATA/uploads/bundle-Crash2/scene.json"
+start_daemon --max-body-mb 4 --max-asset-mb 1 || { echo "$PASS passed, $((FAIL + 1)) failed"; exit 1; }
+check "start-up removed the partial uploads a crash left in DATA_DIR/uploads/" [ -z "$(ls -A "$DATA/uploads" 2>/dev/null)" ]
+check "start-up logged the removal" grep -q "uploads: removed 2 partial uploads" "$TMP/daemon.log"
+head -c 1500000 /dev/urandom >"$TMP/blob3"
+req PUT "/v1/assets/sha256:$(sha "$TMP/blob3")" --data-binary "@$TMP/blob3"
+check "PUT of an asset over --max-asset-mb 1: 413 naming the limit ($CODE)" \
+    [ "$CODE" = 413 ] && grep -q -- "--max-asset-mb" "$TMP/body"
+req PUT "/v1/assets/sha256:$(sha "$TMP/blob3")" -H 'Transfer-Encoding: chunked' --data-binary "@$TMP/blob3"
+check "chunked PUT over --max-asset-mb: 413 ($CODE)" [ "$CODE" = 413 ] && grep -q -- "--max-asset-mb" "$TMP/body"
+mp_err "multipart part over --max-asset-mb (body within --max-body-mb)" 413 "part:big.bin" -F "scene=@$SJ" -F "big.bin=@$TMP/blob3"
+grep -q -- "--max-asset-mb" "$TMP/body" || bad "the part 413 does not name --max-asset-mb: $(head -c 200 "$TMP/body")"
+python3 - "$TMP/blob3" "$TMP/big.tar" "$SJ" <<'PY'
+import io, sys, tarfile
+buf = io.BytesIO()
+with tarfile.open(fileobj=buf, mode="w") as tf:
+    for n, d in (("scene.json", open(sys.argv[3], "rb").read()), ("big.bin", open(sys.argv[1], "rb").read())):
+        ti = tarfile.TarInfo(n); ti.size = len(d); tf.addfile(ti, io.BytesIO(d))
+open(sys.argv[2], "wb").write(buf.getvalue())
+PY
+req POST /v1/jobs -H 'Content-Type: application/x-tar' --data-binary "@$TMP/big.tar"
+check "bundle entry over --max-asset-mb: 413 naming bundle:big.bin ($CODE)" \
+    [ "$CODE" = 413 -a "$(jget "$TMP/body" 'd["error"]["field"]')" = bundle:big.bin ]
+check "refused over-size uploads leave nothing in DATA_DIR/uploads/" [ -z "$(ls -A "$DATA/uploads" 2>/dev/null)" ]
 
 kill "$PID" 2>/dev/null; wait "$PID" 2>/dev/null; PID=""
 if [ $SKIP -gt 0 ]; then echo "$PASS passed, $FAIL failed, $SKIP skipped"; else echo "$PASS passed, $FAIL failed"; fi
