@@ -378,11 +378,20 @@ int pm_cmd_submit(int argc, char **argv)
         json_decref(req);
         return rc;
     }
+    /* X-Photon-Key for a farm's nginx (deploy/nginx/): computed first, so that the asset HEADs and
+     * PUTs go to the node the job will go to */
+    char sdir[4096] = "";
+    if (a.scene_file) {
+        snprintf(sdir, sizeof sdir, "%s", a.scene_file);
+        char *slash = strrchr(sdir, '/');
+        if (slash) *slash = 0;
+        else snprintf(sdir, sizeof sdir, ".");
+    }
+    pm_remote_route_key(req, sdir[0] ? sdir : NULL, a.remote.route_key);
     if (a.scene_file && (rc = pack_assets(&a, req)) != PM_EXIT_OK) {
         json_decref(req);
         return rc;
     }
-    pm_remote_route_key(req, a.remote.route_key); /* X-Photon-Key for a farm's nginx (deploy/nginx/) */
     char *body = json_dumps(req, JSON_COMPACT);
     json_decref(req);
     if (body && a.dry_run) {

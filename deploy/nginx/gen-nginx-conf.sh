@@ -7,6 +7,10 @@
 #     has its photon maps cached; without the header (plain curl) it is spread round-robin;
 #   - /v1/jobs/NAME-... (status, results, cancel, previews, layers) goes to node NAME, the one that
 #     owns the job (a map on the id prefix); an unknown prefix is a 404 from nginx itself;
+#   - /v1/assets/ (HEAD/PUT of content-addressed files) with an X-Photon-Key goes where a POST
+#     with that key goes (`photon submit` sends the key on its asset requests too), so a job finds
+#     the files it names on its node; a bundle body (tar, zip, multipart) carries its files itself
+#     and needs no key; the nodes share nothing;
 #   - everything else (job list, health, scenes, metrics, the dashboard) is round-robin;
 #   - a node that refuses connections or does not accept them within 2 s is skipped for 10 s; a
 #     POST is passed to the next node only when it never reached the first one (nginx does not
@@ -16,18 +20,21 @@
 # --standalone DIR it prints a whole nginx.conf whose pid, logs and temp dirs live in DIR (used
 # by tests/farm/test_nginx.sh to run nginx unprivileged in the foreground).
 #
-# usage: gen-nginx-conf.sh [--listen ADDR:PORT] [--standalone DIR] [--max-body-mb N] NAME=HOST:PORT...
+# usage: gen-nginx-conf.sh [--listen ADDR:PORT] [--standalone DIR] [--max-body-mb N] [--max-asset-mb N]
+#        NAME=HOST:PORT...
 set -eu
 
 listen=127.0.0.1:8080
 standalone=""
 body_mb=16
+asset_mb=64
 while [ $# -gt 0 ]; do
     case $1 in
     --listen) listen=$2; shift 2 ;;
     --standalone) standalone=$2; shift 2 ;;
     --max-body-mb) body_mb=$2; shift 2 ;;
-    -h | --help) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --max-asset-mb) asset_mb=$2; shift 2 ;;
+    -h | --help) sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "gen-nginx-conf: unknown option $1" >&2; exit 2 ;;
     *) break ;;
     esac
@@ -95,6 +102,12 @@ EOF
 
     location = /v1/jobs {
         proxy_pass http://$photond_jobs_upstream;
+    }
+    location /v1/assets/ {          # by X-Photon-Key, as the job that will name them
+EOF
+    echo "        client_max_body_size ${asset_mb}m;   # photond --max-asset-mb"
+    cat <<'EOF'
+        proxy_pass http://$photond_post_upstream;
     }
     location ~ "^/v1/jobs/(?<photond_job_node>[A-Za-z0-9_]{1,32})-[0-9]{8}-[0-9]{6}-" {
         default_type application/json;   # for the 404 below; proxied answers keep their own

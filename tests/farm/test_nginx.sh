@@ -6,7 +6,11 @@
 # plain curl without the key spread round-robin, status and results reachable through nginx (and
 # equal to the node's own), unknown job ids answered by nginx; then the node that owns the scene
 # is killed and the farm keeps serving: jobs on the other nodes stay reachable, new jobs (keyed
-# or not) go elsewhere, health answers. Run by `make test-farm`. Bounded waits; cleanup on exit.
+# or not) go elsewhere, health answers. Scene bundles: a tar and a multipart body through nginx
+# render on whichever node took them (the files travel with the job); `photon submit` of a scene
+# with a mesh and a texture puts its files on the node its key routes the job to (X-Photon-Key on
+# the asset requests), re-submits with nothing uploaded and a cache hit, and the same files under
+# other names route to the same node. Run by `make test-farm`. Bounded waits; cleanup on exit.
 set -u
 cd "$(dirname "$0")/../.." || exit 2
 ROOT=$PWD
@@ -26,6 +30,9 @@ start_nodes 3 || { bad "three photond nodes start"; summary; exit 1; }
 NPORT=$(free_port)
 NGX=http://127.0.0.1:$NPORT
 mkdir -p "$TMP/nginx/tmp"
+# nginx started as root runs its worker as nobody, which writes request bodies over 16 KB (bundles,
+# asset uploads) to tmp/body: it must be able to reach that directory below the 0700 mktemp dir
+[ "$(id -u)" = 0 ] && chmod 0711 "$TMP"
 "$ROOT/deploy/nginx/gen-nginx-conf.sh" --listen "127.0.0.1:$NPORT" --standalone "$TMP/nginx" \
     "n1=127.0.0.1:${NODE_PORTS[0]}" "n2=127.0.0.1:${NODE_PORTS[1]}" "n3=127.0.0.1:${NODE_PORTS[2]}" >"$TMP/nginx/nginx.conf"
 check "generated nginx.conf passes nginx -t" "$NGINX" -t -q -p "$TMP/nginx" -c "$TMP/nginx/nginx.conf" -e stderr
@@ -90,6 +97,70 @@ code=$(curl -s -o "$TMP/nf.json" -w '%{http_code}' "$NGX/v1/jobs/n9-20250101-000
 check "a job id of an unknown node: 404 JSON from nginx" test "$code" = 404 -a "$(jget "$TMP/nf.json" 'd["error"]["code"]')" = not_found
 code=$(curl -s -o /dev/null -w '%{http_code}' "$NGX/v1/jobs/20250101-000000-000-0000")
 check "a job id without a node prefix: 404" test "$code" = 404
+
+# ---- scene bundles through the farm: the files travel with the job, or go where its key goes ----
+# A bundle body (tar, multipart) carries its files: whichever node takes the POST has them.
+BS=$TMP/bsc
+mkdir -p "$BS/models"
+cp "$ROOT/scenes/models/crate.obj" "$ROOT/scenes/models/crate.png" "$BS/models/"
+python3 - "$ROOT/scenes/cornell-textured.json" "$BS" <<'PY'
+import io, json, sys, tarfile
+s = json.load(open(sys.argv[1])); d = sys.argv[2]
+s["image"] = {"width": 16, "height": 16}
+json.dump(s, open(d + "/scene.json", "w"))
+buf = io.BytesIO()
+with tarfile.open(fileobj=buf, mode="w") as tf:
+    for n in ("scene.json", "models/crate.obj", "models/crate.png"):
+        tf.add(d + "/" + n, arcname=n)
+open(d + "/scene.tar", "wb").write(buf.getvalue())
+PY
+code=$(curl -s -o "$TMP/bt.json" -w '%{http_code}' --max-time 30 -H 'Content-Type: application/x-tar' \
+    --data-binary "@$BS/scene.tar" "$NGX/v1/jobs")
+BT=$(jget "$TMP/bt.json" 'd["id"]')
+if [ "$code" = 202 ] && wait_done "$NGX" "$BT" 120; then
+    curl -sf -o "$TMP/bt-nginx.exr" "$NGX/v1/jobs/$BT/result.exr"
+    curl -sf -o "$TMP/bt-node.exr" "http://127.0.0.1:${NODE_PORTS[$(idx_of "$BT")]}/v1/jobs/$BT/result.exr"
+    check "tar bundle through nginx: done on $(node_of "$BT"), its files in that node's job dir, result reachable" \
+        test -f "$TMP/node$(($(idx_of "$BT") + 1))/jobs/$BT/bundle/models/crate.obj" -a -s "$TMP/bt-nginx.exr"
+    check "tar bundle: result through nginx == the node's file" cmp -s "$TMP/bt-nginx.exr" "$TMP/bt-node.exr"
+else
+    bad "tar bundle through nginx: $code $(head -c 300 "$TMP/bt.json")"
+fi
+code=$(cd "$BS" && curl -s -o "$TMP/bm.json" -w '%{http_code}' --max-time 30 "$NGX/v1/jobs" -F scene=@scene.json \
+    -F 'job={"render":{"spp":1}}' -F models/crate.obj=@models/crate.obj -F models/crate.png=@models/crate.png)
+BM=$(jget "$TMP/bm.json" 'd["id"]')
+if [ "$code" = 202 ] && wait_done "$NGX" "$BM" 120; then
+    ok "multipart (curl -F) bundle through nginx: done on $(node_of "$BM")"
+else
+    bad "multipart bundle through nginx: $code $(head -c 300 "$TMP/bm.json")"
+fi
+# photon submit: X-Photon-Key on the asset HEADs/PUTs too, so the files land on the job's node.
+BSUB=(--server "$NGX" "$BS/scene.json" --integrator photonmap --spp 1 --set render.photons.global=3000
+    --set render.photons.caustic=1000 --set render.irradiance_cache.enabled=false --wait --timeout 120)
+F1=$("$PHOTON" submit "${BSUB[@]}" 2>"$TMP/bsub1.err" | head -1)
+F2=$("$PHOTON" submit "${BSUB[@]}" 2>"$TMP/bsub2.err" | head -1)
+H_CRATE=$(sha256sum "$BS/models/crate.obj" | cut -d' ' -f1)
+holders=""
+for i in 1 2 3; do
+    [ -f "$TMP/node$i/assets/$H_CRATE" ] && holders="$holders n$i"
+done
+check "photon submit through nginx: the uploaded files are on the node that ran the job ($F1 on$holders)" \
+    test -n "$F1" -a "$holders" = " $(node_of "$F1")"
+check "photon submit through nginx: the re-submission uploads nothing ($(grep -o 'uploaded [0-9]* ([0-9]* bytes)' "$TMP/bsub2.err"))" \
+    grep -q "uploaded 0 (0 bytes)" "$TMP/bsub2.err"
+jobdoc "$F2"
+check "photon submit through nginx: re-submission on the same node, photon-map cache hit ($F2)" \
+    test -n "$F2" -a "$(node_of "$F2")" = "$(node_of "$F1")" -a "$(jget "$TMP/doc.json" 'd["stats"]["photon_cache"]')" = hit
+# the same files under other names: the same (content) key, so the same node and its stored files
+mkdir -p "$BS/other/m"
+cp "$BS/models/crate.obj" "$BS/other/m/box.obj"; cp "$BS/models/crate.png" "$BS/other/m/box.png"
+sed 's#models/crate.obj#m/box.obj#g; s#models/crate.png#m/box.png#g' "$BS/scene.json" >"$BS/other/scene.json"
+BSUB[2]=$BS/other/scene.json
+F3=$("$PHOTON" submit "${BSUB[@]}" 2>"$TMP/bsub3.err" | head -1)
+jobdoc "$F3"
+check "the same files under other names: same node, nothing uploaded, cache hit ($F3)" \
+    test -n "$F3" -a "$(node_of "$F3")" = "$(node_of "$F1")" -a "$(jget "$TMP/doc.json" 'd["stats"]["photon_cache"]')" = hit
+grep -q "uploaded 0 (0 bytes)" "$TMP/bsub3.err" || bad "renamed files were uploaded again: $(cat "$TMP/bsub3.err")"
 
 # ---- node failure: kill the node that owns the scene ----
 stop_node $((OWNER + 1))
