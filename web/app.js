@@ -214,6 +214,8 @@
   function inputFor(field) {
     if (field == null) return null;
     if (field === 'scene_name') return 'scene_name';
+    if (sourceIs('files') && (field === '' || /^(scene|part:|bundle:|bundle$|part$|Content-Type$)/.test(field)))
+      return 'bundle';
     if (field === '' || field === 'scene' || field.startsWith('scene.') || field.startsWith('scene['))
       return 'scene_json';
     const map = {'image.width': 'width', 'image.height': 'height', 'image': 'width',
@@ -243,22 +245,24 @@
     }
     p.textContent = message;
     p.hidden = false;
-    $(inputId).setAttribute('aria-invalid', 'true');
-    $(inputId).focus();
+    const target = $(inputId) || $(`${inputId}-drop`); /* the files field is marked on its drop zone */
+    target.setAttribute('aria-invalid', 'true');
+    target.focus();
   }
 
-  function sourceIsJson() { return document.querySelector('input[name=source]:checked').value === 'json'; }
+  function sourceIs(v) { return document.querySelector('input[name=source]:checked').value === v; }
+  function sourceIsJson() { return sourceIs('json'); }
 
   function syncSource() {
-    const json = sourceIsJson();
-    $('f-scene_name').hidden = json;
-    $('f-scene_json').hidden = !json;
+    $('f-scene_name').hidden = !sourceIs('bundled');
+    $('f-scene_json').hidden = !sourceIs('json');
+    $('f-bundle').hidden = !sourceIs('files');
     syncPlaceholders();
   }
 
   function syncPlaceholders() {
     const sc = scenes.find((s) => s.name === $('scene_name').value);
-    const fromScene = !sourceIsJson() && sc;
+    const fromScene = sourceIs('bundled') && sc;
     $('width').placeholder = fromScene ? String(sc.width) : 'scene’s';
     $('height').placeholder = fromScene ? String(sc.height) : 'scene’s';
     const first = $('integrator').options[0];
@@ -293,6 +297,8 @@
       if (scene === null || typeof scene !== 'object' || Array.isArray(scene))
         return {error: ['scene_json', 'The scene must be a JSON object ({...}).']};
       req.scene = scene;
+    } else if (sourceIs('files')) {
+      if (!bundleFiles.length) return {error: ['bundle', 'Pick or drop the scene (scene.json) and its files, or a .zip.']};
     } else {
       if (!$('scene_name').value) return {error: ['scene_name', 'Pick a scene.']};
       req.scene_name = $('scene_name').value;
@@ -323,7 +329,148 @@
     return {req};
   }
 
+  /* ---- a scene with its files: multipart/form-data (or an archive as it is) ---- */
+
+  let bundleFiles = []; /* [{path, file}]: path relative to the scene's folder */
+  const ARCHIVE = [[/\.zip$/i, 'application/zip'], [/\.(tar\.gz|tgz)$/i, 'application/gzip'], [/\.tar$/i, 'application/x-tar']];
+  const archiveType = (name) => (ARCHIVE.find(([re]) => re.test(name)) || [])[1];
+
+  function sizeText(n) {
+    return n < 1024 ? `${n} B` : n < 1048576 ? `${(n / 1024).toFixed(1)} kB` : `${(n / 1048576).toFixed(1)} MB`;
+  }
+
+  /* The paths a scene document names (shapes' and lights' "file", materials' "texture"). */
+  function sceneRefs(scene) {
+    const refs = new Set();
+    const walk = (o) => {
+      if (Array.isArray(o)) o.forEach(walk);
+      else if (o && typeof o === 'object')
+        for (const [k, v] of Object.entries(o)) {
+          if ((k === 'file' || k === 'texture') && typeof v === 'string') refs.add(v);
+          else walk(v);
+        }
+    };
+    walk(scene);
+    return refs;
+  }
+  const baseName = (p) => p.slice(p.lastIndexOf('/') + 1);
+
+  /* Take picked or dropped files: a folder's common top directory is dropped from their paths. */
+  function setBundleFiles(list) {
+    list = list.filter((f) => f.file && f.path);
+    const tops = new Set(list.map((f) => (f.path.includes('/') ? f.path.split('/')[0] : '')));
+    if (tops.size === 1 && !tops.has('')) {
+      const cut = [...tops][0].length + 1;
+      list = list.map((f) => ({path: f.path.slice(cut), file: f.file}));
+    }
+    bundleFiles = list;
+    planBundle().then(showBundlePlan, (e) => showBundlePlan({error: e.message}));
+  }
+
+  /* What will be sent: {archive} or {sceneText, parts: [{name, file}], missing: [path]} or {error}. */
+  async function planBundle() {
+    if (bundleFiles.length === 1 && archiveType(bundleFiles[0].file.name))
+      return {archive: bundleFiles[0].file, type: archiveType(bundleFiles[0].file.name)};
+    if (bundleFiles.some((f) => archiveType(f.file.name)))
+      return {error: 'Send an archive on its own (one .zip, .tar or .tar.gz), or the files without it.'};
+    const jsons = bundleFiles.filter((f) => /\.json$/i.test(f.path));
+    const sc = jsons.find((f) => f.path === 'scene.json') || jsons.find((f) => baseName(f.path) === 'scene.json') ||
+      (jsons.length === 1 ? jsons[0] : null);
+    if (!sc) return {error: jsons.length ? 'Several .json files: name the scene scene.json.' : 'No scene among the files (a .json scene document).'};
+    const sceneText = await sc.file.text();
+    let scene;
+    try { scene = JSON.parse(sceneText); } catch (e) { return {error: `${sc.path} is not valid JSON: ${e.message}`}; }
+    const refs = sceneRefs(scene);
+    const byBase = new Map();
+    for (const r of refs) byBase.set(baseName(r), byBase.has(baseName(r)) ? null : r);
+    const parts = [], used = new Set();
+    for (const f of bundleFiles) {
+      if (f === sc) continue;
+      /* as the scene names it: its own path, else the one reference with its file name */
+      const name = refs.has(f.path) ? f.path : (byBase.get(baseName(f.path)) || f.path);
+      if (used.has(name)) return {error: `Two files for ${name}.`};
+      used.add(name);
+      parts.push({name, file: f.file});
+    }
+    const missing = [...refs].filter((r) => !used.has(r));
+    return {sceneName: sc.path, sceneText, sceneSize: sc.file.size, parts, missing};
+  }
+
+  function showBundlePlan(plan) {
+    const ul = $('bundle-list');
+    const li = (path, size, cls) => el('li', cls ? {class: cls} : {}, el('span', {class: 'path', text: path}),
+                                      el('span', {class: 'size', text: size}));
+    $('err-bundle').hidden = !plan.error;
+    $('err-bundle').textContent = plan.error || '';
+    if (plan.error) { ul.replaceChildren(); return; }
+    if (plan.archive) {
+      ul.replaceChildren(li(plan.archive.name, `${sizeText(plan.archive.size)} · archive, sent as it is`));
+      return;
+    }
+    ul.replaceChildren(li(`scene: ${plan.sceneName}`, sizeText(plan.sceneSize)),
+                       ...plan.parts.map((p) => li(p.name, sizeText(p.file.size))),
+                       ...plan.missing.map((m) => li(m, 'missing: the scene names it', 'missing')));
+  }
+
+  /* Files of a drop, folders walked (webkitGetAsEntry), else the flat file list. */
+  async function droppedFiles(dt) {
+    const entries = [...(dt.items || [])].map((i) => (i.webkitGetAsEntry ? i.webkitGetAsEntry() : null)).filter(Boolean);
+    if (!entries.length) return [...(dt.files || [])].map((f) => ({path: f.name, file: f}));
+    const out = [];
+    const walk = async (e) => {
+      if (e.isFile) {
+        out.push({path: e.fullPath.replace(/^\//, ''), file: await new Promise((res, rej) => e.file(res, rej))});
+      } else if (e.isDirectory) {
+        const rd = e.createReader();
+        for (;;) {
+          const batch = await new Promise((res, rej) => rd.readEntries(res, rej));
+          if (!batch.length) break;
+          for (const c of batch) await walk(c);
+        }
+      }
+    };
+    for (const e of entries) await walk(e);
+    return out;
+  }
+
+  function setupBundle() {
+    $('bundle_files').addEventListener('change', () =>
+      setBundleFiles([...$('bundle_files').files].map((f) => ({path: f.name, file: f}))));
+    $('bundle_dir').addEventListener('change', () =>
+      setBundleFiles([...$('bundle_dir').files].map((f) => ({path: f.webkitRelativePath || f.name, file: f}))));
+    const drop = $('bundle-drop');
+    drop.addEventListener('click', () => $('bundle_files').click());
+    drop.addEventListener('keydown', (ev) => { if (ev.key === 'Enter' || ev.key === ' ') { ev.preventDefault(); $('bundle_files').click(); } });
+    drop.addEventListener('dragover', (ev) => { ev.preventDefault(); drop.classList.add('over'); });
+    drop.addEventListener('dragleave', () => drop.classList.remove('over'));
+    drop.addEventListener('drop', async (ev) => {
+      ev.preventDefault();
+      drop.classList.remove('over');
+      setBundleFiles(await droppedFiles(ev.dataTransfer));
+    });
+  }
+
+  const uploads = new Map(); /* job id -> [[name, bytes]] the dashboard sent with it */
+
+  /* The fetch body of a scene-with-files job: FormData (scene, job, one part per file) or the archive. */
+  async function bundleBody(req) {
+    const plan = await planBundle();
+    if (plan.error) throw new ApiError(400, {error: {message: plan.error, field: 'bundle'}});
+    if (plan.archive)
+      return {body: plan.archive, headers: {'Content-Type': plan.type}, sent: [[plan.archive.name, plan.archive.size]],
+              note: ' (an archive: its own job.json applies, not the form\'s settings)'};
+    const fd = new FormData();
+    fd.append('scene', new Blob([plan.sceneText], {type: 'application/json'}), 'scene.json');
+    const job = Object.assign({}, req);
+    delete job.scene;
+    fd.append('job', JSON.stringify(job));
+    for (const p of plan.parts) fd.append(p.name, p.file, baseName(p.name));
+    return {body: fd, headers: {}, note: '',
+            sent: [['scene.json', plan.sceneSize], ...plan.parts.map((p) => [p.name, p.file.size])]};
+  }
+
   function setupForm() {
+    setupBundle();
     for (const r of document.querySelectorAll('input[name=source]')) r.addEventListener('change', syncSource);
     $('scene_name').addEventListener('change', syncPlaceholders);
     $('scene_file').addEventListener('change', async () => {
@@ -339,10 +486,20 @@
       btn.disabled = true;
       $('submit-status').textContent = 'Submitting…';
       try {
-        const doc = await apiJson('/v1/jobs', {method: 'POST', headers: {'Content-Type': 'application/json'},
-                                               body: JSON.stringify(req)});
+        let doc;
+        if (sourceIs('files')) {
+          const b = await bundleBody(req);
+          const bytes = b.sent.reduce((a, [, n]) => a + n, 0);
+          $('submit-status').textContent = `Uploading ${b.sent.length} files (${sizeText(bytes)})…`;
+          doc = await apiJson('/v1/jobs', {method: 'POST', headers: b.headers, body: b.body});
+          uploads.set(doc.id, b.sent);
+          $('submit-status').textContent = `Submitted ${doc.id} with ${b.sent.length} files (${sizeText(bytes)})${b.note}.`;
+        } else {
+          doc = await apiJson('/v1/jobs', {method: 'POST', headers: {'Content-Type': 'application/json'},
+                                           body: JSON.stringify(req)});
+          $('submit-status').textContent = `Submitted ${doc.id}.`;
+        }
         docs.set(doc.id, doc);
-        $('submit-status').textContent = `Submitted ${doc.id}.`;
         location.hash = `#/jobs/${encodeURIComponent(doc.id)}`;
       } catch (e) {
         $('submit-status').textContent = '';
@@ -503,6 +660,11 @@
     $('job-skipped').replaceChildren(...(sk.length ? sk.map((s) => el('li', {text: s}))
                                                    : [el('li', {class: 'empty', text: 'nothing'})]));
 
+    const up = uploads.get(doc.id);
+    $('job-files-box').hidden = !up;
+    if (up)
+      $('job-files').replaceChildren(...up.map(([n, b]) => el('li', {}, el('span', {class: 'path', text: n}),
+                                                               el('span', {class: 'size', text: sizeText(b)}))));
     const dl = $('downloads');
     dl.replaceChildren();
     const links = doc.links || {};

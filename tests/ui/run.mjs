@@ -3,7 +3,8 @@
 // on a free loopback port with bearer-token auth, a temporary data dir and --web-dir web, then
 // does what a student would: types the token, submits cornell-specular at small settings, watches
 // the progress bar, the live preview and the final image, opens layers, cancels a second job and
-// submits invalid input. Also checks the static file server and the layers endpoint over plain
+// submits invalid input; submits a scene with its files (file picker, folder, drag and drop, a
+// zip) and sees what was uploaded. Also checks the static file server and the layers endpoint over plain
 // HTTP. Screenshots go to tests/ui/artifacts/ (git-ignored). Prints "N passed, M failed" last and
 // exits non-zero on any failure. Every wait is bounded.
 import { spawn } from 'node:child_process';
@@ -351,6 +352,108 @@ async function main() {
     await page.click('#submit-btn');
     await page.waitForSelector('#err-fg_rays:not([hidden])');
     check(await page.isHidden('#err-spp'), 'the old spp error stayed');
+  });
+
+  // ---- a scene with its files (issue 18): file picker, folder picker, drag and drop, a zip ----
+  const bdir = path.join(tmp, 'myscene');
+  fs.mkdirSync(path.join(bdir, 'models'), { recursive: true });
+  const textured = JSON.parse(fs.readFileSync(path.join(ROOT, 'scenes/cornell-textured.json'), 'utf8'));
+  fs.writeFileSync(path.join(bdir, 'scene.json'), JSON.stringify(textured));
+  for (const f of ['crate.obj', 'crate.png']) fs.copyFileSync(path.join(ROOT, 'scenes/models', f), path.join(bdir, 'models', f));
+  const crateObj = fs.readFileSync(path.join(bdir, 'models/crate.obj'));
+  const FILES = { width: 48, height: 48, spp: 4 };
+  const dataDir = path.join(tmp, 'data-auth');
+
+  async function fillFiles(o) {
+    await fillForm(page, { scene: 'cornell-textured', integrator: 'path', ...FILES });
+    await page.check('input[name=source][value=files]');
+    check(await page.isVisible('#bundle-drop') && await page.isHidden('#scene_json'), 'the files field is not shown');
+    if (o.files) await page.setInputFiles('#bundle_files', o.files);
+    if (o.dir) await page.setInputFiles('#bundle_dir', o.dir);
+  }
+  async function listed() {
+    return page.$$eval('#bundle-list li', (lis) => lis.map((li) => li.querySelector('.path').textContent + ' ' +
+      li.querySelector('.size').textContent));
+  }
+  async function finishes() {
+    await page.click('#submit-btn');
+    await page.waitForURL(/#\/jobs\//, { timeout: 20000 });
+    const id = decodeURIComponent(page.url().split('#/jobs/')[1]);
+    await page.waitForSelector('#job-state.state-done', { timeout: 60000 });
+    await page.waitForSelector('#job-image[data-kind=final]', { timeout: 20000 });
+    const st = await imageStats(page, '#job-image');
+    check(st.w === FILES.width && st.mean > 10 && st.std > 5, `the image looks wrong: ${JSON.stringify(st)}`);
+    return id;
+  }
+
+  await test('scene with files (file picker): the list names each file as the scene does; renders; the job page shows the uploads', async () => {
+    // picked flat: crate.obj / crate.png are matched to the scene's models/crate.obj / models/crate.png
+    await fillFiles({ files: ['scene.json', 'models/crate.obj', 'models/crate.png'].map((f) => path.join(bdir, f)) });
+    await page.waitForFunction(() => document.querySelectorAll('#bundle-list li').length === 3);
+    const items = await listed();
+    log(`     list: ${items.join(' | ')}`);
+    check(items.some((t) => /^scene: scene\.json/.test(t)), `no scene line: ${items}`);
+    check(items.some((t) => t.startsWith('models/crate.obj 958 B')), `crate.obj not listed as models/crate.obj: ${items}`);
+    check(items.some((t) => t.startsWith('models/crate.png')), `crate.png not listed: ${items}`);
+    await shot(page, '11-files-picked.png');
+    const id = await finishes();
+    const up = await page.$$eval('#job-files li .path', (l) => l.map((x) => x.textContent));
+    check(up.join(',') === 'scene.json,models/crate.obj,models/crate.png', `uploaded files shown: ${up}`);
+    const onDisk = path.join(dataDir, 'jobs', id, 'bundle', 'models', 'crate.obj');
+    check(fs.existsSync(onDisk) && fs.readFileSync(onDisk).equals(crateObj), `the daemon does not hold ${onDisk}`);
+    const doc = JSON.parse((await raw(port, 'GET', `/v1/jobs/${encodeURIComponent(id)}`, auth)).body);
+    check(doc.image.width === FILES.width, `the form's settings were not sent (image ${JSON.stringify(doc.image)})`);
+    await shot(page, '12-files-job.png');
+  }, 90000);
+
+  await test('scene with files: a folder picked, drag and drop, a .zip', async () => {
+    await fillFiles({ dir: bdir });
+    await page.waitForFunction(() => document.querySelectorAll('#bundle-list li').length === 3);
+    const items = await listed();
+    check(items.some((t) => t.startsWith('models/crate.obj')) && !items.some((t) => /myscene/.test(t)),
+      `folder paths not relative to the folder: ${items}`);
+    await finishes();
+    // drag and drop: files made in the page, dropped on the zone
+    await fillFiles({});
+    const b64 = (f) => fs.readFileSync(path.join(bdir, f)).toString('base64');
+    await page.evaluate(({ files }) => {
+      const dt = new DataTransfer();
+      for (const [name, data] of files) {
+        const bytes = Uint8Array.from(atob(data), (c) => c.charCodeAt(0));
+        dt.items.add(new File([bytes], name));
+      }
+      const zone = document.getElementById('bundle-drop');
+      zone.dispatchEvent(new DragEvent('dragover', { dataTransfer: dt, bubbles: true, cancelable: true }));
+      zone.dispatchEvent(new DragEvent('drop', { dataTransfer: dt, bubbles: true, cancelable: true }));
+    }, { files: [['scene.json', b64('scene.json')], ['crate.obj', b64('models/crate.obj')], ['crate.png', b64('models/crate.png')]] });
+    await page.waitForFunction(() => document.querySelectorAll('#bundle-list li').length === 3);
+    check((await listed()).some((t) => t.startsWith('models/crate.png')), 'dropped files not matched to the scene');
+    await shot(page, '13-files-dropped.png');
+    await finishes();
+    // a zip, sent as it is (its own job.json sets the size)
+    const zip = path.join(tmp, 'myscene.zip');
+    const py = spawn('python3', ['-c', `import json, sys, zipfile
+d = sys.argv[1]
+with zipfile.ZipFile(sys.argv[2], "w") as z:
+    for n in ("scene.json", "models/crate.obj", "models/crate.png"): z.write(d + "/" + n, n)
+    z.writestr("job.json", json.dumps({"image": {"width": 48, "height": 48}, "render": {"integrator": "path", "spp": 4}}))`, bdir, zip]);
+    await new Promise((res, rej) => py.on('exit', (c) => (c === 0 ? res() : rej(new Error(`python3 exited ${c}`)))));
+    await fillFiles({ files: [zip] });
+    await page.waitForFunction(() => /archive/.test(document.getElementById('bundle-list').textContent));
+    await finishes();
+  }, 150000);
+
+  await test('scene with files: a file the scene names is missing -> listed as missing, the server error beside the field', async () => {
+    await fillFiles({ files: [path.join(bdir, 'scene.json'), path.join(bdir, 'models/crate.png')] });
+    await page.waitForSelector('#bundle-list li.missing');
+    check((await page.textContent('#bundle-list li.missing')).includes('models/crate.obj'), 'the missing file is not named');
+    await page.click('#submit-btn');
+    await page.waitForSelector('#err-bundle:not([hidden])');
+    const msg = await page.textContent('#err-bundle');
+    check(/crate\.obj/.test(msg) && /shapes/.test(msg), `message: ${msg}`);
+    check(/#\/$/.test(page.url()), 'navigated away on an error');
+    check(await page.getAttribute('#bundle-drop', 'aria-invalid') === 'true', 'the files field is not marked invalid');
+    await shot(page, '14-files-missing.png');
   });
 
   await test('without token auth the page asks for nothing and works', async () => {
