@@ -130,6 +130,8 @@ static int parse_args(int argc, char **argv, submit_args *a)
     return 0;
 }
 
+static char scene_route_key[PM_ROUTE_KEY_LEN]; /* set by scene_request */
+
 /* The inline-scene request: the file's document with the overrides applied, validated as the
  * daemon will (no base directory: meshes are not allowed in inline scenes). */
 static pm_status scene_request(const submit_args *a, json_t *req, pm_error *err)
@@ -157,6 +159,9 @@ static pm_status scene_request(const submit_args *a, json_t *req, pm_error *err)
         else snprintf(dir, sizeof dir, ".");
         st = pm_proto_scene_from_json(root, dir, &desc, &rs, err);
         if (st == PM_OK) st = pm_proto_check_render(&rs, &desc, err);
+        /* the farm routing key: the photon key of the scene as the daemon will load it (files by
+         * their contents), computed here where the files are loaded anyway */
+        if (st == PM_OK) pm_proto_photon_key(&desc, &rs, scene_route_key);
         pm_scene_desc_free(&desc);
     }
     if (st == PM_OK) json_object_set_new(req, "scene", root);
@@ -378,16 +383,10 @@ int pm_cmd_submit(int argc, char **argv)
         json_decref(req);
         return rc;
     }
-    /* X-Photon-Key for a farm's nginx (deploy/nginx/): computed first, so that the asset HEADs and
-     * PUTs go to the node the job will go to */
-    char sdir[4096] = "";
-    if (a.scene_file) {
-        snprintf(sdir, sizeof sdir, "%s", a.scene_file);
-        char *slash = strrchr(sdir, '/');
-        if (slash) *slash = 0;
-        else snprintf(sdir, sizeof sdir, ".");
-    }
-    pm_remote_route_key(req, sdir[0] ? sdir : NULL, a.remote.route_key);
+    /* X-Photon-Key for a farm's nginx (deploy/nginx/): set first, so that the asset HEADs and PUTs
+     * go to the node the job will go to (a scene file: its photon key with the files loaded) */
+    if (a.scene_file) snprintf(a.remote.route_key, sizeof a.remote.route_key, "%s", scene_route_key);
+    else pm_remote_route_key(req, a.remote.route_key);
     if (a.scene_file && (rc = pack_assets(&a, req)) != PM_EXIT_OK) {
         json_decref(req);
         return rc;

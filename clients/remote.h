@@ -22,10 +22,7 @@ typedef struct {
 
 /* The farm routing key of a job request (clients/route_key.c): the inline scene's photon key,
  * or a hash of the bundled scene's name and photon overrides; "" if there is none. */
-/* base_dir: the scene file's directory, where its meshes and textures are (NULL: none; a scene
- * that names files then gets no key). The key is computed before the files are uploaded, so the
- * asset HEADs and PUTs carry it too and reach the node the job will go to. */
-void pm_remote_route_key(const json_t *req, const char *base_dir, char out[PM_ROUTE_KEY_LEN]);
+void pm_remote_route_key(const json_t *req, char out[PM_ROUTE_KEY_LEN]);
 
 /* The options every daemon command takes; add PM_REMOTE_LONG_OPTIONS to a getopt_long table
  * and pass each option returned to pm_remote_option. */

@@ -2,8 +2,7 @@
  * an nginx in front of several photond nodes (deploy/nginx/, `hash $http_x_photon_key
  * consistent`) sends the jobs of one scene to the node holding its photon maps. For an inline
  * scene it is the scene's canonical photon key (pm_proto_photon_key: geometry, materials,
- * lights, photon settings, seed; meshes and textures by their contents, loaded from the scene
- * file's directory, so it is the daemon's key whatever the files are called); for a bundled scene (only the daemon has the file) a SHA-256
+ * lights, photon settings, seed); for a bundled scene (only the daemon has the file) a SHA-256
  * of its name and the overrides that reach the photon maps (render.seed, render.photons.*).
  * Only routing depends on it: a wrong or missing key costs a cache miss, never a wrong image. */
 #include <nettle/sha2.h>
@@ -19,7 +18,7 @@ static void hex(const uint8_t *d, size_t n, char *out)
     for (size_t i = 0; i < n; i++) snprintf(out + 2 * i, 3, "%02x", d[i]);
 }
 
-void pm_remote_route_key(const json_t *req, const char *base_dir, char out[PM_ROUTE_KEY_LEN])
+void pm_remote_route_key(const json_t *req, char out[PM_ROUTE_KEY_LEN])
 {
     out[0] = '\0';
     const json_t *scene = json_object_get(req, "scene"), *render = json_object_get(req, "render");
@@ -29,7 +28,7 @@ void pm_remote_route_key(const json_t *req, const char *base_dir, char out[PM_RO
         memset(&desc, 0, sizeof desc);
         pm_render_settings rs;
         pm_error err;
-        if (pm_proto_scene_from_json(scene, base_dir, &desc, &rs, &err) == PM_OK &&
+        if (pm_proto_scene_from_json(scene, NULL, &desc, &rs, &err) == PM_OK &&
             pm_proto_apply_render(render, "render", &rs, &err) == PM_OK)
             pm_proto_photon_key(&desc, &rs, out);
         pm_scene_desc_free(&desc);
