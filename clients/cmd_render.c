@@ -360,8 +360,11 @@ static int render_main(int argc, char **argv, int photons)
     struct pm_photon_maps *loaded = NULL;
     char maps_origin[PATH_MAX + 32];
     if (a.maps) {
-        if (!pm_integrator_uses_photon_maps(job.settings.integrator)) {
-            fprintf(stderr, "photon: --maps: integrator %s uses no photon maps\n", job.settings.integrator);
+        if (!pm_render_uses_cached_maps(&job.settings)) {
+            fprintf(stderr, "photon: --maps: integrator %s uses no photon maps%s\n", job.settings.integrator,
+                    pm_integrator_uses_photon_maps(job.settings.integrator)
+                        ? " it could read (photons.progressive is on: new maps every pass; set render.photons.progressive=off)"
+                        : "");
             pm_pool_free(pool);
             pm_scene_free(scene);
             return PM_EXIT_USAGE;

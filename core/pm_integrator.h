@@ -50,6 +50,9 @@ typedef struct pm_integrator_type {
 } pm_integrator_type;
 
 const pm_integrator_type *pm_integrator_find(const char *name);
+/* The type that renders a job of integrator `it` with these (resolved) settings: `it`, or
+ * the progressive photonmap when photons.progressive is on (photonmap_progressive.c). */
+const pm_integrator_type *pm_integrator_variant(const pm_integrator_type *it, const pm_render_settings *rs);
 
 /* ---- Shared helpers for integrators (core/integrators/common.c) ---- */
 

@@ -36,7 +36,13 @@ typedef struct {
     uint64_t importons;       /* visual importance: importon paths traced from the camera (0: off) */
     int importon_depth;       /* non-specular bounces an importon path is followed */
     int shadow_estimate;      /* photons looked at to decide a point's visibility of a light */
+    /* Progressive photonmap (core/integrators/photonmap_progressive.c): PM_PROGRESSIVE_*;
+     * pm_render_resolve turns AUTO into ON or OFF. */
+    int progressive;
+    float progressive_alpha;  /* radius reduction α of Knaus & Zwicker 2011, in (0, 1) */
+    int progressive_gather_rays; /* final-gather rays per pixel and pass (0: automatic) */
 } pm_photon_settings;
+enum { PM_PROGRESSIVE_AUTO = 0, PM_PROGRESSIVE_ON = 1, PM_PROGRESSIVE_OFF = 2 };
 
 typedef struct {
     char integrator[32];
@@ -237,6 +243,11 @@ bool pm_render_over_budget(const pm_render_job *job, double cost_s);
 
 /* Integrators that use (cacheable) photon maps: photonmap, photonmap-direct. */
 bool pm_integrator_uses_photon_maps(const char *name);
+
+/* Does the job read photon maps it may take from a cache or a maps file (job->maps)? True for
+ * the photon-map integrators except progressive photonmap (photons.progressive resolved on),
+ * which traces new maps every pass and never keeps them. Call after pm_render_resolve. */
+bool pm_render_uses_cached_maps(const pm_render_settings *rs);
 
 /* Append a point to the job's error curve (comparing the film with job->reference when
  * set). For integrators that drive their own passes. */

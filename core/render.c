@@ -378,7 +378,7 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
         job->stats.ndecisions = nd;
     }
     int64_t t_start = job->start_ns; /* the job's clock (its budget counts from here) */
-    const pm_integrator_type *it = pm_integrator_find(rs->integrator);
+    const pm_integrator_type *it = pm_integrator_variant(pm_integrator_find(rs->integrator), rs);
     if (!it) return pm_error_set(err, PM_ERR_INVALID, "render.integrator", "unknown integrator \"%s\"", rs->integrator);
     if (rs->spp < 1) return pm_error_set(err, PM_ERR_INVALID, "render.spp", "must be >= 1");
     const pm_scene *scene = job->scene;

@@ -11,6 +11,7 @@
 
 static const char *const envelopes[] = {"sphere", "disc", NULL};
 static const char *const filters[] = {"none", "cone", "gauss", "simpson", NULL};
+static const char *const progressive_modes[] = {"auto", "on", "off", NULL};
 static const char *const adaptive_metrics[] = {"absolute", "relative", NULL};
 
 static const pm_param render_params[] = {
@@ -56,6 +57,16 @@ static const pm_param render_params[] = {
      "(Jensen & Christensen 1995; photonmap)"},
     {"photons.shadow_estimate", PM_P_INT, PP(shadow_estimate), {24, 0, 0}, 4, 10000, 0, NULL,
      "photons examined per visibility decision"},
+    {"photons.progressive", PM_P_ENUM, PP(progressive), {0, 0, 0}, 0, 2, 0, progressive_modes,
+     "photonmap only: auto | on | off. On: every pass traces new, independent photon maps (seeded from seed and "
+     "the pass) and shrinks the lookup radii (Knaus & Zwicker 2011); the image is the average of the passes, so "
+     "the error keeps falling (consistent); no irradiance cache, precomputed irradiance or map cache. "
+     "auto: on with stop.max_seconds or stop.target_error, off otherwise (render.spp then counts passes when on)"},
+    {"photons.progressive_alpha", PM_P_FLOAT, PP(progressive_alpha), {0.6666667f, 0, 0}, 0, 1,
+     PM_PF_MIN_EXCL | PM_PF_MAX_EXCL, NULL,
+     "progressive photonmap: radius reduction, r_(i+1)^2 = r_i^2 (i + alpha) / (i + 1)"},
+    {"photons.progressive_gather_rays", PM_P_INT, PP(progressive_gather_rays), {0, 0, 0}, 0, 65536, 0, NULL,
+     "progressive photonmap: final-gather rays per pixel and pass (0 = automatic)"},
     {"final_gather.rays", PM_P_INT, RP(fg_rays), {64, 0, 0}, 1, 65536, 0, NULL, "final-gather rays per shading point"},
     {"final_gather.precomputed", PM_P_BOOL, RP(fg_precomputed), {1, 0, 0}, 0, 1, 0, NULL,
      "gather rays landing on diffuse surfaces read the precomputed irradiance (one lookup) "

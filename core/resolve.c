@@ -132,6 +132,10 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
     pm_photon_settings *ps = &rs->photons;
     uint64_t full_g, full_c;
     pm_render_auto_photons(W, H, &full_g, &full_c);
+    /* Progressive photonmap: the counts are per pass, and a budget ends the passes instead of
+     * shrinking the maps (photonmap_progressive.c). */
+    bool progressive = pm_pm_progressive_decide(job);
+    if (progressive) pm_pm_progressive_auto_photons(W, H, &full_g, &full_c);
     bool auto_g = rs->photons_auto && !(rs->photons_given & PM_GIVEN_GLOBAL);
     bool auto_c = rs->photons_auto && !(rs->photons_given & PM_GIVEN_CAUSTIC);
     bool auto_e = !(rs->photons_given & PM_GIVEN_MAX_EMITTED) && ps->max_emitted == 0;
@@ -150,7 +154,7 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
      * precomputed irradiance record (timed on the pilot's global map). */
     bool want_radius = ps->importons == 0 && ((needs.global && ps->max_radius <= 0.0f) || (needs.caustic && ps->caustic_max_radius <= 0.0f));
     double fg = 0.0, fc = 0.0, t_emit = 0.0, t_store = 0.0, t_irr = 0.0;
-    if (want_radius || budget > 0.0) {
+    if (want_radius || (budget > 0.0 && !progressive)) {
         pm_photon_settings pilot = *ps;
         pilot.global = pilot.caustic = (uint64_t)PILOT_EMITTED * (uint64_t)(ps->max_depth + 2);
         pilot.max_emitted = PILOT_EMITTED;
@@ -169,7 +173,7 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
         fc = (double)nc / e;
         t_emit = m->trace_s / e;
         t_store = ng + nc ? m->build_s / (double)(ng + nc) : 0.0;
-        if (budget > 0.0 && ps->irradiance_stride > 0 && ng > 0) {
+        if (budget > 0.0 && !progressive && ps->irradiance_stride > 0 && ng > 0) {
             enum { PROBES = 256 };
             pm_knn_scratch ks;
             if (pm_knn_scratch_init(&ks, ps->estimate, err) != PM_OK) {
@@ -194,7 +198,7 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
     /* Under a budget: halve the automatic counts until the predicted trace (with a 25% margin
      * for the kd-tree builds) fits the photon share. Halving keeps repeated jobs on the same
      * counts, so they share cached maps. */
-    if (budget > 0.0) {
+    if (budget > 0.0 && !progressive) {
         double share = PM_BUDGET_PHOTON_SHARE * budget;
         double left = budget * PM_BUDGET_PREP_SHARE - secs(pm_now_ns() - job->start_ns);
         if (left < share) share = left > 0.0 ? left : 0.0;
@@ -222,9 +226,9 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
                             (unsigned long long)(auto_c && ps->caustic ? full_c / ps->caustic : 1));
     }
     if (auto_g) pm_stats_decide(st, "photons.global %llu (auto: %s)", (unsigned long long)ps->global,
-                                ps->global == full_g ? "2 per pixel" : "reduced for the budget");
+                                progressive ? "per pass, 1 per 2 pixels" : ps->global == full_g ? "2 per pixel" : "reduced for the budget");
     if (auto_c) pm_stats_decide(st, "photons.caustic %llu (auto: %s)", (unsigned long long)ps->caustic,
-                                ps->caustic == full_c ? "1 per pixel" : "reduced for the budget");
+                                progressive ? "per pass, 1 per 4 pixels" : ps->caustic == full_c ? "1 per pixel" : "reduced for the budget");
     if (auto_e && rs->photons_auto) pm_stats_decide(st, "photons.max_emitted %llu (auto: 30 per stored photon of the larger map)",
                                                     (unsigned long long)ps->max_emitted);
 

@@ -159,7 +159,8 @@ static void run_job(pm_job *j)
         have_ref = true;
     }
     rj->reference = have_ref ? &ref_film : NULL;
-    if (pm_integrator_uses_photon_maps(rj->settings.integrator)) {
+    /* Progressive photonmap traces new maps every pass: nothing to look up or keep. */
+    if (pm_render_uses_cached_maps(&rj->settings)) {
         ref = pm_cache_get(key);
         if (ref) {
             source = PM_MAPS_MEMORY;

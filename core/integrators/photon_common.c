@@ -209,7 +209,7 @@ pm_status pm_render_build_photon_maps(pm_render_job *job, pm_error *err)
 {
     pm_status s = pm_render_resolve(job, err);
     if (s != PM_OK) return s;
-    if (job->maps || !pm_integrator_uses_photon_maps(job->settings.integrator)) return PM_OK;
+    if (job->maps || !pm_render_uses_cached_maps(&job->settings)) return PM_OK; /* not for progressive photonmap */
     const pm_photon_settings *ps = &job->settings.photons;
     pm_photon_needs needs = pm_pm_scene_needs(job->scene, ps, NULL, NULL, NULL, NULL);
     if (!needs.global && !needs.caustic) return PM_OK;

@@ -35,4 +35,14 @@ rgb pm_pm_estimate(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_m
  * normal agrees (cos > 0.9) within the global radius; false if there is none. */
 bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit *hit, const pm_shade *sh, rgb *out);
 
+/* ---- progressive photonmap (photonmap_progressive.c) ---- */
+
+/* Resolves photons.progressive (auto: on for photonmap with stop.max_seconds or
+ * stop.target_error) into ON or OFF, with its decision; true when on. pm_render_resolve. */
+bool pm_pm_progressive_decide(pm_render_job *job);
+/* The automatic per-pass photon counts of a width x height image when progressive. */
+void pm_pm_progressive_auto_photons(int width, int height, uint64_t *global, uint64_t *caustic);
+/* The squared radius scale of 0-based pass i for alpha (s_0^2 = 1). */
+double pm_pm_progressive_scale2(int pass, double alpha);
+
 #endif

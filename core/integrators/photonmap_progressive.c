@@ -1,0 +1,477 @@
+/* photonmap_progressive.c — photonmap made consistent: probabilistic progressive photon mapping
+ * (Knaus & Zwicker 2011) around Jensen's two-pass method. Pass i (0-based):
+ *   1. new, independent global and caustic maps of photons.global / photons.caustic stored
+ *      photons (per pass), traced with the seed hash(seed, i): no irradiance precomputation, no
+ *      shadow photons, no importons, never cached;
+ *   2. one camera sample per pixel, as photonmap's li: direct light by shadow rays, the caustic
+ *      map's estimate, and final gathering (photons.progressive_gather_rays rays, stratified)
+ *      into the global map — no irradiance cache, no precomputed irradiance (a nearest-record
+ *      lookup blurs at the record spacing, which does not shrink with the passes);
+ *   3. the image is the plain average of the passes' images (per-pixel sums in pass order, so
+ *      it is the same for any thread count).
+ * The estimates: the k nearest photons (k = photons.estimate / caustic_estimate, within the
+ * resolved max radius) define the pass's base radius r0(x); of those, the photons within
+ * s_i r0(x) are summed and divided by π s_i² r0(x)², with s_0 = 1 and
+ *   s_(i+1)² = s_i² (i + 1 + α) / (i + 2)           (r_(j+1)² = r_j² (j + α)/(j + 1), j = i + 1).
+ * The k-th photon only defines r0 and is never counted, so in pass 0 this is the (k-1)/(π r²)
+ * estimate, unbiased for a uniform density; the bias (∝ the local curvature of the irradiance
+ * times the squared radius) falls as s_i² ~ i^(α-1) and the variance of the average as
+ * i^(-α): the error keeps falling instead of flattening at the bias of one map. Box kernel. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "../photon/pm_photon_trace.h"
+#include "../scene_internal.h"
+#include "photon_common.h"
+
+/* Automatic per-pass photon counts: about one stored global photon per two pixels (one caustic
+ * per four). A pass is meant to be a small slice of a budget; the passes add up the photons. */
+void pm_pm_progressive_auto_photons(int width, int height, uint64_t *global, uint64_t *caustic)
+{
+    double px = (double)width * (double)height;
+    if (global) *global = (uint64_t)fmin(5e5, fmax(2e4, 0.5 * px));
+    if (caustic) *caustic = (uint64_t)fmin(2.5e5, fmax(1e4, 0.25 * px));
+}
+
+/* Automatic final-gather rays per pixel and pass. */
+enum { AUTO_GATHER_RAYS = 8 };
+
+bool pm_pm_progressive_decide(pm_render_job *job)
+{
+    pm_render_settings *rs = &job->settings;
+    pm_photon_settings *ps = &rs->photons;
+    pm_render_stats *st = &job->stats;
+    bool photonmap = strcmp(rs->integrator, "photonmap") == 0;
+    bool budget = rs->stop.max_seconds > 0.0f || rs->stop.target_error > 0.0f;
+    int mode = ps->progressive;
+    if (mode == PM_PROGRESSIVE_ON && !photonmap) {
+        pm_stats_decide(st, "photons.progressive on ignored: only photonmap has a progressive mode (sppm is progressive)");
+        mode = PM_PROGRESSIVE_OFF;
+    } else if (mode == PM_PROGRESSIVE_AUTO) {
+        mode = photonmap && budget ? PM_PROGRESSIVE_ON : PM_PROGRESSIVE_OFF;
+        if (photonmap)
+            pm_stats_decide(st, "progressive photon mapping %s (photons.progressive auto: %s)", mode == PM_PROGRESSIVE_ON ? "on" : "off",
+                            mode == PM_PROGRESSIVE_ON ? (rs->stop.max_seconds > 0.0f ? "a time budget" : "a target error")
+                                                      : "no time budget or target error: one set of cacheable maps");
+    } else if (photonmap && mode == PM_PROGRESSIVE_ON) {
+        pm_stats_decide(st, "progressive photon mapping on (photons.progressive on)");
+    }
+    ps->progressive = mode;
+    if (mode == PM_PROGRESSIVE_ON)
+        pm_stats_decide(st, "progressive: new maps every pass, radii shrinking with alpha %.3g (Knaus & Zwicker 2011); "
+                        "per-pass maps are not cached", ps->progressive_alpha);
+    return mode == PM_PROGRESSIVE_ON;
+}
+
+bool pm_render_uses_cached_maps(const pm_render_settings *rs)
+{
+    return pm_integrator_uses_photon_maps(rs->integrator) && rs->photons.progressive != PM_PROGRESSIVE_ON;
+}
+
+extern const pm_integrator_type pm_integrator_photonmap_progressive;
+
+const pm_integrator_type *pm_integrator_variant(const pm_integrator_type *it, const pm_render_settings *rs)
+{
+    if (it && strcmp(it->name, "photonmap") == 0 && rs->photons.progressive == PM_PROGRESSIVE_ON)
+        return &pm_integrator_photonmap_progressive;
+    return it;
+}
+
+/* Squared radius scale of pass i: s_0² = 1, s_(i+1)² = s_i² (i + 1 + α) / (i + 2). */
+double pm_pm_progressive_scale2(int pass, double alpha)
+{
+    double s2 = 1.0;
+    for (int i = 0; i < pass; i++) s2 *= ((double)i + 1.0 + alpha) / ((double)i + 2.0);
+    return s2;
+}
+
+typedef struct {
+    pm_render_ctx *rc;
+    pm_film *film;
+    const struct pm_photon_maps *maps; /* this pass's */
+    bool use_global, use_caustic;
+    float s2;                          /* this pass's squared radius scale */
+    int pass, gather_rays;
+    pm_knn_scratch *scratch;           /* one per pool thread */
+    double *sum[5];                    /* per layer: sum over passes, width * height * 3 */
+    double *odd;                       /* beauty: sum over the odd passes */
+} prog_ctx;
+
+typedef struct {
+    const pm_material *mat;
+    const pm_shade *sh;
+} brdf_ctx;
+
+/* The shrunk-radius estimate described at the top: reflected radiance toward wo. */
+static rgb prog_estimate(const prog_ctx *c, pm_knn_scratch *ks, const pm_photon_map *map, int k, float max_radius,
+                         const pm_hit *hit, const pm_shade *sh)
+{
+    const pm_photon_settings *ps = &c->rc->settings->photons;
+    float3 n = sh->frame.n;
+    float3 wo = pm_frame_to_world(&sh->frame, sh->wo_local);
+    if (f3_dot(wo, n) < 0.0f) n = f3_neg(n); /* gather on the side the viewer is on */
+    int envelope = ps->envelope == PM_ENVELOPE_DISC ? PM_ENVELOPE_DISC : PM_ENVELOPE_SPHERE;
+    float r2;
+    int found = pm_photon_map_knn_surface(map, hit->p, n, k, max_radius, envelope, ks, &r2);
+    if (found == 0 || !(r2 > 0.0f) || isinf(r2)) return f3s(0.0f);
+    float rr2 = c->s2 * r2, inv = 1.0f / rr2;
+    const pm_photon *ph = pm_photon_map_photons(map);
+    float3 x = hit->p;
+    rgb sum = f3s(0.0f);
+    for (int i = 1; i <= found; i++) {
+        /* strictly inside: the k-th photon (at r0 exactly) only defines the radius */
+        if (!(ks->heap[i].d2 < rr2)) continue;
+        const pm_photon *p = &ph[ks->heap[i].index];
+        if (envelope == PM_ENVELOPE_DISC) { /* the lens of the shrunk disc (pm_photon_map.h) */
+            float dx = p->pos[0] - x.x, dy = p->pos[1] - x.y, dz = p->pos[2] - x.z;
+            float h = dx * n.x + dy * n.y + dz * n.z;
+            float u2 = pm_clampf((dx * dx + dy * dy + dz * dz - h * h) * inv, 0.0f, 1.0f);
+            float lim = PM_DISC_SLACK + PM_DISC_CURVATURE * u2;
+            if (h * h * inv > lim * lim) continue;
+        }
+        float3 wi = pm_frame_to_local(&sh->frame, pm_photon_dir(p));
+        rgb f = hit->mat->type->eval(hit->mat->params, &sh->sctx, sh->wo_local, wi);
+        sum = f3_add(sum, f3_mul(f, pm_photon_power(p)));
+    }
+    return f3_scale(sum, 1.0f / (PM_PI * rr2));
+}
+
+/* One final-gather ray: radiance from the global map at the first non-specular hit. */
+static rgb gather_ray(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *from, float3 wi)
+{
+    const pm_render_ctx *rc = c->rc;
+    const pm_scene *scene = rc->scene;
+    const pm_render_settings *rs = rc->settings;
+    float3 o = pm_scene_spawn(scene, from, wi), d = wi;
+    rgb beta = f3s(1.0f);
+    for (int depth = 0; depth < rs->max_depth; depth++) {
+        pm_hit hit;
+        tc->rays.bounce_rays++;
+        if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) return f3s(0.0f);
+        if (!hit.mat) return f3s(0.0f);
+        pm_shade sh;
+        pm_shade_init(&sh, &hit, f3_neg(d));
+        if (pm_material_gathers(hit.mat))
+            return f3_mul(beta, prog_estimate(c, &c->scratch[tc->index], c->maps->global, rs->photons.estimate,
+                                              c->maps->global_radius, &hit, &sh));
+        pm_bsdf_sample bs;
+        float u1 = pm_next1(s);
+        pm_float2 u2 = pm_next2(s);
+        if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) return f3s(0.0f);
+        beta = f3_mul(beta, bs.weight);
+        if (f3_is_zero(beta)) return beta;
+        if (!pm_russian_roulette(rs, depth + 1, s, &beta)) return f3s(0.0f);
+        float3 w = pm_frame_to_world(&sh.frame, bs.wi);
+        o = pm_scene_spawn(scene, &hit, w);
+        d = w;
+    }
+    return f3s(0.0f);
+}
+
+/* One camera sample, split into out[0..4] (beauty, direct, specular, caustic, indirect), as
+ * photonmap's li. */
+static void li(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out)
+{
+    const pm_render_ctx *rc = c->rc;
+    const pm_scene *scene = rc->scene;
+    const pm_render_settings *rs = rc->settings;
+    rgb beta = f3s(1.0f);
+    bool through_specular = false;
+    for (int k = 1; k <= rs->max_depth + 1; k++) {
+        pm_hit hit;
+        if (k == 1) tc->rays.primary_rays++;
+        else tc->rays.bounce_rays++;
+        int elayer = through_specular ? PM_LAYER_SPECULAR : PM_LAYER_DIRECT;
+        if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) {
+            rgb e = f3_mul(beta, pm_escaped_radiance(scene, d));
+            out[0] = f3_add(out[0], e);
+            out[elayer] = f3_add(out[elayer], e);
+            return;
+        }
+        rgb le = pm_hit_emission(scene, &hit, d);
+        if (!f3_is_zero(le)) {
+            rgb e = f3_mul(beta, le);
+            out[0] = f3_add(out[0], e);
+            out[elayer] = f3_add(out[elayer], e);
+        }
+        if (!hit.mat || k > rs->max_depth) return;
+        pm_shade sh;
+        pm_shade_init(&sh, &hit, f3_neg(d));
+        unsigned flags = pm_material_flags(hit.mat);
+        bool gathers = pm_material_gathers(hit.mat);
+        if (gathers) {
+            rgb ld = pm_estimate_direct(rc, tc, s, &hit, &sh, rs->shadow_rays, false);
+            rgb lc = f3s(0.0f), lg = f3s(0.0f);
+            if (c->use_caustic)
+                lc = prog_estimate(c, &c->scratch[tc->index], c->maps->caustic, rs->photons.caustic_estimate,
+                                   c->maps->caustic_radius, &hit, &sh);
+            if (c->use_global) {
+                pm_sampler gs = pm_sampler_child(s, PM_DOMAIN_GATHER, 0);
+                rgb acc = f3s(0.0f);
+                for (int j = 0; j < c->gather_rays; j++) {
+                    gs.index = (uint32_t)j;
+                    gs.dim = 0;
+                    float u1 = pm_next1(&gs);
+                    pm_float2 u2 = pm_next2(&gs);
+                    pm_bsdf_sample bs;
+                    if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) continue;
+                    if (bs.lobe & PM_BSDF_SPECULAR) continue; /* delta lobes are followed below */
+                    if (f3_is_zero(bs.weight)) continue;
+                    float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
+                    acc = f3_add(acc, f3_mul(bs.weight, gather_ray(c, tc, &gs, &hit, wi)));
+                }
+                lg = f3_scale(acc, 1.0f / (float)c->gather_rays);
+            }
+            ld = f3_mul(beta, ld);
+            lc = f3_mul(beta, lc);
+            lg = f3_mul(beta, lg);
+            rgb all = f3_add(ld, f3_add(lc, lg));
+            out[0] = f3_add(out[0], all);
+            if (through_specular) {
+                out[PM_LAYER_SPECULAR] = f3_add(out[PM_LAYER_SPECULAR], all);
+            } else {
+                out[PM_LAYER_DIRECT] = f3_add(out[PM_LAYER_DIRECT], ld);
+                out[PM_LAYER_CAUSTIC] = f3_add(out[PM_LAYER_CAUSTIC], lc);
+                out[PM_LAYER_INDIRECT] = f3_add(out[PM_LAYER_INDIRECT], lg);
+            }
+        }
+        if (gathers && !(flags & PM_BSDF_SPECULAR)) return;
+        pm_bsdf_sample bs;
+        float u1 = pm_next1(s);
+        pm_float2 u2 = pm_next2(s);
+        if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) return;
+        if (gathers && !(bs.lobe & PM_BSDF_SPECULAR)) return;
+        beta = f3_mul(beta, bs.weight);
+        if (f3_is_zero(beta)) return;
+        if (!pm_russian_roulette(rs, k, s, &beta)) return;
+        through_specular = true;
+        float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
+        o = pm_scene_spawn(scene, &hit, wi);
+        d = wi;
+    }
+}
+
+static void pass_row(void *ctx, int64_t row, int thread_index)
+{
+    prog_ctx *c = ctx;
+    const pm_render_ctx *rc = c->rc;
+    const pm_render_settings *rs = rc->settings;
+    pm_thread_ctx *tc = &rc->threads[thread_index];
+    pm_film *f = c->film;
+    int y = (int)row;
+    bool lens = rc->camera->aperture > 0.0f;
+    for (int x = 0; x < f->width; x++) {
+        int fx = f->x0 + x, fy = f->y0 + y; /* full-image pixel: streams do not depend on the region */
+        uint64_t pixel = (uint64_t)fy * (uint64_t)f->full_width + (uint64_t)fx;
+        pm_sampler s = pm_sampler_make(rs->seed, PM_DOMAIN_PIXEL, pixel, (uint32_t)c->pass);
+        pm_float2 pf = pm_next2(&s);
+        pm_float2 pl = lens ? pm_next2(&s) : (pm_float2){0.5f, 0.5f};
+        float3 o, d;
+        pm_camera_ray(rc->camera, (float)fx + pf.u, (float)fy + pf.v, pl, &o, &d);
+        rgb out[5];
+        for (int l = 0; l < 5; l++) out[l] = f3s(0.0f);
+        li(c, tc, &s, o, d, out);
+        bool bad = false;
+        for (int l = 0; l < 5; l++)
+            if (!f3_is_finite(out[l]) || out[l].x < 0.0f || out[l].y < 0.0f || out[l].z < 0.0f) bad = true;
+        if (bad) continue; /* counts as zero (render.c counts the film's non-finite values) */
+        size_t off = ((size_t)y * f->width + x) * 3;
+        for (int l = 0; l < 5; l++) {
+            c->sum[l][off] += out[l].x;
+            c->sum[l][off + 1] += out[l].y;
+            c->sum[l][off + 2] += out[l].z;
+        }
+        if (c->pass & 1) {
+            c->odd[off] += out[0].x;
+            c->odd[off + 1] += out[0].y;
+            c->odd[off + 2] += out[0].z;
+        }
+    }
+}
+
+/* The film holds the average of the passes so far. */
+static void store_film(const prog_ctx *c, int passes)
+{
+    pm_film *f = c->film;
+    size_t n = (size_t)f->width * f->height * 3;
+    double inv = 1.0 / passes;
+    for (int l = 0; l < 5 && l < f->nlayers; l++)
+        for (size_t i = 0; i < n; i += 3)
+            pm_film_store3(&f->layers[l][i], (float)(c->sum[l][i] * inv), (float)(c->sum[l][i + 1] * inv),
+                           (float)(c->sum[l][i + 2] * inv));
+    for (int l = 5; l < f->nlayers; l++) /* the "spp" layer of adaptive settings: passes */
+        for (size_t i = 0; i < n; i += 3) pm_film_store3(&f->layers[l][i], (float)passes, (float)passes, (float)passes);
+}
+
+/* The error of the average from its two halves (even and odd passes, independent maps), as
+ * render.c estimates it from its half-buffers: the passes' spread, not the bias that the
+ * shrinking radii remove. */
+static bool estimate_error(const prog_ctx *c, int passes, double *rmse, double *relmse)
+{
+    int nodd = passes / 2, neven = passes - nodd;
+    if (nodd == 0) return false;
+    const pm_film *f = c->film;
+    size_t n = (size_t)f->width * f->height * 3;
+    double se = 0.0, re = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        double all = c->sum[0][i], odd = c->odd[i];
+        double A = (all - odd) / neven, B = odd / nodd, m = all / passes;
+        double e2 = 0.25 * (A - B) * (A - B);
+        se += e2;
+        re += e2 / (m * m + 0.01);
+    }
+    if (n == 0) return false;
+    *rmse = sqrt(se / (double)n);
+    *relmse = re / (double)n;
+    return true;
+}
+
+static pm_status prepare(pm_render_ctx *rc, pm_error *err)
+{
+    const pm_render_settings *rs = rc->settings;
+    pm_render_stats *st = &rc->job->stats;
+    if (rs->ic.enabled) pm_stats_decide(st, "progressive: no irradiance cache (final gathering every pass)");
+    if (rs->photons.shadow) pm_stats_decide(st, "progressive: no shadow photons (shadow rays)");
+    if (rs->photons.importons) pm_stats_decide(st, "progressive: no importons (maps traced for the whole scene)");
+    if (rs->photons.filter != PM_FILTER_NONE) pm_stats_decide(st, "progressive: box kernel (photons.filter ignored)");
+    if (rs->adaptive.enabled) pm_stats_decide(st, "progressive: adaptive sampling off (every pass covers every pixel)");
+    if (rc->job->maps) pm_stats_decide(st, "progressive: the given photon maps are not used (new maps every pass)");
+    pm_note_light_decisions(rc);
+    return PM_OK;
+}
+
+static double secs_since(int64_t t0) { return (double)(pm_now_ns() - t0) * 1e-9; }
+
+static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
+{
+    pm_render_job *job = rc->job;
+    const pm_render_settings *rs = rc->settings;
+    const pm_photon_settings *ps = &rs->photons;
+    const pm_scene *scene = rc->scene;
+    pm_render_stats *rst = &job->stats;
+    if (film->nlayers < 5) return pm_error_set(err, PM_ERR_INTERNAL, "", "photonmap needs 5 layers");
+    size_t npx = (size_t)film->width * film->height;
+    bool nondelta, delta, transmission, black;
+    pm_photon_needs needs = pm_pm_scene_needs(scene, ps, &nondelta, &delta, &transmission, &black);
+    needs.shadow = false;
+    if (black) pm_stats_decide(rst, "skipped photon tracing: the lights emit no power");
+    else if (!nondelta) pm_stats_decide(rst, "skipped photon maps: no diffuse or glossy surface can store photons");
+    if (!delta) pm_stats_decide(rst, "skipped caustic map: no specular surface");
+    prog_ctx c;
+    memset(&c, 0, sizeof c);
+    c.rc = rc;
+    c.film = film;
+    c.gather_rays = ps->progressive_gather_rays > 0 ? ps->progressive_gather_rays : AUTO_GATHER_RAYS;
+    int nthreads = pm_pool_size(rc->pool);
+    pm_status st = PM_OK;
+    c.scratch = pm_alloc_lines((size_t)nthreads, sizeof *c.scratch);
+    for (int l = 0; l < 5; l++) c.sum[l] = calloc(npx * 3, sizeof(double));
+    c.odd = calloc(npx * 3, sizeof(double));
+    int ninit = 0;
+    bool oom = !c.scratch || !c.odd;
+    for (int l = 0; l < 5; l++) oom = oom || !c.sum[l];
+    if (oom) {
+        st = pm_error_set(err, PM_ERR_NOMEM, "render", "out of memory for %zu pixels", npx);
+        goto out;
+    }
+    int kmax = ps->estimate > ps->caustic_estimate ? ps->estimate : ps->caustic_estimate;
+    for (; ninit < nthreads; ninit++)
+        if ((st = pm_knn_scratch_init(&c.scratch[ninit], kmax, err)) != PM_OK) goto out;
+    pm_stats_decide(rst, "progressive: per pass %llu global, %llu caustic photons, %d gather rays per pixel%s",
+                    (unsigned long long)(needs.global ? ps->global : 0), (unsigned long long)(needs.caustic ? ps->caustic : 0),
+                    c.gather_rays, ps->progressive_gather_rays > 0 ? "" : " (auto)");
+
+    bool budget = rs->stop.max_seconds > 0.0f && job->deadline_ns;
+    bool stop_mode = rs->stop.max_seconds > 0.0f || rs->stop.target_error > 0.0f;
+    int passes = stop_mode ? rs->stop.max_spp : rs->spp;
+    pm_progress *pg = job->progress;
+    const atomic_int *cancel = pg ? &pg->cancel : NULL;
+    if (pg) {
+        atomic_store(&pg->passes_total, budget ? 0 : passes);
+        atomic_store(&pg->tiles_total, budget ? 0 : passes);
+        atomic_store(&pg->tiles_done, 0);
+    }
+    int64_t t_start = job->start_ns ? job->start_ns : pm_now_ns();
+    double last = 0.0;
+    rst->stop_reason = "spp";
+    int pass;
+    for (pass = 0; pass < passes; pass++) {
+        if (budget && pass > 0 && pm_render_over_budget(job, last)) {
+            rst->stop_reason = "max_seconds";
+            break;
+        }
+        int64_t tp = pm_now_ns();
+        c.pass = pass;
+        double s2 = pm_pm_progressive_scale2(pass, ps->progressive_alpha);
+        c.s2 = (float)s2;
+        struct pm_photon_maps *maps = NULL;
+        if (needs.global || needs.caustic) {
+            pm_photon_settings pps = *ps;
+            pps.irradiance_stride = 0;
+            pps.shadow = 0;
+            pps.importons = 0;
+            int64_t t0 = pm_now_ns();
+            st = pm_photon_maps_build(scene, &pps, pm_hash3(rs->seed, PM_DOMAIN_PASS, (uint64_t)pass), needs, rc->pool, NULL,
+                                      &maps, err);
+            rst->photons_s += secs_since(t0);
+            if (st != PM_OK) break;
+            rst->photons_emitted += maps->emitted;
+            rst->photons_global = maps->global ? pm_photon_map_count(maps->global) : 0;
+            rst->photons_caustic = maps->caustic ? pm_photon_map_count(maps->caustic) : 0;
+            rst->global_radius = maps->global_radius * (float)sqrt(s2);
+            rst->caustic_radius = maps->caustic_radius * (float)sqrt(s2);
+        }
+        c.maps = maps;
+        c.use_global = maps && maps->global && pm_photon_map_count(maps->global) > 0;
+        c.use_caustic = maps && maps->caustic && pm_photon_map_count(maps->caustic) > 0;
+        pm_pool_run(rc->pool, film->height, pass_row, &c, cancel);
+        pm_photon_maps_free(maps);
+        c.maps = NULL;
+        if (cancel && atomic_load(cancel)) {
+            st = pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
+            break;
+        }
+        store_film(&c, pass + 1);
+        last = secs_since(tp);
+        rst->passes = pass + 1;
+        double ermse = -1.0, erel = -1.0;
+        if (estimate_error(&c, pass + 1, &ermse, &erel)) {
+            rst->est_rmse = ermse;
+            rst->est_relmse = erel;
+        }
+        if (pg) {
+            atomic_store(&pg->passes_done, pass + 1);
+            atomic_store(&pg->tiles_done, pass + 1);
+            atomic_store(&pg->est_error, erel >= 0.0 ? sqrt(erel) : -1.0);
+        }
+        pm_render_record_pass(job, secs_since(t_start), pass + 1, ermse, erel);
+        if (rs->stop.target_error > 0.0f && erel >= 0.0 && sqrt(erel) <= rs->stop.target_error) {
+            rst->stop_reason = "target_error";
+            break;
+        }
+    }
+    if (st == PM_OK && rst->passes > 1)
+        pm_stats_decide(rst, "progressive: %d passes; last radius scale %.3g of the first", rst->passes,
+                        sqrt(pm_pm_progressive_scale2(rst->passes - 1, ps->progressive_alpha)));
+    rst->spp_done = rst->passes;
+    rst->mean_spp = rst->passes;
+    rst->samples = (uint64_t)npx * (uint64_t)rst->passes;
+out:
+    for (int i = 0; i < ninit; i++) pm_knn_scratch_release(&c.scratch[i]);
+    free(c.scratch);
+    for (int l = 0; l < 5; l++) free(c.sum[l]);
+    free(c.odd);
+    return st;
+}
+
+static void li_unused(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out) {}
+
+const pm_integrator_type pm_integrator_photonmap_progressive = {
+    "photonmap",
+    "progressive photon mapping (photonmap with photons.progressive): new maps and shrinking radii every pass",
+    pm_component_layers,
+    prepare,
+    li_unused,
+    NULL,
+    run,
+};
