@@ -41,6 +41,7 @@ typedef struct {
     int progressive;
     float progressive_alpha;  /* radius reduction α of Knaus & Zwicker 2011, in (0, 1) */
     int progressive_gather_rays; /* final-gather rays per pixel and pass (0: automatic) */
+    int progressive_estimate; /* photons defining a global estimate's first-pass radius (0: automatic) */
 } pm_photon_settings;
 enum { PM_PROGRESSIVE_AUTO = 0, PM_PROGRESSIVE_ON = 1, PM_PROGRESSIVE_OFF = 2 };
 

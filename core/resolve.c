@@ -226,9 +226,9 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
                             (unsigned long long)(auto_c && ps->caustic ? full_c / ps->caustic : 1));
     }
     if (auto_g) pm_stats_decide(st, "photons.global %llu (auto: %s)", (unsigned long long)ps->global,
-                                progressive ? "per pass, 1 per 2 pixels" : ps->global == full_g ? "2 per pixel" : "reduced for the budget");
+                                progressive ? "per pass, 2 per pixel" : ps->global == full_g ? "2 per pixel" : "reduced for the budget");
     if (auto_c) pm_stats_decide(st, "photons.caustic %llu (auto: %s)", (unsigned long long)ps->caustic,
-                                progressive ? "per pass, 1 per 4 pixels" : ps->caustic == full_c ? "1 per pixel" : "reduced for the budget");
+                                progressive ? "per pass, 1 per 2 pixels" : ps->caustic == full_c ? "1 per pixel" : "reduced for the budget");
     if (auto_e && rs->photons_auto) pm_stats_decide(st, "photons.max_emitted %llu (auto: 30 per stored photon of the larger map)",
                                                     (unsigned long long)ps->max_emitted);
 
@@ -237,7 +237,8 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
     if (want_radius) {
         if (needs.global && ps->max_radius <= 0.0f) {
             double n = fmin((double)ps->global, floor(fg * (double)ps->max_emitted));
-            ps->max_radius = pm_photon_default_radius(scene, ps->estimate, (uint64_t)n);
+            /* progressive: the bound of its k nearest, fewer than photons.estimate */
+            ps->max_radius = pm_photon_default_radius(scene, progressive ? pm_pm_progressive_k(ps) : ps->estimate, (uint64_t)n);
             pm_stats_decide(st, "global lookup radius %.4g (auto: from the scene area and %.0f photons%s)", ps->max_radius, n,
                             n < (double)ps->global ? ", where max_emitted will stop the map" : "");
         }

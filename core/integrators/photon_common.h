@@ -42,6 +42,8 @@ bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit 
 bool pm_pm_progressive_decide(pm_render_job *job);
 /* The automatic per-pass photon counts of a width x height image when progressive. */
 void pm_pm_progressive_auto_photons(int width, int height, uint64_t *global, uint64_t *caustic);
+/* The k nearest photons that set a progressive global estimate's first radius. */
+int pm_pm_progressive_k(const pm_photon_settings *ps);
 /* The squared radius scale of 0-based pass i for alpha (s_0^2 = 1). */
 double pm_pm_progressive_scale2(int pass, double alpha);
 

@@ -9,7 +9,7 @@
  *      lookup blurs at the record spacing, which does not shrink with the passes);
  *   3. the image is the plain average of the passes' images (per-pixel sums in pass order, so
  *      it is the same for any thread count).
- * The estimates: the k nearest photons (k = photons.estimate / caustic_estimate, within the
+ * The estimates: the k nearest photons (k = photons.progressive_estimate / caustic_estimate, within the
  * resolved max radius) define the pass's base radius r0(x); of those, the photons within
  * s_i r0(x) are summed and divided by π s_i² r0(x)², with s_0 = 1 and
  *   s_(i+1)² = s_i² (i + 1 + α) / (i + 2)           (r_(j+1)² = r_j² (j + α)/(j + 1), j = i + 1).
@@ -24,17 +24,28 @@
 #include "../scene_internal.h"
 #include "photon_common.h"
 
-/* Automatic per-pass photon counts: about one stored global photon per two pixels (one caustic
- * per four). A pass is meant to be a small slice of a budget; the passes add up the photons. */
+/* Automatic per-pass photon counts: two stored global photons per pixel (5e4..1e6), one caustic
+ * per two pixels (1e4..5e5). Measured on the bench-real scenes at 128x128 (docs/BENCHMARKS.md):
+ * a pass's cost is mostly its gather lookups, and denser maps make those cheaper (the k nearest
+ * are closer) and less biased on meshes, so tracing 4x more than 2e4 photons per pass cost
+ * ~10% more per pass; fewer than 2e4 left the floor's indirect light 6% dark. */
 void pm_pm_progressive_auto_photons(int width, int height, uint64_t *global, uint64_t *caustic)
 {
     double px = (double)width * (double)height;
-    if (global) *global = (uint64_t)fmin(5e5, fmax(2e4, 0.5 * px));
-    if (caustic) *caustic = (uint64_t)fmin(2.5e5, fmax(1e4, 0.25 * px));
+    if (global) *global = (uint64_t)fmin(1e6, fmax(5e4, 2.0 * px));
+    if (caustic) *caustic = (uint64_t)fmin(5e5, fmax(1e4, 0.5 * px));
 }
 
 /* Automatic final-gather rays per pixel and pass. */
-enum { AUTO_GATHER_RAYS = 8 };
+enum { AUTO_GATHER_RAYS = 2 };
+/* Automatic k of the global estimates' first radius: lookups cost about k, and the radius
+ * shrinks over the passes anyway, so fewer than photonmap's 100. */
+enum { AUTO_ESTIMATE = 32 };
+
+int pm_pm_progressive_k(const pm_photon_settings *ps)
+{
+    return ps->progressive_estimate > 0 ? ps->progressive_estimate : AUTO_ESTIMATE;
+}
 
 bool pm_pm_progressive_decide(pm_render_job *job)
 {
@@ -91,10 +102,12 @@ typedef struct {
     const struct pm_photon_maps *maps; /* this pass's */
     bool use_global, use_caustic;
     float s2;                          /* this pass's squared radius scale */
-    int pass, gather_rays;
+    int pass, gather_rays, k_global;
     pm_knn_scratch *scratch;           /* one per pool thread */
     double *sum[5];                    /* per layer: sum over passes, width * height * 3 */
     double *odd;                       /* beauty: sum over the odd passes */
+    uint32_t *n, *nodd;                /* per pixel: passes in the sums, odd ones among them */
+    int64_t deadline_ns;               /* 0, or when this pass leaves the remaining rows as they are */
 } prog_ctx;
 
 typedef struct {
@@ -152,7 +165,7 @@ static rgb gather_ray(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, const
         pm_shade sh;
         pm_shade_init(&sh, &hit, f3_neg(d));
         if (pm_material_gathers(hit.mat))
-            return f3_mul(beta, prog_estimate(c, &c->scratch[tc->index], c->maps->global, rs->photons.estimate,
+            return f3_mul(beta, prog_estimate(c, &c->scratch[tc->index], c->maps->global, c->k_global,
                                               c->maps->global_radius, &hit, &sh));
         pm_bsdf_sample bs;
         float u1 = pm_next1(s);
@@ -260,6 +273,9 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
     pm_film *f = c->film;
     int y = (int)row;
     bool lens = rc->camera->aperture > 0.0f;
+    /* A pass after the first stops at the budget's deadline: a row keeps the passes it has
+     * (each pixel is the average of its own passes, still consistent). */
+    if (c->deadline_ns && pm_now_ns() > c->deadline_ns) return;
     for (int x = 0; x < f->width; x++) {
         int fx = f->x0 + x, fy = f->y0 + y; /* full-image pixel: streams do not depend on the region */
         uint64_t pixel = (uint64_t)fy * (uint64_t)f->full_width + (uint64_t)fx;
@@ -274,8 +290,10 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
         bool bad = false;
         for (int l = 0; l < 5; l++)
             if (!f3_is_finite(out[l]) || out[l].x < 0.0f || out[l].y < 0.0f || out[l].z < 0.0f) bad = true;
-        if (bad) continue; /* counts as zero (render.c counts the film's non-finite values) */
-        size_t off = ((size_t)y * f->width + x) * 3;
+        size_t px = (size_t)y * f->width + x, off = px * 3;
+        c->n[px]++;
+        if (c->pass & 1) c->nodd[px]++;
+        if (bad) continue; /* a discarded sample counts as zero */
         for (int l = 0; l < 5; l++) {
             c->sum[l][off] += out[l].x;
             c->sum[l][off + 1] += out[l].y;
@@ -289,40 +307,45 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
     }
 }
 
-/* The film holds the average of the passes so far. */
-static void store_film(const prog_ctx *c, int passes)
+/* The film holds each pixel's average of its passes so far. */
+static void store_film(const prog_ctx *c)
 {
     pm_film *f = c->film;
-    size_t n = (size_t)f->width * f->height * 3;
-    double inv = 1.0 / passes;
-    for (int l = 0; l < 5 && l < f->nlayers; l++)
-        for (size_t i = 0; i < n; i += 3)
+    size_t npx = (size_t)f->width * f->height;
+    for (size_t px = 0; px < npx; px++) {
+        size_t i = px * 3;
+        double inv = c->n[px] ? 1.0 / c->n[px] : 0.0;
+        for (int l = 0; l < 5 && l < f->nlayers; l++)
             pm_film_store3(&f->layers[l][i], (float)(c->sum[l][i] * inv), (float)(c->sum[l][i + 1] * inv),
                            (float)(c->sum[l][i + 2] * inv));
-    for (int l = 5; l < f->nlayers; l++) /* the "spp" layer of adaptive settings: passes */
-        for (size_t i = 0; i < n; i += 3) pm_film_store3(&f->layers[l][i], (float)passes, (float)passes, (float)passes);
+        float np = (float)c->n[px];
+        for (int l = 5; l < f->nlayers; l++) pm_film_store3(&f->layers[l][i], np, np, np); /* "spp": passes */
+    }
 }
 
 /* The error of the average from its two halves (even and odd passes, independent maps), as
  * render.c estimates it from its half-buffers: the passes' spread, not the bias that the
  * shrinking radii remove. */
-static bool estimate_error(const prog_ctx *c, int passes, double *rmse, double *relmse)
+static bool estimate_error(const prog_ctx *c, double *rmse, double *relmse)
 {
-    int nodd = passes / 2, neven = passes - nodd;
-    if (nodd == 0) return false;
     const pm_film *f = c->film;
-    size_t n = (size_t)f->width * f->height * 3;
+    size_t npx = (size_t)f->width * f->height, counted = 0;
     double se = 0.0, re = 0.0;
-    for (size_t i = 0; i < n; i++) {
-        double all = c->sum[0][i], odd = c->odd[i];
-        double A = (all - odd) / neven, B = odd / nodd, m = all / passes;
-        double e2 = 0.25 * (A - B) * (A - B);
-        se += e2;
-        re += e2 / (m * m + 0.01);
+    for (size_t px = 0; px < npx; px++) {
+        uint32_t n = c->n[px], nodd = c->nodd[px], neven = n - nodd;
+        if (nodd == 0 || neven == 0) continue;
+        for (int ch = 0; ch < 3; ch++) {
+            double all = c->sum[0][px * 3 + ch], odd = c->odd[px * 3 + ch];
+            double A = (all - odd) / neven, B = odd / nodd, m = all / n;
+            double e2 = 0.25 * (A - B) * (A - B);
+            se += e2;
+            re += e2 / (m * m + 0.01);
+        }
+        counted++;
     }
-    if (n == 0) return false;
-    *rmse = sqrt(se / (double)n);
-    *relmse = re / (double)n;
+    if (!counted) return false;
+    *rmse = sqrt(se / (3.0 * counted));
+    *relmse = re / (3.0 * counted);
     return true;
 }
 
@@ -362,24 +385,28 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
     c.rc = rc;
     c.film = film;
     c.gather_rays = ps->progressive_gather_rays > 0 ? ps->progressive_gather_rays : AUTO_GATHER_RAYS;
+    c.k_global = pm_pm_progressive_k(ps);
     int nthreads = pm_pool_size(rc->pool);
     pm_status st = PM_OK;
     c.scratch = pm_alloc_lines((size_t)nthreads, sizeof *c.scratch);
     for (int l = 0; l < 5; l++) c.sum[l] = calloc(npx * 3, sizeof(double));
     c.odd = calloc(npx * 3, sizeof(double));
+    c.n = calloc(npx, sizeof *c.n);
+    c.nodd = calloc(npx, sizeof *c.nodd);
     int ninit = 0;
-    bool oom = !c.scratch || !c.odd;
+    bool oom = !c.scratch || !c.odd || !c.n || !c.nodd;
     for (int l = 0; l < 5; l++) oom = oom || !c.sum[l];
     if (oom) {
         st = pm_error_set(err, PM_ERR_NOMEM, "render", "out of memory for %zu pixels", npx);
         goto out;
     }
-    int kmax = ps->estimate > ps->caustic_estimate ? ps->estimate : ps->caustic_estimate;
+    int kmax = c.k_global > ps->caustic_estimate ? c.k_global : ps->caustic_estimate;
     for (; ninit < nthreads; ninit++)
         if ((st = pm_knn_scratch_init(&c.scratch[ninit], kmax, err)) != PM_OK) goto out;
-    pm_stats_decide(rst, "progressive: per pass %llu global, %llu caustic photons, %d gather rays per pixel%s",
-                    (unsigned long long)(needs.global ? ps->global : 0), (unsigned long long)(needs.caustic ? ps->caustic : 0),
-                    c.gather_rays, ps->progressive_gather_rays > 0 ? "" : " (auto)");
+    pm_stats_decide(rst, "progressive: per pass %llu global, %llu caustic photons, %d gather ray%s per pixel%s; first radii "
+                    "from the %d (global), %d (caustic) nearest", (unsigned long long)(needs.global ? ps->global : 0),
+                    (unsigned long long)(needs.caustic ? ps->caustic : 0), c.gather_rays, c.gather_rays == 1 ? "" : "s",
+                    ps->progressive_gather_rays > 0 ? "" : " (auto)", c.k_global, ps->caustic_estimate);
 
     bool budget = rs->stop.max_seconds > 0.0f && job->deadline_ns;
     bool stop_mode = rs->stop.max_seconds > 0.0f || rs->stop.target_error > 0.0f;
@@ -392,11 +419,13 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
         atomic_store(&pg->tiles_done, 0);
     }
     int64_t t_start = job->start_ns ? job->start_ns : pm_now_ns();
-    double last = 0.0;
+    double last = 0.0, last_photons = 0.0;
     rst->stop_reason = "spp";
     int pass;
     for (pass = 0; pass < passes; pass++) {
-        if (budget && pass > 0 && pm_render_over_budget(job, last)) {
+        /* Another pass if its maps and a fifth of its rows fit before the deadline (the rest
+         * of its rows are cut there). */
+        if (budget && pass > 0 && pm_render_over_budget(job, last_photons + 0.2 * (last - last_photons))) {
             rst->stop_reason = "max_seconds";
             break;
         }
@@ -413,7 +442,8 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
             int64_t t0 = pm_now_ns();
             st = pm_photon_maps_build(scene, &pps, pm_hash3(rs->seed, PM_DOMAIN_PASS, (uint64_t)pass), needs, rc->pool, NULL,
                                       &maps, err);
-            rst->photons_s += secs_since(t0);
+            last_photons = secs_since(t0);
+            rst->photons_s += last_photons;
             if (st != PM_OK) break;
             rst->photons_emitted += maps->emitted;
             rst->photons_global = maps->global ? pm_photon_map_count(maps->global) : 0;
@@ -422,6 +452,7 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
             rst->caustic_radius = maps->caustic_radius * (float)sqrt(s2);
         }
         c.maps = maps;
+        c.deadline_ns = budget && pass > 0 ? job->deadline_ns : 0;
         c.use_global = maps && maps->global && pm_photon_map_count(maps->global) > 0;
         c.use_caustic = maps && maps->caustic && pm_photon_map_count(maps->caustic) > 0;
         pm_pool_run(rc->pool, film->height, pass_row, &c, cancel);
@@ -431,11 +462,12 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
             st = pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
             break;
         }
-        store_film(&c, pass + 1);
+        bool cut = c.deadline_ns && pm_now_ns() > c.deadline_ns; /* the deadline ended this pass */
+        store_film(&c);
         last = secs_since(tp);
         rst->passes = pass + 1;
         double ermse = -1.0, erel = -1.0;
-        if (estimate_error(&c, pass + 1, &ermse, &erel)) {
+        if (estimate_error(&c, &ermse, &erel)) {
             rst->est_rmse = ermse;
             rst->est_relmse = erel;
         }
@@ -449,18 +481,26 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
             rst->stop_reason = "target_error";
             break;
         }
+        if (cut) {
+            rst->stop_reason = "max_seconds";
+            break;
+        }
     }
     if (st == PM_OK && rst->passes > 1)
         pm_stats_decide(rst, "progressive: %d passes; last radius scale %.3g of the first", rst->passes,
                         sqrt(pm_pm_progressive_scale2(rst->passes - 1, ps->progressive_alpha)));
+    uint64_t total = 0;
+    for (size_t px = 0; px < npx; px++) total += c.n[px];
     rst->spp_done = rst->passes;
-    rst->mean_spp = rst->passes;
-    rst->samples = (uint64_t)npx * (uint64_t)rst->passes;
+    rst->mean_spp = npx ? (double)total / (double)npx : 0.0;
+    rst->samples = total;
 out:
     for (int i = 0; i < ninit; i++) pm_knn_scratch_release(&c.scratch[i]);
     free(c.scratch);
     for (int l = 0; l < 5; l++) free(c.sum[l]);
     free(c.odd);
+    free(c.n);
+    free(c.nodd);
     return st;
 }
 
