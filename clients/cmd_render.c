@@ -263,7 +263,9 @@ static int photons_only(const render_args *a, pm_render_job *job, const char *ke
     pm_cli_progress_stop(cp);
     int rc = PM_EXIT_OK;
     if (st == PM_OK && !job->maps) {
-        fprintf(stderr, "photon: photons: integrator %s with this scene builds no photon maps%s\n", job->settings.integrator,
+        bool progressive = pm_integrator_uses_photon_maps(job->settings.integrator) && !pm_render_uses_cached_maps(&job->settings);
+        fprintf(stderr, "photon: photons: integrator %s with this scene builds no photon maps%s%s\n", job->settings.integrator,
+                progressive ? " it keeps (render.photons.progressive is on: new maps every pass; set it to off)" : "",
                 a->allow_none ? "; nothing written" : "");
         rc = a->allow_none ? PM_EXIT_OK : PM_EXIT_USAGE;
     } else if (st != PM_OK) {

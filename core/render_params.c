@@ -66,10 +66,10 @@ static const pm_param render_params[] = {
      PM_PF_MIN_EXCL | PM_PF_MAX_EXCL, NULL,
      "progressive photonmap: radius reduction, r_(i+1)^2 = r_i^2 (i + alpha) / (i + 1)"},
     {"photons.progressive_gather_rays", PM_P_INT, PP(progressive_gather_rays), {0, 0, 0}, 0, 65536, 0, NULL,
-     "progressive photonmap: final-gather rays per pixel and pass (0 = automatic: 2)"},
+     "progressive photonmap: final-gather rays per pixel and pass (0 = automatic: 4)"},
     {"photons.progressive_estimate", PM_P_INT, PP(progressive_estimate), {0, 0, 0}, 0, 100000, 0, NULL,
      "progressive photonmap: the k nearest photons that set a global estimate's radius in the first pass, "
-     "shrunk in later passes (0 = automatic: 32; photons.estimate is for photonmap without passes)"},
+     "shrunk in later passes (0 = automatic: 16; photons.estimate is for photonmap without passes)"},
     {"final_gather.rays", PM_P_INT, RP(fg_rays), {64, 0, 0}, 1, 65536, 0, NULL, "final-gather rays per shading point"},
     {"final_gather.precomputed", PM_P_BOOL, RP(fg_precomputed), {1, 0, 0}, 0, 1, 0, NULL,
      "gather rays landing on diffuse surfaces read the precomputed irradiance (one lookup) "

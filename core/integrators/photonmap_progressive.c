@@ -36,11 +36,14 @@ void pm_pm_progressive_auto_photons(int width, int height, uint64_t *global, uin
     if (caustic) *caustic = (uint64_t)fmin(5e5, fmax(1e4, 0.5 * px));
 }
 
-/* Automatic final-gather rays per pixel and pass. */
-enum { AUTO_GATHER_RAYS = 2 };
-/* Automatic k of the global estimates' first radius: lookups cost about k, and the radius
- * shrinks over the passes anyway, so fewer than photonmap's 100. */
-enum { AUTO_ESTIMATE = 32 };
+/* Automatic final-gather rays per pixel and pass, and k of the global estimates' first radius.
+ * Measured at 128x128 on bench-real floor and gap, 4 passes each (RMSE² x CPU seconds, lower is
+ * better): k 32 / 2 rays 3.6e-4 and 0.11, k 16 / 4 rays 1.8e-4 and 0.074, k 16 / 8 rays 1.9e-4
+ * and 0.065 — a pass's photons and camera paths cost as much as a few gather rays, and more
+ * passes shrink the radii sooner, so 4. */
+enum { AUTO_GATHER_RAYS = 4 };
+/* Lookups cost about k, and the radius shrinks over the passes anyway: fewer than photonmap's 100. */
+enum { AUTO_ESTIMATE = 16 };
 
 int pm_pm_progressive_k(const pm_photon_settings *ps)
 {
@@ -356,6 +359,7 @@ static pm_status prepare(pm_render_ctx *rc, pm_error *err)
     if (rs->ic.enabled) pm_stats_decide(st, "progressive: no irradiance cache (final gathering every pass)");
     if (rs->photons.shadow) pm_stats_decide(st, "progressive: no shadow photons (shadow rays)");
     if (rs->photons.importons) pm_stats_decide(st, "progressive: no importons (maps traced for the whole scene)");
+    if (rs->fg_guided) pm_stats_decide(st, "progressive: no photon-guided gathering (BSDF sampling)");
     if (rs->photons.filter != PM_FILTER_NONE) pm_stats_decide(st, "progressive: box kernel (photons.filter ignored)");
     if (rs->adaptive.enabled) pm_stats_decide(st, "progressive: adaptive sampling off (every pass covers every pixel)");
     if (rc->job->maps) pm_stats_decide(st, "progressive: the given photon maps are not used (new maps every pass)");

@@ -61,11 +61,15 @@ if [[ ",$PARTS," == *,cli,* ]]; then
             fi
         done
     done
-    # Photon counts under a budget are chosen to fit it, and the choice is reported.
+    # Under a budget photonmap is progressive (photons.progressive auto), and says so.
     "$PHOTON" render "$ROOT/scenes/cornell-specular.json" --integrator photonmap --set render.stop.max_seconds="$BUDGET" \
         -o "$TMP/out.exr" >"$TMP/log" 2>/dev/null
-    check "the photon budget is a reported decision" grep -q '^decision: photon budget' "$TMP/log"
+    check "progressive photon mapping is a reported decision" grep -q '^decision: progressive photon mapping on (photons.progressive auto: a time budget)' "$TMP/log"
     check "the time budget is a reported decision" grep -q '^decision: time budget .* from the job.s start' "$TMP/log"
+    # With one set of maps (progressive off) the photon counts are chosen to fit the budget, and the choice is reported.
+    "$PHOTON" render "$ROOT/scenes/cornell-specular.json" --integrator photonmap --set render.stop.max_seconds="$BUDGET" \
+        --set render.photons.progressive=off -o "$TMP/out.exr" >"$TMP/log" 2>/dev/null
+    check "the photon budget is a reported decision" grep -q '^decision: photon budget' "$TMP/log"
 fi
 
 # 2. the daemon: a job's time from started (the scheduler took it; queue wait is not counted)
@@ -99,8 +103,8 @@ for x in d["skipped"]:
     if x.startswith(("time", "photon budget", "irradiance")): print("     decision:", x)' "$TMP/st"
         fi
         if [ "$it" = photonmap ]; then
-            check "daemon photonmap: the photon budget is a decision" python3 -c 'import json,sys
-s=json.load(open(sys.argv[1]))["stats"]["skipped"]; sys.exit(not any(x.startswith("photon budget") for x in s))' "$TMP/st"
+            check "daemon photonmap: progressive under the budget is a decision" python3 -c 'import json,sys
+s=json.load(open(sys.argv[1]))["stats"]["skipped"]; sys.exit(not any(x.startswith("progressive photon mapping on") for x in s))' "$TMP/st"
         fi
     done
 fi

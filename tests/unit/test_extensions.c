@@ -394,8 +394,10 @@ static void test_budget_from_job_start(void **state)
  * and the render builds exactly what was resolved. */
 static void test_budget_photon_counts(void **state)
 {
+    /* photons.progressive=off: one set of maps sized for the budget (on, the default under a
+     * budget, traces per-pass maps instead; test_progressive) */
     const char *sets[] = {"image.width=512", "image.height=512", "render.integrator=photonmap", "render.stop.max_seconds=1",
-                          "render.irradiance_cache.enabled=false", "render.final_gather.rays=2", "render.region.x1=32",
+                          "render.photons.progressive=off", "render.irradiance_cache.enabled=false", "render.final_gather.rays=2", "render.region.x1=32",
                           "render.region.y1=32", NULL};
     pm_render_settings rs;
     pm_scene *s = ts_load_bundled("cornell-specular", sets, &rs);
@@ -420,7 +422,7 @@ static void test_budget_photon_counts(void **state)
 static void test_budget_preprocess_share(void **state)
 {
     const char *sets[] = {"image.width=64", "image.height=64", "render.integrator=photonmap", "render.stop.max_seconds=30",
-                          "render.stop.max_spp=2", "render.final_gather.rays=8", NULL};
+                          "render.photons.progressive=off", "render.stop.max_spp=2", "render.final_gather.rays=8", NULL};
     pm_render_settings rs;
     pm_scene *s = ts_load_bundled("cornell-diffuse", sets, &rs);
     pm_render_job job;
