@@ -9,7 +9,7 @@
  *     progressive mean is within 3% of the exact mean;
  *   - the radius schedule: s_(i+1)² = s_i² (i + 1 + α) / (i + 2) — s_i² i^(1-α) tends to a
  *     constant;
- *   - determinism: the same pixels with 1 and 2 threads;
+ *   - determinism: the same pixels with 1 and 2 threads, and in a region as in the whole image;
  *   - the mode: auto is on with a time budget or a target error and off otherwise, reported as
  *     a decision; a progressive job leaves no maps to cache. */
 #include <setjmp.h>
@@ -213,6 +213,16 @@ static void test_deterministic_threads(void **state)
     run(&b, s, &rs, g_pool2);
     size_t n = (size_t)RES * RES * 3;
     for (int l = 0; l < 5; l++) assert_memory_equal(a.film.layers[l], b.film.layers[l], n * sizeof(float));
+    /* a region (a farm's band) is the same pixels as the whole image's */
+    pm_render_job r;
+    pm_render_settings rr = rs;
+    rr.region_y0 = 8;
+    rr.region_y1 = 20;
+    run(&r, s, &rr, g_pool2);
+    assert_int_equal(r.film.height, 12);
+    for (int l = 0; l < 5; l++)
+        assert_memory_equal(r.film.layers[l], a.film.layers[l] + (size_t)8 * RES * 3, (size_t)12 * RES * 3 * sizeof(float));
+    pm_film_free(&r.film);
     /* a different seed is a different image */
     pm_render_job c;
     rs.seed = 99;
