@@ -154,7 +154,7 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
      * precomputed irradiance record (timed on the pilot's global map). */
     bool want_radius = ps->importons == 0 && ((needs.global && ps->max_radius <= 0.0f) || (needs.caustic && ps->caustic_max_radius <= 0.0f));
     double fg = 0.0, fc = 0.0, t_emit = 0.0, t_store = 0.0, t_irr = 0.0;
-    if (want_radius || (budget > 0.0 && !progressive)) {
+    if (want_radius || budget > 0.0) {
         pm_photon_settings pilot = *ps;
         pilot.global = pilot.caustic = (uint64_t)PILOT_EMITTED * (uint64_t)(ps->max_depth + 2);
         pilot.max_emitted = PILOT_EMITTED;
@@ -225,10 +225,29 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
                             (unsigned long long)(auto_g && ps->global ? full_g / ps->global : 1),
                             (unsigned long long)(auto_c && ps->caustic ? full_c / ps->caustic : 1));
     }
+    /* Progressive under a budget: one pass's maps may take PROGRESSIVE_PASS_SHARE of it (the
+     * first pass cannot be cut, and the radii shrink per pass, so passes should be many). */
+    if (budget > 0.0 && progressive) {
+        const double PROGRESSIVE_PASS_SHARE = 0.05;
+        double share = PROGRESSIVE_PASS_SHARE * budget;
+        photon_rates pr = {fg, fc, t_emit, t_store, 0.0, 0};
+        double cost = photon_cost(&pr, needs.global ? ps->global : 0, needs.caustic ? ps->caustic : 0, ps->max_emitted);
+        int halvings = 0;
+        while (cost > share && ((auto_g && ps->global / 2 >= BUDGET_MIN_GLOBAL) || (auto_c && ps->caustic / 2 >= BUDGET_MIN_CAUSTIC))) {
+            if (auto_g && ps->global / 2 >= BUDGET_MIN_GLOBAL) ps->global /= 2;
+            if (auto_c && ps->caustic / 2 >= BUDGET_MIN_CAUSTIC) ps->caustic /= 2;
+            if (auto_e) ps->max_emitted = auto_max_emitted(rs);
+            cost = photon_cost(&pr, needs.global ? ps->global : 0, needs.caustic ? ps->caustic : 0, ps->max_emitted);
+            halvings++;
+        }
+        pm_stats_decide(st, "progressive: one pass's photons about %.2f s (%.1f%% of %.3g s; a pass's photons may use %.0f%%)%s",
+                        cost, 100.0 * cost / budget, budget, 100.0 * PROGRESSIVE_PASS_SHARE,
+                        halvings ? "; automatic per-pass counts halved to fit" : "");
+    }
     if (auto_g) pm_stats_decide(st, "photons.global %llu (auto: %s)", (unsigned long long)ps->global,
-                                progressive ? "per pass, 2 per pixel" : ps->global == full_g ? "2 per pixel" : "reduced for the budget");
+                                progressive ? (ps->global == full_g ? "per pass, 2 per pixel" : "per pass, reduced for the budget") : ps->global == full_g ? "2 per pixel" : "reduced for the budget");
     if (auto_c) pm_stats_decide(st, "photons.caustic %llu (auto: %s)", (unsigned long long)ps->caustic,
-                                progressive ? "per pass, 1 per 2 pixels" : ps->caustic == full_c ? "1 per pixel" : "reduced for the budget");
+                                progressive ? (ps->caustic == full_c ? "per pass, 1 per 2 pixels" : "per pass, reduced for the budget") : ps->caustic == full_c ? "1 per pixel" : "reduced for the budget");
     if (auto_e && rs->photons_auto) pm_stats_decide(st, "photons.max_emitted %llu (auto: 30 per stored photon of the larger map)",
                                                     (unsigned long long)ps->max_emitted);
 

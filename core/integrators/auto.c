@@ -56,6 +56,9 @@ static pm_status pilot(const pm_render_job *job, const window *win, const char *
     rs->adaptive.enabled = 0;
     rs->region_x0 = win->x0, rs->region_y0 = win->y0, rs->region_x1 = win->x1, rs->region_y1 = win->y1;
     rs->split_index = rs->split_count = 0;
+    /* the pilot models photonmap with one set of maps (its bias from r vs r/√2), not the
+     * progressive mode a budget would switch on (photonmap_progressive.c) */
+    rs->photons.progressive = PM_PROGRESSIVE_OFF;
     /* resolve with the job's budget: the photon counts and radii the real job would get */
     pm_status st = pm_render_resolve(&sj, err);
     if (st != PM_OK) return st;
