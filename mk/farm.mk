@@ -2,7 +2,8 @@
 # nginx, slurm-wlm and munge through deploy/install-deps.sh, builds, then tests/farm/run.sh runs
 # tests/integration/test_farm.sh (tiles merged across three daemons; also in `make test`),
 # tests/farm/test_nginx.sh (three daemons behind nginx: cache affinity, routing by job id, a
-# node killed), tests/farm/test_slurm.sh (a frame as a job array and a merge job on a one-node
+# node killed), tests/farm/test_maps_farm.sh (photon maps from another node: --peers through
+# nginx and directly, a lying peer rejected, a shared --cache-dir), tests/farm/test_slurm.sh (a frame as a job array and a merge job on a one-node
 # Slurm cluster) and tests/farm/test_install.sh (`make install`, the systemd unit).
 .PHONY: test-farm farm-deps
 

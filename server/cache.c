@@ -14,7 +14,7 @@
 
 struct pm_cache_ref {
     char key[160];
-    char origin[96];
+    char origin[192];
     struct pm_photon_maps *maps;
     size_t bytes;
     int refs;

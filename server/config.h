@@ -20,6 +20,9 @@ typedef struct {
     char refs_dir[PM_DIR_LEN];   /* reference images for "reference": NAME.exr each */
     size_t cache_bytes;        /* photon-map cache budget */
     size_t cache_disk_bytes;   /* photon-map files in data_dir/photon-maps/ (0: off) */
+    char cache_dir[PM_DIR_LEN];  /* --cache-dir: a shared directory for them instead ("" = none) */
+    char peers[4096];          /* --peers: base URLs to fetch missing maps from ("" = none) */
+    size_t peer_max_bytes;     /* largest map file taken from a peer */
     char token[PM_TOKEN_LEN];  /* bearer token ("" = no auth) */
     int max_queue;             /* queued jobs accepted before 429 */
     size_t max_body;           /* request body limit (bytes) */

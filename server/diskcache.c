@@ -1,6 +1,7 @@
 /* diskcache.c — the photon-map cache on disk (see diskcache.h): content-addressed .pmaps files
  * in DATA_DIR/photon-maps/, atomic writes (fsutil.c), validating reads (core's
- * pm_photon_maps_read_file), LRU by file mtime within a byte budget. */
+ * pm_photon_maps_read_file), LRU by file mtime within a byte budget; the shared mode of
+ * --cache-dir (several daemons, one directory: unique temporary files, see diskcache.h). */
 #include "diskcache.h"
 
 #include <dirent.h>
@@ -13,6 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "fsutil.h"
@@ -22,7 +24,12 @@
 static pthread_mutex_t mu = PTHREAD_MUTEX_INITIALIZER;
 static char dir[PATH_MAX - 128];
 static size_t budget;
+static bool shared;
 static pm_diskcache_stats stats;
+
+/* A temporary file left this long in a shared directory is a crashed writer's, not a write in
+ * progress on another node. */
+#define STALE_TMP_S 3600
 
 /* Keys are 64 hex digits, optionally "/env-blocked": nothing else names a file. */
 static bool key_to_name(const char *key, char *name, size_t n)
@@ -72,7 +79,8 @@ static void scan_and_evict(bool clean)
         char path[PATH_MAX];
         if (snprintf(path, sizeof path, "%s/%s", dir, nm) >= (int)sizeof path) continue;
         if (clean && strstr(nm, ".pmaps.tmp")) {
-            unlink(path);
+            struct stat tb;
+            if (!shared || (stat(path, &tb) == 0 && time(NULL) - tb.st_mtime > STALE_TMP_S)) unlink(path);
             continue;
         }
         if (len < 7 || len >= sizeof e->name || strcmp(nm + len - 6, ".pmaps") != 0) continue;
@@ -109,17 +117,19 @@ static void scan_and_evict(bool clean)
     free(e);
 }
 
-pm_status pm_diskcache_init(const char *data_dir, size_t budget_bytes, pm_error *err)
+pm_status pm_diskcache_init(const char *data_dir, const char *shared_dir, size_t budget_bytes, pm_error *err)
 {
     pthread_mutex_lock(&mu);
     budget = budget_bytes;
     stats.budget = budget_bytes;
     dir[0] = 0;
+    shared = shared_dir && *shared_dir;
     pm_status s = PM_OK;
     if (budget_bytes > 0) {
-        if (snprintf(dir, sizeof dir, "%s/photon-maps", data_dir) >= (int)sizeof dir) {
+        if (shared ? snprintf(dir, sizeof dir, "%s", shared_dir) >= (int)sizeof dir
+                   : snprintf(dir, sizeof dir, "%s/photon-maps", data_dir) >= (int)sizeof dir) {
             dir[0] = 0;
-            s = pm_error_set(err, PM_ERR_INVALID, "data-dir", "data directory path too long");
+            s = pm_error_set(err, PM_ERR_INVALID, shared ? "cache-dir" : "data-dir", "directory path too long");
         } else if ((s = pm_mkdir_p(dir, err)) != PM_OK) {
             dir[0] = 0;
         } else {
@@ -129,6 +139,8 @@ pm_status pm_diskcache_init(const char *data_dir, size_t budget_bytes, pm_error 
     pthread_mutex_unlock(&mu);
     return s;
 }
+
+bool pm_diskcache_shared(void) { return shared; }
 
 struct pm_photon_maps *pm_diskcache_load(const char *key, char *origin, size_t origin_len)
 {
@@ -142,25 +154,86 @@ struct pm_photon_maps *pm_diskcache_load(const char *key, char *origin, size_t o
     pm_error_clear(&err);
     struct pm_photon_maps *m = NULL;
     pm_maps_file_info info;
+    struct stat before;
+    bool had = stat(path, &before) == 0;
     pm_status s = pm_photon_maps_read_file(path, key, &m, &info, &err);
     if (s == PM_OK) {
         stats.hits++;
         /* the first decision line is "built by job ID" */
         const char *b = info.decisions && !strncmp(info.decisions, "built by ", 9) ? info.decisions + 9 : NULL;
         size_t bl = b ? strcspn(b, "\n") : 0;
-        snprintf(origin, origin_len, "%.*s%sthe disk cache", (int)bl, b ? b : "", b ? ", from " : "");
+        snprintf(origin, origin_len, "%.*s%sthe %s", (int)bl, b ? b : "", b ? ", from " : "",
+                 shared ? "shared cache directory" : "disk cache");
         utimensat(AT_FDCWD, path, NULL, 0); /* used now: last out */
     } else if (s == PM_ERR_NOT_FOUND) {
         stats.misses++;
     } else {
         stats.misses++;
         stats.rejected++;
-        pm_log("photon-map disk cache: rejected %s; removed, the maps are traced again", err.message);
-        unlink(path);
+        /* shared: remove it only if it is still the file read, not one another node just renamed */
+        struct stat now;
+        bool same = !shared || (had && stat(path, &now) == 0 && now.st_ino == before.st_ino &&
+                                now.st_dev == before.st_dev && now.st_mtim.tv_sec == before.st_mtim.tv_sec &&
+                                now.st_mtim.tv_nsec == before.st_mtim.tv_nsec);
+        pm_log("photon-map disk cache: rejected %s; %s, the maps are traced again", err.message,
+               same ? "removed" : "replaced meanwhile (kept)");
+        if (same) unlink(path);
     }
     pm_maps_file_info_free(&info);
     pthread_mutex_unlock(&mu);
     return m;
+}
+
+/* Shared mode: a temporary file no other writer (another host, the same pid) can have opened
+ * (mkstemp, O_EXCL), fsync, rename over path, fsync of the directory. */
+static pm_status write_shared(const char *path, const void *data, size_t len, pm_error *err)
+{
+    char tmp[PATH_MAX];
+    if (snprintf(tmp, sizeof tmp, "%s.tmp.XXXXXX", path) >= (int)sizeof tmp)
+        return pm_error_set(err, PM_ERR_IO, NULL, "path too long: %s", path);
+    int fd = mkostemp(tmp, O_CLOEXEC);
+    if (fd < 0) return pm_error_set(err, PM_ERR_IO, NULL, "cannot create %s: %s", tmp, strerror(errno));
+    const char *p = data;
+    size_t left = len;
+    int e = 0;
+    while (left > 0 && !e) {
+        ssize_t w = write(fd, p, left);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) e = w < 0 ? errno : EIO;
+        else p += w, left -= (size_t)w;
+    }
+    if (!e && (fchmod(fd, 0644) != 0 || fsync(fd) != 0)) e = errno;
+    if (close(fd) != 0 && !e) e = errno;
+    if (!e && rename(tmp, path) != 0) e = errno;
+    if (e) {
+        unlink(tmp);
+        return pm_error_set(err, PM_ERR_IO, NULL, "cannot write %s: %s", path, strerror(e));
+    }
+    int dfd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (dfd >= 0) {
+        fsync(dfd);
+        close(dfd);
+    }
+    return PM_OK;
+}
+
+/* Caller holds mu; path is the key's file. */
+static pm_status put_bytes(const char *key, const char *path, const void *buf, size_t len, pm_error *err)
+{
+    if (len > budget) {
+        pm_log("photon-map disk cache: maps of %s are %zu bytes, over the %zu-byte budget: not kept", key, len, budget);
+        return PM_OK;
+    }
+    if (shared && access(path, F_OK) == 0) { /* another node wrote the key meanwhile: the same maps */
+        utimensat(AT_FDCWD, path, NULL, 0);
+        return PM_OK;
+    }
+    pm_status s = shared ? write_shared(path, buf, len, err) : pm_write_file_atomic(path, buf, len, err);
+    if (s == PM_OK) {
+        stats.writes++;
+        scan_and_evict(false);
+    }
+    return s;
 }
 
 void pm_diskcache_store(const char *key, const struct pm_photon_maps *maps, const char *origin, const char *decisions)
@@ -181,14 +254,22 @@ void pm_diskcache_store(const char *key, const struct pm_photon_maps *maps, cons
     pm_status s = dec ? pm_photon_maps_encode(maps, key, dec, &buf, &len, &err)
                       : pm_error_set(&err, PM_ERR_NOMEM, NULL, "out of memory");
     free(dec);
-    if (s == PM_OK && len > budget) {
-        pm_log("photon-map disk cache: maps of %s are %zu bytes, over the %zu-byte budget: not kept", key, len, budget);
-    } else if (s == PM_OK && (s = pm_write_file_atomic(path, buf, len, &err)) == PM_OK) {
-        stats.writes++;
-        scan_and_evict(false);
-    }
+    if (s == PM_OK) s = put_bytes(key, path, buf, len, &err);
     if (s != PM_OK) pm_log("photon-map disk cache: cannot keep the maps of %s: %s", key, err.message);
     free(buf);
+    pthread_mutex_unlock(&mu);
+}
+
+void pm_diskcache_store_raw(const char *key, const void *buf, size_t len)
+{
+    char path[PATH_MAX];
+    pthread_mutex_lock(&mu);
+    if (buf && pm_diskcache_path(key, path, sizeof path)) {
+        pm_error err;
+        pm_error_clear(&err);
+        if (put_bytes(key, path, buf, len, &err) != PM_OK)
+            pm_log("photon-map disk cache: cannot keep the maps of %s: %s", key, err.message);
+    }
     pthread_mutex_unlock(&mu);
 }
 

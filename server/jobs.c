@@ -334,7 +334,8 @@ static bool job_from_status(pm_job *j, json_t *st)
         j->photon_cache = !strcmp(pc, "hit") ? PM_CACHE_HIT : !strcmp(pc, "miss") ? PM_CACHE_MISS : PM_CACHE_NONE;
         const char *ms = jstr(stats, "photon_maps");
         j->maps_source = !strcmp(ms, "memory") ? PM_MAPS_MEMORY : !strcmp(ms, "disk") ? PM_MAPS_DISK
-                         : !strcmp(ms, "traced") ? PM_MAPS_TRACED : PM_MAPS_NONE;
+                         : !strcmp(ms, "traced") ? PM_MAPS_TRACED : !strcmp(ms, "shared") ? PM_MAPS_SHARED
+                         : !strcmp(ms, "peer") ? PM_MAPS_PEER : PM_MAPS_NONE;
         json_t *ph = json_object_get(stats, "photons");
         j->stats.photons_emitted = (uint64_t)jint(ph, "emitted");
         j->stats.photons_global = (uint64_t)jint(ph, "global");

@@ -28,7 +28,7 @@ typedef enum {
 typedef enum { PM_CACHE_NONE = 0, PM_CACHE_HIT, PM_CACHE_MISS } pm_cache_use;
 /* Where a job's photon maps came from: the in-memory cache, the disk cache (a .pmaps file of
  * an earlier daemon run), or traced by the job. */
-typedef enum { PM_MAPS_NONE = 0, PM_MAPS_MEMORY, PM_MAPS_DISK, PM_MAPS_TRACED } pm_maps_source;
+typedef enum { PM_MAPS_NONE = 0, PM_MAPS_MEMORY, PM_MAPS_DISK, PM_MAPS_TRACED, PM_MAPS_SHARED, PM_MAPS_PEER } pm_maps_source;
 
 enum { PM_OUT_EXR = 1, PM_OUT_PNG = 2 };
 enum { PM_JOB_ID_LEN = 80 };

@@ -66,7 +66,8 @@ static const char *cache_name(pm_cache_use c)
 
 const char *pm_maps_source_name(pm_maps_source s)
 {
-    return s == PM_MAPS_MEMORY ? "memory" : s == PM_MAPS_DISK ? "disk" : s == PM_MAPS_TRACED ? "traced" : "none";
+    return s == PM_MAPS_MEMORY ? "memory" : s == PM_MAPS_DISK ? "disk" : s == PM_MAPS_TRACED ? "traced"
+           : s == PM_MAPS_SHARED ? "shared" : s == PM_MAPS_PEER ? "peer" : "none";
 }
 
 static const char *phase_of(const pm_job *j)

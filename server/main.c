@@ -1,6 +1,7 @@
 /* main.c — photond: options, start-up (job store recovery, bundled scenes, cache, scheduler,
  * HTTP) and the signal-driven shutdown: SIGTERM/SIGINT stop accepting, cancel the running render
  * (it is re-queued on disk), persist state and exit 0. */
+#include <curl/curl.h>
 #include <errno.h>
 #include <math.h>
 #include <getopt.h>
@@ -19,6 +20,7 @@
 #include "jobs.h"
 #include "log.h"
 #include "pm_limits.h"
+#include "peers.h"
 #include "pm_render.h"
 #include "scheduler.h"
 #include "static.h"
@@ -41,6 +43,13 @@ static void usage(FILE *f)
             "  --cache-mb N             photon-map cache budget in MB (default 1024)\n"
             "  --cache-disk-mb N        photon-map cache on disk, DIR/photon-maps/, in MB (default 4096;\n"
             "                           0 = off); survives restarts, least recently used out first\n"
+            "  --cache-dir DIR          keep those files in DIR instead, e.g. one directory on shared\n"
+            "                           storage for every node of a farm (atomic renames, concurrent\n"
+            "                           writers; see deploy/README.md); status says \"shared\"\n"
+            "  --peers URL,...          on a cache miss, GET URL/v1/maps/KEY from these nodes (or the\n"
+            "                           farm's nginx) before tracing; same bearer token; every file is\n"
+            "                           validated (key, checksums, kd order); status says \"peer\"\n"
+            "  --peer-max-mb N          largest map file taken from a peer, in MB (default 4096)\n"
             "  --token-file FILE        require \"Authorization: Bearer TOKEN\" on /v1 (not /v1/health, /metrics)\n"
             "  --max-queue N            queued jobs before 429 (default 64)\n"
             "  --max-body-mb N          request body limit in MB (default 16)\n"
@@ -124,6 +133,7 @@ static int parse_args(int argc, char **argv, const char **token_file)
     snprintf(pm_cfg.refs_dir, sizeof pm_cfg.refs_dir, "tests/bench/ref");
     pm_cfg.cache_bytes = (size_t)1024 << 20;
     pm_cfg.cache_disk_bytes = (size_t)4096 << 20;
+    pm_cfg.peer_max_bytes = (size_t)4096 << 20;
     pm_cfg.max_queue = 64;
     pm_cfg.max_body = PM_MAX_SCENE_BYTES;
     pm_cfg.max_job_bytes = (size_t)8192 << 20;
@@ -138,7 +148,7 @@ static int parse_args(int argc, char **argv, const char **token_file)
 
     enum { O_LISTEN = 256, O_PORT, O_THREADS, O_DATA, O_SCENES, O_CACHE, O_TOKEN, O_QUEUE, O_BODY, O_JOBMB, O_NODE,
            O_CONNS, O_PERIP, O_TIMEOUT, O_NICE, O_WEB, O_REFS, O_KEEPJ, O_KEEPD, O_DISKCACHE,
-           O_AQUOTA, O_AGRACE, O_VERSION, O_HELP };
+           O_AQUOTA, O_AGRACE, O_CACHEDIR, O_PEERS, O_PEERMAX, O_VERSION, O_HELP };
     static const struct option opts[] = {
         {"listen", required_argument, NULL, O_LISTEN}, {"port", required_argument, NULL, O_PORT},
         {"threads", required_argument, NULL, O_THREADS}, {"data-dir", required_argument, NULL, O_DATA},
@@ -150,7 +160,8 @@ static int parse_args(int argc, char **argv, const char **token_file)
         {"connection-timeout", required_argument, NULL, O_TIMEOUT}, {"nice", required_argument, NULL, O_NICE},
         {"web-dir", required_argument, NULL, O_WEB}, {"references", required_argument, NULL, O_REFS},
         {"keep-jobs", required_argument, NULL, O_KEEPJ}, {"keep-days", required_argument, NULL, O_KEEPD},
-        {"cache-disk-mb", required_argument, NULL, O_DISKCACHE},
+        {"cache-disk-mb", required_argument, NULL, O_DISKCACHE}, {"cache-dir", required_argument, NULL, O_CACHEDIR},
+        {"peers", required_argument, NULL, O_PEERS}, {"peer-max-mb", required_argument, NULL, O_PEERMAX},
         {"version", no_argument, NULL, O_VERSION}, {"help", no_argument, NULL, O_HELP}, {NULL, 0, NULL, 0}};
     int c;
     long v;
@@ -172,6 +183,18 @@ static int parse_args(int argc, char **argv, const char **token_file)
         case O_DISKCACHE:
             if (!parse_long("cache-disk-mb", optarg, 0, 1L << 30, &v)) return 0;
             pm_cfg.cache_disk_bytes = (size_t)v << 20;
+            break;
+        case O_CACHEDIR: if (!set_path(pm_cfg.cache_dir, sizeof pm_cfg.cache_dir, "cache-dir", optarg)) return 0; break;
+        case O_PEERS:
+            if (strlen(optarg) >= sizeof pm_cfg.peers) {
+                fprintf(stderr, "photond: --peers: list too long\n");
+                return 0;
+            }
+            snprintf(pm_cfg.peers, sizeof pm_cfg.peers, "%s", optarg);
+            break;
+        case O_PEERMAX:
+            if (!parse_long("peer-max-mb", optarg, 1, 1L << 30, &v)) return 0;
+            pm_cfg.peer_max_bytes = (size_t)v << 20;
             break;
         case O_TOKEN: *token_file = optarg; break;
         case O_QUEUE: if (!parse_long("max-queue", optarg, 1, 1000000, &v)) return 0; pm_cfg.max_queue = (int)v; break;
@@ -238,15 +261,24 @@ int main(int argc, char **argv)
         fprintf(stderr, "photond: --token-file: %s\n", err.message);
         return 2;
     }
+    if (pm_peers_init(pm_cfg.peers, pm_cfg.peer_max_bytes, &err) != PM_OK) {
+        fprintf(stderr, "photond: %s\n", err.message);
+        return 2;
+    }
     pm_log("photond %s starting: data dir %s, scenes %s, cache %zu MB (disk %zu MB), queue %d%s", PM_DAEMON_VERSION,
            pm_cfg.data_dir, pm_cfg.scenes_dir, pm_cfg.cache_bytes >> 20, pm_cfg.cache_disk_bytes >> 20, pm_cfg.max_queue,
            pm_auth_enabled() ? ", bearer auth on" : "");
+    curl_global_init(CURL_GLOBAL_DEFAULT); /* before any thread: not thread-safe */
     pm_cache_init(pm_cfg.cache_bytes);
     pm_static_init();
-    if (pm_diskcache_init(pm_cfg.data_dir, pm_cfg.cache_disk_bytes, &err) != PM_OK) {
+    if (pm_diskcache_init(pm_cfg.data_dir, pm_cfg.cache_dir, pm_cfg.cache_disk_bytes, &err) != PM_OK) {
         pm_log("fatal: photon-map disk cache: %s", err.message);
         return 1;
     }
+    if (pm_cfg.cache_dir[0])
+        pm_log("photon-map disk cache: shared directory %s", pm_cfg.cache_dir);
+    if (pm_peers_enabled())
+        pm_log("photon maps missing here are asked of: %s", pm_cfg.peers);
     if (pm_catalog_load(pm_cfg.scenes_dir, &err) != PM_OK || pm_jobs_init(&err) != PM_OK) {
         pm_log("fatal: %s", err.message);
         return 1;
@@ -267,6 +299,8 @@ int main(int argc, char **argv)
     pm_sched_join();
     pm_http_stop();
     pm_cache_clear();
+    pm_peers_shutdown();
+    curl_global_cleanup();
     pm_log("stopped");
     return 0;
 }

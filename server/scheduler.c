@@ -17,6 +17,7 @@
 #include "cache.h"
 #include "config.h"
 #include "diskcache.h"
+#include "peers.h"
 #include "jobs.h"
 #include "live.h"
 #include "log.h"
@@ -167,7 +168,18 @@ static void run_job(pm_job *j)
             /* not in memory: maybe on disk, from an earlier run of the daemon */
             struct pm_photon_maps *dm = pm_diskcache_load(key, disk_origin, sizeof disk_origin);
             if (dm && (ref = pm_cache_put(key, dm, disk_origin)))
-                source = PM_MAPS_DISK;
+                source = pm_diskcache_shared() ? PM_MAPS_SHARED : PM_MAPS_DISK;
+            /* nor on disk: maybe another node of the farm built them (--peers) */
+            void *raw = NULL;
+            size_t raw_len = 0;
+            if (!ref && pm_peers_enabled() &&
+                (dm = pm_peers_fetch(key, disk_origin, sizeof disk_origin, &raw, &raw_len))) {
+                if ((ref = pm_cache_put(key, dm, disk_origin))) {
+                    source = PM_MAPS_PEER;
+                    pm_diskcache_store_raw(key, raw, raw_len); /* this node serves and keeps them too */
+                }
+            }
+            free(raw);
         }
         rj->maps = pm_cache_maps(ref);
         rj->maps_origin = pm_cache_origin(ref);

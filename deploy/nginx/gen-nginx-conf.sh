@@ -7,6 +7,9 @@
 #     has its photon maps cached; without the header (plain curl) it is spread round-robin;
 #   - /v1/jobs/NAME-... (status, results, cancel, previews, layers) goes to node NAME, the one that
 #     owns the job (a map on the id prefix); an unknown prefix is a 404 from nginx itself;
+#   - GET /v1/maps/KEY (a node's photon-map file, for `photond --peers`) goes first to the node
+#     the key hashes to (the same ring as X-Photon-Key: where the jobs of that scene go), then,
+#     on a 404 or a dead node, to each other node in turn until one has the file;
 #   - everything else (job list, health, scenes, metrics, the dashboard) is round-robin;
 #   - a node that refuses connections or does not accept them within 2 s is skipped for 10 s; a
 #     POST is passed to the next node only when it never reached the first one (nginx does not
@@ -27,7 +30,7 @@ while [ $# -gt 0 ]; do
     --listen) listen=$2; shift 2 ;;
     --standalone) standalone=$2; shift 2 ;;
     --max-body-mb) body_mb=$2; shift 2 ;;
-    -h | --help) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h | --help) sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "gen-nginx-conf: unknown option $1" >&2; exit 2 ;;
     *) break ;;
     esac
@@ -51,6 +54,12 @@ body() {
 # Jobs of one scene (X-Photon-Key from \`photon submit\`) land where its photon maps are cached.
 upstream photond_keyed {
     hash \$http_x_photon_key consistent;
+$(servers "$@")
+}
+# GET /v1/maps/KEY: the same ring (same servers, same key string), so the node tried first
+# is the one the jobs of that photon key were sent to.
+upstream photond_maps {
+    hash \$photond_maps_key consistent;
 $(servers "$@")
 }
 upstream photond_any {
@@ -108,6 +117,14 @@ EOF
     location /v1/jobs/ {            # (a regex location above wins for ids with a node)
         default_type application/json;
         return 404 '{"error": {"code": "not_found", "message": "through the farm, job ids carry their node (photond --node NAME): NAME-YYYYMMDD-...", "field": null}}\n';
+    }
+    # Photon-map files: the key's node first, then every other one until one has them.
+    location ~ "^/v1/maps/(?<photond_maps_key>[0-9a-f]{64})(-env-blocked)?$" {
+        proxy_next_upstream error timeout http_404 http_502 http_503;
+        proxy_next_upstream_tries 0;     # bounded by the number of nodes: each is tried once
+        proxy_buffering off;             # map files can be large: streamed, not spooled
+        proxy_read_timeout 60s;
+        proxy_pass http://photond_maps;
     }
     location / {
         proxy_pass http://photond_any;

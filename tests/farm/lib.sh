@@ -62,6 +62,18 @@ start_nodes() { # start_nodes N [photond options...]: nodes n1..nN on free ports
     done
 }
 
+start_node() { # start_node I [photond options...]: node nI alone on a free port (NODE_PORTS[I-1])
+    local i=$1 port
+    shift
+    port=$(free_port)
+    mkdir -p "$TMP/node$i"
+    "$PHOTOND" --listen 127.0.0.1 --port "$port" --threads 1 --node "n$i" --data-dir "$TMP/node$i" \
+        --scenes "$ROOT/scenes" --cache-mb 256 "$@" 2>>"$TMP/node$i.log" &
+    NODE_PIDS[i - 1]=$!
+    NODE_PORTS[i - 1]=$port
+    wait_http "http://127.0.0.1:$port/v1/health" 100 || { echo "node n$i did not come up; log:"; tail -20 "$TMP/node$i.log"; return 1; }
+}
+
 stop_node() { # stop_node I (1-based): kill -9, as a crashed machine
     local p=${NODE_PIDS[$1 - 1]}
     [ -n "$p" ] || return 0

@@ -4,7 +4,7 @@
 # the exit status is non-zero if any suite failed (or could not run: that is a failure too).
 cd "$(dirname "$0")/../.." || exit 1
 status=0 pass=0 fail=0
-for t in tests/integration/test_farm.sh tests/farm/test_nginx.sh tests/farm/test_slurm.sh tests/farm/test_install.sh; do
+for t in tests/integration/test_farm.sh tests/farm/test_nginx.sh tests/farm/test_maps_farm.sh tests/farm/test_slurm.sh tests/farm/test_install.sh; do
     echo "== $t"
     out=$(bash "$t" 2>&1); rc=$?
     printf '%s\n' "$out" | tail -40
