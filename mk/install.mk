@@ -23,7 +23,7 @@ install: bin/photon bin/photond
 	    echo "install: web dashboard -> $(PM_SHARE)/web"; else echo "install: no web/ dashboard to install"; fi
 	install -m 0755 deploy/nginx/gen-nginx-conf.sh $(PM_SHARE)/deploy/nginx/
 	install -m 0644 deploy/nginx/photond.conf $(PM_SHARE)/deploy/nginx/
-	install -m 0755 deploy/slurm/submit-frame.sh deploy/slurm/photon-tile.sbatch deploy/slurm/photon-merge.sbatch \
+	install -m 0755 deploy/slurm/submit-frame.sh deploy/slurm/photon-maps.sbatch deploy/slurm/photon-tile.sbatch deploy/slurm/photon-merge.sbatch \
 	    $(PM_SHARE)/deploy/slurm/
 	install -m 0644 README.md proto/api.md proto/scene.md $(PM_DOC)/
 	install -m 0644 deploy/README.md $(PM_DOC)/deploy.md

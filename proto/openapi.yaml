@@ -417,7 +417,7 @@ components:
       nullable: true
       properties:
         photon_cache: {type: string, enum: [hit, miss, none]}
-        photon_maps: {type: string, enum: [memory, disk, traced, none], description: where the job's photon maps came from}
+        photon_maps: {type: string, enum: [memory, disk, shared, peer, traced, none], description: "where the job's photon maps came from: memory, this node's disk cache, the shared --cache-dir, another node (--peers), traced by this job"}
         photons:
           type: object
           properties:

@@ -4,8 +4,11 @@
 # node), before (every task traces the photon maps: photon-tile.sbatch without a maps file) and
 # after tracing once (photon-maps.sbatch, then the tasks with --maps). Reports total CPU seconds
 # (user + sys of every process) and the wall time a cluster of 4 nodes would see (before: the
-# slowest task; after: the photon job plus the slowest task, since the array waits for it), and
-# checks both merged frames are identical. Per process: CPU/wall seconds. Usage: maps_split.sh [SCENE.json] [W] [render opts...]
+# slowest task; after: the photon job plus the slowest task, since the array waits for it;
+# modelled from CPU seconds / THREADS, i.e. as if each process had its THREADS cores alone), and
+# checks both merged frames are identical. Per process: CPU/wall seconds; the median task; the
+# 1-minute load average before and after each run (the machine is shared: read the load next to
+# the wall times). Usage: [THREADS=2] maps_split.sh [SCENE.json] [W] [render opts...]
 set -u
 cd "$(dirname "$0")/../.." || exit 2
 ROOT=$PWD
@@ -31,11 +34,19 @@ run_split() { # run_split before|after
     done
     "$PHOTON" merge -o "$TMP/$1.exr" "$tiles"/tile-*.exr >/dev/null
 }
-: >"$TMP/times"; run_split before; mv "$TMP/times" "$TMP/before.times"
-: >"$TMP/times"; run_split after; mv "$TMP/times" "$TMP/after.times"
-same=$("$PHOTON" diff "$TMP/before.exr" "$TMP/after.exr" --max-rmse 0 --tolerance 0 >/dev/null 2>&1 && echo yes || echo NO)
+load() { cut -d' ' -f1 /proc/loadavg; }
+echo "maps_split: $SCENE ${W}x$W, photon render ${OPTS[*]}, --threads $SLURM_CPUS_PER_TASK per task"
 for v in before after; do
-    awk -v v=$v '{cpu += $2; if ($1 == "maps") m = $3; else if ($3 > t) t = $3; all = all sprintf(" %s %.1f/%.1fs", $1, $2, $3)}
-        END {printf "| %s | %.1f | %.1f |%s |\n", v, cpu, m + t, all}' "$TMP/$v.times"
+    l0=$(load)
+    : >"$TMP/times"; run_split $v; mv "$TMP/times" "$TMP/$v.times"
+    echo "$l0 → $(load)" >"$TMP/$v.load"
+done
+same=$("$PHOTON" diff "$TMP/before.exr" "$TMP/after.exr" --max-rmse 0 --tolerance 0 >/dev/null 2>&1 && echo yes || echo NO)
+echo "| | total CPU s | 4-node wall s (model, from CPU) | median task CPU/wall s | per process CPU/wall s | load before → after |"
+echo "| --- | --- | --- | --- | --- | --- |"
+for v in before after; do
+    med=$(awk '$1 != "maps" {print $2, $3}' "$TMP/$v.times" | sort -n | awk '{c[NR] = $1; w[NR] = $2} END {printf "%.1f/%.1f", (c[2] + c[3]) / 2, (w[2] + w[3]) / 2}')
+    awk -v v=$v -v med="$med" -v load="$(cat "$TMP/$v.load")" -v th="$SLURM_CPUS_PER_TASK" '{cpu += $2; if ($1 == "maps") m = $2 / th; else if ($2 / th > t) t = $2 / th; all = all sprintf(" %s %.1f/%.1f", $1, $2, $3)}
+        END {printf "| %s | %.1f | %s%.1f | %s |%s | %s |\n", v, cpu, m > 0 ? sprintf("%.1f + ", m) : "", m + t, med, all, load}' "$TMP/$v.times"
 done
 echo "merged frames identical: $same"
