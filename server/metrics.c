@@ -11,6 +11,7 @@
 #include "cache.h"
 #include "config.h"
 #include "jobs.h"
+#include "peers.h"
 
 static atomic_llong render_us_total, photons_total, samples_total, jobs_finished;
 static atomic_llong requests[6]; /* by status class 1xx..5xx (index 1..5) */
@@ -108,6 +109,15 @@ char *pm_metrics_text(size_t *len)
     put(&b, "# HELP photond_photons_traced_total Photons emitted by all renders.\n"
             "# TYPE photond_photons_traced_total counter\n");
     put(&b, "photond_photons_traced_total %lld\n", atomic_load(&photons_total));
+    pm_peers_stats ps;
+    pm_peers_get_stats(&ps);
+    put(&b, "# HELP photond_peer_maps_total Photon-map requests to --peers: fetched (valid, used), not_found (404), "
+            "rejected (failed validation), failed (connection, other HTTP status, over --peer-max-mb).\n"
+            "# TYPE photond_peer_maps_total counter\n");
+    put(&b, "photond_peer_maps_total{result=\"fetched\"} %llu\n", (unsigned long long)ps.fetched);
+    put(&b, "photond_peer_maps_total{result=\"not_found\"} %llu\n", (unsigned long long)ps.not_found);
+    put(&b, "photond_peer_maps_total{result=\"rejected\"} %llu\n", (unsigned long long)ps.rejected);
+    put(&b, "photond_peer_maps_total{result=\"failed\"} %llu\n", (unsigned long long)ps.failed);
     put(&b, "# HELP photond_samples_total Camera samples taken by all renders.\n"
             "# TYPE photond_samples_total counter\n");
     put(&b, "photond_samples_total %lld\n", atomic_load(&samples_total));

@@ -3,6 +3,7 @@
 #include "peers.h"
 
 #include <curl/curl.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,7 +15,7 @@
 static char peers[PM_PEERS_MAX][PM_PEER_URL_LEN];
 static int npeers;
 static size_t limit;
-static pm_peers_stats stats; /* scheduler thread writes; readers may see a torn counter at worst */
+static atomic_ullong n_fetched, n_not_found, n_rejected, n_failed; /* the scheduler counts, /metrics reads */
 
 pm_status pm_peers_init(const char *list, size_t max_bytes, pm_error *err)
 {
@@ -137,8 +138,8 @@ struct pm_photon_maps *pm_peers_fetch(const char *key, char *origin, size_t orig
         body_buf b = {0};
         int r = get(url, &b);
         if (r != 0) {
-            if (r == 1) stats.not_found++;
-            else stats.failed++;
+            if (r == 1) atomic_fetch_add(&n_not_found, 1);
+            else atomic_fetch_add(&n_failed, 1);
             free(b.data);
             continue;
         }
@@ -148,13 +149,13 @@ struct pm_photon_maps *pm_peers_fetch(const char *key, char *origin, size_t orig
         memset(&info, 0, sizeof info);
         struct pm_photon_maps *m = NULL;
         if (pm_photon_maps_decode(b.data, b.len, key, &m, &info, &err) != PM_OK) {
-            stats.rejected++;
+            atomic_fetch_add(&n_rejected, 1);
             pm_log("photon maps from peer %s rejected (%zu bytes): %s", peers[i], b.len, err.message);
             pm_maps_file_info_free(&info);
             free(b.data);
             continue;
         }
-        stats.fetched++;
+        atomic_fetch_add(&n_fetched, 1);
         const char *by = info.decisions && !strncmp(info.decisions, "built by ", 9) ? info.decisions + 9 : NULL;
         size_t bl = by ? strcspn(by, "\n") : 0;
         snprintf(origin, origin_len, "%.*s%speer %s", (int)bl, by ? by : "", by ? ", from " : "", peers[i]);
@@ -167,6 +168,12 @@ struct pm_photon_maps *pm_peers_fetch(const char *key, char *origin, size_t orig
     return NULL;
 }
 
-void pm_peers_get_stats(pm_peers_stats *st) { *st = stats; }
+void pm_peers_get_stats(pm_peers_stats *st)
+{
+    st->fetched = atomic_load(&n_fetched);
+    st->not_found = atomic_load(&n_not_found);
+    st->rejected = atomic_load(&n_rejected);
+    st->failed = atomic_load(&n_failed);
+}
 
 void pm_peers_shutdown(void) { npeers = 0; }

@@ -60,6 +60,14 @@ wait_maps() { # wait_maps DIR: a .pmaps file appears (written after the job is r
     return 1
 }
 
+# ---------------- bad options: exit 2, naming the option ----------------
+for bad_peers in "ftp://x" "http://a,,http://b" "http://a," "http://a b"; do
+    "$PHOTOND" --peers "$bad_peers" --port 0 --data-dir "$TMP/bad" 2>"$TMP/bad.err" </dev/null; rc=$?
+    check "photond --peers '$bad_peers': exit 2 naming --peers ($rc)" sh -c "[ $rc = 2 ] && grep -q -- '--peers' '$TMP/bad.err'"
+done
+"$PHOTOND" --peer-max-mb 0 --port 0 --data-dir "$TMP/bad" 2>"$TMP/bad.err" </dev/null; rc=$?
+check "photond --peer-max-mb 0: exit 2 ($rc)" [ $rc = 2 ]
+
 # ---------------- (1) peers behind nginx ----------------
 start_node 1 "${T[@]}" || { bad "n1 starts"; summary; exit 1; }
 start_node 2 "${T[@]}" --peers "$NGX" || { bad "n2 starts"; summary; exit 1; }
@@ -86,6 +94,7 @@ check "a key no node has: 404 through nginx after trying both ($code)" [ "$code"
 
 run 2 7 b
 check "n2 (--peers nginx): the same job is a hit from a peer ($(src b))" [ "$(src b)" = done/peer/hit ]
+check "n2's metrics: one map set fetched from a peer" sh -c "curl -s '$(node_url 2)/metrics' | grep -q '^photond_peer_maps_total{result=\"fetched\"} 1\$'"
 check "n2: nothing traced (photond_photons_traced_total $(traced_total 2))" [ "$(traced_total 2)" = 0 ]
 check "n2: the decision names the builder and the peer" grep -q "built by job n1-.*from peer $NGX" "$TMP/b.json"
 check "n2: pixels identical to n1's" same "$TMP/a.exr" "$TMP/b.exr"
@@ -137,6 +146,12 @@ check "n4's log: lying counts rejected" grep -q "peer .* rejected.*truncated or 
 check "n4's log: a broken kd-tree order rejected" grep -q "peer .* rejected.*kd-tree order" "$TMP/node4.log"
 check "n4's log: NaN radii rejected" grep -q "peer .* rejected.*radii" "$TMP/node4.log"
 check "n4's log: the file over --peer-max-mb not taken" grep -q "larger than --peer-max-mb" "$TMP/node4.log"
+rej=$(curl -s --max-time 5 "$(node_url 4)/metrics" | sed -n 's/^photond_peer_maps_total{result="rejected"} //p')
+fai=$(curl -s --max-time 5 "$(node_url 4)/metrics" | sed -n 's/^photond_peer_maps_total{result="failed"} //p')
+check "n4's metrics: $((${#LIES[@]} - 1)) rejected, 1 failed (the oversized one) ($rej, $fai)" [ "$rej" = $((${#LIES[@]} - 1)) -a "$fai" = 1 ]
+rej=$(curl -s --max-time 5 "$(node_url 4)/metrics" | sed -n 's/^photond_peer_maps_total{result="rejected"} //p')
+fai=$(curl -s --max-time 5 "$(node_url 4)/metrics" | sed -n 's/^photond_peer_maps_total{result="failed"} //p')
+check "n4's metrics: $((${#LIES[@]} - 1)) rejected, 1 failed (the oversized one) ($rej, $fai)" [ "$rej" = $((${#LIES[@]} - 1)) -a "$fai" = 1 ]
 kill "$LIAR_PID" 2>/dev/null
 wait "$LIAR_PID" 2>/dev/null
 LIAR_PID=""
