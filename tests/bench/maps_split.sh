@@ -45,8 +45,12 @@ same=$("$PHOTON" diff "$TMP/before.exr" "$TMP/after.exr" --max-rmse 0 --toleranc
 echo "| | total CPU s | 4-node wall s (model, from CPU) | median task CPU/wall s | per process CPU/wall s | load before → after |"
 echo "| --- | --- | --- | --- | --- | --- |"
 for v in before after; do
-    med=$(awk '$1 != "maps" {print $2, $3}' "$TMP/$v.times" | sort -n | awk '{c[NR] = $1; w[NR] = $2} END {printf "%.1f/%.1f", (c[2] + c[3]) / 2, (w[2] + w[3]) / 2}')
-    awk -v v=$v -v med="$med" -v load="$(cat "$TMP/$v.load")" -v th="$SLURM_CPUS_PER_TASK" '{cpu += $2; if ($1 == "maps") m = $2 / th; else if ($2 / th > t) t = $2 / th; all = all sprintf(" %s %.1f/%.1f", $1, $2, $3)}
-        END {printf "| %s | %.1f | %s%.1f | %s |%s | %s |\n", v, cpu, m > 0 ? sprintf("%.1f + ", m) : "", m + t, med, all, load}' "$TMP/$v.times"
+    c=$(awk '$1 != "maps" {print $2}' "$TMP/$v.times" | sort -n | awk '{a[NR] = $1} END {printf "%.1f", (a[2] + a[3]) / 2}')
+    w=$(awk '$1 != "maps" {print $3}' "$TMP/$v.times" | sort -n | awk '{a[NR] = $1} END {printf "%.1f", (a[2] + a[3]) / 2}')
+    awk -v v=$v -v med="$c/$w" -v load="$(cat "$TMP/$v.load")" -v th="$SLURM_CPUS_PER_TASK" '
+        {cpu += $2; if ($1 == "maps") m = $2 / th; else if ($2 / th > t) t = $2 / th; all = all sprintf(" %s %.1f/%.1f", $1, $2, $3)}
+        END {model = (m > 0) ? sprintf("%.1f + %.1f = %.1f", m, t, m + t) : sprintf("%.1f", t)
+             printf("| %s | %.1f | %s | %s |%s | %s |\n", v, cpu, model, med, all, load)}' "$TMP/$v.times"
+    [ -n "${KEEP:-}" ] && mkdir -p "$KEEP" && cp "$TMP/$v.times" "$TMP/$v.load" "$KEEP/"
 done
 echo "merged frames identical: $same"
