@@ -2,6 +2,8 @@
  * surface point (back-face test, sphere or disc envelope), a filter kernel, and the kernel's
  * exact normalisation, so that a uniform photon density gives the exact irradiance with every
  * filter (the thesis's cone brightened and its Gaussian darkened: both were unnormalised). */
+#include <stdlib.h>
+
 #include "photon_map_internal.h"
 #include "pm_render.h"
 
@@ -29,6 +31,103 @@ float pm_filter_normalisation(int filter, float cone_k)
     default:
         return 1.0f;
     }
+}
+
+static int cmp_xy(const void *a, const void *b)
+{
+    const float *p = a, *q = b;
+    if (p[0] != q[0]) return p[0] < q[0] ? -1 : 1;
+    return (p[1] > q[1]) - (p[1] < q[1]);
+}
+
+static inline float cross2(const float *o, const float *a, const float *b)
+{
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+}
+
+/* Andrew's monotone chain: the lower chain left to right, then the upper chain right to left;
+ * each is kept on the work stack (<= n points) and its signed area (shoelace) accumulated. */
+float pm_hull_area(float *p, int n, float *work, int *vertices)
+{
+    *vertices = n;
+    if (n < 3) return 0.0f;
+    qsort(p, (size_t)n, 2 * sizeof *p, cmp_xy);
+    double area = 0.0;
+    int verts = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        int top = 0;
+        for (int j = 0; j < n; j++) {
+            const float *q = p + 2 * (pass ? n - 1 - j : j);
+            while (top >= 2 && cross2(work + 2 * (top - 2), work + 2 * (top - 1), q) <= 0.0f) top--;
+            work[2 * top] = q[0];
+            work[2 * top + 1] = q[1];
+            top++;
+        }
+        for (int j = 0; j + 1 < top; j++)
+            area += (double)work[2 * j] * work[2 * j + 3] - (double)work[2 * j + 2] * work[2 * j + 1];
+        verts += top - 1; /* each chain's last point is the other's first */
+    }
+    *vertices = verts;
+    return (float)(0.5 * area);
+}
+
+/* The area the m photons that pass the lens cover on the surface (see PM_HULL_FRACTION):
+ * *hull_area the Efron-corrected hull area when it is clearly smaller than pi r^2 (else -1),
+ * *wmean their mean filter weight, and the return value their mean cos(n_p, n) (1 without
+ * normals), which turns a projected area into the area of the surface there. */
+static float covered_area(const pm_photon *ph, pm_knn_scratch *s, float3 x, float3 n, float r2, int disc, int filter,
+                          float inv_cone_k, float *hull_area, float *wmean)
+{
+    *hull_area = -1.0f;
+    *wmean = 1.0f;
+    if (!s->pts) return 1.0f;
+    pm_frame fr = pm_frame_from_normal(n);
+    float3 nq = pm_normal_decode(pm_normal_encode(n));
+    float *pts = s->pts, *work = s->pts + 2 * (s->kmax + 1);
+    const float ga = (float)GAUSS_ALPHA, gb2 = (float)(-0.5 * GAUSS_BETA);
+    const float ginv = (float)(1.0 / (1.0 - exp(-GAUSS_BETA)));
+    float inv_r2 = 1.0f / r2;
+    int m = 0, withn = 0;
+    double cs = 0.0, ws = 0.0;
+    for (int i = 1; i <= s->count; i++) {
+        const pm_photon *p = ph + s->heap[i].index;
+        float3 d = f3(p->pos[0] - x.x, p->pos[1] - x.y, p->pos[2] - x.z);
+        float h = f3_dot(d, n);
+        float u2 = pm_clampf((f3_dot(d, d) - h * h) * inv_r2, 0.0f, 1.0f);
+        if (disc) {
+            float lim = PM_DISC_SLACK + PM_DISC_CURVATURE * u2;
+            if (h * h * inv_r2 > lim * lim) continue;
+        } else {
+            u2 = pm_clampf(s->heap[i].d2 * inv_r2, 0.0f, 1.0f);
+        }
+        float w;
+        switch (filter) {
+        case PM_FILTER_CONE: w = 1.0f - sqrtf(u2) * inv_cone_k; break;
+        case PM_FILTER_GAUSS: w = ga * (1.0f - (1.0f - expf(gb2 * u2)) * ginv); break;
+        case PM_FILTER_SIMPSON: w = 3.0f * (1.0f - u2) * (1.0f - u2); break;
+        default: w = 1.0f; break;
+        }
+        ws += w;
+        pts[2 * m] = f3_dot(d, fr.s);
+        pts[2 * m + 1] = f3_dot(d, fr.t);
+        m++;
+        if (p->flags & PM_PHOTON_NORMAL) {
+            cs += f3_dot(pm_normal_decode(pm_photon_normal_code(p)), nq);
+            withn++;
+        }
+    }
+    if (m == 0) return 1.0f;
+    /* mean cos over the photons with a normal; those without count as facing n */
+    double mc = fmin((cs + (double)(m - withn)) / (double)m, 1.0);
+    if (!(mc > 0.25)) mc = 1.0;
+    *wmean = (float)(ws / m);
+    if (m < PM_HULL_MIN) return (float)mc;
+    int v;
+    float a = pm_hull_area(pts, m, work, &v);
+    if (!(a > 0.0f) || v >= m + 1) return (float)mc;
+    a *= (float)(m + 1) / (float)(m + 1 - v);
+    if (a < PM_HULL_FRACTION * PM_PI * r2) *hull_area = a;
+    return (float)mc;
 }
 
 /* Sum of f * power * W over the found photons, specialised per filter and envelope so the
@@ -104,6 +203,10 @@ static rgb estimate(const pm_photon_map *m, float3 x, float3 n, int k, float max
         GATHER_FILTERS(0)
     }
     float norm = pm_filter_normalisation(filter, cone_k) * PM_PI * r2;
+    float hull, wmean;
+    float mc = covered_area(ph, s, x, n, r2, envelope == PM_ENVELOPE_DISC, filter, ick, &hull, &wmean);
+    if (hull > 0.0f && wmean > 0.0f) norm = wmean * hull;
+    norm /= mc;
     return f3_scale(sum, 1.0f / norm);
 }
 

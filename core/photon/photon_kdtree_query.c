@@ -23,10 +23,18 @@ pm_status pm_knn_scratch_init(pm_knn_scratch *s, int kmax, pm_error *err)
     s->count = 0;
     s->r2 = 0.0f;
     s->heap = NULL;
+    s->pts = NULL;
     if (kmax < 1 || kmax > (1 << 24))
         return pm_error_set(err, PM_ERR_INVALID, "", "photon lookup count %d outside [1, %d]", kmax, 1 << 24);
     s->heap = pm_alloc_lines((size_t)kmax + 1, sizeof *s->heap); /* its own cache lines */
-    if (!s->heap) return pm_error_set(err, PM_ERR_NOMEM, "", "no memory for a %d-photon lookup", kmax);
+    s->pts = pm_alloc_lines(4 * ((size_t)kmax + 1), sizeof *s->pts);
+    if (!s->heap || !s->pts) {
+        free(s->heap);
+        free(s->pts);
+        s->heap = NULL;
+        s->pts = NULL;
+        return pm_error_set(err, PM_ERR_NOMEM, "", "no memory for a %d-photon lookup", kmax);
+    }
     s->kmax = kmax;
     return PM_OK;
 }
@@ -35,7 +43,9 @@ void pm_knn_scratch_release(pm_knn_scratch *s)
 {
     if (!s) return;
     free(s->heap);
+    free(s->pts);
     s->heap = NULL;
+    s->pts = NULL;
     s->kmax = 0;
     s->count = 0;
 }

@@ -208,6 +208,7 @@ typedef struct {
     int count;
     float r2;
     pm_knn_entry *heap; /* kmax + 1 entries, heap[0] unused */
+    float *pts;         /* 4 (kmax + 1) floats: the estimate's projected photons and their hull */
 } pm_knn_scratch;
 
 pm_status pm_knn_scratch_init(pm_knn_scratch *s, int kmax, pm_error *err);
@@ -277,6 +278,27 @@ rgb pm_photon_estimate(const pm_photon_map *m, float3 x, float3 n, float3 wo, in
 /* Irradiance only (for precomputed irradiance, Christensen 1999): same as f == NULL, no wo. */
 rgb pm_photon_irradiance(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius, int envelope,
                          int filter, float cone_k, pm_knn_scratch *s);
+/* The area the photons cover (issue 16). Where the surface around x is smaller than the disc (a
+ * thin strip, the edge of a table, a small sphere, a corner whose other face the normal test
+ * rejects) pi r^2 overstates the area the k photons came from and the estimate reads low. The
+ * estimate therefore also measures the area of the convex hull of the m photons it uses,
+ * projected onto the tangent plane, corrected for the hull's own shrinkage by Efron's identity
+ * (E[hull area of m uniform points] = A (1 - E[V_{m+1}] / (m + 1)), V the hull's vertex count):
+ *   A_hull' = A_hull (m + 1) / (m + 1 - V),
+ * and divides the projected area by the photons' mean cos(n_p, n) (n_p their stored normals,
+ * n the query's normal quantised the same way, so a flat surface gives exactly 1), which turns
+ * the projected area into the area of the curved surface there: for photons uniform on the
+ * surface, mean cos = A_projected / A_surface. The hull is used only when A_hull' is clearly
+ * smaller than pi r^2 (< PM_HULL_FRACTION of it), so filled discs keep the plain estimate and
+ * its lower variance; then the filters are normalised by the photons' own mean weight instead of
+ * c_W (the kernel's integral over the part of the disc that exists). Needs >= PM_HULL_MIN
+ * photons. */
+#define PM_HULL_FRACTION 0.8f
+#define PM_HULL_MIN 8
+/* Convex hull area of n 2D points (xy interleaved in p, sorted in place; work holds 2 n floats);
+ * *vertices receives the hull's vertex count. Exposed for tests. */
+float pm_hull_area(float *p, int n, float *work, int *vertices);
+
 /* c_W above (exposed for tests and for integrators that splat with the same kernels). */
 float pm_filter_normalisation(int filter, float cone_k);
 
