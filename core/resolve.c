@@ -5,6 +5,7 @@
  * The render path then only reads the settings; every choice is reported as a decision. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
@@ -89,6 +90,59 @@ static uint64_t auto_max_emitted(const pm_render_settings *rs)
     return rs->photons_auto ? 30 * m : 200 * m + 100000;
 }
 
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* Where the camera looks: a 16 x 16 grid of primary rays to the first surface that gathers
+ * photons; at each hit the density of the pilot map's photons (the 16 nearest on that surface,
+ * count / (pi r^2), area from the nearest photons alone so it is what a lookup there sees).
+ * *q_lo receives the 25th percentile of those densities in stored photons per unit area of the
+ * pilot map, *q_med the median; returns the number of hits measured (0: none). Deterministic:
+ * fixed rays, a fixed pilot. */
+enum { VIS_GRID = 16, VIS_K = 16 };
+static int visible_density(const pm_scene *scene, const pm_photon_map *pilot, double *q_lo, double *q_med, pm_error *err)
+{
+    pm_camera cam;
+    int w, h;
+    pm_scene_image_size(scene, &w, &h);
+    if (pm_camera_init(&cam, pm_scene_camera(scene), w, h, err) != PM_OK) return 0;
+    pm_knn_scratch ks;
+    if (pm_knn_scratch_init(&ks, VIS_K, err) != PM_OK) return 0;
+    double dens[VIS_GRID * VIS_GRID];
+    int nd = 0;
+    for (int j = 0; j < VIS_GRID; j++)
+        for (int i = 0; i < VIS_GRID; i++) {
+            float3 o, d;
+            pm_camera_ray(&cam, ((float)i + 0.5f) * (float)w / VIS_GRID, ((float)j + 0.5f) * (float)h / VIS_GRID,
+                          (pm_float2){0.5f, 0.5f}, &o, &d);
+            pm_hit hit;
+            /* through smooth specular surfaces (mirrors, glass) to what is seen in them */
+            for (int bounce = 0; bounce < 4; bounce++) {
+                if (!pm_scene_intersect(scene, o, d, INFINITY, &hit) || !hit.mat) goto next;
+                if (pm_material_gathers(hit.mat)) break;
+                if (!pm_material_is_specular_only(hit.mat)) goto next;
+                float3 n = f3_dot(d, hit.ng) < 0.0f ? hit.ng : f3_neg(hit.ng);
+                d = f3_reflect(f3_neg(d), n);
+                o = f3_add(hit.p, f3_scale(n, 1e-4f * (1.0f + f3_len(hit.p))));
+                if (bounce == 3) goto next;
+            }
+            float3 n = f3_dot(d, hit.ns) < 0.0f ? hit.ns : f3_neg(hit.ns);
+            float r2;
+            int c = pm_photon_map_knn_surface(pilot, hit.p, n, VIS_K, INFINITY, PM_ENVELOPE_DISC, &ks, &r2);
+            if (c >= 2 && r2 > 0.0f && isfinite(r2)) dens[nd++] = (double)(c - 1) / (PM_PI * (double)r2);
+        next:;
+        }
+    pm_knn_scratch_release(&ks);
+    if (nd == 0) return 0;
+    qsort(dens, (size_t)nd, sizeof *dens, cmp_double);
+    *q_lo = dens[nd / 4];
+    *q_med = dens[nd / 2];
+    return nd;
+}
+
 pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
 {
     if (job->resolved) return PM_OK;
@@ -146,6 +200,8 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
      * precomputed irradiance record (timed on the pilot's global map). */
     bool want_radius = ps->importons == 0 && ((needs.global && ps->max_radius <= 0.0f) || (needs.caustic && ps->caustic_max_radius <= 0.0f));
     double fg = 0.0, fc = 0.0, t_emit = 0.0, t_store = 0.0, t_irr = 0.0;
+    double vis_lo = 0.0, vis_med = 0.0, vis_n = 0.0; /* visible density of the pilot's global map */
+    int vis_hits = 0;
     if (want_radius || budget > 0.0) {
         pm_photon_settings pilot = *ps;
         pilot.global = pilot.caustic = (uint64_t)PILOT_EMITTED * (uint64_t)(ps->max_depth + 2);
@@ -181,6 +237,10 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
             }
             t_irr = secs(pm_now_ns() - ti) / PROBES / (double)pm_pool_size(job->pool);
             pm_knn_scratch_release(&ks);
+        }
+        if (want_radius && needs.global && ps->max_radius <= 0.0f && ng > 0) {
+            vis_hits = visible_density(scene, m->global, &vis_lo, &vis_med, err);
+            vis_n = (double)ng;
         }
         pm_photon_maps_free(m);
         pm_stats_decide(st, "photon pilot: %llu photons in %.3f s; the global map stores %.3g, the caustic map %.3g per emitted photon",
@@ -229,9 +289,27 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
     if (want_radius) {
         if (needs.global && ps->max_radius <= 0.0f) {
             double n = fmin((double)ps->global, floor(fg * (double)ps->max_emitted));
-            ps->max_radius = pm_photon_default_radius(scene, ps->estimate, (uint64_t)n);
-            pm_stats_decide(st, "global lookup radius %.4g (auto: from the scene area and %.0f photons%s)", ps->max_radius, n,
-                            n < (double)ps->global ? ", where max_emitted will stop the map" : "");
+            float scene_r = pm_photon_default_radius(scene, ps->estimate, (uint64_t)n);
+            /* From what the camera sees: at the 25th percentile of the visible density (scaled
+             * from the pilot's map to the full one) a disc of radius sqrt(k / (pi rho)) holds k
+             * photons; twice that bounds the search, so three quarters of what is seen find k
+             * photons well inside it and the sparse rest still gathers. Never above the
+             * scene-wide radius. */
+            if (vis_hits > 0 && vis_lo > 0.0 && n > 0.0) {
+                double rho = vis_lo * n / vis_n;
+                float r = (float)(2.0 * sqrt((double)ps->estimate / (PM_PI * rho)));
+                ps->max_radius = fminf(r, scene_r);
+                pm_stats_decide(st, "global lookup radius %.4g (auto: k = %d photons in a disc of half that at the 25th "
+                                "percentile of the photon density the camera sees, %.4g per unit area over %d visible "
+                                "points (median %.4g), for %.0f photons%s; the scene-wide radius would be %.4g)",
+                                ps->max_radius, ps->estimate, rho, vis_hits, vis_med * n / vis_n, n,
+                                r > scene_r ? ", capped at the scene-wide radius" : "", scene_r);
+            } else {
+                ps->max_radius = scene_r;
+                pm_stats_decide(st, "global lookup radius %.4g (auto: from the scene area and %.0f photons%s; the camera "
+                                "sees no surface the pilot's photons reach)", ps->max_radius, n,
+                                n < (double)ps->global ? ", where max_emitted will stop the map" : "");
+            }
         }
         if (needs.caustic && ps->caustic_max_radius <= 0.0f) {
             double n = fmin((double)ps->caustic, floor(fc * (double)ps->max_emitted));
