@@ -25,7 +25,9 @@ rgb pm_pm_estimate(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_m
     brdf_ctx b = {hit->mat, sh};
     float3 n = sh->frame.n;
     float3 wo = pm_frame_to_world(&sh->frame, sh->wo_local);
-    return pm_photon_estimate(map, hit->p, n, wo, k, radius, ps->envelope, ps->filter, ps->cone_k, brdf, &b,
+    /* the caustic map's density has edges of its own: no hull there (PM_ESTIMATE_NO_HULL) */
+    int envelope = ps->envelope | (d->maps && map == d->maps->caustic ? PM_ESTIMATE_NO_HULL : 0);
+    return pm_photon_estimate(map, hit->p, n, wo, k, radius, envelope, ps->filter, ps->cone_k, brdf, &b,
                               &d->scratch[tc->index]);
 }
 

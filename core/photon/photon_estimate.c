@@ -182,6 +182,8 @@ static inline __attribute__((always_inline)) rgb gather(const pm_photon *ph, con
 static rgb estimate(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius, int envelope, int filter,
                     float cone_k, pm_brdf_fn f, void *ctx, pm_knn_scratch *s)
 {
+    bool no_hull = (envelope & PM_ESTIMATE_NO_HULL) != 0;
+    envelope &= ~PM_ESTIMATE_NO_HULL;
     if (envelope != PM_ENVELOPE_DISC) envelope = PM_ENVELOPE_SPHERE;
     if (filter < PM_FILTER_NONE || filter > PM_FILTER_SIMPSON) filter = PM_FILTER_NONE;
     float r2;
@@ -205,7 +207,7 @@ static rgb estimate(const pm_photon_map *m, float3 x, float3 n, int k, float max
     float norm = pm_filter_normalisation(filter, cone_k) * PM_PI * r2;
     float hull, wmean;
     float mc = covered_area(ph, s, x, n, r2, envelope == PM_ENVELOPE_DISC, filter, ick, &hull, &wmean);
-    if (hull > 0.0f && wmean > 0.0f) norm = wmean * hull;
+    if (hull > 0.0f && wmean > 0.0f && !no_hull) norm = wmean * hull;
     norm /= mc;
     return f3_scale(sum, 1.0f / norm);
 }

@@ -294,6 +294,12 @@ rgb pm_photon_irradiance(const pm_photon_map *m, float3 x, float3 n, int k, floa
  * c_W (the kernel's integral over the part of the disc that exists). Needs >= PM_HULL_MIN
  * photons. */
 #define PM_HULL_FRACTION 0.8f
+/* OR'ed into an estimate's envelope: always divide by pi r^2 (no hull). For caustic maps, whose
+ * density has sharp edges on open surfaces: there the photons fill one side of the disc because
+ * the light does, not because the surface ends, and the hull would carry the caustic's full
+ * density past its edge (measured: cornell-specular's caustic layer +23% in energy). The
+ * projected-to-surface correction (mean cos) stays. */
+#define PM_ESTIMATE_NO_HULL 0x100
 #define PM_HULL_MIN 8
 /* Convex hull area of n 2D points (xy interleaved in p, sorted in place; work holds 2 n floats);
  * *vertices receives the hull's vertex count. Exposed for tests. */
