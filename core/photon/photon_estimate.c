@@ -47,10 +47,13 @@ static inline float cross2(const float *o, const float *a, const float *b)
 
 /* Andrew's monotone chain: the lower chain left to right, then the upper chain right to left;
  * each is kept on the work stack (<= n points) and its signed area (shoelace) accumulated. */
-float pm_hull_area(float *p, int n, float *work, int *vertices)
+static float hull_area(float *p, int n, float *work, int *vertices, bool *has_origin)
 {
     *vertices = n;
+    *has_origin = false;
     if (n < 3) return 0.0f;
+    bool inside = true;
+    const float o[2] = {0.0f, 0.0f};
     qsort(p, (size_t)n, 2 * sizeof *p, cmp_xy);
     double area = 0.0;
     int verts = 0;
@@ -63,12 +66,21 @@ float pm_hull_area(float *p, int n, float *work, int *vertices)
             work[2 * top + 1] = q[1];
             top++;
         }
-        for (int j = 0; j + 1 < top; j++)
+        for (int j = 0; j + 1 < top; j++) {
             area += (double)work[2 * j] * work[2 * j + 3] - (double)work[2 * j + 2] * work[2 * j + 1];
+            if (cross2(work + 2 * j, work + 2 * j + 2, o) < 0.0f) inside = false; /* origin right of a ccw edge */
+        }
         verts += top - 1; /* each chain's last point is the other's first */
     }
     *vertices = verts;
+    *has_origin = inside;
     return (float)(0.5 * area);
+}
+
+float pm_hull_area(float *p, int n, float *work, int *vertices)
+{
+    bool in;
+    return hull_area(p, n, work, vertices, &in);
 }
 
 /* The area the m photons that pass the lens cover on the surface (see PM_HULL_FRACTION):
@@ -76,9 +88,9 @@ float pm_hull_area(float *p, int n, float *work, int *vertices)
  * *wmean their mean filter weight, and the return value their mean cos(n_p, n) (1 without
  * normals), which turns a projected area into the area of the surface there. */
 static float covered_area(const pm_photon *ph, pm_knn_scratch *s, float3 x, float3 n, float r2, int disc, int filter,
-                          float inv_cone_k, float *hull_area, float *wmean)
+                          float inv_cone_k, float *hull_out, float *wmean)
 {
-    *hull_area = -1.0f;
+    *hull_out = -1.0f;
     *wmean = 1.0f;
     if (!s->pts) return 1.0f;
     pm_frame fr = pm_frame_from_normal(n);
@@ -123,10 +135,13 @@ static float covered_area(const pm_photon *ph, pm_knn_scratch *s, float3 x, floa
     *wmean = (float)(ws / m);
     if (m < PM_HULL_MIN) return (float)mc;
     int v;
-    float a = pm_hull_area(pts, m, work, &v);
-    if (!(a > 0.0f) || v >= m + 1) return (float)mc;
+    bool has_x;
+    float a = hull_area(pts, m, work, &v, &has_x);
+    /* x outside its photons' hull: they are not the density around x (photons across a wall on
+     * the same plane, a lit patch beside a dark one), so the hull is not x's area */
+    if (!has_x || !(a > 0.0f) || v >= m + 1) return (float)mc;
     a *= (float)(m + 1) / (float)(m + 1 - v);
-    if (a < PM_HULL_FRACTION * PM_PI * r2) *hull_area = a;
+    if (a < PM_HULL_FRACTION * PM_PI * r2) *hull_out = a;
     return (float)mc;
 }
 

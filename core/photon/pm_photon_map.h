@@ -292,7 +292,8 @@ rgb pm_photon_irradiance(const pm_photon_map *m, float3 x, float3 n, int k, floa
  * smaller than pi r^2 (< PM_HULL_FRACTION of it), so filled discs keep the plain estimate and
  * its lower variance; then the filters are normalised by the photons' own mean weight instead of
  * c_W (the kernel's integral over the part of the disc that exists). Needs >= PM_HULL_MIN
- * photons. */
+ * photons, and x inside their hull: photons all off to one side of x (across a wall on the same
+ * plane, a lit patch beside a dark one) are not the density around x. */
 #define PM_HULL_FRACTION 0.8f
 /* OR'ed into an estimate's envelope: always divide by pi r^2 (no hull). For caustic maps, whose
  * density has sharp edges on open surfaces: there the photons fill one side of the disc because
