@@ -47,11 +47,13 @@ static inline float cross2(const float *o, const float *a, const float *b)
 
 /* Andrew's monotone chain: the lower chain left to right, then the upper chain right to left;
  * each is kept on the work stack (<= n points) and its signed area (shoelace) accumulated. */
-static float hull_area(float *p, int n, float *work, int *vertices, bool *has_origin)
+static float hull_area(float *p, int n, float *work, int *vertices, bool *has_origin, float *centroid)
 {
     *vertices = n;
     *has_origin = false;
+    centroid[0] = centroid[1] = 0.0f;
     if (n < 3) return 0.0f;
+    double cx = 0.0, cy = 0.0;
     bool inside = true;
     const float o[2] = {0.0f, 0.0f};
     qsort(p, (size_t)n, 2 * sizeof *p, cmp_xy);
@@ -67,20 +69,25 @@ static float hull_area(float *p, int n, float *work, int *vertices, bool *has_or
             top++;
         }
         for (int j = 0; j + 1 < top; j++) {
-            area += (double)work[2 * j] * work[2 * j + 3] - (double)work[2 * j + 2] * work[2 * j + 1];
+            double cr = (double)work[2 * j] * work[2 * j + 3] - (double)work[2 * j + 2] * work[2 * j + 1];
+            area += cr;
+            cx += ((double)work[2 * j] + work[2 * j + 2]) * cr;
+            cy += ((double)work[2 * j + 1] + work[2 * j + 3]) * cr;
             if (cross2(work + 2 * j, work + 2 * j + 2, o) < 0.0f) inside = false; /* origin right of a ccw edge */
         }
         verts += top - 1; /* each chain's last point is the other's first */
     }
     *vertices = verts;
     *has_origin = inside;
+    if (area > 0.0) centroid[0] = (float)(cx / (3.0 * area)), centroid[1] = (float)(cy / (3.0 * area));
     return (float)(0.5 * area);
 }
 
 float pm_hull_area(float *p, int n, float *work, int *vertices)
 {
     bool in;
-    return hull_area(p, n, work, vertices, &in);
+    float c[2];
+    return hull_area(p, n, work, vertices, &in, c);
 }
 
 /* The area the m photons that pass the lens cover on the surface (see PM_HULL_FRACTION):
@@ -134,12 +141,32 @@ static float covered_area(const pm_photon *ph, pm_knn_scratch *s, float3 x, floa
     if (!(mc > 0.25)) mc = 1.0;
     *wmean = (float)(ws / m);
     if (m < PM_HULL_MIN) return (float)mc;
+    /* the photons' mean and covariance in the tangent plane (before the hull sorts them) */
+    double mx = 0.0, my = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;
+    for (int i = 0; i < m; i++) mx += pts[2 * i], my += pts[2 * i + 1];
+    mx /= m;
+    my /= m;
+    for (int i = 0; i < m; i++) {
+        double dx = pts[2 * i] - mx, dy = pts[2 * i + 1] - my;
+        sxx += dx * dx, syy += dy * dy, sxy += dx * dy;
+    }
+    sxx /= m, syy /= m, sxy /= m;
     int v;
     bool has_x;
-    float a = hull_area(pts, m, work, &v, &has_x);
+    float hc[2];
+    float a = hull_area(pts, m, work, &v, &has_x, hc);
     /* x outside its photons' hull: they are not the density around x (photons across a wall on
      * the same plane, a lit patch beside a dark one), so the hull is not x's area */
     if (!has_x || !(a > 0.0f) || v >= m + 1) return (float)mc;
+    /* Uniform density over the region: the photons' mean is the hull's centroid up to its noise,
+     * m (c - mean)^T Cov^-1 (c - mean) ~ chi^2(2). A lit patch on one side of a dark region pulls
+     * the mean away; then the photons are not uniform over their hull and the hull would carry
+     * the patch's density over all of it (measured on the real-geometry gap scene: +40%). */
+    double det = sxx * syy - sxy * sxy;
+    if (!(det > 0.0)) return (float)mc;
+    double ex = hc[0] - mx, ey = hc[1] - my;
+    double q = m * (syy * ex * ex - 2.0 * sxy * ex * ey + sxx * ey * ey) / det;
+    if (q > PM_HULL_UNIFORM_CHI2) return (float)mc;
     a *= (float)(m + 1) / (float)(m + 1 - v);
     if (a < PM_HULL_FRACTION * PM_PI * r2) *hull_out = a;
     return (float)mc;
@@ -222,6 +249,9 @@ static rgb estimate(const pm_photon_map *m, float3 x, float3 n, int k, float max
     float norm = pm_filter_normalisation(filter, cone_k) * PM_PI * r2;
     float hull, wmean;
     float mc = covered_area(ph, s, x, n, r2, envelope == PM_ENVELOPE_DISC, filter, ick, &hull, &wmean);
+    /* fewer than k within the maximum radius: the region is the whole ball and the photons are
+     * too sparse for their hull to tell its shape */
+    if (cnt < k && cnt < s->kmax) no_hull = true;
     if (hull > 0.0f && wmean > 0.0f && !no_hull) norm = wmean * hull;
     norm /= mc;
     return f3_scale(sum, 1.0f / norm);

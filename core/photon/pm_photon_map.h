@@ -292,9 +292,14 @@ rgb pm_photon_irradiance(const pm_photon_map *m, float3 x, float3 n, int k, floa
  * smaller than pi r^2 (< PM_HULL_FRACTION of it), so filled discs keep the plain estimate and
  * its lower variance; then the filters are normalised by the photons' own mean weight instead of
  * c_W (the kernel's integral over the part of the disc that exists). Needs >= PM_HULL_MIN
- * photons, and x inside their hull: photons all off to one side of x (across a wall on the same
- * plane, a lit patch beside a dark one) are not the density around x. */
+ * photons, x inside their hull (photons all off to one side of x, across a wall on the same
+ * plane, are not the density around x), and photons spread uniformly over the hull
+ * (PM_HULL_UNIFORM_CHI2). */
 #define PM_HULL_FRACTION 0.8f
+/* ... and only when the photons are uniform over their hull as far as their mean tells: with
+ * c the hull's centroid, m (c - mean)^T Cov^-1 (c - mean) (chi-square, 2 degrees of freedom
+ * under uniformity) must stay below this (p ~ 0.2%). */
+#define PM_HULL_UNIFORM_CHI2 12.0
 /* OR'ed into an estimate's envelope: always divide by pi r^2 (no hull). For caustic maps, whose
  * density has sharp edges on open surfaces: there the photons fill one side of the disc because
  * the light does, not because the surface ends, and the hull would carry the caustic's full
