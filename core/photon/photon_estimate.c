@@ -1,7 +1,8 @@
 /* photon_estimate.c — radiance and irradiance estimates from a photon map: k-NN gather at a
  * surface point (back-face test, sphere or disc envelope), a filter kernel, and the kernel's
  * exact normalisation, so that a uniform photon density gives the exact irradiance with every
- * filter (the thesis's cone brightened and its Gaussian darkened: both were unnormalised). */
+ * filter (the thesis's cone brightened and its Gaussian darkened: both were unnormalised), and
+ * the area the photons cover where they do not fill the disc (convex hull, issue 16). */
 #include <stdlib.h>
 
 #include "photon_map_internal.h"

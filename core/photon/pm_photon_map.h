@@ -286,9 +286,9 @@ rgb pm_photon_irradiance(const pm_photon_map *m, float3 x, float3 n, int k, floa
  * (E[hull area of m uniform points] = A (1 - E[V_{m+1}] / (m + 1)), V the hull's vertex count):
  *   A_hull' = A_hull (m + 1) / (m + 1 - V),
  * and divides the projected area by the photons' mean cos(n_p, n) (n_p their stored normals,
- * n the query's normal quantised the same way, so a flat surface gives exactly 1), which turns
+ * n the query's normal quantised the same way, so a flat surface gives exactly 1, which turns
  * the projected area into the area of the curved surface there: for photons uniform on the
- * surface, mean cos = A_projected / A_surface. The hull is used only when A_hull' is clearly
+ * surface, mean cos = A_projected / A_surface; applied to pi r^2 too). The hull is used only when A_hull' is clearly
  * smaller than pi r^2 (< PM_HULL_FRACTION of it), so filled discs keep the plain estimate and
  * its lower variance; then the filters are normalised by the photons' own mean weight instead of
  * c_W (the kernel's integral over the part of the disc that exists). Needs >= PM_HULL_MIN
