@@ -15,7 +15,7 @@ static const char *const adaptive_metrics[] = {"absolute", "relative", NULL};
 
 static const pm_param render_params[] = {
     {"integrator", PM_P_STRING, RP(integrator), {0, 0, 0}, 0, 0, 0, NULL,
-     "direct | path | photonmap-direct | photonmap (default path)"},
+     "auto | direct | path | photonmap-direct | photonmap | sppm (default path; auto: a short pilot picks path, photonmap or sppm)"},
     {"spp", PM_P_INT, RP(spp), {16, 0, 0}, 1, 1 << 20, 0, NULL, "samples per pixel"},
     {"seed", PM_P_U64, RP(seed), {1, 0, 0}, 0, 9007199254740992.0, 0, NULL, "random seed"},
     {"max_depth", PM_P_INT, RP(max_depth), {1024, 0, 0}, 1, 65536, 0, NULL,
