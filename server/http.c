@@ -20,9 +20,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "assets.h"
 #include "auth.h"
+#include "bundle.h"
 #include "catalog.h"
 #include "config.h"
+#include "diskcache.h"
 #include "fsutil.h"
 #include "http_errors.h"
 #include "jobs.h"
@@ -39,7 +42,7 @@
 static struct MHD_Daemon *daemon_;
 static int64_t start_ms;
 
-enum { BODY_NONE = 0, BODY_JOB };
+enum { BODY_NONE = 0, BODY_JOB, BODY_ASSET };
 /* bytes past the body limit read and dropped before a connection is closed without an answer */
 #define DISCARD_MAX ((size_t)64 << 20)
 
@@ -49,6 +52,7 @@ typedef struct {
     char url[200];        /* for the log (cut) */
     const char *path;     /* MHD's, valid for the request: used for routing */
     int body_kind;        /* BODY_JOB: POST /v1/jobs, the body is kept */
+    bool bundle;          /* the body is a tar/zip scene bundle (bundle.c), not JSON */
     char *body;
     size_t len, cap;
     bool answered;        /* a response was queued early (limits) */
@@ -252,24 +256,55 @@ static enum MHD_Result h_list(struct MHD_Connection *c, req_ctx *rq)
 static enum MHD_Result h_submit(struct MHD_Connection *c, req_ctx *rq)
 {
     json_error_t jerr;
-    json_t *req = json_loadb(rq->body ? rq->body : "", rq->len, JSON_REJECT_DUPLICATES, &jerr);
-    if (!req)
-        return send_error(c, rq, 400, "invalid", "", "the body is not valid JSON: %s (line %d, column %d)", jerr.text,
-                          jerr.line, jerr.column);
-    pm_spec sp;
     pm_error err;
     memset(&err, 0, sizeof err);
-    pm_status s = pm_spec_resolve(req, &sp, &err);
+    json_t *req = NULL;
+    char bdir[PATH_MAX] = ""; /* the extracted bundle, until the job owns it */
+    if (rq->bundle) {
+        char up[PATH_MAX];
+        snprintf(up, sizeof up, "%s/uploads", pm_cfg.data_dir);
+        if (pm_bundle_request(rq->body ? rq->body : "", rq->len, up, bdir, sizeof bdir, &req, &err) != PM_OK) {
+            pm_bundle_remove(bdir);
+            return send_pm_error(c, rq, &err);
+        }
+    } else {
+        req = json_loadb(rq->body ? rq->body : "", rq->len, JSON_REJECT_DUPLICATES, &jerr);
+        if (!req)
+            return send_error(c, rq, 400, "invalid", "", "the body is not valid JSON: %s (line %d, column %d)", jerr.text,
+                              jerr.line, jerr.column);
+    }
+    const json_t *assets = json_object_get(req, "assets");
+    if (assets) {
+        /* stored assets, linked into the job's bundle directory (made here for a JSON body) */
+        pm_status as = PM_OK;
+        if (!bdir[0]) {
+            char up[PATH_MAX];
+            snprintf(up, sizeof up, "%s/uploads", pm_cfg.data_dir);
+            as = pm_bundle_request(NULL, 0, up, bdir, sizeof bdir, NULL, &err);
+        }
+        if (as == PM_OK)
+            as = pm_assets_link(assets, bdir, &err);
+        if (as != PM_OK) {
+            json_decref(req);
+            pm_bundle_remove(bdir);
+            return send_pm_error(c, rq, &err);
+        }
+    }
+    pm_spec sp;
+    pm_status s = pm_spec_resolve_in(req, bdir[0] ? bdir : NULL, &sp, &err);
     if (s != PM_OK) {
         json_decref(req);
+        pm_bundle_remove(bdir);
         return send_pm_error(c, rq, &err);
     }
     uint64_t est = pm_spec_estimate_bytes(&sp);
     pm_job *j = NULL;
-    s = pm_jobs_submit(req, sp.scene_name, sp.rs.integrator, sp.desc.width, sp.desc.height, sp.outputs,
+    s = pm_jobs_submit(req, bdir[0] ? bdir : NULL, sp.scene_name, sp.rs.integrator, sp.desc.width, sp.desc.height, sp.outputs,
                        sp.priority, est, &j, &err);
     pm_spec_free(&sp);
     json_decref(req);
+    if (s != PM_OK)
+        pm_bundle_remove(bdir); /* not moved into a job */
     if (s == PM_OK)
         rq->job = j; /* its reference */
     if (s != PM_OK) {
@@ -290,6 +325,30 @@ static enum MHD_Result h_submit(struct MHD_Connection *c, req_ctx *rq)
     json_t *o = pm_job_json(j, pm_jobs_queue_position(j), 0);
     pm_jobs_unlock();
     return send_json(c, rq, 202, o, loc);
+}
+
+/* HEAD/GET /v1/assets/sha256:HEX: 200 with the size if stored, 404 if not; PUT stores the body
+ * (201 new, 200 already there, 400 wrong hash, 507 past the asset quota). */
+static enum MHD_Result h_asset(struct MHD_Connection *c, req_ctx *rq, const char *id)
+{
+    char hex[65];
+    if (!pm_asset_parse_id(id, hex))
+        return send_error(c, rq, 404, "not_found", "asset", "asset ids are sha256: and 64 lower-case hex digits");
+    uint64_t size = 0;
+    if (is_get(rq)) {
+        if (!pm_asset_exists(hex, &size))
+            return send_error(c, rq, 404, "not_found", "asset", "no stored asset %s", id);
+        return send_json(c, rq, 200, json_pack("{s:s,s:I}", "id", id, "size", (json_int_t)size), NULL);
+    }
+    if (strcmp(rq->method, "PUT") != 0)
+        return send_method_not_allowed(c, rq, "GET, HEAD, PUT");
+    bool created = false;
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    if (pm_asset_put(hex, rq->body ? rq->body : "", rq->len, &created, &err) != PM_OK)
+        return send_pm_error(c, rq, &err);
+    return send_json(c, rq, created ? 201 : 200, json_pack("{s:s,s:I,s:b}", "id", id, "size", (json_int_t)rq->len, "created", created),
+                     NULL);
 }
 
 static enum MHD_Result h_job_get(struct MHD_Connection *c, req_ctx *rq, pm_job *j)
@@ -377,6 +436,43 @@ static enum MHD_Result h_preview(struct MHD_Connection *c, req_ctx *rq, pm_job *
     return send_response(c, rq, 200, r);
 }
 
+/* GET /v1/maps/KEY: the .pmaps file of a photon key from this node's disk cache (KEY as in the
+ * file name: 64 hex digits, optionally "-env-blocked"), for a farm node that needs the maps
+ * another node built. The open descriptor keeps a file evicted meanwhile readable. */
+static enum MHD_Result h_maps(struct MHD_Connection *c, req_ctx *rq, const char *name)
+{
+    if (!is_get(rq))
+        return send_method_not_allowed(c, rq, "GET, HEAD");
+    char key[96], path[PATH_MAX];
+    size_t n = strlen(name);
+    const char *suffix = "-env-blocked";
+    size_t sl = strlen(suffix);
+    if (n >= sizeof key - 1)
+        return send_error(c, rq, 404, "not_found", NULL, "not a photon key: %.100s", name);
+    if (n > sl && !strcmp(name + n - sl, suffix))
+        snprintf(key, sizeof key, "%.*s/env-blocked", (int)(n - sl), name);
+    else
+        snprintf(key, sizeof key, "%s", name);
+    if (!pm_diskcache_path(key, path, sizeof path))
+        return send_error(c, rq, 404, "not_found", NULL,
+                          "not a photon key (64 hex digits, optionally -env-blocked), or the disk cache is off: %.100s", name);
+    int fd = open(path, O_RDONLY | O_CLOEXEC);
+    struct stat sb;
+    if (fd < 0 || fstat(fd, &sb) != 0) {
+        if (fd >= 0)
+            close(fd);
+        return send_error(c, rq, 404, "not_found", NULL, "no photon maps for key %s on this node", key);
+    }
+    struct MHD_Response *r = MHD_create_response_from_fd((uint64_t)sb.st_size, fd);
+    if (!r) {
+        close(fd);
+        return MHD_NO;
+    }
+    MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, "application/octet-stream");
+    MHD_add_response_header(r, "X-Photon-Key", key);
+    return send_response(c, rq, 200, r);
+}
+
 /* /v1/jobs/ID[/rest] */
 static enum MHD_Result route_job(struct MHD_Connection *c, req_ctx *rq, const char *tail)
 {
@@ -445,6 +541,10 @@ static enum MHD_Result route(struct MHD_Connection *c, req_ctx *rq)
     }
     if (!strncmp(url, "/v1/jobs/", 9))
         return route_job(c, rq, url + 9);
+    if (!strncmp(url, "/v1/maps/", 9))
+        return h_maps(c, rq, url + 9);
+    if (!strncmp(url, "/v1/assets/", 11))
+        return h_asset(c, rq, url + 11);
     return send_error(c, rq, 404, "not_found", NULL, "no such path: %s", url);
 }
 
@@ -466,9 +566,12 @@ static enum MHD_Result check_job_upload(struct MHD_Connection *c, req_ctx *rq)
     if (!auth_ok(c))
         return send_unauthorized(c, rq);
     const char *ct = MHD_lookup_connection_value(c, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_TYPE);
-    if (!json_content_type(ct))
+    rq->bundle = pm_bundle_content_type(ct);
+    if (rq->body_kind == BODY_JOB && !json_content_type(ct) && !rq->bundle)
         return send_error(c, rq, 415, "unsupported_media_type", NULL,
-                          "the body must be JSON (Content-Type: application/json), not %s", ct ? ct : "unspecified");
+                          "the body must be JSON (Content-Type: application/json) or a scene bundle (application/x-tar, "
+                          "application/gzip, application/zip), not %s",
+                          ct ? ct : "unspecified");
     const char *cl = MHD_lookup_connection_value(c, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_LENGTH);
     if (cl) {
         char *end;
@@ -523,12 +626,16 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
             rq->body_kind = BODY_JOB;
             return check_job_upload(c, rq);
         }
+        if (!strcmp(method, "PUT") && !strncmp(url, "/v1/assets/", 11)) {
+            rq->body_kind = BODY_ASSET;
+            return check_job_upload(c, rq);
+        }
         return MHD_YES;
     }
     if (*upload_data_size > 0) {
         size_t n = *upload_data_size;
         *upload_data_size = 0;
-        if (rq->answered || rq->body_kind != BODY_JOB)
+        if (rq->answered || rq->body_kind == BODY_NONE)
             return MHD_YES; /* not ours to keep: discard */
         if (rq->too_large || rq->len + n > pm_cfg.max_body) {
             /* no Content-Length (chunked): the limit holds while reading too. MHD cannot answer in

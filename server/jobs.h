@@ -26,6 +26,9 @@ typedef enum {
 } pm_job_state;
 
 typedef enum { PM_CACHE_NONE = 0, PM_CACHE_HIT, PM_CACHE_MISS } pm_cache_use;
+/* Where a job's photon maps came from: the in-memory cache, the disk cache (a .pmaps file of
+ * an earlier daemon run), or traced by the job. */
+typedef enum { PM_MAPS_NONE = 0, PM_MAPS_MEMORY, PM_MAPS_DISK, PM_MAPS_TRACED } pm_maps_source;
 
 enum { PM_OUT_EXR = 1, PM_OUT_PNG = 2 };
 enum { PM_JOB_ID_LEN = 80 };
@@ -46,6 +49,7 @@ typedef struct pm_job {
     bool cancel_requested;          /* DELETE while running */
     /* results */
     pm_cache_use photon_cache;
+    pm_maps_source maps_source;
     bool has_stats;
     pm_render_stats stats;
     bool has_error;
@@ -76,7 +80,9 @@ void pm_jobs_unlock(void);
 
 /* Submit a validated request: persists spec (the request JSON) and status, then queues it.
  * Fills *out, with a reference (pm_jobs_put). Returns PM_ERR_TOO_LARGE when the queue is full (err->field "queue"). */
-pm_status pm_jobs_submit(json_t *spec, const char *scene_name, const char *integrator, int width,
+/* bundle_dir: NULL, or a directory with the job's extracted bundle, moved (renamed) to
+ * jobs/ID/bundle before the job is queued (on the same file system: DATA_DIR/uploads). */
+pm_status pm_jobs_submit(json_t *spec, const char *bundle_dir, const char *scene_name, const char *integrator, int width,
                          int height, unsigned outputs, int priority, uint64_t est_bytes,
                          pm_job **out, pm_error *err);
 /* Find by id (NULL if unknown), O(1), with a reference the caller gives back with

@@ -12,6 +12,7 @@
 
 #include "auth.h"
 #include "cache.h"
+#include "diskcache.h"
 #include "catalog.h"
 #include "config.h"
 #include "http.h"
@@ -38,10 +39,16 @@ static void usage(FILE *f)
             "  --web-dir DIR            the web dashboard served at / (default: BIN/../share/photond/web,\n"
             "                           BIN/../web, then ./web: the first that has an index.html)\n"
             "  --cache-mb N             photon-map cache budget in MB (default 1024)\n"
+            "  --cache-disk-mb N        photon-map cache on disk, DIR/photon-maps/, in MB (default 4096;\n"
+            "                           0 = off); survives restarts, least recently used out first\n"
             "  --token-file FILE        require \"Authorization: Bearer TOKEN\" on /v1 (not /v1/health, /metrics)\n"
             "  --max-queue N            queued jobs before 429 (default 64)\n"
             "  --max-body-mb N          request body limit in MB (default 16)\n"
             "  --max-job-mb N           per-job memory estimate budget in MB (default 8192)\n"
+            "  --asset-quota-mb N       size of the content-addressed asset store in MB (default 10240;\n"
+            "                           0 = no limit); uploads past it answer 507\n"
+            "  --asset-grace-s S        an asset no job uses is removed S seconds after its last job\n"
+            "                           (default 600, so an upload survives until its job is submitted)\n"
             "  --node NAME              job-id prefix for a render farm ([A-Za-z0-9_], ids become NAME-...)\n"
             "  --max-connections N      concurrent HTTP connections (default 256)\n"
             "  --per-ip-connections N   concurrent connections per client address (default 128)\n"
@@ -116,9 +123,12 @@ static int parse_args(int argc, char **argv, const char **token_file)
     snprintf(pm_cfg.scenes_dir, sizeof pm_cfg.scenes_dir, "scenes");
     snprintf(pm_cfg.refs_dir, sizeof pm_cfg.refs_dir, "tests/bench/ref");
     pm_cfg.cache_bytes = (size_t)1024 << 20;
+    pm_cfg.cache_disk_bytes = (size_t)4096 << 20;
     pm_cfg.max_queue = 64;
     pm_cfg.max_body = PM_MAX_SCENE_BYTES;
     pm_cfg.max_job_bytes = (size_t)8192 << 20;
+    pm_cfg.asset_quota = (uint64_t)10240 << 20;
+    pm_cfg.asset_grace_s = 600;
     pm_cfg.max_connections = 256;
     pm_cfg.per_ip_connections = 128;
     pm_cfg.conn_timeout_s = 30;
@@ -127,19 +137,20 @@ static int parse_args(int argc, char **argv, const char **token_file)
     pm_cfg.keep_days = 30;
 
     enum { O_LISTEN = 256, O_PORT, O_THREADS, O_DATA, O_SCENES, O_CACHE, O_TOKEN, O_QUEUE, O_BODY, O_JOBMB, O_NODE,
-           O_CONNS, O_PERIP, O_TIMEOUT, O_NICE, O_WEB, O_REFS, O_KEEPJ, O_KEEPD,
-           O_VERSION, O_HELP };
+           O_CONNS, O_PERIP, O_TIMEOUT, O_NICE, O_WEB, O_REFS, O_KEEPJ, O_KEEPD, O_DISKCACHE,
+           O_AQUOTA, O_AGRACE, O_VERSION, O_HELP };
     static const struct option opts[] = {
         {"listen", required_argument, NULL, O_LISTEN}, {"port", required_argument, NULL, O_PORT},
         {"threads", required_argument, NULL, O_THREADS}, {"data-dir", required_argument, NULL, O_DATA},
         {"scenes", required_argument, NULL, O_SCENES}, {"cache-mb", required_argument, NULL, O_CACHE},
         {"token-file", required_argument, NULL, O_TOKEN}, {"max-queue", required_argument, NULL, O_QUEUE},
-        {"max-body-mb", required_argument, NULL, O_BODY}, {"max-job-mb", required_argument, NULL, O_JOBMB},
+        {"asset-quota-mb", required_argument, NULL, O_AQUOTA}, {"asset-grace-s", required_argument, NULL, O_AGRACE}, {"max-body-mb", required_argument, NULL, O_BODY}, {"max-job-mb", required_argument, NULL, O_JOBMB},
         {"node", required_argument, NULL, O_NODE}, {"max-connections", required_argument, NULL, O_CONNS},
         {"per-ip-connections", required_argument, NULL, O_PERIP},
         {"connection-timeout", required_argument, NULL, O_TIMEOUT}, {"nice", required_argument, NULL, O_NICE},
         {"web-dir", required_argument, NULL, O_WEB}, {"references", required_argument, NULL, O_REFS},
         {"keep-jobs", required_argument, NULL, O_KEEPJ}, {"keep-days", required_argument, NULL, O_KEEPD},
+        {"cache-disk-mb", required_argument, NULL, O_DISKCACHE},
         {"version", no_argument, NULL, O_VERSION}, {"help", no_argument, NULL, O_HELP}, {NULL, 0, NULL, 0}};
     int c;
     long v;
@@ -158,8 +169,20 @@ static int parse_args(int argc, char **argv, const char **token_file)
         case O_SCENES: if (!set_path(pm_cfg.scenes_dir, sizeof pm_cfg.scenes_dir, "scenes", optarg)) return 0; break;
         case O_REFS: if (!set_path(pm_cfg.refs_dir, sizeof pm_cfg.refs_dir, "references", optarg)) return 0; break;
         case O_CACHE: if (!parse_long("cache-mb", optarg, 0, 1L << 24, &v)) return 0; pm_cfg.cache_bytes = (size_t)v << 20; break;
+        case O_DISKCACHE:
+            if (!parse_long("cache-disk-mb", optarg, 0, 1L << 30, &v)) return 0;
+            pm_cfg.cache_disk_bytes = (size_t)v << 20;
+            break;
         case O_TOKEN: *token_file = optarg; break;
         case O_QUEUE: if (!parse_long("max-queue", optarg, 1, 1000000, &v)) return 0; pm_cfg.max_queue = (int)v; break;
+        case O_AQUOTA:
+            if (!parse_long("asset-quota-mb", optarg, 0, 1L << 30, &v)) return 0;
+            pm_cfg.asset_quota = (uint64_t)v << 20;
+            break;
+        case O_AGRACE:
+            if (!parse_long("asset-grace-s", optarg, 0, 365L * 86400, &v)) return 0;
+            pm_cfg.asset_grace_s = v;
+            break;
         case O_BODY:
             if (!parse_long("max-body-mb", optarg, 1, PM_MAX_SCENE_BYTES >> 20, &v)) return 0;
             pm_cfg.max_body = (size_t)v << 20;
@@ -215,11 +238,15 @@ int main(int argc, char **argv)
         fprintf(stderr, "photond: --token-file: %s\n", err.message);
         return 2;
     }
-    pm_log("photond %s starting: data dir %s, scenes %s, cache %zu MB, queue %d%s", PM_DAEMON_VERSION,
-           pm_cfg.data_dir, pm_cfg.scenes_dir, pm_cfg.cache_bytes >> 20, pm_cfg.max_queue,
+    pm_log("photond %s starting: data dir %s, scenes %s, cache %zu MB (disk %zu MB), queue %d%s", PM_DAEMON_VERSION,
+           pm_cfg.data_dir, pm_cfg.scenes_dir, pm_cfg.cache_bytes >> 20, pm_cfg.cache_disk_bytes >> 20, pm_cfg.max_queue,
            pm_auth_enabled() ? ", bearer auth on" : "");
     pm_cache_init(pm_cfg.cache_bytes);
     pm_static_init();
+    if (pm_diskcache_init(pm_cfg.data_dir, pm_cfg.cache_disk_bytes, &err) != PM_OK) {
+        pm_log("fatal: photon-map disk cache: %s", err.message);
+        return 1;
+    }
     if (pm_catalog_load(pm_cfg.scenes_dir, &err) != PM_OK || pm_jobs_init(&err) != PM_OK) {
         pm_log("fatal: %s", err.message);
         return 1;
