@@ -4,6 +4,10 @@
 
 #include "../scene_internal.h"
 #include "photon_common.h"
+#include "photon/pm_region_scene.h"
+
+/* precomputed-irradiance records tried, nearest first, for one in view of the hit */
+#define PM_PRECOMPUTED_CANDIDATES 4
 
 typedef struct {
     const pm_material *mat;
@@ -17,18 +21,48 @@ static rgb brdf(void *ctx, float3 wi_world)
     return b->mat->type->eval(b->mat->params, &b->sh->sctx, b->sh->wo_local, wi);
 }
 
-rgb pm_pm_estimate(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_map *map, int k, float radius,
-                   const pm_hit *hit, const pm_shade *sh)
+static rgb estimate_in(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_map *map, int k, float radius,
+                       const pm_hit *hit, const pm_shade *sh, const pm_region *reg)
 {
     const pm_pm_data *d = rc->data;
     const pm_photon_settings *ps = &rc->settings->photons;
     brdf_ctx b = {hit->mat, sh};
     float3 n = sh->frame.n;
     float3 wo = pm_frame_to_world(&sh->frame, sh->wo_local);
-    /* the caustic map's density has edges of its own: no hull there (PM_ESTIMATE_NO_HULL) */
+    /* the caustic map's density has edges of its own: never the photons' hull there */
     int envelope = ps->envelope | (d->maps && map == d->maps->caustic ? PM_ESTIMATE_NO_HULL : 0);
-    return pm_photon_estimate(map, hit->p, n, wo, k, radius, envelope, ps->filter, ps->cone_k, brdf, &b,
-                              &d->scratch[tc->index]);
+    return pm_photon_estimate_region(map, hit->p, n, wo, k, radius, envelope, ps->filter, ps->cone_k, brdf, &b, reg,
+                                     &d->scratch[tc->index]);
+}
+
+static float3 gather_side_normal(const pm_hit *hit, const pm_shade *sh)
+{
+    float3 wo = pm_frame_to_world(&sh->frame, sh->wo_local);
+    return f3_dot(hit->ng, wo) >= 0.0f ? hit->ng : f3_neg(hit->ng);
+}
+
+rgb pm_pm_estimate(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_map *map, int k, float radius,
+                   const pm_hit *hit, const pm_shade *sh)
+{
+    /* only the photons on this side of what stands on the surface around the hit (a wall
+     * between two rooms sharing one floor), over the area of surface there: the region cut by
+     * rays in its tangent plane and where the surface ends (pm_photon_region.h) */
+    pm_region reg;
+    pm_region_of_scene(&reg, rc->scene, hit->p, gather_side_normal(hit, sh), radius, PM_PM_SUPPORT);
+    tc->rays.shadow_rays += PM_REGION_SECTORS + 1;
+    return estimate_in(rc, tc, map, k, radius, hit, sh, &reg);
+}
+
+rgb pm_pm_estimate_gather(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_map *map, int k, float radius,
+                          const pm_hit *hit, const pm_shade *sh)
+{
+    /* cut by walls only: where the surface ends costs up to PM_REGION_SECTORS (1 +
+     * PM_REGION_BISECT) more rays, too many per gather ray (measured on the gap scene: the
+     * irradiance-cache fill took 4x as long) */
+    pm_region reg;
+    pm_region_of_scene(&reg, rc->scene, hit->p, gather_side_normal(hit, sh), radius, false);
+    tc->rays.shadow_rays += PM_REGION_SECTORS + 1;
+    return estimate_in(rc, tc, map, k, radius, hit, sh, &reg);
 }
 
 /* Shadow photons near the hit decide whether light `light` is visible: only illumination
@@ -62,10 +96,28 @@ bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit 
     /* The disc envelope: a record must lie near the tangent plane (|h| < 0.2 r), not merely within
      * r in 3D, or a surface facing the same way across a gap (the inside of a closed box's floor
      * seen from the ground below it) lends its irradiance; the stored normal rejects the rest. */
-    int found = pm_photon_map_knn_surface(d->maps->irradiance, hit->p, n, 1, d->maps->global_radius, PM_ENVELOPE_DISC, ks, NULL);
+    int found = pm_photon_map_knn_surface(d->maps->irradiance, hit->p, n, PM_PRECOMPUTED_CANDIDATES, d->maps->global_radius,
+                                          PM_ENVELOPE_DISC, ks, NULL);
     if (found < 1) return false;
-    const pm_photon *rec = &pm_photon_map_photons(d->maps->irradiance)[ks->heap[1].index];
-    if (f3_dot(pm_photon_dir(rec), n) < 0.9f) return false;
+    /* The nearest record in view of the hit: a record on the same plane behind a wall (the lit
+     * corridor's floor seen from the dark room's) is nearer than any in a sparse room, and its
+     * normal matches. Candidates in order of distance, each checked by one occlusion ray. */
+    pm_knn_entry c[PM_PRECOMPUTED_CANDIDATES];
+    for (int i = 0; i < found; i++) {
+        pm_knn_entry e = ks->heap[i + 1];
+        int j = i;
+        for (; j > 0 && c[j - 1].d2 > e.d2; j--) c[j] = c[j - 1];
+        c[j] = e;
+    }
+    const pm_photon *recs = pm_photon_map_photons(d->maps->irradiance), *rec = NULL;
+    float3 ng = f3_dot(hit->ng, n) >= 0.0f ? hit->ng : f3_neg(hit->ng);
+    for (int i = 0; i < found && !rec; i++) {
+        const pm_photon *q = &recs[c[i].index];
+        if (f3_dot(pm_photon_dir(q), n) < 0.9f) continue;
+        tc->rays.shadow_rays++;
+        if (pm_surface_points_visible(rc->scene, hit->p, ng, pm_photon_pos(q), pm_photon_dir(q))) rec = q;
+    }
+    if (!rec) return false;
     /* A diffuse BRDF is constant: evaluate it once (at normal incidence) and scale E. */
     rgb f = hit->mat->type->eval(hit->mat->params, &sh->sctx, sh->wo_local, f3(0.0f, 0.0f, 1.0f));
     *out = f3_mul(f, pm_photon_power(rec));

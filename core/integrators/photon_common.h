@@ -27,9 +27,17 @@ pm_photon_needs pm_pm_scene_needs(const pm_scene *scene, const pm_photon_setting
 pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err);
 void pm_pm_cleanup(pm_render_ctx *rc);
 
-/* Reflected radiance at hit toward wo from a photon map, with the hit's BSDF. */
+/* Reflected radiance at hit toward wo from a photon map, with the hit's BSDF, within the region
+ * of surface around the hit that its tangent-plane rays find (pm_photon_region.h: on this side
+ * of walls; with PM_PM_SUPPORT also cut where the surface ends): for estimates seen directly
+ * (the caustic map at a camera hit, photonmap-direct). */
+#define PM_PM_SUPPORT false
 rgb pm_pm_estimate(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_map *map, int k, float radius,
                    const pm_hit *hit, const pm_shade *sh);
+/* The same at a final-gather hit (where no precomputed irradiance serves): the region cut by
+ * walls only (PM_REGION_SECTORS + 1 rays), not where the surface ends. */
+rgb pm_pm_estimate_gather(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_map *map, int k, float radius,
+                          const pm_hit *hit, const pm_shade *sh);
 
 /* Radiance toward wo at a diffuse hit from the nearest precomputed irradiance record whose
  * normal agrees (cos > 0.9) within the global radius; false if there is none. */

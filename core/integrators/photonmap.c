@@ -35,7 +35,8 @@ static rgb gather_ray(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s,
                 rgb l;
                 if (pm_pm_precomputed(rc, tc, &hit, &sh, &l)) return f3_mul(beta, l);
             }
-            return f3_mul(beta, pm_pm_estimate(rc, tc, pd->maps->global, rs->photons.estimate, pd->maps->global_radius, &hit, &sh));
+            return f3_mul(beta, pm_pm_estimate_gather(rc, tc, pd->maps->global, rs->photons.estimate, pd->maps->global_radius,
+                                                      &hit, &sh));
         }
         pm_bsdf_sample bs;
         float u1 = pm_next1(s);

@@ -8,9 +8,9 @@
 #include "photon_map_internal.h"
 #include "pm_render.h"
 
-/* Jensen's Gaussian (after Pavicic 1990). */
-#define GAUSS_ALPHA 0.918
-#define GAUSS_BETA 1.953
+/* Jensen's Gaussian (after Pavicic 1990): photon_map_internal.h. */
+#define GAUSS_ALPHA PM_GAUSS_ALPHA
+#define GAUSS_BETA PM_GAUSS_BETA
 
 static float cone_constant(float cone_k) { return cone_k >= 1.0f ? cone_k : 1.0f; /* also NaN */ }
 
@@ -95,8 +95,8 @@ float pm_hull_area(float *p, int n, float *work, int *vertices)
  * *hull_area the Efron-corrected hull area when it is clearly smaller than pi r^2 (else -1),
  * *wmean their mean filter weight, and the return value their mean cos(n_p, n) (1 without
  * normals), which turns a projected area into the area of the surface there. */
-static float covered_area(const pm_photon *ph, pm_knn_scratch *s, float3 x, float3 n, float r2, int disc, int filter,
-                          float inv_cone_k, float *hull_out, float *wmean)
+static float covered_area(const pm_photon *ph, pm_knn_scratch *s, float3 x, float3 n, float r2, float area,
+                          int disc, int filter, float inv_cone_k, float *hull_out, float *wmean)
 {
     *hull_out = -1.0f;
     *wmean = 1.0f;
@@ -169,7 +169,7 @@ static float covered_area(const pm_photon *ph, pm_knn_scratch *s, float3 x, floa
     double q = m * (syy * ex * ex - 2.0 * sxy * ex * ey + sxx * ey * ey) / det;
     if (q > PM_HULL_UNIFORM_CHI2) return (float)mc;
     a *= (float)(m + 1) / (float)(m + 1 - v);
-    if (a < PM_HULL_FRACTION * PM_PI * r2) *hull_out = a;
+    if (a < PM_HULL_FRACTION * area) *hull_out = a;
     return (float)mc;
 }
 
@@ -223,14 +223,17 @@ static inline __attribute__((always_inline)) rgb gather(const pm_photon *ph, con
     }
 
 static rgb estimate(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius, int envelope, int filter,
-                    float cone_k, pm_brdf_fn f, void *ctx, pm_knn_scratch *s)
+                    float cone_k, pm_brdf_fn f, void *ctx, const pm_region *reg, pm_knn_scratch *s)
 {
+    bool k_minus_1 = (envelope & PM_ESTIMATE_K_MINUS_1) != 0;
+    envelope &= ~PM_ESTIMATE_K_MINUS_1;
+    if (reg && !reg->bounded) reg = NULL; /* nothing cut: the plain disc */
     bool no_hull = (envelope & PM_ESTIMATE_NO_HULL) != 0;
     envelope &= ~PM_ESTIMATE_NO_HULL;
     if (envelope != PM_ENVELOPE_DISC) envelope = PM_ENVELOPE_SPHERE;
     if (filter < PM_FILTER_NONE || filter > PM_FILTER_SIMPSON) filter = PM_FILTER_NONE;
     float r2;
-    int cnt = pm_photon_map_knn_surface(m, x, n, k, max_radius, envelope, s, &r2);
+    int cnt = pm_photon_map_knn_region(m, x, n, k, max_radius, envelope, reg, s, &r2);
     if (cnt == 0 || !(r2 > 0.0f) || isinf(r2)) return f3s(0.0f);
     const pm_photon *ph = m->ph;
     float inv_r2 = 1.0f / r2;
@@ -240,16 +243,22 @@ static rgb estimate(const pm_photon_map *m, float3 x, float3 n, int k, float max
      * so on purpose: leaving that photon out makes flat regions exact but, in the Cornell boxes,
      * raised the indirect error against the path-traced references by ~15% (the brightening
      * offsets part of the k-NN estimate's darkening along walls and corners), issue 15. */
-    const int first = 1;
+    /* PM_ESTIMATE_K_MINUS_1 leaves the farthest photon out: the (k - 1) others, uniform inside
+     * the radius the k-th defines, are exact for a uniform density (E[(k - 1) / A(r_k)] = rho)
+     * with every filter. heap[1] is the farthest once k were found (a max-heap). */
+    const int first = k_minus_1 && cnt == k && k > 1 ? 2 : 1;
     rgb sum;
     if (envelope == PM_ENVELOPE_DISC) {
         GATHER_FILTERS(1)
     } else {
         GATHER_FILTERS(0)
     }
-    float norm = pm_filter_normalisation(filter, cone_k) * PM_PI * r2;
+    /* the area of the region the photons were counted in (pm_photon_region.h) */
+    float norm = reg ? pm_region_norm(reg, r2, filter, cone_k) : pm_filter_normalisation(filter, cone_k) * PM_PI * r2;
+    float area = reg ? pm_region_area(reg, r2) : PM_PI * r2;
+    if (!(norm > 0.0f)) return f3s(0.0f);
     float hull, wmean;
-    float mc = covered_area(ph, s, x, n, r2, envelope == PM_ENVELOPE_DISC, filter, ick, &hull, &wmean);
+    float mc = covered_area(ph, s, x, n, r2, area, envelope == PM_ENVELOPE_DISC, filter, ick, &hull, &wmean);
     /* fewer than k within the maximum radius: the region is the whole ball and the photons are
      * too sparse for their hull to tell its shape */
     if (cnt < k && cnt < s->kmax) no_hull = true;
@@ -262,11 +271,25 @@ rgb pm_photon_estimate(const pm_photon_map *m, float3 x, float3 n, float3 wo, in
                        int filter, float cone_k, pm_brdf_fn f, void *ctx, pm_knn_scratch *s)
 {
     if (f3_dot(wo, n) < 0.0f) n = f3_neg(n); /* gather on the side the viewer is on */
-    return estimate(m, x, n, k, max_radius, envelope, filter, cone_k, f, ctx, s);
+    return estimate(m, x, n, k, max_radius, envelope, filter, cone_k, f, ctx, NULL, s);
 }
 
 rgb pm_photon_irradiance(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius, int envelope,
                          int filter, float cone_k, pm_knn_scratch *s)
 {
-    return estimate(m, x, n, k, max_radius, envelope, filter, cone_k, NULL, NULL, s);
+    return estimate(m, x, n, k, max_radius, envelope, filter, cone_k, NULL, NULL, NULL, s);
+}
+
+rgb pm_photon_estimate_region(const pm_photon_map *m, float3 x, float3 n, float3 wo, int k, float max_radius,
+                              int envelope, int filter, float cone_k, pm_brdf_fn f, void *ctx, const pm_region *reg,
+                              pm_knn_scratch *s)
+{
+    if (f3_dot(wo, n) < 0.0f) n = f3_neg(n);
+    return estimate(m, x, n, k, max_radius, envelope, filter, cone_k, f, ctx, reg, s);
+}
+
+rgb pm_photon_irradiance_region(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius, int envelope,
+                                int filter, float cone_k, const pm_region *reg, pm_knn_scratch *s)
+{
+    return estimate(m, x, n, k, max_radius, envelope, filter, cone_k, NULL, NULL, reg, s);
 }

@@ -90,7 +90,8 @@ typedef struct {
 
 static inline __attribute__((always_inline)) int knn_core(const pm_photon *restrict ph, uint32_t n, float3 x,
                                                           float3 nrm, int k, float maxd2, pm_knn_entry *restrict heap,
-                                                          const int mode, float *r2_out)
+                                                          const int mode, const pm_region *reg,
+                                                          float *r2_out)
 {
     const float q[3] = {x.x, x.y, x.z};
     /* The disc region {max(t, |h|/T) < R} lies inside the ball of radius R sqrt(1 + T^2). */
@@ -123,6 +124,7 @@ static inline __attribute__((always_inline)) int knn_core(const pm_photon *restr
             if (!(c_ > 0.0f)) break;                                                                   \
             if (!pm_photon_on_surface(p_, x, nrm)) break;                                              \
         }                                                                                              \
+        if (reg && !pm_region_contains(reg, dx_, dy_, dz_)) break;                                     \
         pm_knn_entry e_ = {d2_, (idx)};                                                                \
         if (found < k) {                                                                               \
             heap[++found] = e_;                                                                        \
@@ -198,7 +200,7 @@ int pm_photon_map_knn(const pm_photon_map *m, float3 x, int k, float max_radius,
     float rr;
     uint32_t n = m ? m->n : 0;
     s->count = knn_core(n ? m->ph : NULL, n, x, f3s(0.0f), clamp_k(k, s), max_r2(max_radius), s->heap, KNN_PLAIN,
-                        &rr);
+                        NULL, &rr);
     s->r2 = rr;
     if (r2) *r2 = rr;
     return s->count;
@@ -213,9 +215,27 @@ int pm_photon_map_knn_surface(const pm_photon_map *m, float3 x, float3 nrm, int 
     k = clamp_k(k, s);
     float md2 = max_r2(max_radius);
     if (envelope == PM_ENVELOPE_DISC)
-        s->count = knn_core(ph, n, x, nrm, k, md2, s->heap, KNN_DISC, &rr);
+        s->count = knn_core(ph, n, x, nrm, k, md2, s->heap, KNN_DISC, NULL, &rr);
     else
-        s->count = knn_core(ph, n, x, nrm, k, md2, s->heap, KNN_SPHERE, &rr);
+        s->count = knn_core(ph, n, x, nrm, k, md2, s->heap, KNN_SPHERE, NULL, &rr);
+    s->r2 = rr;
+    if (r2) *r2 = rr;
+    return s->count;
+}
+
+int pm_photon_map_knn_region(const pm_photon_map *m, float3 x, float3 nrm, int k, float max_radius, int envelope,
+                             const pm_region *reg, pm_knn_scratch *s, float *r2)
+{
+    if (!reg) return pm_photon_map_knn_surface(m, x, nrm, k, max_radius, envelope, s, r2);
+    float rr;
+    uint32_t n = m ? m->n : 0;
+    const pm_photon *ph = n ? m->ph : NULL;
+    k = clamp_k(k, s);
+    float md2 = max_r2(max_radius);
+    if (envelope == PM_ENVELOPE_DISC)
+        s->count = knn_core(ph, n, x, nrm, k, md2, s->heap, KNN_DISC, reg, &rr);
+    else
+        s->count = knn_core(ph, n, x, nrm, k, md2, s->heap, KNN_SPHERE, reg, &rr);
     s->r2 = rr;
     if (r2) *r2 = rr;
     return s->count;

@@ -11,4 +11,8 @@ struct pm_photon_map {
     float lo[3], hi[3]; /* bounds of the stored positions */
 };
 
+/* Jensen's Gaussian filter's constants (photon_estimate.c, photon_region.c). */
+#define PM_GAUSS_ALPHA 0.918
+#define PM_GAUSS_BETA 1.953
+
 #endif

@@ -9,6 +9,7 @@
 #include "../scene_internal.h"
 #include "pm_integrator.h"
 #include "pm_photon_trace.h"
+#include "pm_region_scene.h"
 #include "pm_limits.h"
 
 /* Shadow-photon records tag their light in 16 bits (pm_photon_set_light). */
@@ -255,6 +256,7 @@ static pm_photon_map *finish_map(raw_vec *v, uint64_t emitted, int nthreads, boo
 /* Irradiance at every stride-th global photon, computed in parallel from the finished map. */
 typedef struct {
     const pm_photon_map *global;
+    const pm_scene *scene;
     const raw_vec *raw;
     int stride;
     const pm_photon_settings *ps;
@@ -272,18 +274,20 @@ static void irradiance_chunk(void *ctx, int64_t item, int thread_index)
     for (size_t j = (size_t)item * IRR_CHUNK; j < c->n && j < (size_t)(item + 1) * IRR_CHUNK; j++) {
         const raw_photon *r = &c->raw->v[j * (size_t)c->stride];
         float3 x = f3(r->pos[0], r->pos[1], r->pos[2]);
-        rgb e = pm_photon_irradiance(c->global, x, r->n, c->ps->estimate, c->radius, c->ps->envelope, c->ps->filter,
-                                     c->ps->cone_k, &c->scratch[thread_index]);
+        pm_region reg; /* the photons on this side of any wall (pm_region_scene.h) */
+        pm_region_of_scene(&reg, c->scene, x, r->n, c->radius, false);
+        rgb e = pm_photon_irradiance_region(c->global, x, r->n, c->ps->estimate, c->radius, c->ps->envelope,
+                                            c->ps->filter, c->ps->cone_k, &reg, &c->scratch[thread_index]);
         c->out[j] = pm_photon_make(x, e, r->n, 0);
         pm_photon_set_normal(&c->out[j], r->n);
     }
 }
 
-static pm_photon_map *build_irradiance(const pm_photon_map *global, const raw_vec *raw, const pm_photon_settings *ps,
-                                       float radius, pm_pool *pool)
+static pm_photon_map *build_irradiance(const pm_photon_map *global, const pm_scene *scene, const raw_vec *raw,
+                                       const pm_photon_settings *ps, float radius, pm_pool *pool)
 {
     int stride = ps->irradiance_stride;
-    irr_ctx c = {global, raw, stride, ps, radius, NULL, raw->n / (size_t)stride, NULL};
+    irr_ctx c = {global, scene, raw, stride, ps, radius, NULL, raw->n / (size_t)stride, NULL};
     int nt = pm_pool_size(pool);
     c.out = malloc((c.n ? c.n : 1) * sizeof *c.out);
     c.scratch = pm_alloc_lines((size_t)nt, sizeof *c.scratch);
@@ -546,7 +550,7 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
     }
     if (m->global && ps->irradiance_stride > 0) {
         if (progress) pm_progress_set_phase(progress, PM_PHASE_PREPROCESS);
-        m->irradiance = build_irradiance(m->global, &gv, ps, m->global_radius, pool);
+        m->irradiance = build_irradiance(m->global, scene, &gv, ps, m->global_radius, pool);
         if (!m->irradiance) {
             st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory precomputing irradiance");
             goto fail;

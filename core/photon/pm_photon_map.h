@@ -17,6 +17,7 @@
 
 #include "pm_error.h"
 #include "pm_math.h"
+#include "pm_photon_region.h"
 
 /* ---------------------------------------------------------------------------------------
  * Photon record, 20 bytes, 4-byte aligned:
@@ -225,6 +226,10 @@ int pm_photon_map_knn(const pm_photon_map *m, float3 x, int k, float max_radius,
  * distance described below instead of the 3D distance (PM_ENVELOPE_SPHERE: 3D distance). */
 int pm_photon_map_knn_surface(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius,
                               int envelope, pm_knn_scratch *s, float *r2);
+/* The same, counting only photons inside reg (pm_photon_region.h; NULL: the whole disc), so the
+ * k nearest are the k nearest on x's side of what the region's rays hit. */
+int pm_photon_map_knn_region(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius, int envelope,
+                             const pm_region *reg, pm_knn_scratch *s, float *r2);
 
 /* The disc envelope, for a point x with normal n; t is a photon's in-plane distance and h its
  * distance along n, r the radius of the estimate.
@@ -278,6 +283,14 @@ rgb pm_photon_estimate(const pm_photon_map *m, float3 x, float3 n, float3 wo, in
 /* Irradiance only (for precomputed irradiance, Christensen 1999): same as f == NULL, no wo. */
 rgb pm_photon_irradiance(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius, int envelope,
                          int filter, float cone_k, pm_knn_scratch *s);
+/* Both within a region (pm_photon_region.h; NULL: the disc): the k nearest photons inside it,
+ * divided by the region's filter-weighted area within their radius (pm_region_norm) instead of
+ * c_W pi r^2; the hull below is measured against the region's area. */
+rgb pm_photon_estimate_region(const pm_photon_map *m, float3 x, float3 n, float3 wo, int k, float max_radius,
+                              int envelope, int filter, float cone_k, pm_brdf_fn f, void *ctx, const pm_region *reg,
+                              pm_knn_scratch *s);
+rgb pm_photon_irradiance_region(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius, int envelope,
+                                int filter, float cone_k, const pm_region *reg, pm_knn_scratch *s);
 /* The area the photons cover (issue 16). Where the surface around x is smaller than the disc (a
  * thin strip, the edge of a table, a small sphere, a corner whose other face the normal test
  * rejects) pi r^2 overstates the area the k photons came from and the estimate reads low. The
@@ -306,6 +319,10 @@ rgb pm_photon_irradiance(const pm_photon_map *m, float3 x, float3 n, int k, floa
  * density past its edge (measured: cornell-specular's caustic layer +23% in energy). The
  * projected-to-surface correction (mean cos) stays. */
 #define PM_ESTIMATE_NO_HULL 0x100
+/* OR'ed into an estimate's envelope: leave the farthest of k found photons out (it only defines
+ * r), making a uniform density exact instead of bright by k / (k - 1) (used for the caustic
+ * map, whose k is small: +2% at k = 50). */
+#define PM_ESTIMATE_K_MINUS_1 0x200
 #define PM_HULL_MIN 8
 /* Convex hull area of n 2D points (xy interleaved in p, sorted in place; work holds 2 n floats);
  * *vertices receives the hull's vertex count. Exposed for tests. */

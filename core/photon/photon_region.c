@@ -1,0 +1,111 @@
+/* photon_region.c — the lookup region cut by what blocks the surface around the query
+ * (pm_photon_region.h): sector radii from tangent-plane rays, and the region's exact
+ * filter-weighted area. */
+#include "photon_map_internal.h"
+#include "pm_photon_region.h"
+#include "pm_render.h"
+
+#define SECTOR_ANGLE (2.0 * M_PI / PM_REGION_SECTORS)
+
+void pm_region_disc(pm_region *g, float3 n, float rmax)
+{
+    pm_frame fr = pm_frame_from_normal(n);
+    g->s = fr.s;
+    g->t = fr.t;
+    g->rmax = rmax;
+    g->bounded = 0;
+    for (int j = 0; j < PM_REGION_SECTORS; j++) g->r2[j] = rmax * rmax;
+}
+
+float pm_region_ray_length(const pm_region *g) { return g->rmax / (float)cos(0.5 * SECTOR_ANGLE); }
+
+float3 pm_region_ray(const pm_region *g, int j)
+{
+    double a = SECTOR_ANGLE * j;
+    return f3_add(f3_scale(g->s, (float)cos(a)), f3_scale(g->t, (float)sin(a)));
+}
+
+void pm_region_from_hits(pm_region *g, const float *t)
+{
+    const float c = (float)cos(0.5 * SECTOR_ANGLE);
+    const float len = pm_region_ray_length(g);
+    g->bounded = 0;
+    for (int j = 0; j < PM_REGION_SECTORS; j++) {
+        float a = t[j], b = t[(j + 1) % PM_REGION_SECTORS];
+        float m = fminf(len, fminf(a >= 0.0f ? a : len, b >= 0.0f ? b : len)); /* NaN: no hit */
+        float r = c * m;
+        if (!(r < g->rmax)) r = g->rmax;
+        else g->bounded++;
+        g->r2[j] = r * r;
+    }
+}
+
+/* F(u) = int_0^u W(s) s ds (2 F(1) = c_W). */
+static double filter_moment(int filter, double u, double cone_k)
+{
+    double u2 = u * u;
+    switch (filter) {
+    case PM_FILTER_CONE:
+        return 0.5 * u2 - u2 * u / (3.0 * (cone_k >= 1.0 ? cone_k : 1.0));
+    case PM_FILTER_GAUSS: {
+        double b = PM_GAUSS_BETA;
+        return PM_GAUSS_ALPHA * (0.5 * u2 - (0.5 * u2 - (1.0 - exp(-0.5 * b * u2)) / b) / (1.0 - exp(-b)));
+    }
+    case PM_FILTER_SIMPSON:
+        return 3.0 * (0.5 * u2 - 0.5 * u2 * u2 + u2 * u2 * u2 / 6.0);
+    default:
+        return 0.5 * u2;
+    }
+}
+
+float pm_region_norm(const pm_region *g, float r2, int filter, float cone_k)
+{
+    double sum = 0.0, full = filter_moment(filter, 1.0, cone_k);
+    for (int j = 0; j < PM_REGION_SECTORS; j++) {
+        if (g->r2[j] >= r2) sum += full;
+        else sum += filter_moment(filter, sqrt((double)g->r2[j] / r2), cone_k);
+    }
+    return (float)(SECTOR_ANGLE * r2 * sum);
+}
+
+float pm_region_area(const pm_region *g, float r2) { return pm_region_norm(g, r2, PM_FILTER_NONE, 1.0f); }
+
+/* Is there a surface facing within 45 degrees of n under the lifted point at in-plane offset
+ * rho along m, no deeper than PM_REGION_DEPTH rho below x? */
+static bool supported(float3 o, float3 n, float3 m, float rho, float lift, pm_probe_fn probe, void *ctx)
+{
+    float depth = lift + PM_REGION_DEPTH * rho;
+    float3 ng;
+    float t = probe(ctx, f3_madd(o, m, rho), f3_neg(n), depth, &ng);
+    return t < depth && fabsf(f3_dot(ng, n)) >= PM_PHOTON_NORMAL_COS;
+}
+
+void pm_region_probe(pm_region *g, float3 x, float3 n, float rmax, float eps, bool support, pm_probe_fn probe, void *ctx)
+{
+    pm_region_disc(g, n, rmax);
+    if (!(rmax > 0.0f) || isinf(rmax) || !probe) return;
+    /* the lift: below whatever hangs over x, never into the surface's own tessellation noise */
+    float lift = PM_REGION_LIFT * rmax;
+    float3 ng;
+    float up = probe(ctx, f3_madd(x, n, eps), n, 2.0f * lift, &ng);
+    if (up < 2.0f * lift) lift = 0.5f * (up + eps);
+    if (lift < 2.0f * eps) lift = 2.0f * eps;
+    float3 o = f3_madd(x, n, lift);
+    float len = pm_region_ray_length(g), t[PM_REGION_SECTORS];
+    for (int j = 0; j < PM_REGION_SECTORS; j++) {
+        float3 m = pm_region_ray(g, j);
+        t[j] = probe(ctx, o, m, len, &ng);
+        /* where the surface ends along ray j, short of what it hit: the sectors are cut at the
+         * nearer of their two rays' ends (times cos(pi/M)), as for a wall, so a straight edge
+         * never leaves uncovered area inside a sector */
+        float hi = fminf(t[j], len) * 0.999f, lo = 0.0f;
+        if (!support || supported(o, n, m, hi, lift, probe, ctx)) continue;
+        for (int b = 0; b < PM_REGION_BISECT; b++) {
+            float mid = 0.5f * (lo + hi);
+            if (supported(o, n, m, mid, lift, probe, ctx)) lo = mid;
+            else hi = mid;
+        }
+        t[j] = lo;
+    }
+    pm_region_from_hits(g, t);
+}

@@ -1,0 +1,34 @@
+/* photon_region_scene.c — lookup regions cut by the scene's geometry and point-to-point
+ * visibility for precomputed irradiance (pm_region_scene.h). */
+#include "pm_region_scene.h"
+
+static float probe(void *ctx, float3 o, float3 d, float tmax, float3 *ng)
+{
+    pm_hit hit;
+    if (!pm_scene_intersect(ctx, o, d, tmax, &hit)) return INFINITY;
+    *ng = hit.ng;
+    return hit.t;
+}
+
+void pm_region_of_scene(pm_region *g, const pm_scene *scene, float3 x, float3 n, float rmax, bool support)
+{
+    pm_region_probe(g, x, n, rmax, pm_scene_eps(scene, x), support, probe, (void *)scene);
+}
+
+bool pm_surface_points_visible(const pm_scene *scene, float3 x, float3 nx, float3 p, float3 np)
+{
+    float3 d = f3_sub(p, x);
+    float dist = f3_len(d);
+    float ex = pm_scene_eps(scene, x), ep = pm_scene_eps(scene, p);
+    if (!(dist > 4.0f * (ex + ep))) return true;
+    /* lift both ends by a tenth of their distance (at least the scene's epsilon): the chord
+     * between two points of a curved surface whose normals agree within 25 degrees sags below
+     * it by at most d theta / 8 < 0.06 d, so the lifted segment clears the surface itself but
+     * not a wall between them that is taller than a tenth of their distance */
+    float lift = fmaxf(PM_VISIBLE_LIFT * dist, 2.0f * fmaxf(ex, ep));
+    float3 a = f3_madd(x, nx, lift), b = f3_madd(p, np, lift);
+    float3 ab = f3_sub(b, a);
+    float len = f3_len(ab);
+    if (!(len > 0.0f)) return true;
+    return !pm_scene_occluded(scene, a, f3_scale(ab, 1.0f / len), len * (1.0f - 1e-4f));
+}
