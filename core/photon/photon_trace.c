@@ -276,8 +276,9 @@ static void irradiance_chunk(void *ctx, int64_t item, int thread_index)
         float3 x = f3(r->pos[0], r->pos[1], r->pos[2]);
         pm_region reg; /* the photons on this side of any wall (pm_region_scene.h) */
         pm_region_of_scene(&reg, c->scene, x, r->n, c->radius, false);
-        rgb e = pm_photon_irradiance_region(c->global, x, r->n, c->ps->estimate, c->radius, c->ps->envelope,
-                                            c->ps->filter, c->ps->cone_k, &reg, &c->scratch[thread_index]);
+        rgb e = pm_photon_irradiance_region(c->global, x, r->n, c->ps->estimate, c->radius,
+                                            c->ps->envelope | PM_ESTIMATE_K_MINUS_1, c->ps->filter, c->ps->cone_k, &reg,
+                                            &c->scratch[thread_index]);
         c->out[j] = pm_photon_make(x, e, r->n, 0);
         pm_photon_set_normal(&c->out[j], r->n);
     }

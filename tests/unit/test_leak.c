@@ -11,7 +11,11 @@
  *     Nothing inside can receive light, so every pixel of `photonmap` (precomputed irradiance
  *     and irradiance cache on and off) and `photonmap-direct` from inside must be exactly 0,
  *     with a lookup radius ten times the wall's thickness; the photon map's plain estimate at
- *     the same floor point is checked to be > 0. */
+ *     the same floor point is checked to be > 0;
+ *   - the region in a closed box room (boxes for walls, as the bench scenes are built): photons
+ *     uniform on the six inner faces, queries within 0.1, 0.5 and further from an edge; the
+ *     region's estimate (walls cut by its rays, as rendering uses it) is within 1% of the exact
+ *     density in every band, where the plain disc reads > 3% dark at the edges. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -184,6 +188,97 @@ static void test_region_norm(void **state)
     assert_false(pm_region_contains(&g, b.x, b.y, b.z));
 }
 
+/* ---- the region in a box room: boundary bias gone at the floor's and walls' edges ---- */
+
+static const float RX = 4.0f, RY = 2.8f, RZ = 4.0f;
+static float3 face_point(int f, float u, float v, float3 *n)
+{
+    switch (f) {
+    case 0: *n = f3(0, 1, 0); return f3(u * RX, 0, v * RZ);
+    case 1: *n = f3(0, -1, 0); return f3(u * RX, RY, v * RZ);
+    case 2: *n = f3(1, 0, 0); return f3(0, u * RY, v * RZ);
+    case 3: *n = f3(-1, 0, 0); return f3(RX, u * RY, v * RZ);
+    case 4: *n = f3(0, 0, 1); return f3(u * RX, v * RY, 0);
+    default: *n = f3(0, 0, -1); return f3(u * RX, v * RY, RZ);
+    }
+}
+static float face_extent(int f, int axis) /* extent of u (axis 0) or v (axis 1) */
+{
+    static const float e[6][2] = {{4, 4}, {4, 4}, {2.8f, 4}, {2.8f, 4}, {4, 2.8f}, {4, 2.8f}};
+    return e[f][axis];
+}
+
+static void add_box(pm_scene_desc *d, float3 lo, float3 hi, int m);
+
+static void test_box_room_edges(void **state)
+{
+    (void)state;
+    pm_scene_desc d;
+    memset(&d, 0, sizeof d);
+    int m = ts_add_lambert(&d, "white", 0.5f, 0.5f, 0.5f);
+    const float w = 0.1f;
+    add_box(&d, f3(-w, -w, -w), f3(RX + w, 0, RZ + w), m);
+    add_box(&d, f3(-w, RY, -w), f3(RX + w, RY + w, RZ + w), m);
+    add_box(&d, f3(-w, 0, -w), f3(0, RY, RZ + w), m);
+    add_box(&d, f3(RX, 0, -w), f3(RX + w, RY, RZ + w), m);
+    add_box(&d, f3(0, 0, -w), f3(RX, RY, 0), m);
+    add_box(&d, f3(0, 0, RZ), f3(RX, RY, RZ + w), m);
+    ts_set_camera(&d, f3(1, 1, 1), f3(2, 1, 2), f3(0, 1, 0), 40.0f, 8, 8);
+    pm_scene *sc = NULL;
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    if (pm_scene_build(&d, &sc, &err) != PM_OK) fail_msg("pm_scene_build: %s (%s)", err.message, err.field);
+    pm_scene_desc_free(&d);
+    const float rho = 300.0f, rmax = 0.664f;
+    const int k = 100;
+    double sum[3] = {0}, plain[3] = {0};
+    int nq[3] = {0};
+    for (int seed = 0; seed < 6; seed++) {
+        trng r = {1000 + (uint64_t)seed};
+        size_t cap = (size_t)(rho * 80.0f), n = 0;
+        pm_photon *ph = malloc(cap * sizeof *ph);
+        assert_non_null(ph);
+        for (int f = 0; f < 6; f++) {
+            size_t c = (size_t)(rho * face_extent(f, 0) * face_extent(f, 1));
+            for (size_t i = 0; i < c; i++) {
+                float3 nn, p = face_point(f, trng_f(&r), trng_f(&r), &nn);
+                ph[n] = pm_photon_make(p, f3s(1.0f), nn, 0);
+                pm_photon_set_normal(&ph[n], nn);
+                n++;
+            }
+        }
+        pm_photon_map *mp = pm_photon_map_build(ph, n);
+        free(ph);
+        pm_knn_scratch ks;
+        assert_int_equal(pm_knn_scratch_init(&ks, k, NULL), PM_OK);
+        for (int q = 0; q < 400; q++) {
+            int f = q % 6;
+            float u = trng_f(&r), v = trng_f(&r);
+            float3 nn, x = face_point(f, u, v, &nn);
+            float de = fminf(fminf(u, 1 - u) * face_extent(f, 0), fminf(v, 1 - v) * face_extent(f, 1));
+            int b = de < 0.1f ? 0 : de < 0.5f ? 1 : 2;
+            pm_region g;
+            pm_region_of_scene(&g, sc, x, nn, rmax, false);
+            /* k - 1: the exact estimator, so the bands are compared with the density itself */
+            rgb e = pm_photon_irradiance_region(mp, x, nn, k, rmax, PM_ENVELOPE_DISC | PM_ESTIMATE_K_MINUS_1, PM_FILTER_NONE,
+                                                1.0f, &g, &ks);
+            rgb pl = pm_photon_irradiance_region(mp, x, nn, k, rmax, PM_ENVELOPE_DISC | PM_ESTIMATE_K_MINUS_1 | PM_ESTIMATE_NO_HULL,
+                                                 PM_FILTER_NONE, 1.0f, NULL, &ks);
+            sum[b] += e.x, plain[b] += pl.x, nq[b]++;
+        }
+        pm_knn_scratch_release(&ks);
+        pm_photon_map_free(mp);
+    }
+    const char *band[] = {"< 0.1", "0.1-0.5", "> 0.5"};
+    for (int b = 0; b < 3; b++) {
+        print_message("box room, %-7s from an edge: region %.4f, plain disc %.4f (%d queries)\n", band[b], sum[b] / nq[b] / rho,
+                      plain[b] / nq[b] / rho, nq[b]);
+        assert_true(fabs(sum[b] / nq[b] / rho - 1.0) < 0.01);
+    }
+    assert_true(plain[0] / nq[0] / rho < 0.97);
+    pm_scene_free(sc);
+}
+
 /* ---- a closed room on a floor that runs on outside, lit only outside ---- */
 
 static void add_box(pm_scene_desc *d, float3 lo, float3 hi, int m)
@@ -282,6 +377,7 @@ int main(void)
         cmocka_unit_test(test_region_norm),
         cmocka_unit_test(test_wall_dark_side_exactly_zero),
         cmocka_unit_test(test_wall_dim_side_exact),
+        cmocka_unit_test(test_box_room_edges),
         cmocka_unit_test(test_dark_room_beside_lit_floor),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
