@@ -32,7 +32,10 @@ static const pm_param render_params[] = {
     {"photons.caustic_estimate", PM_P_INT, PP(caustic_estimate), {50, 0, 0}, 1, 100000, 0, NULL,
      "photons per caustic estimate"},
     {"photons.max_radius", PM_P_FLOAT, PP(max_radius), {-1, 0, 0}, 0, 1e9, PM_PF_AUTO | PM_PF_MIN_EXCL, NULL,
-     "global lookup radius (default: from the scene area and the map size, resolved before the job is keyed)"},
+     "global lookup radius (default: twice the radius holding `estimate` photons at the 25th percentile of the "
+     "photon density the camera sees — 256 primary rays into the deterministic 16384-photon pilot map, scaled to the "
+     "map size — capped at the scene-wide radius from the scene area; resolved before the job is keyed and reported "
+     "as a decision)"},
     {"photons.caustic_max_radius", PM_P_FLOAT, PP(caustic_max_radius), {-1, 0, 0}, 0, 1e9,
      PM_PF_AUTO | PM_PF_MIN_EXCL, NULL, "caustic lookup radius (default: from the scene area and the map size, resolved before the job is keyed)"},
     {"photons.envelope", PM_P_ENUM, PP(envelope), {1, 0, 0}, 0, 1, 0, envelopes,
@@ -58,7 +61,8 @@ static const pm_param render_params[] = {
      "photons examined per visibility decision"},
     {"final_gather.rays", PM_P_INT, RP(fg_rays), {64, 0, 0}, 1, 65536, 0, NULL, "final-gather rays per shading point"},
     {"final_gather.precomputed", PM_P_BOOL, RP(fg_precomputed), {1, 0, 0}, 0, 1, 0, NULL,
-     "gather rays landing on diffuse surfaces read the precomputed irradiance (one lookup) "
+     "gather rays landing on diffuse surfaces read the precomputed irradiance of the nearest record in view of the "
+     "hit (of the 4 nearest, one occlusion ray each, so a record behind a wall on the same plane is not used) "
      "instead of a full radiance estimate"},
     {"final_gather.guided", PM_P_BOOL, RP(fg_guided), {0, 0, 0}, 0, 1, 0, NULL,
      "importance-sample gather rays from a histogram of nearby photons' directions (Jensen 1995), "
