@@ -2,7 +2,8 @@
  * surface point (back-face test, sphere or disc envelope), a filter kernel, and the kernel's
  * exact normalisation, so that a uniform photon density gives the exact irradiance with every
  * filter (the thesis's cone brightened and its Gaussian darkened: both were unnormalised), and
- * the area the photons cover where they do not fill the disc (convex hull, issue 16). */
+ * the area the photons cover where they do not fill the disc (convex hull, issue 16), within a
+ * region cut by walls when the caller gives one (pm_photon_region.h: its photons and its area). */
 #include <stdlib.h>
 
 #include "photon_map_internal.h"

@@ -1,7 +1,8 @@
 /* pm_photon_map.h — the photon record, the photon map (a left-balanced kd-tree stored as an
  * implicit heap-ordered array, Jensen 2001 ch. 6) and the density estimates built on it.
  * Owns: the 20-byte photon layout and its codecs, the tree build, k-nearest-neighbour and
- * fixed-radius queries, and the radiance / irradiance estimate with envelopes and filters.
+ * fixed-radius queries, and the radiance / irradiance estimate with envelopes and filters (and
+ * within a region, pm_photon_region.h, that walls around the query cut).
  * Photon tracing (who makes photons) lives elsewhere and only uses this interface.
  *
  * Everything here is allocation-free after build: queries use a caller-owned pm_knn_scratch
