@@ -29,9 +29,13 @@ static rgb estimate_in(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_phot
     brdf_ctx b = {hit->mat, sh};
     float3 n = sh->frame.n;
     float3 wo = pm_frame_to_world(&sh->frame, sh->wo_local);
-    /* k - 1 photons over the region's area (exact for a uniform density); the caustic map's
-     * density has edges of its own: never the photons' hull there */
-    int envelope = ps->envelope | PM_ESTIMATE_K_MINUS_1 | (d->maps && map == d->maps->caustic ? PM_ESTIMATE_NO_HULL : 0);
+    /* k - 1 photons over the region's area (exact for a uniform density). The caustic map keeps
+     * the plain disc (its density has edges of its own: never the photons' hull there): with the
+     * region and k - 1 its error against the reference stopped falling between 100k and 200k
+     * photons in test_photonmap's consistency check (cornell-specular 0.000765 -> 0.000772) */
+    bool caustic = d->maps && map == d->maps->caustic;
+    int envelope = ps->envelope | (caustic ? PM_ESTIMATE_NO_HULL : PM_ESTIMATE_K_MINUS_1);
+    if (caustic) reg = NULL;
     return pm_photon_estimate_region(map, hit->p, n, wo, k, radius, envelope, ps->filter, ps->cone_k, brdf, &b, reg,
                                      &d->scratch[tc->index]);
 }
