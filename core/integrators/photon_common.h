@@ -29,8 +29,8 @@ void pm_pm_cleanup(pm_render_ctx *rc);
 
 /* Reflected radiance at hit toward wo from a photon map, with the hit's BSDF, within the region
  * of surface around the hit that its tangent-plane rays find (pm_photon_region.h: on this side
- * of walls; with PM_PM_SUPPORT also cut where the surface ends): for estimates seen directly
- * (the caustic map at a camera hit, photonmap-direct). */
+ * of walls; with PM_PM_SUPPORT also cut where the surface ends) for the global map
+ * (photonmap-direct); the caustic map's estimate keeps the plain disc. */
 #define PM_PM_SUPPORT false
 rgb pm_pm_estimate(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_map *map, int k, float radius,
                    const pm_hit *hit, const pm_shade *sh);
