@@ -1,7 +1,8 @@
 /* pm_photon_map.h — the photon record, the photon map (a left-balanced kd-tree stored as an
  * implicit heap-ordered array, Jensen 2001 ch. 6) and the density estimates built on it.
  * Owns: the 20-byte photon layout and its codecs, the tree build, k-nearest-neighbour and
- * fixed-radius queries, and the radiance / irradiance estimate with envelopes and filters.
+ * fixed-radius queries, and the radiance / irradiance estimate with envelopes and filters (and
+ * within a region, pm_photon_region.h, that walls around the query cut).
  * Photon tracing (who makes photons) lives elsewhere and only uses this interface.
  *
  * Everything here is allocation-free after build: queries use a caller-owned pm_knn_scratch
@@ -17,6 +18,7 @@
 
 #include "pm_error.h"
 #include "pm_math.h"
+#include "pm_photon_region.h"
 
 /* ---------------------------------------------------------------------------------------
  * Photon record, 20 bytes, 4-byte aligned:
@@ -208,6 +210,7 @@ typedef struct {
     int count;
     float r2;
     pm_knn_entry *heap; /* kmax + 1 entries, heap[0] unused */
+    float *pts;         /* 4 (kmax + 1) floats: the estimate's projected photons and their hull */
 } pm_knn_scratch;
 
 pm_status pm_knn_scratch_init(pm_knn_scratch *s, int kmax, pm_error *err);
@@ -224,6 +227,10 @@ int pm_photon_map_knn(const pm_photon_map *m, float3 x, int k, float max_radius,
  * distance described below instead of the 3D distance (PM_ENVELOPE_SPHERE: 3D distance). */
 int pm_photon_map_knn_surface(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius,
                               int envelope, pm_knn_scratch *s, float *r2);
+/* The same, counting only photons inside reg (pm_photon_region.h; NULL: the whole disc), so the
+ * k nearest are the k nearest on x's side of what the region's rays hit. */
+int pm_photon_map_knn_region(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius, int envelope,
+                             const pm_region *reg, pm_knn_scratch *s, float *r2);
 
 /* The disc envelope, for a point x with normal n; t is a photon's in-plane distance and h its
  * distance along n, r the radius of the estimate.
@@ -277,6 +284,51 @@ rgb pm_photon_estimate(const pm_photon_map *m, float3 x, float3 n, float3 wo, in
 /* Irradiance only (for precomputed irradiance, Christensen 1999): same as f == NULL, no wo. */
 rgb pm_photon_irradiance(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius, int envelope,
                          int filter, float cone_k, pm_knn_scratch *s);
+/* Both within a region (pm_photon_region.h; NULL: the disc): the k nearest photons inside it,
+ * divided by the region's filter-weighted area within their radius (pm_region_norm) instead of
+ * c_W pi r^2; the hull below is measured against the region's area. */
+rgb pm_photon_estimate_region(const pm_photon_map *m, float3 x, float3 n, float3 wo, int k, float max_radius,
+                              int envelope, int filter, float cone_k, pm_brdf_fn f, void *ctx, const pm_region *reg,
+                              pm_knn_scratch *s);
+rgb pm_photon_irradiance_region(const pm_photon_map *m, float3 x, float3 n, int k, float max_radius, int envelope,
+                                int filter, float cone_k, const pm_region *reg, pm_knn_scratch *s);
+/* The area the photons cover (issue 16). Where the surface around x is smaller than the disc (a
+ * thin strip, the edge of a table, a small sphere, a corner whose other face the normal test
+ * rejects) pi r^2 overstates the area the k photons came from and the estimate reads low. The
+ * estimate therefore also measures the area of the convex hull of the m photons it uses,
+ * projected onto the tangent plane, corrected for the hull's own shrinkage by Efron's identity
+ * (E[hull area of m uniform points] = A (1 - E[V_{m+1}] / (m + 1)), V the hull's vertex count):
+ *   A_hull' = A_hull (m + 1) / (m + 1 - V),
+ * and divides the projected area by the photons' mean cos(n_p, n) (n_p their stored normals,
+ * n the query's normal quantised the same way, so a flat surface gives exactly 1, which turns
+ * the projected area into the area of the curved surface there: for photons uniform on the
+ * surface, mean cos = A_projected / A_surface; applied to pi r^2 too). The hull is used only when A_hull' is clearly
+ * smaller than pi r^2 (< PM_HULL_FRACTION of it), so filled discs keep the plain estimate and
+ * its lower variance; then the filters are normalised by the photons' own mean weight instead of
+ * c_W (the kernel's integral over the part of the disc that exists). Needs >= PM_HULL_MIN
+ * photons, x inside their hull (photons all off to one side of x, across a wall on the same
+ * plane, are not the density around x), and photons spread uniformly over the hull
+ * (PM_HULL_UNIFORM_CHI2). */
+#define PM_HULL_FRACTION 0.8f
+/* ... and only when the photons are uniform over their hull as far as their mean tells: with
+ * c the hull's centroid, m (c - mean)^T Cov^-1 (c - mean) (chi-square, 2 degrees of freedom
+ * under uniformity) must stay below this (p ~ 0.2%). */
+#define PM_HULL_UNIFORM_CHI2 12.0
+/* OR'ed into an estimate's envelope: always divide by pi r^2 (no hull). For caustic maps, whose
+ * density has sharp edges on open surfaces: there the photons fill one side of the disc because
+ * the light does, not because the surface ends, and the hull would carry the caustic's full
+ * density past its edge (measured: cornell-specular's caustic layer +23% in energy). The
+ * projected-to-surface correction (mean cos) stays. */
+#define PM_ESTIMATE_NO_HULL 0x100
+/* OR'ed into an estimate's envelope: leave the farthest of k found photons out (it only defines
+ * r), making a uniform density exact instead of bright by k / (k - 1) (used for the caustic
+ * map, whose k is small: +2% at k = 50). */
+#define PM_ESTIMATE_K_MINUS_1 0x200
+#define PM_HULL_MIN 8
+/* Convex hull area of n 2D points (xy interleaved in p, sorted in place; work holds 2 n floats);
+ * *vertices receives the hull's vertex count. Exposed for tests. */
+float pm_hull_area(float *p, int n, float *work, int *vertices);
+
 /* c_W above (exposed for tests and for integrators that splat with the same kernels). */
 float pm_filter_normalisation(int filter, float cone_k);
 
