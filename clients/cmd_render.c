@@ -202,7 +202,7 @@ static void print_summary(const pm_render_job *job, const pm_render_settings *rs
 {
     const pm_render_stats *s = &job->stats;
     double secs = s->render_s > 0 ? s->render_s : 1e-9;
-    uint64_t rays = s->rays.primary_rays + s->rays.shadow_rays + s->rays.bounce_rays;
+    uint64_t rays = s->rays.primary_rays + s->rays.shadow_rays + s->rays.bounce_rays + s->rays.visibility_rays;
     printf("rendered %dx%d with %s, %d spp (mean %.1f, %d passes, stopped by %s), seed %llu\n", job->film.width,
            job->film.height, rs->integrator, s->spp_done, s->mean_spp, s->passes, s->stop_reason ? s->stop_reason : "spp",
            (unsigned long long)rs->seed);

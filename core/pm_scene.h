@@ -162,6 +162,7 @@ typedef struct {
 
 typedef struct {
     uint64_t primary_rays, shadow_rays, bounce_rays; /* incremented per thread, summed by render */
+    uint64_t visibility_rays; /* density estimates' wall tests (estimate regions, irradiance-record checks) */
     uint64_t shadow_skipped;  /* shadow rays not cast because shadow photons decided visibility */
 } pm_ray_counts;
 

@@ -587,6 +587,7 @@ finished:
         job->stats.rays.primary_rays += threads[t].rays.primary_rays;
         job->stats.rays.shadow_rays += threads[t].rays.shadow_rays;
         job->stats.rays.bounce_rays += threads[t].rays.bounce_rays;
+        job->stats.rays.visibility_rays += threads[t].rays.visibility_rays;
         job->stats.rays.shadow_skipped += threads[t].rays.shadow_skipped;
     }
     job->stats.total_s = secs_since(t_start);

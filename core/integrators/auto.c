@@ -93,7 +93,7 @@ static pm_status pilot(const pm_render_job *job, const window *win, const char *
     }
     memcpy(out->img, sj.film.layers[0], win->n * sizeof(float));
     const pm_ray_counts *r = &sj.stats.rays;
-    out->rays = (double)(r->primary_rays + r->shadow_rays + r->bounce_rays);
+    out->rays = (double)(r->primary_rays + r->shadow_rays + r->bounce_rays + r->visibility_rays);
     out->photons = (double)sj.stats.photons_emitted;
     pm_film_free(&sj.film);
     return PM_OK;

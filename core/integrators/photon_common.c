@@ -54,7 +54,7 @@ rgb pm_pm_estimate(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_m
      * rays in its tangent plane and where the surface ends (pm_photon_region.h) */
     pm_region reg;
     pm_region_of_scene(&reg, rc->scene, hit->p, gather_side_normal(hit, sh), radius, PM_PM_SUPPORT);
-    tc->rays.shadow_rays += PM_REGION_SECTORS + 1;
+    tc->rays.visibility_rays += PM_REGION_SECTORS + 1;
     return estimate_in(rc, tc, map, k, radius, hit, sh, &reg);
 }
 
@@ -66,7 +66,7 @@ rgb pm_pm_estimate_gather(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_p
      * irradiance-cache fill took 4x as long) */
     pm_region reg;
     pm_region_of_scene(&reg, rc->scene, hit->p, gather_side_normal(hit, sh), radius, false);
-    tc->rays.shadow_rays += PM_REGION_SECTORS + 1;
+    tc->rays.visibility_rays += PM_REGION_SECTORS + 1;
     return estimate_in(rc, tc, map, k, radius, hit, sh, &reg);
 }
 
@@ -119,7 +119,7 @@ bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit 
     for (int i = 0; i < found && !rec; i++) {
         const pm_photon *q = &recs[c[i].index];
         if (f3_dot(pm_photon_dir(q), n) < 0.9f) continue;
-        tc->rays.shadow_rays++;
+        tc->rays.visibility_rays++;
         if (pm_surface_points_visible(rc->scene, hit->p, ng, pm_photon_pos(q), pm_photon_dir(q))) rec = q;
     }
     if (!rec) return false;
