@@ -46,7 +46,8 @@
 #include "pm_integrator.h"
 
 enum { PILOT_SIDE = 48, MIN_SIDE = 8, PATH_SPP = 4, SPPM_PASSES = 2, NCAND = 3, NL = 5 };
-#define PHOTON_RAYS 3.0         /* work of one emitted photon (its bounces), in rays */
+#define PHOTON_RAYS 3.0         /* work of one emitted photon before the probe prices it, in rays */
+#define PROBE_HITS_BOUND 16.0   /* stored hits per photon assumed when bounding the probe */
 #define PHOTON_DIV 8            /* photonmap pilot maps are this much smaller than the job's */
 #define SPPM_DIV 4              /* sppm pilot photons per pass: this much fewer (at least) */
 /* Rays per second a budget is worth: a loaded 2-core machine's rate (path on the real bench
@@ -59,6 +60,8 @@ enum { PILOT_SIDE = 48, MIN_SIDE = 8, PATH_SPP = 4, SPPM_PASSES = 2, NCAND = 3, 
  * was 1.7x (floor) to 3.5x (gap) path's; its work (and the job's, predicted) is counted so. */
 #define PM_OVERHEAD 2.5
 #define RPS_BOUND 32.0          /* rays per path sample assumed before the probe measures it */
+#define PROBE_PHOTONS 1024.0    /* photon probe: stored hits per emitted photon */
+#define SPPM_DEPOSIT 2.0        /* sppm: a photon's deposit into the visible points, in rays */
 #define RESOLVE_PILOT_PHOTONS 16384.0 /* the photon pilot pm_render_resolve runs (resolve.c) */
 #define PM_FG_RAYS 16            /* final-gather rays of the photonmap pilot (at most) */
 #define PM_MARGIN 0.8           /* photonmap (biased) must predict < this x the best other */
@@ -80,6 +83,7 @@ typedef struct {
     uint64_t sppm_pp;     /* sppm: photons per pass */
     uint64_t max_emitted; /* photonmap: bound on the emitted photons (the cost cap) */
     int fg_rays;          /* photonmap: final-gather rays of the pilot */
+    double photon_rays;   /* work of one emitted photon */
 } pilot_opts;
 
 static void pilot_free(pilot_img *p)
@@ -126,7 +130,7 @@ static pm_status pilot(const pm_render_job *job, const window *win, const char *
         float k = sqrtf((float)d);
         if (ps->max_radius > 0.0f) ps->max_radius *= k;
         if (ps->caustic_max_radius > 0.0f) ps->caustic_max_radius *= k;
-        extra = PHOTON_RAYS * RESOLVE_PILOT_PHOTONS;
+        extra = o->photon_rays * RESOLVE_PILOT_PHOTONS;
     } else if (strcmp(name, "sppm") == 0) {
         rs->sppm.photons_per_pass = o->sppm_pp;
     }
@@ -143,7 +147,7 @@ static pm_status pilot(const pm_render_job *job, const window *win, const char *
     const pm_ray_counts *r = &sj.stats.rays;
     out->rays = (double)(r->primary_rays + r->shadow_rays + r->bounce_rays);
     out->photons = (double)sj.stats.photons_emitted;
-    out->work = out->rays + PHOTON_RAYS * out->photons + extra;
+    out->work = out->rays + o->photon_rays * out->photons + extra;
     pm_film_free(&sj.film);
     if (st != PM_OK) pilot_free(out);
     return st;
@@ -227,12 +231,36 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
     window win;
     win.x0 = (W - ww) / 2, win.y0 = (H - wh) / 2, win.x1 = win.x0 + ww, win.y1 = win.y0 + wh;
     win.n = (size_t)ww * (size_t)wh * 3;
-    pilot_opts po = {PHOTON_DIV, 0, 0, 0};
+    pilot_opts po = {PHOTON_DIV, 0, 0, 0, PHOTON_RAYS};
     if ((st = pilot(job, &win, "path", 1, rs->seed ^ 0x5851f42d4c957f2dULL, &po, &probe, err)) != PM_OK) goto fail;
     spent += probe.work;
     double rps = probe.rays / ((double)ww * wh); /* path rays per sample */
     pilot_free(&probe);
     if (budget <= 0.0) cap = fmin(cap, PILOT_SHARE * rps * npx_full * (double)rs->spp);
+
+    /* 1b. photon probe: PROBE_PHOTONS photons of the scene's own trace; stored (diffuse)
+     * hits per emitted photon price a photon in both photon methods: one ray per segment, and
+     * for sppm a deposit into the visible points' grid (SPPM_DEPOSIT rays) at each */
+    double hits = 1.0;
+    if (PROBE_PHOTONS * (1.0 + PROBE_HITS_BOUND) <= 0.1 * (cap - spent)) {
+        pm_photon_settings pps = rs->photons;
+        pps.global = pps.caustic = (uint64_t)PROBE_PHOTONS * (uint64_t)(pps.max_depth + 2);
+        pps.max_emitted = (uint64_t)PROBE_PHOTONS;
+        pps.importons = 0, pps.irradiance_stride = 0, pps.shadow = 0;
+        pm_photon_needs pn = pm_pm_scene_needs(scene, &pps, &nondelta, &delta, &transmission, &black);
+        pn.shadow = false;
+        struct pm_photon_maps *pmaps = NULL;
+        if (pn.global || pn.caustic) {
+            if ((st = pm_photon_maps_build(scene, &pps, rs->seed, pn, job->pool, NULL, &pmaps, err)) != PM_OK) goto fail;
+            double e = pmaps->emitted ? (double)pmaps->emitted : 1.0;
+            double ng = pmaps->global ? (double)pm_photon_map_count(pmaps->global) : 0.0;
+            double nc = pmaps->caustic ? (double)pm_photon_map_count(pmaps->caustic) : 0.0;
+            hits = (ng + nc) / e;
+            spent += e * (1.0 + hits);
+            pm_photon_maps_free(pmaps);
+        }
+    }
+    double photon_rays = 1.0 + hits, sppm_photon_rays = 1.0 + hits * (1.0 + SPPM_DEPOSIT);
 
     /* 2. path, two seeds: the largest window (up to PILOT_SIDE) and spp (up to PATH_SPP) whose
      * pair fits 40% of the cap */
@@ -303,11 +331,12 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
     uint64_t spp_pp = pp / SPPM_DIV > 1000 ? pp / SPPM_DIV : (pp < 1000 ? pp : 1000);
     /* its eye pass stops at the first diffuse hit: a few rays a pixel (3, as bound) */
     double cam = 2.0 * SPPM_PASSES * npx_pilot * 3.0 * 1.25;
-    while (spp_pp > 1000 && cam + 2.0 * SPPM_PASSES * PHOTON_RAYS * (double)spp_pp > 0.5 * (cap - spent)) spp_pp /= 2;
-    if (cam + 2.0 * SPPM_PASSES * PHOTON_RAYS * (double)spp_pp > 0.5 * (cap - spent)) {
+    while (spp_pp > 1000 && cam + 2.0 * SPPM_PASSES * sppm_photon_rays * (double)spp_pp > 0.5 * (cap - spent)) spp_pp /= 2;
+    if (cam + 2.0 * SPPM_PASSES * sppm_photon_rays * (double)spp_pp > 0.5 * (cap - spent)) {
         skip[C_SPPM] = "over the pilot cap";
     } else {
         po.sppm_pp = spp_pp;
+        po.photon_rays = sppm_photon_rays;
         int64_t ts = pm_now_ns();
         if ((st = pilot(job, &win, "sppm", SPPM_PASSES, rs->seed, &po, &sa, err)) != PM_OK ||
             (st = pilot(job, &win, "sppm", SPPM_PASSES, seed_b, &po, &sb, err)) != PM_OK)
@@ -324,9 +353,11 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
         bias_vs(sa.img[0], sb.img[0], ref, n, sd2 * 0.5, pd2 * 0.5, m2, &sys, &sys_hi);
         (void)ms;
         double cam_px = 0.5 * (sa.rays + sb.rays) / ((double)SPPM_PASSES * npx_pilot);
-        double per_pass = PHOTON_RAYS * (double)pp + cam_px * npx_full;
+        double per_pass = sppm_photon_rays * (double)pp + cam_px * npx_full;
         spp_at[C_SPPM] = budget > 0.0 ? fmax(1.0, work_budget / per_pass) : (double)rs->spp;
-        noise[C_SPPM] = sqrt(rel * SPPM_PASSES / spp_at[C_SPPM]);
+        /* progressive: radii shrink (R² ~ passes^(α−1)), so the variance falls like passes^−α,
+         * not 1/passes (Knaus & Zwicker 2011) */
+        noise[C_SPPM] = sqrt(rel * pow(spp_at[C_SPPM] / (double)SPPM_PASSES, -(double)rs->sppm.alpha));
         /* consistent: its bias counts only where the pilot resolves it (2 sigma), scaled to the
          * job's photons per pass (r ~ 1/sqrt(photons), linear) and shrinking with passes */
         double b = sys - (sys_hi - sys) > 0.0 ? sqrt(sys) : 0.0;
@@ -340,12 +371,12 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
     {
         int fg = rs->fg_rays > 0 ? rs->fg_rays : 1, fgp = fg < PM_FG_RAYS ? fg : PM_FG_RAYS;
         double per_px_bound = (4.0 + (double)fgp * (2.0 + rs->shadow_rays)) * 1.25;
-        double fixed_bound = 2.0 * PHOTON_RAYS * (RESOLVE_PILOT_PHOTONS + 4096.0);
+        double fixed_bound = 2.0 * photon_rays * (RESOLVE_PILOT_PHOTONS + 4096.0);
         int sw = ww, sh = wh;
         while (sw > MIN_SIDE && PM_OVERHEAD * (2.0 * sw * sh * per_px_bound + fixed_bound) > cap - spent) sw /= 2, sh = sh / 2 > 1 ? sh / 2 : 1;
         double cam_pm = 2.0 * sw * sh * per_px_bound;
-        double left = (cap - spent) / PM_OVERHEAD - cam_pm - 2.0 * PHOTON_RAYS * RESOLVE_PILOT_PHOTONS;
-        double emit_max = left / (2.0 * PHOTON_RAYS);
+        double left = (cap - spent) / PM_OVERHEAD - cam_pm - 2.0 * photon_rays * RESOLVE_PILOT_PHOTONS;
+        double emit_max = left / (2.0 * photon_rays);
         if (emit_max < 4096.0) {
             skip[C_PM] = "over the pilot cap";
         } else {
@@ -369,6 +400,7 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
             free(pa_s), free(pb_s);
             po.max_emitted = (uint64_t)emit_max;
             po.fg_rays = fgp;
+            po.photon_rays = photon_rays;
             int64_t ts = pm_now_ns();
             if ((st = pilot(job, &sub, "photonmap", 1, rs->seed, &po, &ma, err)) != PM_OK ||
                 (st = pilot(job, &sub, "photonmap", 1, seed_b, &po, &mb, err)) != PM_OK) {
@@ -387,7 +419,7 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
             double b_hi = sys_hi > 0.0 ? sqrt(sys_hi) : 0.0;
             double photons = 0.5 * (ma.photons + mb.photons);
             /* the job: its full map first, then per sample its gather (at fg rays, not fgp) */
-            double fixed = PM_OVERHEAD * PHOTON_RAYS * photons * PHOTON_DIV;
+            double fixed = PM_OVERHEAD * photon_rays * photons * PHOTON_DIV;
             double per = PM_OVERHEAD * 0.5 * (ma.rays + mb.rays) / ((double)sw * sh) * (double)fg / (double)fgp;
             spp_at[C_PM] = budget > 0.0 ? fmax(1.0, (work_budget - fixed) / (per * npx_full)) : (double)rs->spp;
             noise[C_PM] = sqrt(rel / spp_at[C_PM]);
@@ -415,8 +447,8 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
         snprintf(why, sizeof why, "predicted rel. error %s: %s, %s, %s%s", at, parts[0], parts[1], parts[2],
                  best == C_PM ? "" : ran[C_PM] && pred[C_PM] < pred[best] ? "; photonmap is biased and not below the margin" : "");
         pm_stats_decide(stt, "auto: predicted spp (sppm: passes) path %.0f, photonmap %.0f, sppm %.0f; light %.0f%% direct, "
-                        "path's noise %.0f%% direct", spp_at[0], ran[C_PM] ? spp_at[1] : 0.0, ran[C_SPPM] ? spp_at[2] : 0.0,
-                        100.0 * dir_share, 100.0 * dir_noise);
+                        "path's noise %.0f%% direct; %.2f stored hits a photon", spp_at[0], ran[C_PM] ? spp_at[1] : 0.0,
+                        ran[C_SPPM] ? spp_at[2] : 0.0, 100.0 * dir_share, 100.0 * dir_noise, hits);
     }
 
 chosen:
