@@ -15,7 +15,8 @@ static const char *const adaptive_metrics[] = {"absolute", "relative", NULL};
 
 static const pm_param render_params[] = {
     {"integrator", PM_P_STRING, RP(integrator), {0, 0, 0}, 0, 0, 0, NULL,
-     "auto | direct | path | photonmap-direct | photonmap | sppm (default path; auto: a short pilot picks path, photonmap or sppm)"},
+     "auto | direct | path | photonmap-direct | photonmap | sppm (default auto: from the scene and a short pilot, at most 5% of the job's work, "
+     "it picks path, photonmap or sppm and says why in the decisions)"},
     {"spp", PM_P_INT, RP(spp), {16, 0, 0}, 1, 1 << 20, 0, NULL, "samples per pixel"},
     {"seed", PM_P_U64, RP(seed), {1, 0, 0}, 0, 9007199254740992.0, 0, NULL, "random seed"},
     {"max_depth", PM_P_INT, RP(max_depth), {1024, 0, 0}, 1, 65536, 0, NULL,
@@ -120,5 +121,5 @@ void pm_render_settings_default(pm_render_settings *rs)
 {
     memset(rs, 0, sizeof *rs);
     pm_params_set_defaults(render_params, rs);
-    snprintf(rs->integrator, sizeof rs->integrator, "path");
+    snprintf(rs->integrator, sizeof rs->integrator, "auto");
 }

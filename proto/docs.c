@@ -35,7 +35,7 @@ static void put_cell(FILE *f, const char *s)
 }
 
 /* defs (optional, size bytes): a struct holding the real defaults, for strings whose default is
- * set in code (render.integrator = "path"). */
+ * set in code (render.integrator = "auto"). */
 static void write_table(FILE *f, const pm_param *t, const char *selector, const void *defs, size_t size)
 {
     fprintf(f, "| key | type | default | range | description |\n|---|---|---|---|---|\n");

@@ -234,7 +234,8 @@ uint64_t pm_spec_estimate_bytes(const pm_spec *s)
         for (int i = 0; it->layers[i]; i++)
             layers++;
     uint64_t bytes = w * h * 3 * sizeof(float) * layers;
-    if (pm_integrator_uses_photons(rs->integrator)) {
+    /* auto may choose photonmap (pm_render_resolve decides, after this check): count its maps */
+    if (pm_integrator_uses_photons(rs->integrator) || strcmp(rs->integrator, "auto") == 0) {
         /* a stored photon is ~20 bytes; the kd-tree build and tracing buffers about as much again */
         uint64_t g = rs->photons.global, c = rs->photons.caustic, ag, ac;
         /* automatic counts come from the image size (pm_render_resolve; a budget only lowers them) */

@@ -50,12 +50,13 @@ enum { PILOT_SIDE = 48, MIN_SIDE = 8, PATH_SPP = 4, SPPM_PASSES = 2, NCAND = 3, 
 #define PROBE_HITS_BOUND 16.0   /* stored hits per photon assumed when bounding the probe */
 #define PHOTON_DIV 8            /* photonmap pilot maps are this much smaller than the job's */
 #define SPPM_DIV 4              /* sppm pilot photons per pass: this much fewer (at least) */
-/* Rays per second a budget is worth: a loaded 2-core machine's rate (path on the real bench
- * scenes: ~4e6 idle, 0.5e6 at load 19), so the pilot stays a small share of the wall time
- * even under load, and photon methods' fixed costs are not under-rated. */
-#define AUTO_RAYS_PER_S 1.0e6
+/* Rays per second a budget is worth: what path tracing gets on the shared 2-core build machine
+ * under its usual load (2.7e5..4.9e5 rays/s on the real bench scenes at load ~19; ~4e6 idle),
+ * so that the pilot stays a small share of the wall time even under load (on an idle machine
+ * it is a smaller one), and photon methods' fixed costs are not under-rated. */
+#define AUTO_RAYS_PER_S 4.0e5
 #define PILOT_SHARE 0.05        /* of the job's work */
-#define PILOT_CAP_ABS 1.0e6     /* without a budget: at most about a nominal second */
+#define PILOT_CAP_ABS 4.0e5     /* without a budget: at most about a nominal second */
 /* Photon-map builds and look-ups are not rays: the photonmap pilot's wall time per counted ray
  * was 1.7x (floor) to 3.5x (gap) path's; its work (and the job's, predicted) is counted so. */
 #define PM_OVERHEAD 2.5
@@ -454,7 +455,7 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
 chosen:
     pm_stats_decide(stt, "auto: chose %s - %s", pick, why);
     pm_stats_decide(stt, "auto: pilot work %.0f rays of a cap of %.0f (%.0f%% of %s); window %dx%d", spent, cap,
-                    100.0 * PILOT_SHARE, budget > 0.0 ? "the budget at a nominal 1e6 rays/s" : "the path job, at most 1e6", ww, wh);
+                    100.0 * PILOT_SHARE, budget > 0.0 ? "the budget at a nominal 4e5 rays/s" : "the path job, at most 4e5", ww, wh);
     pm_stats_decide(stt, "auto: pilot wall time %.3f s (path %.2f, sppm %.2f, photonmap %.2f; not used for the choice)",
                     (double)(pm_now_ns() - t0) * 1e-9, wall[0], wall[1], wall[2]);
     pm_stats_decide(stt, "auto: pilot work: path %.0f, sppm %.0f, photonmap %.0f", pa.work + pb.work, sa.work + sb.work, ma.work + mb.work);

@@ -161,7 +161,7 @@ static void test_defaults(void **state)
     assert_int_equal(d.lights[1].type, PM_LIGHT_SPHERE);
     assert_int_equal(d.lights[1].shape, -1);
     /* render: defaults, 1e5 accepted as an integer, AUTO stays negative */
-    assert_string_equal(rs.integrator, "path");
+    assert_string_equal(rs.integrator, "auto");
     assert_int_equal(rs.spp, 16);
     assert_int_equal(rs.max_depth, 1024);
     assert_int_equal(rs.photons.global, 100000);
