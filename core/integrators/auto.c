@@ -50,6 +50,7 @@ enum { PILOT_SIDE = 48, MIN_SIDE = 8, PATH_SPP = 4, SPPM_PASSES = 2, NCAND = 3, 
 #define PROBE_HITS_BOUND 16.0   /* stored hits per photon assumed when bounding the probe */
 #define PHOTON_DIV 8            /* photonmap pilot maps are this much smaller than the job's */
 #define SPPM_DIV 4              /* sppm pilot photons per pass: this much fewer (at least) */
+#define SPPM_MIN_PP 256         /* ... but not fewer than this (its automatic radius holds ~20 of them) */
 /* Rays per second a budget is worth: what path tracing gets on the shared 2-core build machine
  * under its usual load (2.7e5..4.9e5 rays/s on the real bench scenes at load ~19; ~4e6 idle),
  * so that the pilot stays a small share of the wall time even under load (on an idle machine
@@ -63,7 +64,8 @@ enum { PILOT_SIDE = 48, MIN_SIDE = 8, PATH_SPP = 4, SPPM_PASSES = 2, NCAND = 3, 
 #define RPS_BOUND 32.0          /* rays per path sample assumed before the probe measures it */
 #define PROBE_PHOTONS 1024.0    /* photon probe: stored hits per emitted photon */
 #define SPPM_DEPOSIT 2.0        /* sppm: a photon's deposit into the visible points, in rays */
-#define RESOLVE_PILOT_PHOTONS 16384.0 /* the photon pilot pm_render_resolve runs (resolve.c) */
+#define PM_MIN_SIDE 24          /* the photonmap pilot's smallest window (fewer pixels say nothing) */
+#define PM_BIAS_MAX 0.02        /* photonmap is a candidate only if its rel. bias is bounded below this */
 #define PM_FG_RAYS 16            /* final-gather rays of the photonmap pilot (at most) */
 #define PM_MARGIN 0.8           /* photonmap (biased) must predict < this x the best other */
 #define DIRECT_DOMINANT 0.7     /* stage 2's rule-out: direct share of light and of noise */
@@ -111,13 +113,18 @@ static pm_status pilot(const pm_render_job *job, const window *win, const char *
     /* resolved without the budget: the automatic photon counts and radii of the full image,
      * and no wall-time measurement enters the pilot (determinism) */
     memset(&rs->stop, 0, sizeof rs->stop);
+    /* photonmap: automatic radii are set below for the pilot's own map sizes, so resolve needs
+     * no photon pilot of its own (a placeholder keeps it from running one) */
+    bool pm = strcmp(name, "photonmap") == 0;
+    bool auto_r = pm && rs->photons.max_radius <= 0.0f, auto_cr = pm && rs->photons.caustic_max_radius <= 0.0f;
+    if (auto_r) rs->photons.max_radius = 1.0f;
+    if (auto_cr) rs->photons.caustic_max_radius = 1.0f;
     pm_status st = pm_render_resolve(&sj, err);
     if (st != PM_OK) return st;
     sj.deadline_ns = sj.prep_deadline_ns = 0;
     rs->spp = spp;
     pm_photon_settings *ps = &rs->photons;
-    double extra = 0.0;
-    if (strcmp(name, "photonmap") == 0) {
+    if (pm) {
         /* maps photon_div times smaller (radii sqrt(photon_div) larger, so as many photons per
          * estimate); the caller scales bias and work back */
         int d = o->photon_div;
@@ -129,9 +136,9 @@ static pm_status pilot(const pm_render_job *job, const window *win, const char *
         if (o->fg_rays > 0) rs->fg_rays = o->fg_rays;
         rs->ic.enabled = 0; /* the cache's fill costs seconds; without it the gather is noisier (pessimistic) */
         float k = sqrtf((float)d);
-        if (ps->max_radius > 0.0f) ps->max_radius *= k;
-        if (ps->caustic_max_radius > 0.0f) ps->caustic_max_radius *= k;
-        extra = o->photon_rays * RESOLVE_PILOT_PHOTONS;
+        ps->max_radius = auto_r ? pm_photon_default_radius(job->scene, ps->estimate, ps->global) : ps->max_radius * k;
+        ps->caustic_max_radius = auto_cr ? pm_photon_default_radius(job->scene, ps->caustic_estimate, ps->caustic ? ps->caustic : 1)
+                                         : ps->caustic_max_radius * k;
     } else if (strcmp(name, "sppm") == 0) {
         rs->sppm.photons_per_pass = o->sppm_pp;
     }
@@ -148,7 +155,7 @@ static pm_status pilot(const pm_render_job *job, const window *win, const char *
     const pm_ray_counts *r = &sj.stats.rays;
     out->rays = (double)(r->primary_rays + r->shadow_rays + r->bounce_rays);
     out->photons = (double)sj.stats.photons_emitted;
-    out->work = out->rays + o->photon_rays * out->photons + extra;
+    out->work = out->rays + o->photon_rays * out->photons;
     pm_film_free(&sj.film);
     if (st != PM_OK) pilot_free(out);
     return st;
@@ -171,8 +178,8 @@ static double msd(const float *a, const float *b, size_t n)
 }
 
 /* Systematic squared difference between the mean of a pair (a, b) and a reference pair's mean
- * ref (already averaged), in units of m²: e2 − the noise of both means; and its 2σ upper bound
- * from the spread of the per-pixel squared differences. */
+ * ref (already averaged), in units of m²: e2 − the noise of both means; and an upper bound:
+ * e2 + 2σ (the spread of the per-pixel squared differences) − the pair's own noise. */
 static void bias_vs(const float *a, const float *b, const float *ref, size_t n, double noise2_pair, double noise2_ref,
                     double m2, double *sys, double *sys_hi)
 {
@@ -185,7 +192,13 @@ static void bias_vs(const float *a, const float *b, const float *ref, size_t n, 
     double e2 = s / (double)n, var = s2 / (double)n - e2 * e2;
     double sigma = sqrt(var > 0.0 ? var / (double)n : 0.0);
     *sys = (e2 - 0.5 * noise2_pair - 0.5 * noise2_ref) / m2;
-    *sys_hi = *sys + 2.0 * sigma / m2;
+    /* the bound subtracts only the candidate's own noise: the reference's noise estimate is
+     * itself noisy (heavy-tailed where path tracing struggles), so a noisy reference makes
+     * the bound wide, never small */
+    *sys_hi = (e2 - 0.5 * noise2_pair + 2.0 * sigma) / m2;
+    /* the noise estimates overshoot the difference itself: they are not to be trusted (heavy
+     * tails), and the only bound is the raw difference */
+    if (*sys < 0.0 && -*sys > *sys_hi) *sys_hi = (e2 + 2.0 * sigma) / m2;
 }
 
 static const char *const cand[NCAND] = {"path", "photonmap", "sppm"};
@@ -264,12 +277,12 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
     double photon_rays = 1.0 + hits, sppm_photon_rays = 1.0 + hits * (1.0 + SPPM_DEPOSIT);
 
     /* 2. path, two seeds: the largest window (up to PILOT_SIDE) and spp (up to PATH_SPP) whose
-     * pair fits 40% of the cap */
+     * pair fits 30% of the cap */
     side = PILOT_SIDE;
     int psp = PATH_SPP;
     for (;;) {
         ww = W < side ? W : side, wh = H < side ? H : side;
-        if (2.0 * psp * (double)ww * wh * rps * 1.25 <= 0.4 * cap - spent || (side <= MIN_SIDE && psp == 1)) break;
+        if (2.0 * psp * (double)ww * wh * rps * 1.25 <= 0.3 * cap - spent || (side <= MIN_SIDE && psp == 1)) break;
         if (psp > 1) psp /= 2;
         else side /= 2;
     }
@@ -329,11 +342,11 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
 
     /* 3. sppm: 2 seeds x SPPM_PASSES passes, photons per pass cut to fit the cap */
     uint64_t pp = rs->sppm.photons_per_pass;
-    uint64_t spp_pp = pp / SPPM_DIV > 1000 ? pp / SPPM_DIV : (pp < 1000 ? pp : 1000);
+    uint64_t spp_pp = pp / SPPM_DIV > SPPM_MIN_PP ? pp / SPPM_DIV : (pp < SPPM_MIN_PP ? pp : SPPM_MIN_PP);
     /* its eye pass stops at the first diffuse hit: a few rays a pixel (3, as bound) */
     double cam = 2.0 * SPPM_PASSES * npx_pilot * 3.0 * 1.25;
-    while (spp_pp > 1000 && cam + 2.0 * SPPM_PASSES * sppm_photon_rays * (double)spp_pp > 0.5 * (cap - spent)) spp_pp /= 2;
-    if (cam + 2.0 * SPPM_PASSES * sppm_photon_rays * (double)spp_pp > 0.5 * (cap - spent)) {
+    while (spp_pp > SPPM_MIN_PP && cam + 2.0 * SPPM_PASSES * sppm_photon_rays * (double)spp_pp > 0.6 * (cap - spent)) spp_pp /= 2;
+    if (cam + 2.0 * SPPM_PASSES * sppm_photon_rays * (double)spp_pp > 0.6 * (cap - spent)) {
         skip[C_SPPM] = "over the pilot cap";
     } else {
         po.sppm_pp = spp_pp;
@@ -361,7 +374,7 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
         noise[C_SPPM] = sqrt(rel * pow(spp_at[C_SPPM] / (double)SPPM_PASSES, -(double)rs->sppm.alpha));
         /* consistent: its bias counts only where the pilot resolves it (2 sigma), scaled to the
          * job's photons per pass (r ~ 1/sqrt(photons), linear) and shrinking with passes */
-        double b = sys - (sys_hi - sys) > 0.0 ? sqrt(sys) : 0.0;
+        double b = sys > 2.0 * (sys_hi - sys) && sys > 0.0 ? sqrt(sys) : 0.0; /* resolved: above its spread */
         bias[C_SPPM] = b / sqrt(div) * pow(spp_at[C_SPPM] / (double)SPPM_PASSES, (double)rs->sppm.alpha - 1.0);
         pred[C_SPPM] = sqrt(noise[C_SPPM] * noise[C_SPPM] + bias[C_SPPM] * bias[C_SPPM]);
         wall[1] = (double)(pm_now_ns() - ts) * 1e-9;
@@ -372,11 +385,11 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
     {
         int fg = rs->fg_rays > 0 ? rs->fg_rays : 1, fgp = fg < PM_FG_RAYS ? fg : PM_FG_RAYS;
         double per_px_bound = (4.0 + (double)fgp * (2.0 + rs->shadow_rays)) * 1.25;
-        double fixed_bound = 2.0 * photon_rays * (RESOLVE_PILOT_PHOTONS + 4096.0);
+        double fixed_bound = 2.0 * photon_rays * 4096.0;
         int sw = ww, sh = wh;
-        while (sw > MIN_SIDE && PM_OVERHEAD * (2.0 * sw * sh * per_px_bound + fixed_bound) > cap - spent) sw /= 2, sh = sh / 2 > 1 ? sh / 2 : 1;
+        while (sw > PM_MIN_SIDE && PM_OVERHEAD * (2.0 * sw * sh * per_px_bound + fixed_bound) > cap - spent) sw /= 2, sh = sh / 2 > 1 ? sh / 2 : 1;
         double cam_pm = 2.0 * sw * sh * per_px_bound;
-        double left = (cap - spent) / PM_OVERHEAD - cam_pm - 2.0 * photon_rays * RESOLVE_PILOT_PHOTONS;
+        double left = (cap - spent) / PM_OVERHEAD - cam_pm;
         double emit_max = left / (2.0 * photon_rays);
         if (emit_max < 4096.0) {
             skip[C_PM] = "over the pilot cap";
@@ -429,13 +442,15 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
             wall[2] = (double)(pm_now_ns() - ts) * 1e-9;
             pm_stats_decide(stt, "auto: photonmap pilot on %dx%d, %.0f photons a map: squared rel. bias %.3g, 2-sigma bound %.3g%s", sw,
                             sh, photons, sys, sys_hi, sys_hi > 4.0 * fmax(sys, 0.0) ? " (not resolved: charged with the bound)" : "");
+            (void)ms;
         }
     }
 
     {
         int best = C_PATH;
         if (ran[C_SPPM] && pred[C_SPPM] < pred[best]) best = C_SPPM;
-        if (ran[C_PM] && pred[C_PM] < PM_MARGIN * pred[best]) best = C_PM;
+        bool pm_ok = ran[C_PM] && bias[C_PM] <= PM_BIAS_MAX;
+        if (pm_ok && pred[C_PM] < PM_MARGIN * pred[best]) best = C_PM;
         pick = cand[best];
         char at[32], parts[3][80];
         if (budget > 0.0) snprintf(at, sizeof at, "at %.3g s", budget);
@@ -446,7 +461,8 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
         if (ran[C_SPPM]) snprintf(parts[2], sizeof parts[2], "sppm %.3g (bias %.3g)", pred[C_SPPM], bias[C_SPPM]);
         else snprintf(parts[2], sizeof parts[2], "sppm %s", skip[C_SPPM]);
         snprintf(why, sizeof why, "predicted rel. error %s: %s, %s, %s%s", at, parts[0], parts[1], parts[2],
-                 best == C_PM ? "" : ran[C_PM] && pred[C_PM] < pred[best] ? "; photonmap is biased and not below the margin" : "");
+                 best == C_PM || !ran[C_PM] ? "" : !pm_ok ? "; photonmap's bias is not bounded below 2%: not a candidate"
+                 : pred[C_PM] < pred[best] ? "; photonmap is biased and not below the margin" : "");
         pm_stats_decide(stt, "auto: predicted spp (sppm: passes) path %.0f, photonmap %.0f, sppm %.0f; light %.0f%% direct, "
                         "path's noise %.0f%% direct; %.2f stored hits a photon", spp_at[0], ran[C_PM] ? spp_at[1] : 0.0,
                         ran[C_SPPM] ? spp_at[2] : 0.0, 100.0 * dir_share, 100.0 * dir_noise, hits);

@@ -1,9 +1,16 @@
-/* test_auto.c — the `auto` integrator (core/integrators/auto.c): on a diffuse scene lit by a
- * big area light it keeps path; on a caustic scene (light reaching the room through glass) it
- * picks a photon method; the choice and its explanation are in the decisions; and the choice
- * (and the predictions behind it) do not depend on the thread count. Only pm_render_resolve
- * runs (it makes the choice); rendering the chosen integrator is tested elsewhere.
- * Run from the repository root (or set PM_SOURCE_DIR). */
+/* test_auto.c — the `auto` integrator (core/integrators/auto.c), the default when a job names
+ * none. Choices where the answer follows from the scene's structure:
+ *  - an open diffuse scene under a big light (no specular surface; almost all light and noise
+ *    direct, which photon maps do not replace) gets path, with the photon pilots ruled out;
+ *  - a closed room lit only through a door gap (bench-real/gap: the light is invisible from
+ *    the room, so path tracing's next-event estimation never finds it from the room) gets a
+ *    photon method; so does a caustic scene (cornell-refraction);
+ *  - lights with no power: path, no pilot;
+ * and the pilot's counted work stays under its cap (5% of the budget's nominal work, or of the
+ * path job's work without a budget, at most 4e5 rays); a job too small for a pilot gets path at
+ * zero cost; the choice and the numbers behind it do not depend on the thread count. Only
+ * pm_render_resolve runs (it makes the choice); rendering the chosen integrator is tested
+ * elsewhere. Run from the repository root (or set PM_SOURCE_DIR). */
 #include <limits.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -32,6 +39,28 @@ static int teardown(void **state)
     return 0;
 }
 
+/* An open diffuse scene: a dark 40 x 40 floor and a box under a 6 x 6 light 2 units up. */
+static const char OPEN_SCENE[] =
+    "{\"camera\": {\"position\": [0, 3, -6], \"look_at\": [0, 0, 0], \"up\": [0, 1, 0], \"fov_y_deg\": 45},"
+    " \"image\": {\"width\": 96, \"height\": 96},"
+    " \"materials\": {\"grey\": {\"type\": \"lambert\", \"albedo\": [0.25, 0.25, 0.25]}},"
+    " \"shapes\": [{\"type\": \"quad\", \"origin\": [-20, 0, -20], \"edge1\": [0, 0, 40], \"edge2\": [40, 0, 0], \"material\": \"grey\"},"
+    "  {\"type\": \"sphere\", \"center\": [0, 0.5, 0], \"radius\": 0.5, \"material\": \"grey\"}],"
+    " \"lights\": [{\"type\": \"area\", \"shape\": {\"type\": \"quad\", \"origin\": [-3, 2, -3], \"edge1\": [6, 0, 0], \"edge2\": [0, 0, 6]},"
+    "  \"radiance\": [3, 3, 3]}],"
+    " \"render\": {\"spp\": 16, \"seed\": 1}}";
+
+static pm_scene *parse(const char *text, const char *dir, pm_render_settings *rs)
+{
+    pm_error err = {0};
+    pm_scene_desc d;
+    if (pm_proto_parse_scene(text, strlen(text), dir, &d, rs, &err) != PM_OK) fail_msg("parse: %s (%s)", err.message, err.field);
+    pm_scene *s = NULL;
+    if (pm_scene_build(&d, &s, &err) != PM_OK) fail_msg("build: %s", err.message);
+    pm_scene_desc_free(&d);
+    return s;
+}
+
 static pm_scene *load(const char *rel, pm_render_settings *rs)
 {
     const char *root = getenv("PM_SOURCE_DIR") ? getenv("PM_SOURCE_DIR") : ".";
@@ -43,75 +72,156 @@ static pm_scene *load(const char *rel, pm_render_settings *rs)
     char *text = NULL;
     pm_error err = {0};
     if (pm_read_file(path, &text, NULL, 64 << 20, &err) != PM_OK) fail_msg("cannot read %s: %s", path, err.message);
-    pm_scene_desc d;
-    if (pm_proto_parse_scene(text, strlen(text), dir, &d, rs, &err) != PM_OK) fail_msg("%s: %s (%s)", rel, err.message, err.field);
+    pm_scene *s = parse(text, dir, rs);
     free(text);
-    pm_scene *s = NULL;
-    if (pm_scene_build(&d, &s, &err) != PM_OK) fail_msg("build %s: %s", rel, err.message);
-    pm_scene_desc_free(&d);
     return s;
 }
 
-static const char *chose(const pm_render_job *job)
+static const char *decision(const pm_render_job *job, const char *prefix)
 {
     for (int i = 0; i < job->stats.ndecisions; i++)
-        if (strncmp(job->stats.decisions[i], "auto: chose ", 12) == 0) return job->stats.decisions[i];
+        if (strncmp(job->stats.decisions[i], prefix, strlen(prefix)) == 0) return job->stats.decisions[i];
     return NULL;
 }
 
-/* Resolve the scene's job with integrator auto; returns the chosen integrator in out. */
-static void choose(const char *rel, pm_pool *pool, float budget, char *out, size_t nout, char *why, size_t nwhy)
+typedef struct {
+    char integrator[32];
+    char chose[200];  /* the "auto: chose" decision */
+    char work[200];   /* the "auto: pilot work" decision */
+    double spent, cap;
+} choice;
+
+/* Resolve the scene's job (a file, or inline text if rel starts with '{') with the default
+ * integrator; budget 0 = none; spp, w > 0 override the scene's. */
+static void choose(const char *rel, pm_pool *pool, float budget, int spp, int w, choice *out)
 {
     pm_render_job job;
     memset(&job, 0, sizeof job);
-    job.scene = load(rel, &job.settings);
-    snprintf(job.settings.integrator, sizeof job.settings.integrator, "auto");
+    if (rel[0] == '{') {
+        char text[4096];
+        snprintf(text, sizeof text, "%s", rel);
+        if (w > 0) { /* the image object of the inline scene */
+            char *p = strstr(text, "\"width\": 96, \"height\": 96");
+            if (p) {
+                char tail[4096];
+                snprintf(tail, sizeof tail, "%s", p + strlen("\"width\": 96, \"height\": 96"));
+                snprintf(p, sizeof text - (size_t)(p - text), "\"width\": %d, \"height\": %d%s", w, w, tail);
+            }
+        }
+        job.scene = parse(text, ".", &job.settings);
+    } else {
+        job.scene = load(rel, &job.settings);
+        /* the bench scenes name path: the job asks for the default instead */
+        pm_render_settings def;
+        pm_render_settings_default(&def);
+        snprintf(job.settings.integrator, sizeof job.settings.integrator, "%s", def.integrator);
+    }
+    assert_string_equal(job.settings.integrator, "auto");
     job.settings.stop.max_seconds = budget;
+    if (spp > 0) job.settings.spp = spp;
     job.pool = pool;
     job.reserve_s = -1.0;
     pm_error err = {0};
     if (pm_render_resolve(&job, &err) != PM_OK) fail_msg("resolve %s: %s", rel, err.message);
-    const char *d = chose(&job);
-    if (!d) fail_msg("%s: no \"auto: chose\" decision", rel);
-    assert_non_null(strstr(d, "predicted rel. error"));
-    assert_non_null(strstr(d, "path "));
-    assert_non_null(strstr(d, "photonmap "));
-    assert_non_null(strstr(d, "sppm "));
-    snprintf(out, nout, "%s", job.settings.integrator);
-    snprintf(why, nwhy, "%s", d);
-    print_message("%s: %s\n", rel, d);
+    const char *d = decision(&job, "auto: chose ");
+    const char *wk = decision(&job, "auto: pilot work ");
+    if (!d || !wk) fail_msg("%.40s: no \"auto: chose\" / \"auto: pilot work\" decision", rel);
+    snprintf(out->integrator, sizeof out->integrator, "%s", job.settings.integrator);
+    snprintf(out->chose, sizeof out->chose, "%s", d);
+    snprintf(out->work, sizeof out->work, "%s", wk);
+    if (sscanf(wk, "auto: pilot work %lf rays of a cap of %lf", &out->spent, &out->cap) != 2) fail_msg("unparsable: %s", wk);
+    print_message("%.40s (budget %g): %s\n    %s\n", rel, budget, d, wk);
+    /* the choice names an integrator that renders, never auto itself */
+    assert_true(strcmp(out->integrator, "path") == 0 || strcmp(out->integrator, "photonmap") == 0 ||
+                strcmp(out->integrator, "sppm") == 0);
+    assert_non_null(strstr(d, out->integrator));
+    assert_true(out->spent <= out->cap);
     pm_scene_free((pm_scene *)job.scene);
 }
 
-static void test_diffuse_picks_path(void **state)
+static void test_open_diffuse_big_light_picks_path(void **state)
 {
-    char it[32], why[200];
-    choose("scenes/bench-real/floor.json", g_pool2, 5.0f, it, sizeof it, why, sizeof why);
-    assert_string_equal(it, "path");
+    choice c;
+    choose(OPEN_SCENE, g_pool2, 5.0f, 0, 0, &c);
+    assert_string_equal(c.integrator, "path");
+    /* by the structural rule, without paying for photon pilots */
+    assert_non_null(strstr(c.chose, "direct light dominates"));
+}
+
+static void test_gap_picks_photon_method(void **state)
+{
+    choice c;
+    choose("scenes/bench-real/gap.json", g_pool2, 5.0f, 0, 0, &c);
+    if (strcmp(c.integrator, "sppm") != 0 && strcmp(c.integrator, "photonmap") != 0) fail_msg("chose %s: %s", c.integrator, c.chose);
+    /* the prediction says why: path's error is the largest */
+    assert_non_null(strstr(c.chose, "predicted rel. error"));
 }
 
 static void test_caustic_picks_photon_method(void **state)
 {
-    char it[32], why[200];
-    choose("scenes/cornell-refraction.json", g_pool2, 5.0f, it, sizeof it, why, sizeof why);
-    if (strcmp(it, "photonmap") != 0 && strcmp(it, "sppm") != 0) fail_msg("chose %s: %s", it, why);
+    choice c;
+    choose("scenes/cornell-refraction.json", g_pool2, 5.0f, 0, 0, &c);
+    if (strcmp(c.integrator, "photonmap") != 0 && strcmp(c.integrator, "sppm") != 0) fail_msg("chose %s: %s", c.integrator, c.chose);
 }
 
+static void test_black_lights_path(void **state)
+{
+    char text[4096];
+    snprintf(text, sizeof text, "%s", OPEN_SCENE);
+    char *p = strstr(text, "\"radiance\": [3, 3, 3]");
+    assert_non_null(p);
+    memcpy(p, "\"radiance\": [0, 0, 0]", strlen("\"radiance\": [0, 0, 0]"));
+    choice c;
+    choose(text, g_pool2, 5.0f, 0, 0, &c);
+    assert_string_equal(c.integrator, "path");
+    assert_non_null(strstr(c.chose, "no power"));
+    assert_true(c.spent == 0.0);
+}
+
+/* The cap: 5% of the budget at the nominal 4e5 rays/s; without a budget 5% of the path job's
+ * work and at most 4e5 rays; a 16x16 1-spp job is too small for any pilot. */
+static void test_pilot_cost_under_cap(void **state)
+{
+    static const float budgets[] = {5.0f, 20.0f};
+    for (int i = 0; i < 2; i++) {
+        choice c;
+        choose("scenes/bench-real/gap.json", g_pool2, budgets[i], 0, 0, &c);
+        assert_float_equal(c.cap, 0.05 * 4e5 * budgets[i], 1.0);
+        assert_true(c.spent > 0.0 && c.spent <= c.cap);
+    }
+    choice c;
+    choose("scenes/bench-real/gap.json", g_pool2, 0.0f, 64, 0, &c);
+    assert_true(c.cap <= 4e5 && c.spent <= c.cap);
+    /* 128x128 at 64 spp is ~1e6 path samples; 5% of it at >= 1 ray each bounds the cap below */
+    assert_true(c.cap >= 0.05 * 128 * 128 * 64 * 1.0 || c.cap == 4e5);
+    choose(OPEN_SCENE, g_pool2, 0.0f, 1, 16, &c);
+    assert_string_equal(c.integrator, "path");
+    assert_non_null(strstr(c.chose, "too small"));
+    assert_true(c.spent == 0.0);
+}
+
+/* Counted work, not wall time: the same decisions with 1 and 2 threads, budget or not. */
 static void test_choice_independent_of_threads(void **state)
 {
-    char a[32], b[32], wa[200], wb[200];
-    /* no budget: every prediction is from counted work and deterministic pilots */
-    choose("scenes/cornell-refraction.json", g_pool1, 0.0f, a, sizeof a, wa, sizeof wa);
-    choose("scenes/cornell-refraction.json", g_pool2, 0.0f, b, sizeof b, wb, sizeof wb);
-    assert_string_equal(a, b);
-    assert_string_equal(wa, wb);
+    static const float budgets[] = {5.0f, 0.0f};
+    for (int i = 0; i < 2; i++) {
+        choice a, b;
+        choose("scenes/cornell-refraction.json", g_pool1, budgets[i], 0, 0, &a);
+        choose("scenes/cornell-refraction.json", g_pool2, budgets[i], 0, 0, &b);
+        assert_string_equal(a.integrator, b.integrator);
+        assert_string_equal(a.chose, b.chose);
+        assert_string_equal(a.work, b.work);
+    }
 }
 
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_diffuse_picks_path),
+        cmocka_unit_test(test_open_diffuse_big_light_picks_path),
+        cmocka_unit_test(test_gap_picks_photon_method),
         cmocka_unit_test(test_caustic_picks_photon_method),
+        cmocka_unit_test(test_black_lights_path),
+        cmocka_unit_test(test_pilot_cost_under_cap),
         cmocka_unit_test(test_choice_independent_of_threads),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
