@@ -34,7 +34,8 @@
  * candidate gets the job's spp, with one the same work (photonmap pays its full map first, sppm
  * its photons every pass). sppm's bias is measured the same way against path, counted only when
  * the pilot resolves it, and shrinks with passes like R² ~ passes^(α−1). error = sqrt(noise² +
- * bias²); the lowest wins (photonmap only by the margin), ties in the order path, sppm,
+ * bias²); the lowest wins, but sppm (biased at finite passes) must beat path by SPPM_MARGIN,
+ * photonmap (biased) must bound its bias below PM_BIAS_MAX and beat the best by PM_MARGIN; ties in the order path, sppm,
  * photonmap. */
 #include <math.h>
 #include <stdio.h>
@@ -67,6 +68,10 @@ enum { PILOT_SIDE = 48, MIN_SIDE = 8, PATH_SPP = 4, SPPM_PASSES = 2, NCAND = 3, 
 #define PM_MIN_SIDE 24          /* the photonmap pilot's smallest window (fewer pixels say nothing) */
 #define PM_BIAS_MAX 0.02        /* photonmap is a candidate only if its rel. bias is bounded below this */
 #define PM_FG_RAYS 16            /* final-gather rays of the photonmap pilot (at most) */
+/* sppm is consistent, but biased at any finite number of passes, and its pilot (fewer photons
+ * a pass, bias measured against a noisy path pilot) rarely resolves that bias: it must beat
+ * path's prediction by this factor */
+#define SPPM_MARGIN 0.8
 #define PM_MARGIN 0.8           /* photonmap (biased) must predict < this x the best other */
 #define DIRECT_DOMINANT 0.7     /* stage 2's rule-out: direct share of light and of noise */
 
@@ -256,7 +261,7 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
      * hits per emitted photon price a photon in both photon methods: one ray per segment, and
      * for sppm a deposit into the visible points' grid (SPPM_DEPOSIT rays) at each */
     double hits = 1.0;
-    if (PROBE_PHOTONS * (1.0 + PROBE_HITS_BOUND) <= 0.1 * (cap - spent)) {
+    if (PROBE_PHOTONS * (1.0 + PROBE_HITS_BOUND) <= 0.2 * (cap - spent)) {
         pm_photon_settings pps = rs->photons;
         pps.global = pps.caustic = (uint64_t)PROBE_PHOTONS * (uint64_t)(pps.max_depth + 2);
         pps.max_emitted = (uint64_t)PROBE_PHOTONS;
@@ -448,7 +453,7 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
 
     {
         int best = C_PATH;
-        if (ran[C_SPPM] && pred[C_SPPM] < pred[best]) best = C_SPPM;
+        if (ran[C_SPPM] && pred[C_SPPM] < SPPM_MARGIN * pred[best]) best = C_SPPM;
         bool pm_ok = ran[C_PM] && bias[C_PM] <= PM_BIAS_MAX;
         if (pm_ok && pred[C_PM] < PM_MARGIN * pred[best]) best = C_PM;
         pick = cand[best];
@@ -460,9 +465,10 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
         else snprintf(parts[1], sizeof parts[1], "photonmap %s", skip[C_PM]);
         if (ran[C_SPPM]) snprintf(parts[2], sizeof parts[2], "sppm %.3g (bias %.3g)", pred[C_SPPM], bias[C_SPPM]);
         else snprintf(parts[2], sizeof parts[2], "sppm %s", skip[C_SPPM]);
-        snprintf(why, sizeof why, "predicted rel. error %s: %s, %s, %s%s", at, parts[0], parts[1], parts[2],
+        snprintf(why, sizeof why, "predicted rel. error %s: %s, %s, %s%s%s", at, parts[0], parts[1], parts[2],
                  best == C_PM || !ran[C_PM] ? "" : !pm_ok ? "; photonmap's bias is not bounded below 2%: not a candidate"
-                 : pred[C_PM] < pred[best] ? "; photonmap is biased and not below the margin" : "");
+                 : pred[C_PM] < pred[best] ? "; photonmap is biased and not below the margin" : "",
+                 best == C_PATH && ran[C_SPPM] && pred[C_SPPM] < pred[C_PATH] ? "; sppm not below 0.8 x path" : "");
         pm_stats_decide(stt, "auto: predicted spp (sppm: passes) path %.0f, photonmap %.0f, sppm %.0f; light %.0f%% direct, "
                         "path's noise %.0f%% direct; %.2f stored hits a photon", spp_at[0], ran[C_PM] ? spp_at[1] : 0.0,
                         ran[C_SPPM] ? spp_at[2] : 0.0, 100.0 * dir_share, 100.0 * dir_noise, hits);

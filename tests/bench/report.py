@@ -586,6 +586,9 @@ def main():
                   "is only partly ours).")
         w("")
     real_section(res, relimg, w, info)
+    au_md = os.path.join(ROOT, "tests", "bench", "summary_auto.md")
+    if os.path.exists(au_md) and not info.get("quick"):
+        w(open(au_md).read().strip() + "\n\n")  # the auto integrator against the methods (tests/bench/auto_compare.sh)
     w("## Re-running\n")
     w("- `make bench` — everything (about an hour on 2 idle cores); `make bench-quick` — the same code paths on "
       "64×64 images and short budgets (~5 min), results in `tests/bench/results/quick/`.\n"
