@@ -339,9 +339,8 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
 
     if (!delta && dir_share >= DIRECT_DOMINANT && dir_noise >= DIRECT_DOMINANT) {
         skip[C_PM] = skip[C_SPPM] = "ruled out";
-        snprintf(why, sizeof why, "no specular surface (no caustic paths) and direct light dominates: %.0f%% of the pilot's light and "
-                 "%.0f%% of path's noise are direct, which photon maps do not replace; path's predicted rel. error %.3g",
-                 100.0 * dir_share, 100.0 * dir_noise, pred[C_PATH]);
+        snprintf(why, sizeof why, "no specular surface, direct light dominates (%.0f%% of light, %.0f%% of path's noise; photon maps "
+                 "only replace the rest); path's rel. error %.3g", 100.0 * dir_share, 100.0 * dir_noise, pred[C_PATH]);
         goto chosen;
     }
 
@@ -465,10 +464,11 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
         else snprintf(parts[1], sizeof parts[1], "photonmap %s", skip[C_PM]);
         if (ran[C_SPPM]) snprintf(parts[2], sizeof parts[2], "sppm %.3g (bias %.3g)", pred[C_SPPM], bias[C_SPPM]);
         else snprintf(parts[2], sizeof parts[2], "sppm %s", skip[C_SPPM]);
-        snprintf(why, sizeof why, "predicted rel. error %s: %s, %s, %s%s%s", at, parts[0], parts[1], parts[2],
-                 best == C_PM || !ran[C_PM] ? "" : !pm_ok ? "; photonmap's bias is not bounded below 2%: not a candidate"
-                 : pred[C_PM] < pred[best] ? "; photonmap is biased and not below the margin" : "",
-                 best == C_PATH && ran[C_SPPM] && pred[C_SPPM] < pred[C_PATH] ? "; sppm not below 0.8 x path" : "");
+        snprintf(why, sizeof why, "predicted rel. error %s: %s, %s, %s", at, parts[0], parts[1], parts[2]);
+        if (ran[C_PM] && best != C_PM)
+            pm_stats_decide(stt, "auto: not photonmap: %s", !pm_ok ? "its bias bound is not below 2%" : "its prediction is not below 0.8 x the best");
+        if (best == C_PATH && ran[C_SPPM] && pred[C_SPPM] < pred[C_PATH])
+            pm_stats_decide(stt, "auto: not sppm: its prediction is not below 0.8 x path's");
         pm_stats_decide(stt, "auto: predicted spp (sppm: passes) path %.0f, photonmap %.0f, sppm %.0f; light %.0f%% direct, "
                         "path's noise %.0f%% direct; %.2f stored hits a photon", spp_at[0], ran[C_PM] ? spp_at[1] : 0.0,
                         ran[C_SPPM] ? spp_at[2] : 0.0, 100.0 * dir_share, 100.0 * dir_noise, hits);
