@@ -4,7 +4,7 @@
  * in `layers`, which must sum to beauty when the integrator says so).
  *
  * Adding an integrator is one file defining a pm_integrator_type and one line in
- * core/integrators/registry.c. */
+ * core/integrators/registry.c (docs/EXTENDING.md). */
 #ifndef PM_INTEGRATOR_H
 #define PM_INTEGRATOR_H
 
@@ -36,20 +36,33 @@ typedef struct pm_render_ctx {
     unsigned scene_flags;           /* union of material lobe flags present in the scene */
 } pm_render_ctx;
 
+/* How an integrator produces the image. */
+typedef enum {
+    PM_INTEGRATOR_PER_SAMPLE,   /* li() estimates one camera ray; the render driver runs the passes */
+    PM_INTEGRATOR_WHOLE_IMAGE,  /* run() renders the whole film itself (e.g. SPPM's eye and photon passes) */
+} pm_integrator_kind;
+
+/* One integrator: its traits (read by the render driver, the server, the CLI and the docs, so
+ * nothing outside this struct decides by the integrator's name) and its operations. */
 typedef struct pm_integrator_type {
-    const char *name;
-    const char *doc;
-    const char *const *layers;  /* NULL-terminated component layer names (not incl. beauty) */
+    const char *name;           /* the job's render.integrator */
+    const char *doc;            /* one line: `photon integrators`, scene.md's integrator table */
+    const char *const *layers;  /* NULL-terminated component layer names (not incl. beauty); NULL: beauty only */
+    pm_integrator_kind kind;    /* PER_SAMPLE: li is used; WHOLE_IMAGE: run is used */
+    /* Builds the cacheable global and caustic photon maps of core/photon (keyed by the maps key,
+     * cached by the daemon, written by `photon photons`, read by --maps). */
+    bool uses_photon_maps;
     pm_status (*prepare)(pm_render_ctx *rc, pm_error *err); /* optional */
     void (*li)(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out);
     void (*cleanup)(pm_render_ctx *rc);                   /* optional */
-    /* Optional: integrators that are not a per-sample estimate (e.g. SPPM's eye and photon
-     * passes over the whole image) render the film themselves, honouring the stop settings,
+    /* WHOLE_IMAGE integrators render the film themselves, honouring the stop settings,
      * progress and stats (passes, spp_done, samples, curve, stop_reason). */
     pm_status (*run)(pm_render_ctx *rc, pm_film *film, pm_error *err);
 } pm_integrator_type;
 
 const pm_integrator_type *pm_integrator_find(const char *name);
+/* The registered integrators, NULL-terminated, in the order `photon integrators` lists them. */
+const pm_integrator_type *const *pm_integrator_all(void);
 
 /* ---- Shared helpers for integrators (core/integrators/common.c) ---- */
 

@@ -235,7 +235,8 @@ void pm_render_auto_photons(int width, int height, uint64_t *global, uint64_t *c
  * end after its render deadline. */
 bool pm_render_over_budget(const pm_render_job *job, double cost_s);
 
-/* Integrators that use (cacheable) photon maps: photonmap, photonmap-direct. */
+/* Integrators that use (cacheable) photon maps: the uses_photon_maps trait of the registry
+ * (core/integrators/registry.c); false for an unknown name. */
 bool pm_integrator_uses_photon_maps(const char *name);
 
 /* Append a point to the job's error curve (comparing the film with job->reference when

@@ -477,7 +477,7 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
     job->stats.est_rmse = job->stats.est_relmse = -1.0;
     uint32_t done_spp = 0;
     double last_pass_s = 0.0;
-    if (it->run) {
+    if (it->kind == PM_INTEGRATOR_WHOLE_IMAGE) {
         st = it->run(&rc, &job->film, err);
         job->stats.render_s = secs_since(t_render);
         accum_free(&acc);

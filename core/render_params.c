@@ -1,10 +1,14 @@
 /* render_params.c — the render settings table: every key of a job's "render" object, its
  * default, range and doc. Defaults marked auto are chosen from the scene by the integrator and
  * reported in the render's decisions. */
+#include <pthread.h>
 #include <stdio.h>
 #include <string.h>
 
+#include "pm_integrator.h"
 #include "pm_render.h"
+
+#define DEFAULT_INTEGRATOR "path"
 
 #define RP(f) offsetof(pm_render_settings, f)
 #define PP(f) offsetof(pm_render_settings, photons) + offsetof(pm_photon_settings, f)
@@ -13,9 +17,9 @@ static const char *const envelopes[] = {"sphere", "disc", NULL};
 static const char *const filters[] = {"none", "cone", "gauss", "simpson", NULL};
 static const char *const adaptive_metrics[] = {"absolute", "relative", NULL};
 
-static const pm_param render_params[] = {
-    {"integrator", PM_P_STRING, RP(integrator), {0, 0, 0}, 0, 0, 0, NULL,
-     "auto | direct | path | photonmap-direct | photonmap | sppm (default path; auto: a short pilot picks path, photonmap or sppm)"},
+/* Not const: the integrator's doc lists the registry's names (filled on first use). */
+static pm_param render_params[] = {
+    {"integrator", PM_P_STRING, RP(integrator), {0, 0, 0}, 0, 0, 0, NULL, NULL},
     {"spp", PM_P_INT, RP(spp), {16, 0, 0}, 1, 1 << 20, 0, NULL, "samples per pixel"},
     {"seed", PM_P_U64, RP(seed), {1, 0, 0}, 0, 9007199254740992.0, 0, NULL, "random seed"},
     {"max_depth", PM_P_INT, RP(max_depth), {1024, 0, 0}, 1, 65536, 0, NULL,
@@ -114,11 +118,30 @@ static const pm_param render_params[] = {
      "horizontal bands of whole tile rows (pixel rows if more bands than tile rows); 0 = off"},
     PM_PARAM_END};
 
-const pm_param *pm_render_params(void) { return render_params; }
+/* "direct | path | ... (default path; ...)" from core/integrators/registry.c. */
+static char integrator_doc[512];
+static pthread_once_t doc_once = PTHREAD_ONCE_INIT;
+static void fill_integrator_doc(void)
+{
+    size_t len = 0;
+    const pm_integrator_type *const *all = pm_integrator_all();
+    for (int i = 0; all[i] && len < sizeof integrator_doc; i++)
+        len += (size_t)snprintf(integrator_doc + len, sizeof integrator_doc - len, "%s%s", i ? " | " : "", all[i]->name);
+    if (len < sizeof integrator_doc)
+        snprintf(integrator_doc + len, sizeof integrator_doc - len,
+                 " (default " DEFAULT_INTEGRATOR "; proto/scene.md's integrators table describes each)");
+    render_params[0].doc = integrator_doc;
+}
+
+const pm_param *pm_render_params(void)
+{
+    pthread_once(&doc_once, fill_integrator_doc);
+    return render_params;
+}
 
 void pm_render_settings_default(pm_render_settings *rs)
 {
     memset(rs, 0, sizeof *rs);
     pm_params_set_defaults(render_params, rs);
-    snprintf(rs->integrator, sizeof rs->integrator, "path");
+    snprintf(rs->integrator, sizeof rs->integrator, DEFAULT_INTEGRATOR);
 }

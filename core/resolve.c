@@ -18,8 +18,6 @@ enum { PILOT_EMITTED = 16384 };
 /* The smallest maps a budget may shrink automatic counts to. */
 enum { BUDGET_MIN_GLOBAL = 5000, BUDGET_MIN_CAUSTIC = 2000 };
 
-bool pm_integrator_uses_photon_maps(const char *name) { return strncmp(name, "photonmap", 9) == 0; }
-
 static double secs(int64_t ns) { return (double)ns * 1e-9; }
 
 /* The global map feeds final gathering at secondary hits: about two stored photons per pixel

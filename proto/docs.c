@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "pm_csg.h"
+#include "pm_integrator.h"
 #include "pm_proto.h"
 
 static const char *type_name(const pm_param *p)
@@ -111,4 +112,19 @@ void pm_proto_write_docs(FILE *f)
     pm_render_settings rs;
     pm_render_settings_default(&rs);
     write_table(f, pm_render_params(), NULL, &rs, sizeof rs);
+    fprintf(f, "#### integrators\n\nThe values of `render.integrator` (core/integrators/registry.c). Per sample: the "
+               "render driver runs the passes and the adaptive and stop settings; whole image: the integrator runs "
+               "its own passes. Photon maps: builds the global and caustic maps that are keyed, cached and "
+               "shared (`photon photons`, `--maps`).\n\n");
+    fprintf(f, "| name | kind | photon maps | layers | description |\n|---|---|---|---|---|\n");
+    for (const pm_integrator_type *const *it = pm_integrator_all(); *it; it++) {
+        fprintf(f, "| `%s` | %s | %s | beauty", (*it)->name,
+                (*it)->kind == PM_INTEGRATOR_WHOLE_IMAGE ? "whole image" : "per sample",
+                (*it)->uses_photon_maps ? "yes" : "no");
+        for (int i = 0; (*it)->layers && (*it)->layers[i]; i++) fprintf(f, ", %s", (*it)->layers[i]);
+        fprintf(f, " | ");
+        put_cell(f, (*it)->doc);
+        fprintf(f, " |\n");
+    }
+    fputc('\n', f);
 }

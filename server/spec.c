@@ -17,7 +17,6 @@
 
 static const char *const known_keys[] = {"scene", "scene_name", "render", "image", "outputs", "priority", "stop", "reference", "patch", "assets", NULL};
 
-bool pm_integrator_uses_photons(const char *name) { return strncmp(name, "photon", 6) == 0; }
 
 /* Prefix a proto error's field with where the scene sits in the request. */
 static void prefix_field(pm_error *err, const char *prefix)
@@ -234,7 +233,7 @@ uint64_t pm_spec_estimate_bytes(const pm_spec *s)
         for (int i = 0; it->layers[i]; i++)
             layers++;
     uint64_t bytes = w * h * 3 * sizeof(float) * layers;
-    if (pm_integrator_uses_photons(rs->integrator)) {
+    if (it && it->uses_photon_maps) {
         /* a stored photon is ~20 bytes; the kd-tree build and tracing buffers about as much again */
         uint64_t g = rs->photons.global, c = rs->photons.caustic, ag, ac;
         /* automatic counts come from the image size (pm_render_resolve; a budget only lowers them) */

@@ -34,7 +34,5 @@ pm_status pm_spec_resolve_in(const json_t *req, const char *bundle_dir, pm_spec 
 void pm_spec_free(pm_spec *s);
 /* Estimated peak memory of the render (film layers + photon maps), in bytes. */
 uint64_t pm_spec_estimate_bytes(const pm_spec *s);
-/* Whether an integrator works from photon maps (the cache is consulted only for those). */
-bool pm_integrator_uses_photons(const char *name);
 
 #endif

@@ -101,11 +101,10 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
 }
 
 const pm_integrator_type pm_integrator_path = {
-    "path",
-    "path tracing with next-event estimation, MIS and Russian roulette (unbiased reference)",
-    pm_component_layers,
-    prepare,
-    li,
-    NULL,
-    NULL,
+    .name = "path",
+    .doc = "path tracing with next-event estimation, MIS and Russian roulette (unbiased reference)",
+    .layers = pm_component_layers,
+    .kind = PM_INTEGRATOR_PER_SAMPLE,
+    .prepare = prepare,
+    .li = li,
 };

@@ -203,11 +203,12 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
 }
 
 const pm_integrator_type pm_integrator_photonmap = {
-    "photonmap",
-    "photon mapping: direct by shadow rays, caustic map, final gathering on the global map",
-    pm_component_layers,
-    prepare,
-    li,
-    pm_pm_cleanup,
-    NULL,
+    .name = "photonmap",
+    .doc = "photon mapping: direct by shadow rays, caustic map, final gathering on the global map",
+    .layers = pm_component_layers,
+    .kind = PM_INTEGRATOR_PER_SAMPLE,
+    .uses_photon_maps = true,
+    .prepare = prepare,
+    .li = li,
+    .cleanup = pm_pm_cleanup,
 };

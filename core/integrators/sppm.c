@@ -244,14 +244,10 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
     return st;
 }
 
-static void li_unused(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out) {}
-
 const pm_integrator_type pm_integrator_sppm = {
-    "sppm",
-    "stochastic progressive photon mapping: eye and photon passes with shrinking radii (consistent)",
-    pm_component_layers,
-    NULL,
-    li_unused,
-    NULL,
-    run,
+    .name = "sppm",
+    .doc = "stochastic progressive photon mapping: eye and photon passes with shrinking radii (consistent)",
+    .layers = pm_component_layers,
+    .kind = PM_INTEGRATOR_WHOLE_IMAGE,
+    .run = run,
 };
