@@ -39,6 +39,8 @@ rgb pm_scene_total_power(const pm_scene *s);
 
 pm_light_type pm_light_get_type(const pm_light *l);
 bool pm_light_is_delta(const pm_light *l);
+/* Seen by rays that escape the scene (the environment light). */
+bool pm_light_is_infinite(const pm_light *l);
 rgb pm_light_power(const pm_light *l);
 
 /* Sample a direction toward the light from point p with normal n (n may be zero). */

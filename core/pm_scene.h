@@ -190,5 +190,9 @@ const pm_camera_desc *pm_scene_camera(const pm_scene *s);
 void pm_scene_image_size(const pm_scene *s, int *w, int *h);
 /* Number of degenerate primitives skipped at build (zero-area triangles, etc.). */
 int pm_scene_skipped_primitives(const pm_scene *s);
+/* Material index of shape i (0 .. pm_scene_nshapes - 1), or -1 (the black back of a light). */
+int pm_scene_shape_material(const pm_scene *s, int i);
+/* Total surface area of the shapes that have a material (for default photon lookup radii). */
+float pm_scene_surface_area(const pm_scene *s);
 
 #endif

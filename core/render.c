@@ -8,7 +8,8 @@
 #include <string.h>
 
 #include "pm_integrator.h"
-#include "scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 
 static const char *const phase_names[] = {"queued", "photons", "preprocess", "rendering", "writing", "done"};
 const char *pm_phase_name(pm_phase p) { return (unsigned)p < 6 ? phase_names[p] : "unknown"; }
@@ -382,12 +383,13 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
     if (!it) return pm_error_set(err, PM_ERR_INVALID, "render.integrator", "unknown integrator \"%s\"", rs->integrator);
     if (rs->spp < 1) return pm_error_set(err, PM_ERR_INVALID, "render.spp", "must be >= 1");
     const pm_scene *scene = job->scene;
-    int W = scene->width, H = scene->height;
+    int W, H;
+    pm_scene_image_size(scene, &W, &H);
     int rx0, ry0, rx1, ry1;
     st = pm_render_region(rs, W, H, &rx0, &ry0, &rx1, &ry1, err);
     if (st != PM_OK) return st;
     pm_camera cam;
-    st = pm_camera_init(&cam, &scene->camera, W, H, err);
+    st = pm_camera_init(&cam, pm_scene_camera(scene), W, H, err);
     if (st != PM_OK) return st;
 
     const char *names[PM_MAX_LAYERS];
@@ -407,7 +409,7 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
     rc.settings = rs;
     rc.job = job;
     rc.pool = job->pool;
-    for (int i = 0; i < scene->nmaterials; i++) rc.scene_flags |= pm_material_flags(&scene->materials[i]);
+    for (int i = 0; i < pm_scene_nmaterials(scene); i++) rc.scene_flags |= pm_material_flags(pm_scene_material(scene, i));
 
     int nthreads = pm_pool_size(job->pool);
     pm_thread_ctx *threads = pm_alloc_lines((size_t)nthreads, sizeof *threads);
@@ -607,7 +609,7 @@ finished:
     if (job->stats.photons_global || job->stats.photons_caustic)
         pm_film_set_meta(f, "photons", "emitted=%llu global=%llu caustic=%llu", (unsigned long long)job->stats.photons_emitted,
                          (unsigned long long)job->stats.photons_global, (unsigned long long)job->stats.photons_caustic);
-    if (scene->skipped) pm_film_set_meta(f, "skipped_primitives", "%d", scene->skipped);
+    if (pm_scene_skipped_primitives(scene)) pm_film_set_meta(f, "skipped_primitives", "%d", pm_scene_skipped_primitives(scene));
     {
         char buf[2048] = "";
         size_t used = 0;

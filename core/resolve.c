@@ -10,7 +10,8 @@
 
 #include "integrators/photon_common.h"
 #include "pm_integrator.h"
-#include "scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 
 /* Emitted photons of the pilot: few enough to cost milliseconds, enough for the stored
  * fractions to be known to about 1%. Fixed, so the radii it predicts are deterministic. */
@@ -46,8 +47,10 @@ static double output_estimate_s(const pm_render_job *job)
     if (job->settings.adaptive.enabled) layers++;
     int x0, y0, x1, y1;
     pm_error e;
-    if (pm_render_region(&job->settings, job->scene->width, job->scene->height, &x0, &y0, &x1, &y1, &e) != PM_OK)
-        x0 = y0 = 0, x1 = job->scene->width, y1 = job->scene->height;
+    int W, H;
+    pm_scene_image_size(job->scene, &W, &H);
+    if (pm_render_region(&job->settings, W, H, &x0, &y0, &x1, &y1, &e) != PM_OK)
+        x0 = y0 = 0, x1 = W, y1 = H;
     double px = (double)(x1 - x0) * (double)(y1 - y0);
     return 0.05 + 2.0 * px * (0.2e-6 * layers + 0.5e-6);
 }
@@ -97,7 +100,8 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
     const pm_integrator_type *it = pm_integrator_find(rs->integrator);
     if (!it) return pm_error_set(err, PM_ERR_INVALID, "render.integrator", "unknown integrator \"%s\"", rs->integrator);
     const pm_scene *scene = job->scene;
-    int W = scene->width, H = scene->height;
+    int W, H;
+    pm_scene_image_size(scene, &W, &H);
     double budget = rs->stop.max_seconds > 0.0f ? (double)rs->stop.max_seconds : 0.0;
     double reserve = job->reserve_s > 0.0 ? job->reserve_s : job->reserve_s < 0.0 ? 0.0 : output_estimate_s(job);
     /* A loaded machine writes slower too: the estimate grows by how much longer than its CPU

@@ -441,6 +441,14 @@ void pm_scene_image_size(const pm_scene *s, int *w, int *h)
     *h = s->height;
 }
 int pm_scene_skipped_primitives(const pm_scene *s) { return s->skipped; }
+int pm_scene_shape_material(const pm_scene *s, int i) { return s->shapes[i].material; }
+float pm_scene_surface_area(const pm_scene *s)
+{
+    double a = 0.0;
+    for (int i = 0; i < s->nshapes; i++)
+        if (s->shapes[i].material >= 0) a += s->shapes[i].area;
+    return (float)a;
+}
 
 /* ---- lights as seen through the scene ---- */
 

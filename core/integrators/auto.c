@@ -22,7 +22,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "pm_integrator.h"
 
 enum { PILOT_SIDE = 48, PILOT_SPP = 4, NCAND = 3 };
@@ -107,7 +108,8 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
 {
     pm_render_settings *rs = &job->settings;
     const pm_scene *scene = job->scene;
-    int W = scene->width, H = scene->height;
+    int W, H;
+    pm_scene_image_size(scene, &W, &H);
     window win;
     int ww = W < PILOT_SIDE ? W : PILOT_SIDE, wh = H < PILOT_SIDE ? H : PILOT_SIDE;
     win.x0 = (W - ww) / 2, win.y0 = (H - wh) / 2, win.x1 = win.x0 + ww, win.y1 = win.y0 + wh;

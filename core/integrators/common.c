@@ -5,7 +5,8 @@
  * Light selection: with at most PM_LIGHT_LOOP_MAX lights every light is sampled at every
  * shading point (no selection noise); with more, one light is picked by power per shadow
  * ray. pm_direct_light_pdf() matches whichever strategy is used, for MIS. */
-#include "../scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "pm_integrator.h"
 
 void pm_shade_init(pm_shade *sh, const pm_hit *hit, float3 wo_world)
@@ -30,30 +31,33 @@ rgb pm_hit_emission(const pm_scene *scene, const pm_hit *hit, float3 d)
     rgb le = f3s(0.0f);
     float3 w = f3_neg(d);
     /* An emissive shape is a light (its le is the material's emission): count it once. */
-    if (hit->light >= 0) le = pm_light_le(&scene->lights[hit->light], hit->p, hit->ng, w);
+    if (hit->light >= 0) le = pm_light_le(pm_scene_light(scene, hit->light), hit->p, hit->ng, w);
     else if (hit->mat && !f3_is_zero(hit->mat->emission) && f3_dot(w, hit->ng) > 0.0f) le = hit->mat->emission;
     return le;
 }
 
 rgb pm_escaped_radiance(const pm_scene *scene, float3 d)
 {
-    if (scene->env_light < 0) return f3s(0.0f);
-    return pm_light_le(&scene->lights[scene->env_light], f3s(0.0f), f3s(0.0f), f3_neg(d));
+    int env = pm_scene_env_light(scene);
+    if (env < 0) return f3s(0.0f);
+    return pm_light_le(pm_scene_light(scene, env), f3s(0.0f), f3s(0.0f), f3_neg(d));
 }
 
 float pm_escaped_light_pdf(const pm_scene *scene, float3 p, float3 d)
 {
-    if (scene->env_light < 0) return 0.0f;
-    float pdf = pm_light_pdf_li(&scene->lights[scene->env_light], p, d, f3s(0.0f), f3s(0.0f));
-    if (scene->nlights > PM_LIGHT_LOOP_MAX) pdf *= scene->light_pmf[scene->env_light];
+    int env = pm_scene_env_light(scene);
+    if (env < 0) return 0.0f;
+    float pdf = pm_light_pdf_li(pm_scene_light(scene, env), p, d, f3s(0.0f), f3s(0.0f));
+    if (pm_scene_nlights(scene) > PM_LIGHT_LOOP_MAX) pdf *= pm_scene_light_pmf(scene, env);
     return pdf;
 }
 
 void pm_note_env_decisions(pm_render_ctx *rc)
 {
     const pm_scene *scene = rc->scene;
-    if (scene->env_light < 0) return;
-    const pm_light *l = &scene->lights[scene->env_light];
+    int env = pm_scene_env_light(scene);
+    if (env < 0) return;
+    const pm_light *l = pm_scene_light(scene, env);
     int w, h;
     pm_environment_info(l, &w, &h);
     if (pm_environment_blocked(l))
@@ -78,18 +82,18 @@ void pm_note_light_decisions(pm_render_ctx *rc)
 {
     pm_note_env_decisions(rc);
     const pm_scene *scene = rc->scene;
-    int delta = 0;
-    for (int i = 0; i < scene->nlights; i++) delta += pm_light_is_delta(&scene->lights[i]);
+    int delta = 0, nlights = pm_scene_nlights(scene);
+    for (int i = 0; i < nlights; i++) delta += pm_light_is_delta(pm_scene_light(scene, i));
     if (delta) pm_stats_decide(&rc->job->stats, "one shadow ray per delta light (%d point/spot/directional)", delta);
-    if (scene->nlights > PM_LIGHT_LOOP_MAX)
-        pm_stats_decide(&rc->job->stats, "%d lights: one picked by power per shadow ray", scene->nlights);
+    if (nlights > PM_LIGHT_LOOP_MAX)
+        pm_stats_decide(&rc->job->stats, "%d lights: one picked by power per shadow ray", nlights);
 }
 
 float pm_direct_light_pdf(const pm_scene *scene, int light, float3 p, float3 wi, const pm_hit *on_light)
 {
-    const pm_light *l = &scene->lights[light];
+    const pm_light *l = pm_scene_light(scene, light);
     float pdf = pm_light_pdf_li(l, p, wi, on_light->p, on_light->ng);
-    if (scene->nlights > PM_LIGHT_LOOP_MAX) pdf *= scene->light_pmf[light];
+    if (pm_scene_nlights(scene) > PM_LIGHT_LOOP_MAX) pdf *= pm_scene_light_pmf(scene, light);
     return pdf;
 }
 
@@ -158,7 +162,7 @@ static rgb env_bsdf_sample(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sample
  * only where every light is sampled (with more lights, one is picked by power, unchanged). */
 static bool env_mis(const pm_light *l, const pm_hit *hit, bool mis)
 {
-    return !mis && l->ops->infinite && (pm_material_flags(hit->mat) & PM_BSDF_GLOSSY);
+    return !mis && pm_light_is_infinite(l) && (pm_material_flags(hit->mat) & PM_BSDF_GLOSSY);
 }
 
 rgb pm_estimate_direct(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *hit, const pm_shade *sh,
@@ -166,11 +170,12 @@ rgb pm_estimate_direct(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s
 {
     const pm_scene *scene = rc->scene;
     rgb sum = f3s(0.0f);
-    if (!hit->mat || scene->nlights == 0) return sum;
+    int nlights = pm_scene_nlights(scene);
+    if (!hit->mat || nlights == 0) return sum;
     if (nshadow < 1) nshadow = 1;
-    if (scene->nlights <= PM_LIGHT_LOOP_MAX) {
-        for (int i = 0; i < scene->nlights; i++) {
-            const pm_light *l = &scene->lights[i];
+    if (nlights <= PM_LIGHT_LOOP_MAX) {
+        for (int i = 0; i < nlights; i++) {
+            const pm_light *l = pm_scene_light(scene, i);
             int vis = rc->visibility ? rc->visibility(rc, tc, hit, sh->frame.n, i) : -1;
             if (pm_light_is_delta(l)) { /* one shadow ray is exact for a delta light */
                 sum = f3_add(sum, one_light_sample(rc, tc, l, pm_next2(s), hit, sh, false, 1.0f, vis));
@@ -195,7 +200,7 @@ rgb pm_estimate_direct(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s
         int li = pm_scene_sample_light(scene, pm_next1(s), &pmf);
         if (li < 0 || pmf <= 0.0f) continue;
         int vis = rc->visibility ? rc->visibility(rc, tc, hit, sh->frame.n, li) : -1;
-        sum = f3_add(sum, one_light_sample(rc, tc, &scene->lights[li], pm_next2(s), hit, sh, mis, pmf, vis));
+        sum = f3_add(sum, one_light_sample(rc, tc, pm_scene_light(scene, li), pm_next2(s), hit, sh, mis, pmf, vis));
     }
     return f3_scale(sum, 1.0f / (float)nshadow);
 }

@@ -2,7 +2,8 @@
  * seen directly, direct illumination at non-specular surfaces by light sampling with
  * `shadow_rays` rays per area light (one for delta lights), and recursion through specular
  * reflection and refraction (one Fresnel-chosen branch per sample). No indirect diffuse light. */
-#include "../scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "pm_integrator.h"
 
 static pm_status prepare(pm_render_ctx *rc, pm_error *err)

@@ -4,7 +4,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "irradiance_cache.h"
 
 enum { IC_MAX_STRATA = 4096, IC_MAX_DEPTH = 24 };

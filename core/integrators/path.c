@@ -2,7 +2,8 @@
  * multiple importance sampling (power heuristic), Russian roulette after rr_depth bounces
  * (pm_russian_roulette: survival = throughput, so paths end by roulette, not by max_depth).
  * Contributions are split into the component layers by the eye path's scattering events. */
-#include "../scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "pm_integrator.h"
 
 /* Layer of a contribution at vertex k (1-based) given the path's history. */

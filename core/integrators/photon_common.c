@@ -2,7 +2,8 @@
  * the photon-map integrators. */
 #include <stdlib.h>
 
-#include "../scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "photon_common.h"
 
 typedef struct {
@@ -77,10 +78,10 @@ pm_photon_needs pm_pm_scene_needs(const pm_scene *scene, const pm_photon_setting
     /* Only materials some shape uses count: a defined but unused mirror would otherwise ask
      * for a caustic map no photon can reach, and tracing would run on to max_emitted (found by
      * the stress suite: 20 M photons and 30 s for a scene that needed 33 k). */
-    for (int si = 0; si < scene->nshapes; si++) {
-        int i = scene->shapes[si].material;
-        if (i < 0 || i >= scene->nmaterials) continue;
-        unsigned f = pm_material_flags(&scene->materials[i]);
+    for (int si = 0; si < pm_scene_nshapes(scene); si++) {
+        int i = pm_scene_shape_material(scene, si);
+        if (i < 0 || i >= pm_scene_nmaterials(scene)) continue;
+        unsigned f = pm_material_flags(pm_scene_material(scene, i));
         if (f & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) nondelta = true;
         if (f & PM_BSDF_SPECULAR) delta = true;
         if (f & PM_BSDF_TRANSMISSION) transmission = true;

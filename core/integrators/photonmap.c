@@ -8,7 +8,8 @@
  *            estimate toward x1 — or, on purely diffuse surfaces, the nearest precomputed
  *            irradiance record with a matching normal (Christensen 1999), one lookup.
  * The layers direct, specular, caustic and indirect sum to beauty. */
-#include "../scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "guided.h"
 #include "photon_common.h"
 

@@ -2,7 +2,8 @@
  * and Tables 2, 4, 6, 8): camera rays follow specular surfaces; at the first non-specular hit
  * the radiance is the global map's estimate. Fast and blotchy; the reference for how much
  * final gathering gains. Writes the beauty layer only. */
-#include "../scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "photon_common.h"
 
 static pm_status prepare(pm_render_ctx *rc, pm_error *err) { return pm_pm_prepare(rc, false, err); }

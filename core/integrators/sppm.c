@@ -16,7 +16,8 @@
 #include <string.h>
 
 #include "../photon/pm_photon_trace.h"
-#include "../scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "pm_integrator.h"
 
 typedef struct {

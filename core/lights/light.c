@@ -3,6 +3,7 @@
 
 pm_light_type pm_light_get_type(const pm_light *l) { return l->type; }
 bool pm_light_is_delta(const pm_light *l) { return l->ops->delta; }
+bool pm_light_is_infinite(const pm_light *l) { return l->ops->infinite; }
 rgb pm_light_power(const pm_light *l) { return l->power; }
 
 bool pm_light_sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sample *out)

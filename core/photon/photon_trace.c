@@ -6,7 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "pm_integrator.h"
 #include "pm_photon_trace.h"
 #include "pm_limits.h"
@@ -114,7 +115,7 @@ static int trace_one(const round_ctx *rc, uint64_t i, batch_out *b, int thread_i
     float pmf;
     int li = pm_scene_sample_light(scene, pm_next1(&s), &pmf);
     if (li < 0 || pmf <= 0.0f) return 0;
-    const pm_light *l = &scene->lights[li];
+    const pm_light *l = pm_scene_light(scene, li);
     pm_light_le_sample le;
     pm_float2 u1 = pm_next2(&s), u2 = pm_next2(&s);
     if (!pm_light_sample_le(l, scene, u1, u2, &le)) return 0;
@@ -186,14 +187,6 @@ static void trace_batch(void *ctx, int64_t item, int thread_index)
         }
         b->traced++;
     }
-}
-
-float pm_scene_surface_area(const pm_scene *s)
-{
-    double a = 0.0;
-    for (int i = 0; i < s->nshapes; i++)
-        if (s->shapes[i].material >= 0) a += s->shapes[i].area;
-    return (float)a;
 }
 
 /* Append photons of emission index < stop from v to dst (in order). */

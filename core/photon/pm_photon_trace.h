@@ -53,8 +53,6 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
 pm_status pm_photon_pass(const pm_scene *scene, const pm_photon_settings *ps, uint64_t seed, uint64_t first, uint64_t count,
                          pm_pool *pool, const atomic_int *cancel, pm_photon_map **out, pm_error *err);
 
-/* Total surface area of the scene's shapes (for default lookup radii). */
-float pm_scene_surface_area(const pm_scene *s);
 /* The lookup radius chosen when none is given, for estimates of k photons from a map of n:
  * twice the radius of a disc holding k photons spread evenly over the scene's surfaces
  * (at most half the scene's radius). */
