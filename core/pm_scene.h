@@ -64,17 +64,16 @@ typedef struct {
     struct pm_csg_node *csg; /* csg: the tree (owned; its root carries csg_op and the transform) */
 } pm_shape_desc;
 
+/* One constant per line of core/lights/lights.def (the light registry). */
 typedef enum {
-    PM_LIGHT_AREA,       /* a quad emitting on its front side (edge1 × edge2) */
-    PM_LIGHT_SPHERE,     /* a sphere emitting outwards */
-    PM_LIGHT_POINT,
-    PM_LIGHT_SPOT,
-    PM_LIGHT_DIRECTIONAL,
-    PM_LIGHT_EMISSIVE,   /* a shape whose material emits (made by the scene build, never in a description) */
-    PM_LIGHT_ENVIRONMENT,/* light from infinitely far in every direction (core/lights/environment.c) */
+#define PM_LIGHT_TYPE(name, ops) PM_LIGHT_##name,
+#include "lights/lights.def"
+#undef PM_LIGHT_TYPE
     PM_LIGHT_TYPE_COUNT
 } pm_light_type;
 
+/* The parameters of the described lights: each light type's table (in its file under
+ * core/lights/) names the fields it uses. */
 typedef struct {
     rgb radiance;         /* area, sphere */
     rgb intensity;        /* point, spot (W/sr) */
@@ -135,10 +134,13 @@ typedef struct {
     const char *doc;
 } pm_light_kind;
 const pm_shape_kind *pm_shape_kinds(void);   /* terminated by name == NULL */
+/* The describable lights of core/lights/lights.def, in its order (terminated by name == NULL). */
 const pm_light_kind *pm_light_kinds(void);
+const pm_light_kind *pm_light_kind_find(const char *name); /* NULL if unknown */
+/* A light that is a shape (area: a quad, sphere: a sphere): that shape's description (no
+ * material, no mesh), for the shape's own checks; false for other lights. */
+bool pm_light_desc_shape(const pm_light_desc *l, pm_shape_desc *out);
 const pm_param *pm_camera_params(void);
-/* The environment light's own table (core/lights/environment.c). */
-extern const pm_param pm_environment_light_params[];
 /* Load an environment light's lat-long image (EXR, HDR, ... through OpenImageIO; linear values,
  * not clamped) into the table and give its index. name is the scene-relative name kept with it.
  * Errors (unreadable, too large, negative or non-finite pixels) come back with an empty field. */

@@ -16,6 +16,7 @@
 
 static void embree_error(void *user, enum RTCError code, const char *str) { (void)user; (void)code; (void)str; }
 
+/* A light that is a shape (ops->shape): its geometry, with the black back (material -1). */
 static pm_status add_light_shape(pm_scene *s, pm_light *l, int li, pm_error *err)
 {
     pm_shape *sh = &s->shapes[s->nshapes];
@@ -23,16 +24,7 @@ static pm_status add_light_shape(pm_scene *s, pm_light *l, int li, pm_error *err
     memset(&d, 0, sizeof d);
     d.material = -1;
     d.light = li;
-    if (l->type == PM_LIGHT_AREA) {
-        d.type = PM_SHAPE_QUAD;
-        d.prm.origin = l->prm.origin;
-        d.prm.edge1 = l->prm.edge1;
-        d.prm.edge2 = l->prm.edge2;
-    } else {
-        d.type = PM_SHAPE_SPHERE;
-        d.prm.center = l->prm.center;
-        d.prm.radius = l->prm.radius;
-    }
+    l->ops->shape(&l->prm, &d);
     int r = pm_shape_from_desc(sh, &d);
     if (r < 0) return pm_error_set(err, PM_ERR_NOMEM, "lights", "out of memory building light geometry");
     if (sh->type == PM_SHAPE_QUAD && sh->ntris == 0) {
@@ -40,6 +32,7 @@ static pm_status add_light_shape(pm_scene *s, pm_light *l, int li, pm_error *err
         return pm_error_set(err, PM_ERR_INVALID, "lights", "light %d has zero area", li);
     }
     l->shape = s->nshapes++;
+    l->area = sh->area;
     return PM_OK;
 }
 
@@ -52,19 +45,6 @@ static unsigned attach_triangles(pm_scene *s, pm_shape *sh)
     unsigned id = rtcAttachGeometry(s->rtc, g);
     rtcReleaseGeometry(g);
     return id;
-}
-
-static const pm_light_ops *light_ops(pm_light_type t)
-{
-    switch (t) {
-    case PM_LIGHT_AREA: return &pm_area_light_ops;
-    case PM_LIGHT_SPHERE: return &pm_sphere_light_ops;
-    case PM_LIGHT_POINT: return &pm_point_light_ops;
-    case PM_LIGHT_SPOT: return &pm_spot_light_ops;
-    case PM_LIGHT_DIRECTIONAL: return &pm_directional_light_ops;
-    case PM_LIGHT_ENVIRONMENT: return &pm_environment_light_ops;
-    default: return NULL;
-    }
 }
 
 /* Textures: copy the description's table and point every material at it; a texture index
@@ -145,7 +125,7 @@ pm_status pm_scene_build(const pm_scene_desc *d, pm_scene **out, pm_error *err)
         l->type = d->lights[i].type;
         l->prm = d->lights[i].prm;
         l->shape = -1;
-        l->ops = light_ops(l->type);
+        l->ops = pm_light_ops_of(l->type);
         if (!l->ops) {
             char field[64];
             snprintf(field, sizeof field, "lights[%d].type", i);
@@ -161,11 +141,7 @@ pm_status pm_scene_build(const pm_scene_desc *d, pm_scene **out, pm_error *err)
             }
             s->env_light = i;
         }
-        if (l->type == PM_LIGHT_AREA || l->type == PM_LIGHT_SPHERE) {
-            if ((st = add_light_shape(s, l, i, err)) != PM_OK) goto fail;
-            l->area = s->shapes[l->shape].area;
-            if (l->type == PM_LIGHT_AREA) l->normal = f3_norm(f3_cross(l->prm.edge1, l->prm.edge2));
-        }
+        if (l->ops->shape && (st = add_light_shape(s, l, i, err)) != PM_OK) goto fail;
         s->nlights++;
     }
 
@@ -197,15 +173,16 @@ pm_status pm_scene_build(const pm_scene_desc *d, pm_scene **out, pm_error *err)
         s->geo_center = f3_scale(f3_add(glo, ghi), 0.5f);
         s->geo_radius = 0.5f * f3_len(f3_sub(ghi, glo));
     }
-    for (int i = 0; i < s->nlights; i++) /* point and spot lights count too (open scenes) */
-        if (s->lights[i].type == PM_LIGHT_POINT || s->lights[i].type == PM_LIGHT_SPOT) {
-            float3 p = s->lights[i].prm.position;
+    for (int i = 0; i < s->nlights; i++) { /* point and spot lights count too (open scenes) */
+        float3 p;
+        if (s->lights[i].ops->bounds_point && s->lights[i].ops->bounds_point(&s->lights[i].prm, &p)) {
             float c[3] = {p.x, p.y, p.z};
             for (int k = 0; k < 3; k++) {
                 lo[k] = fmin(lo[k], c[k]);
                 hi[k] = fmax(hi[k], c[k]);
             }
         }
+    }
     if (lo[0] > hi[0]) {
         for (int k = 0; k < 3; k++) lo[k] = hi[k] = 0.0;
     }
@@ -215,7 +192,6 @@ pm_status pm_scene_build(const pm_scene_desc *d, pm_scene **out, pm_error *err)
     s->radius = 0.5f * f3_len(f3_sub(s->hi, s->lo));
     if (!(s->radius > 0.0f)) s->radius = 1.0f;
     s->extent = s->radius;
-    for (int i = 0; i < s->nlights; i++) pm_light_prepare(&s->lights[i], s);
 
     /* Shapes whose material emits become lights (sampled by area; the shape keeps its
      * material). CSG solids only emit where rays hit them: they have no area sampling. */

@@ -1,5 +1,5 @@
-/* scene_desc.c — the scene description's parameter tables (shapes, lights, camera) and its
- * destructor. The tables are the contract of the JSON scene format (see proto/scene.md). */
+/* scene_desc.c — the scene description's parameter tables (shapes, camera; each light's is in
+ * its file, core/lights/) and its destructor. The tables are the contract of the JSON scene format (see proto/scene.md). */
 #include <stdlib.h>
 #include <string.h>
 
@@ -7,7 +7,6 @@
 #include "pm_scene.h"
 
 #define SP(f) offsetof(pm_shape_params, f)
-#define LP(f) offsetof(pm_light_params, f)
 #define CP(f) offsetof(pm_camera_desc, f)
 #define BIG 1e7
 #define REQ PM_PF_REQUIRED
@@ -66,48 +65,6 @@ static const pm_shape_kind shape_kinds[] = {
     {"csg", PM_SHAPE_CSG, csg_params, "constructive solid geometry: union, intersection or difference of two solids"},
     {NULL, 0, NULL, NULL}};
 
-#define RAD_MAX 1e9
-static const pm_param area_params[] = {
-    {"shape.type", PM_P_STRING, 0, {0, 0, 0}, 0, 0, REQ, NULL, "\"quad\" (the emitting shape)"},
-    {"shape.origin", PM_P_VEC3, LP(origin), {0, 0, 0}, -BIG, BIG, REQ, NULL, "quad corner"},
-    {"shape.edge1", PM_P_VEC3, LP(edge1), {1, 0, 0}, -BIG, BIG, REQ, NULL, "quad edge; emits toward edge1 × edge2"},
-    {"shape.edge2", PM_P_VEC3, LP(edge2), {0, 0, 1}, -BIG, BIG, REQ, NULL, "quad edge"},
-    {"radiance", PM_P_RGB, LP(radiance), {1, 1, 1}, 0, RAD_MAX, REQ, NULL, "emitted radiance (W/(m²·sr))"},
-    PM_PARAM_END};
-static const pm_param sphere_light_params[] = {
-    {"center", PM_P_VEC3, LP(center), {0, 0, 0}, -BIG, BIG, REQ, NULL, "centre"},
-    {"radius", PM_P_FLOAT, LP(radius), {1, 0, 0}, 0, BIG, REQ | PM_PF_MIN_EXCL, NULL, "radius"},
-    {"radiance", PM_P_RGB, LP(radiance), {1, 1, 1}, 0, RAD_MAX, REQ, NULL, "emitted radiance"},
-    PM_PARAM_END};
-static const pm_param point_params[] = {
-    {"position", PM_P_VEC3, LP(position), {0, 0, 0}, -BIG, BIG, REQ, NULL, "position"},
-    {"intensity", PM_P_RGB, LP(intensity), {1, 1, 1}, 0, 1e15, REQ, NULL, "radiant intensity (W/sr)"},
-    PM_PARAM_END};
-
-static const pm_param spot_params[] = {
-    {"position", PM_P_VEC3, LP(position), {0, 0, 0}, -BIG, BIG, REQ, NULL, "position"},
-    {"direction", PM_P_DIR3, LP(direction), {0, -1, 0}, -BIG, BIG, REQ, NULL, "axis of the cone (the direction light travels)"},
-    {"intensity", PM_P_RGB, LP(intensity), {1, 1, 1}, 0, 1e15, REQ, NULL, "radiant intensity on the axis (W/sr)"},
-    {"inner_deg", PM_P_FLOAT, LP(inner_deg), {20, 0, 0}, 0, 90, 0, NULL, "half-angle of full intensity (≤ outer_deg)"},
-    {"outer_deg", PM_P_FLOAT, LP(outer_deg), {30, 0, 0}, 0, 90, PM_PF_MIN_EXCL, NULL,
-     "half-angle where the intensity reaches 0 (smoothstep in cos θ between)"},
-    PM_PARAM_END};
-static const pm_param directional_params[] = {
-    {"direction", PM_P_DIR3, LP(direction), {0, -1, 0}, -BIG, BIG, REQ, NULL, "the direction light travels"},
-    {"irradiance", PM_P_RGB, LP(irradiance), {1, 1, 1}, 0, 1e15, REQ, NULL,
-     "irradiance on a surface perpendicular to the direction (W/m²)"},
-    PM_PARAM_END};
-
-static const pm_light_kind light_kinds[] = {
-    {"area", PM_LIGHT_AREA, area_params, "a one-sided rectangular area light (visible to camera rays)"},
-    {"sphere", PM_LIGHT_SPHERE, sphere_light_params, "a spherical area light"},
-    {"point", PM_LIGHT_POINT, point_params, "an isotropic point light"},
-    {"spot", PM_LIGHT_SPOT, spot_params, "a spot light: a point light limited to a cone with a smooth edge"},
-    {"directional", PM_LIGHT_DIRECTIONAL, directional_params, "a distant light: parallel rays from one direction"},
-    {"environment", PM_LIGHT_ENVIRONMENT, pm_environment_light_params,
-     "light from infinitely far away in every direction: uniform radiance or a lat-long image"},
-    {NULL, 0, NULL, NULL}};
-
 static const pm_param camera_params[] = {
     {"position", PM_P_VEC3, CP(position), {0, 0, 0}, -BIG, BIG, REQ, NULL, "eye position"},
     {"look_at", PM_P_VEC3, CP(look_at), {0, 0, 1}, -BIG, BIG, REQ, NULL, "point looked at (≠ position)"},
@@ -119,7 +76,6 @@ static const pm_param camera_params[] = {
     PM_PARAM_END};
 
 const pm_shape_kind *pm_shape_kinds(void) { return shape_kinds; }
-const pm_light_kind *pm_light_kinds(void) { return light_kinds; }
 const pm_param *pm_camera_params(void) { return camera_params; }
 
 void pm_mesh_free(pm_mesh *m)

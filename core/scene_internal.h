@@ -51,9 +51,10 @@ struct pm_light {
     rgb emission;
     pm_distrib1d tris;
     /* point/spot projection map: emit only into the cone (axis proj_frame.n, 1 - cos θ = proj_omc)
-     * that the scene's bounding sphere subtends; set by the build when the light is outside it */
+     * that the scene's bounding sphere subtends; set by prepare when the light is outside it */
     bool proj;
     double proj_omc;        /* 1 - cos θ of that cone */
+    double proj_full_omc;   /* 1 - cos θ of the light's whole emission (2: the sphere) */
     pm_frame proj_frame;
     /* directional: the emission disc (centre, radius) covering the geometry's bounding sphere */
     float3 disc_center;
@@ -62,7 +63,14 @@ struct pm_light {
     void *priv;             /* a light type's own built data (ops->prepare makes it, ops->release frees it) */
 };
 
+/* A light type: one file in core/lights/ defines one of these (its description and its
+ * operations) and one line of core/lights/lights.def registers it. */
 struct pm_light_ops {
+    /* the description: JSON "type" (NULL: never described, e.g. emissive shapes), doc and
+     * parameter table (fields of pm_light_params; drives parsing, validation, hashing, docs) */
+    const char *name;
+    const char *doc;
+    const pm_param *params;
     bool delta;
     bool (*sample_li)(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sample *out);
     float (*pdf_li)(const pm_light *l, float3 p, float3 wi, float3 q, float3 nq);
@@ -74,14 +82,23 @@ struct pm_light_ops {
     pm_status (*prepare)(pm_light *l, const pm_scene *s, int index, pm_error *err);
     void (*release)(pm_light *l);  /* optional: free what prepare made */
     bool infinite;                 /* seen by rays that escape the scene (pm_light_le with w = -d) */
+    /* Optional: the light is a shape (area, sphere): fill d->type and d->prm; the build adds it
+     * as geometry (material -1, the light's index) and sets l->shape and l->area. */
+    void (*shape)(const pm_light_params *prm, pm_shape_desc *d);
+    /* Optional: a point of the light the scene's bounds must contain (point, spot: open scenes). */
+    bool (*bounds_point)(const pm_light_params *prm, float3 *p);
 };
 
-/* Light types (core/lights/). init fills derived fields from prm; 0 on success. */
-extern const pm_light_ops pm_area_light_ops, pm_sphere_light_ops, pm_point_light_ops, pm_spot_light_ops,
-    pm_directional_light_ops, pm_emissive_light_ops, pm_environment_light_ops;
-/* Derived data of lights that depends on the built scene (bounds): spot cosines and frame,
- * projection maps, the directional disc. Called by pm_scene_build after the bounds. */
-void pm_light_prepare(pm_light *l, const struct pm_scene *s);
+/* The registered type (core/lights/lights.def), or NULL. */
+const pm_light_ops *pm_light_ops_of(pm_light_type t);
+/* Projection map of a point-like light at p emitting into a cone with 1 - cos θ = full_omc
+ * (2: every direction): aim photons at the cone the geometry's bounding sphere subtends when
+ * that is narrower (core/lights/prepare.c). For prepare hooks. */
+void pm_light_projection_prepare(pm_light *l, const pm_scene *s, float3 p, double full_omc);
+/* A bounds_point hook: the light's "position" (point, spot). */
+bool pm_light_bounds_position(const pm_light_params *prm, float3 *p);
+/* The bounding sphere of the geometry alone (a unit sphere at the origin without geometry). */
+void pm_light_geometry_sphere(const pm_scene *s, float3 *c, float *R);
 /* Make light l the emission of shape si of s (material emission em); 0, or -1 on OOM. */
 int pm_emissive_light_init(pm_light *l, const struct pm_scene *s, int si, rgb em);
 

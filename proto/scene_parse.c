@@ -392,10 +392,11 @@ static pm_status parse_light(const json_t *obj, int i, pm_light_desc *l, pm_scen
         }
     }
     if (l->type == PM_LIGHT_ENVIRONMENT) return check_environment(obj, l, path, d, base_dir, err);
-    if (l->type == PM_LIGHT_AREA) {
+    pm_shape_desc sd;
+    if (pm_light_desc_shape(l, &sd)) { /* a light that is a shape gets the shape's checks */
         char spath[PATH_LEN];
         path_cat(spath, path, ".shape");
-        return check_quad(l->prm.edge1, l->prm.edge2, spath, err);
+        return check_shape(obj, &sd, spath, base_dir, err);
     }
     return PM_OK;
 }

@@ -1,7 +1,7 @@
 /* area.c — the rectangular area light: a one-sided quad of uniform radiance, emitting on the
  * side of edge1 × edge2. Point sampling is uniform by area (converted to solid angle);
  * emission is a uniform point and a cosine-weighted direction. */
-#include "../scene_internal.h"
+#include "light_util.h"
 
 static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sample *out)
 {
@@ -49,4 +49,33 @@ static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_flo
 
 static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(l->prm.radiance, l->area * PM_PI); }
 
-const pm_light_ops pm_area_light_ops = {false, sample_li, pdf_li, le, sample_le, power, NULL, NULL, false};
+static void shape(const pm_light_params *prm, pm_shape_desc *d)
+{
+    d->type = PM_SHAPE_QUAD;
+    d->prm.origin = prm->origin;
+    d->prm.edge1 = prm->edge1;
+    d->prm.edge2 = prm->edge2;
+}
+
+static pm_status prepare(pm_light *l, const pm_scene *s, int index, pm_error *err)
+{
+    l->normal = f3_norm(f3_cross(l->prm.edge1, l->prm.edge2));
+    return PM_OK;
+}
+
+#define RAD_MAX 1e9
+static const pm_param params[] = {
+    {"shape.type", PM_P_STRING, 0, {0, 0, 0}, 0, 0, LIGHT_REQ, NULL, "\"quad\" (the emitting shape)"},
+    {"shape.origin", PM_P_VEC3, LP(origin), {0, 0, 0}, -LIGHT_BIG, LIGHT_BIG, LIGHT_REQ, NULL, "quad corner"},
+    {"shape.edge1", PM_P_VEC3, LP(edge1), {1, 0, 0}, -LIGHT_BIG, LIGHT_BIG, LIGHT_REQ, NULL,
+     "quad edge; emits toward edge1 × edge2"},
+    {"shape.edge2", PM_P_VEC3, LP(edge2), {0, 0, 1}, -LIGHT_BIG, LIGHT_BIG, LIGHT_REQ, NULL, "quad edge"},
+    {"radiance", PM_P_RGB, LP(radiance), {1, 1, 1}, 0, RAD_MAX, LIGHT_REQ, NULL, "emitted radiance (W/(m²·sr))"},
+    PM_PARAM_END};
+
+const pm_light_ops pm_area_light_ops = {
+    .name = "area", .params = params,
+    .doc = "a one-sided rectangular area light (visible to camera rays)",
+    .sample_li = sample_li, .pdf_li = pdf_li, .le = le, .sample_le = sample_le, .power = power,
+    .prepare = prepare, .shape = shape,
+};

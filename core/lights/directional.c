@@ -1,6 +1,6 @@
 /* directional.c — the distant light: irradiance E from one direction. A delta light; shadow
  * rays go to a point past the whole scene. Photons start on a disc perpendicular to the
- * direction, covering the geometry's bounding sphere and placed outside it (pm_light_prepare),
+ * direction, covering the geometry's bounding sphere and placed outside it (prepare),
  * so the emitted power is E times the disc's area. */
 #include "light_util.h"
 
@@ -33,4 +33,27 @@ static rgb power(const pm_light *l, const pm_scene *s)
     return f3_scale(l->prm.irradiance, PM_PI * l->disc_radius * l->disc_radius);
 }
 
-const pm_light_ops pm_directional_light_ops = {true, sample_li, NULL, NULL, sample_le, power, NULL, NULL, false};
+/* The disc: radius R, centred 2R up-light from the geometry's bounding sphere (outside it). */
+static pm_status prepare(pm_light *l, const pm_scene *s, int index, pm_error *err)
+{
+    float3 c;
+    float R;
+    pm_light_geometry_sphere(s, &c, &R);
+    l->frame = pm_frame_from_normal(f3_norm(l->prm.direction));
+    l->disc_radius = R;
+    l->disc_center = f3_madd(c, l->frame.n, -2.0f * R);
+    l->far_dist = 4.0f * R;
+    return PM_OK;
+}
+
+static const pm_param params[] = {
+    {"direction", PM_P_DIR3, LP(direction), {0, -1, 0}, -LIGHT_BIG, LIGHT_BIG, LIGHT_REQ, NULL, "the direction light travels"},
+    {"irradiance", PM_P_RGB, LP(irradiance), {1, 1, 1}, 0, 1e15, LIGHT_REQ, NULL,
+     "irradiance on a surface perpendicular to the direction (W/m²)"},
+    PM_PARAM_END};
+
+const pm_light_ops pm_directional_light_ops = {
+    .name = "directional", .params = params, .delta = true,
+    .doc = "a distant light: parallel rays from one direction",
+    .sample_li = sample_li, .sample_le = sample_le, .power = power, .prepare = prepare,
+};

@@ -8,6 +8,8 @@
 
 #include "light_util.h"
 
+extern const pm_light_ops pm_emissive_light_ops, pm_sphere_light_ops; /* lights.def */
+
 int pm_emissive_light_init(pm_light *l, const pm_scene *s, int si, rgb em)
 {
     const pm_shape *sh = &s->shapes[si];
@@ -143,4 +145,7 @@ static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_flo
 
 static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(l->emission, l->area * PM_PI); }
 
-const pm_light_ops pm_emissive_light_ops = {false, sample_li, pdf_li, le, sample_le, power, NULL, NULL, false};
+/* Not described (no name): the build makes one for every shape whose material emits. */
+const pm_light_ops pm_emissive_light_ops = {
+    .sample_li = sample_li, .pdf_li = pdf_li, .le = le, .sample_le = sample_le, .power = power,
+};

@@ -30,9 +30,7 @@
 #include "../pm_oiio.h"
 #include "light_util.h"
 
-#define LP(f) offsetof(pm_light_params, f)
-
-const pm_param pm_environment_light_params[] = {
+static const pm_param params[] = {
     {"radiance", PM_P_RGB, LP(radiance), {0, 0, 0}, 0, 1e9, 0, NULL,
      "uniform radiance from every direction (W/(m²·sr)); give this or file"},
     {"file", PM_P_STRING, LP(file), {0, 0, 0}, 0, 0, 0, NULL,
@@ -268,15 +266,10 @@ static void release(pm_light *l)
 }
 
 const pm_light_ops pm_environment_light_ops = {
-    .delta = false,
-    .sample_li = sample_li,
-    .pdf_li = pdf_li,
-    .le = le,
-    .sample_le = sample_le,
-    .power = power,
-    .prepare = prepare,
-    .release = release,
-    .infinite = true,
+    .name = "environment", .params = params, .delta = false, .infinite = true,
+    .doc = "light from infinitely far away in every direction: uniform radiance or a lat-long image",
+    .sample_li = sample_li, .pdf_li = pdf_li, .le = le, .sample_le = sample_le, .power = power,
+    .prepare = prepare, .release = release,
 };
 
 /* ---- public ---- */

@@ -6,6 +6,11 @@
 
 #include "../scene_internal.h"
 
+/* For the light types' parameter tables. */
+#define LP(f) offsetof(pm_light_params, f)
+#define LIGHT_BIG 1e7
+#define LIGHT_REQ PM_PF_REQUIRED
+
 /* A direction uniform in the cone around f->n with 1 - cos θmax = omc; density 1/(2π·omc). */
 static inline float3 pm_light_sample_cone(const pm_frame *f, double omc, pm_float2 u)
 {

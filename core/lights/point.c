@@ -1,6 +1,6 @@
 /* point.c — the isotropic point light: a delta light, one shadow ray per shading point.
  * Emission is uniform on the sphere of directions, or, when the light is outside the scene's
- * bounding sphere (a projection map, set by pm_light_prepare), uniform in the cone that sphere
+ * bounding sphere (a projection map, set by prepare), uniform in the cone that sphere
  * subtends, each photon carrying I times the cone's solid angle: no photon is wasted on
  * directions that cannot hit anything, and the emitted power stays exact. */
 #include "light_util.h"
@@ -37,4 +37,20 @@ static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_flo
 
 static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(l->prm.intensity, 4.0f * PM_PI); }
 
-const pm_light_ops pm_point_light_ops = {true, sample_li, NULL, NULL, sample_le, power, NULL, NULL, false};
+static pm_status prepare(pm_light *l, const pm_scene *s, int index, pm_error *err)
+{
+    pm_light_projection_prepare(l, s, l->prm.position, 2.0);
+    return PM_OK;
+}
+
+static const pm_param params[] = {
+    {"position", PM_P_VEC3, LP(position), {0, 0, 0}, -LIGHT_BIG, LIGHT_BIG, LIGHT_REQ, NULL, "position"},
+    {"intensity", PM_P_RGB, LP(intensity), {1, 1, 1}, 0, 1e15, LIGHT_REQ, NULL, "radiant intensity (W/sr)"},
+    PM_PARAM_END};
+
+const pm_light_ops pm_point_light_ops = {
+    .name = "point", .params = params, .delta = true,
+    .doc = "an isotropic point light",
+    .sample_li = sample_li, .sample_le = sample_le, .power = power, .prepare = prepare,
+    .bounds_point = pm_light_bounds_position,
+};

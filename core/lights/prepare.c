@@ -1,39 +1,23 @@
-/* prepare.c — light data that depends on the built scene's bounds (pm_light_prepare): the
- * spot's cosines and frame, the projection maps of point and spot lights, and the directional
- * light's emission disc. Also the public pm_light_projection query for the render's decisions. */
+/* prepare.c — what the point-like lights share once the scene's bounds are known: the
+ * projection map (pm_light_projection_prepare, from the prepare hooks of point.c and spot.c)
+ * and the public pm_light_projection query for the render's decisions. */
 #include "light_util.h"
 
-void pm_light_prepare(pm_light *l, const pm_scene *s)
+void pm_light_projection_prepare(pm_light *l, const pm_scene *s, float3 p, double full_omc)
 {
-    float3 c = s->has_geometry ? s->geo_center : f3s(0.0f);
-    float R = s->has_geometry && s->geo_radius > 0.0f ? s->geo_radius : 1.0f;
     l->proj = false;
-    if (l->type == PM_LIGHT_SPOT || l->type == PM_LIGHT_DIRECTIONAL) l->frame = pm_frame_from_normal(f3_norm(l->prm.direction));
-    if (l->type == PM_LIGHT_SPOT) {
-        float outer = l->prm.outer_deg, inner = fminf(l->prm.inner_deg, outer);
-        l->cos_outer = cosf(outer * (PM_PI / 180.0f));
-        l->cos_inner = cosf(inner * (PM_PI / 180.0f));
-    }
-    if (l->type == PM_LIGHT_DIRECTIONAL) {
-        /* The disc: radius R, centred 2R up-light from the sphere's centre (outside it). */
-        l->disc_radius = R;
-        l->disc_center = f3_madd(c, l->frame.n, -2.0f * R);
-        l->far_dist = 4.0f * R;
-    }
-    if ((l->type == PM_LIGHT_POINT || l->type == PM_LIGHT_SPOT) && s->has_geometry) {
-        /* Outside the bounding sphere every direction that can hit geometry lies in the cone
-         * the sphere subtends: aim photons there only (Jensen's projection map, as a cone). */
-        double omc;
-        float3 axis;
-        if (pm_light_sphere_cone(l->prm.position, c, R, &omc, &axis)) {
-            double spot_omc = 2.0;
-            if (l->type == PM_LIGHT_SPOT) spot_omc = 1.0 - cos((double)l->prm.outer_deg * (M_PI / 180.0));
-            if (omc < spot_omc) {
-                l->proj = true;
-                l->proj_omc = omc;
-                l->proj_frame = pm_frame_from_normal(axis);
-            }
-        }
+    l->proj_full_omc = full_omc;
+    if (!s->has_geometry) return;
+    float3 c = s->geo_center;
+    float R = s->geo_radius > 0.0f ? s->geo_radius : 1.0f;
+    /* Outside the bounding sphere every direction that can hit geometry lies in the cone
+     * the sphere subtends: aim photons there only (Jensen's projection map, as a cone). */
+    double omc;
+    float3 axis;
+    if (pm_light_sphere_cone(p, c, R, &omc, &axis) && omc < full_omc) {
+        l->proj = true;
+        l->proj_omc = omc;
+        l->proj_frame = pm_frame_from_normal(axis);
     }
 }
 
@@ -43,8 +27,19 @@ bool pm_light_projection(const pm_light *l, float *fraction)
         if (fraction) *fraction = 1.0f;
         return false;
     }
-    double full = 2.0;
-    if (l->type == PM_LIGHT_SPOT) full = 1.0 - cos((double)l->prm.outer_deg * (M_PI / 180.0));
-    if (fraction) *fraction = (float)(l->proj_omc / full);
+    if (fraction) *fraction = (float)(l->proj_omc / l->proj_full_omc);
     return true;
+}
+
+bool pm_light_bounds_position(const pm_light_params *prm, float3 *p)
+{
+    *p = prm->position;
+    return true;
+}
+
+/* The bounding sphere of the geometry alone (unit sphere at the origin without geometry). */
+void pm_light_geometry_sphere(const pm_scene *s, float3 *c, float *R)
+{
+    *c = s->has_geometry ? s->geo_center : f3s(0.0f);
+    *R = s->has_geometry && s->geo_radius > 0.0f ? s->geo_radius : 1.0f;
 }

@@ -1,7 +1,7 @@
 /* sphere.c — the spherical area light: uniform radiance leaving a sphere. From outside, point
  * sampling picks a direction uniformly in the cone the sphere subtends (lower variance than
  * area sampling); emission is a uniform surface point and a cosine-weighted direction. */
-#include "../scene_internal.h"
+#include "light_util.h"
 
 /* 1 - cos θmax and sin² θmax of the cone the sphere subtends from p, in double precision so
  * tiny or distant lights keep their solid angle. Returns false if p is inside the sphere. */
@@ -71,4 +71,22 @@ static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_flo
 
 static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(l->prm.radiance, l->area * PM_PI); }
 
-const pm_light_ops pm_sphere_light_ops = {false, sample_li, pdf_li, le, sample_le, power, NULL, NULL, false};
+static void shape(const pm_light_params *prm, pm_shape_desc *d)
+{
+    d->type = PM_SHAPE_SPHERE;
+    d->prm.center = prm->center;
+    d->prm.radius = prm->radius;
+}
+
+static const pm_param params[] = {
+    {"center", PM_P_VEC3, LP(center), {0, 0, 0}, -LIGHT_BIG, LIGHT_BIG, LIGHT_REQ, NULL, "centre"},
+    {"radius", PM_P_FLOAT, LP(radius), {1, 0, 0}, 0, LIGHT_BIG, LIGHT_REQ | PM_PF_MIN_EXCL, NULL, "radius"},
+    {"radiance", PM_P_RGB, LP(radiance), {1, 1, 1}, 0, 1e9, LIGHT_REQ, NULL, "emitted radiance"},
+    PM_PARAM_END};
+
+const pm_light_ops pm_sphere_light_ops = {
+    .name = "sphere", .params = params,
+    .doc = "a spherical area light",
+    .sample_li = sample_li, .pdf_li = pdf_li, .le = le, .sample_le = sample_le, .power = power,
+    .shape = shape,
+};

@@ -1,7 +1,7 @@
 /* spot.c — the spot light: a point light whose intensity is I inside the inner cone, zero
  * outside the outer cone, and a smoothstep in cos θ between (as pbrt does). A delta light.
  * Emission samples directions uniformly in the outer cone, or in the cone subtending the scene's
- * bounding sphere when that is narrower (projection map, see pm_light_prepare); the falloff
+ * bounding sphere when that is narrower (projection map, see prepare); the falloff
  * is the photon's weight. */
 #include "light_util.h"
 
@@ -48,4 +48,29 @@ static rgb power(const pm_light *l, const pm_scene *s)
     return f3_scale(l->prm.intensity, (float)(2.0 * M_PI * (omi + 0.5 * (omc - omi))));
 }
 
-const pm_light_ops pm_spot_light_ops = {true, sample_li, NULL, NULL, sample_le, power, NULL, NULL, false};
+static pm_status prepare(pm_light *l, const pm_scene *s, int index, pm_error *err)
+{
+    l->frame = pm_frame_from_normal(f3_norm(l->prm.direction));
+    float outer = l->prm.outer_deg, inner = fminf(l->prm.inner_deg, outer);
+    l->cos_outer = cosf(outer * (PM_PI / 180.0f));
+    l->cos_inner = cosf(inner * (PM_PI / 180.0f));
+    pm_light_projection_prepare(l, s, l->prm.position, 1.0 - cos((double)l->prm.outer_deg * (M_PI / 180.0)));
+    return PM_OK;
+}
+
+static const pm_param params[] = {
+    {"position", PM_P_VEC3, LP(position), {0, 0, 0}, -LIGHT_BIG, LIGHT_BIG, LIGHT_REQ, NULL, "position"},
+    {"direction", PM_P_DIR3, LP(direction), {0, -1, 0}, -LIGHT_BIG, LIGHT_BIG, LIGHT_REQ, NULL,
+     "axis of the cone (the direction light travels)"},
+    {"intensity", PM_P_RGB, LP(intensity), {1, 1, 1}, 0, 1e15, LIGHT_REQ, NULL, "radiant intensity on the axis (W/sr)"},
+    {"inner_deg", PM_P_FLOAT, LP(inner_deg), {20, 0, 0}, 0, 90, 0, NULL, "half-angle of full intensity (≤ outer_deg)"},
+    {"outer_deg", PM_P_FLOAT, LP(outer_deg), {30, 0, 0}, 0, 90, PM_PF_MIN_EXCL, NULL,
+     "half-angle where the intensity reaches 0 (smoothstep in cos θ between)"},
+    PM_PARAM_END};
+
+const pm_light_ops pm_spot_light_ops = {
+    .name = "spot", .params = params, .delta = true,
+    .doc = "a spot light: a point light limited to a cone with a smooth edge",
+    .sample_li = sample_li, .sample_le = sample_le, .power = power, .prepare = prepare,
+    .bounds_point = pm_light_bounds_position,
+};

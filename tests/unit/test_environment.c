@@ -88,7 +88,7 @@ static pm_scene *build(pm_scene_desc *d)
 static pm_light_desc *add_env(pm_scene_desc *d)
 {
     pm_light_desc *l = ts_add_light(d, PM_LIGHT_ENVIRONMENT);
-    pm_params_set_defaults(pm_environment_light_params, &l->prm);
+    pm_params_set_defaults(pm_light_kind_find("environment")->params, &l->prm);
     return l;
 }
 static void add_env_uniform(pm_scene_desc *d, float L) { add_env(d)->prm.radiance = f3s(L); }

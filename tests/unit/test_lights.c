@@ -11,7 +11,8 @@
  *     pm_light_pdf_li gives the sample's density (what MIS relies on).
  * Lights: area, sphere, point (inside the scene and outside it, with a projection map), spot
  * (the same two cases), directional, and emissive quads, meshes, spheres, disks and
- * cylinders (shapes whose material emits). */
+ * cylinders (shapes whose material emits); and light_cases[], one row per type of the
+ * registry (core/lights/lights.def), which fails for a type without a row. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -310,6 +311,68 @@ static void test_emissive_shapes(void **state)
     pm_scene_free(s);
 }
 
+/* ---- the registry's table: one row per described light type (docs/EXTENDING.md) ----
+ * Each row builds its light through the type's own parameter table (by JSON name), inside an
+ * optional enclosing sphere of radius 6 (so point-like lights are inside the bounds: no
+ * projection map), and checks emission against point sampling on a receiver sphere and the
+ * mean emission weight against the analytic power. A described type without a row fails. */
+typedef struct {
+    const char *type;
+    struct { const char *name; int n; float v[3]; } p[5];
+    bool enclosure;
+    float3 c;
+    float rho;
+    double power;          /* analytic power (mean over channels) */
+} light_case;
+
+#define SQ(x) ((x) * (x))
+static const light_case light_cases[] = {
+    {"area", {{"shape.origin", 3, {-0.5f, 1.0f, -0.25f}}, {"shape.edge1", 3, {1, 0, 0}}, {"shape.edge2", 3, {0, 0, 0.5f}},
+              {"radiance", 3, {2, 3, 4}}}, false, {0, -0.5f, 0}, 0.4f, 3.0 * 0.5 * M_PI},
+    {"sphere", {{"center", 3, {1.2f, 0, 0}}, {"radius", 1, {0.3f}}, {"radiance", 3, {5, 5, 5}}}, false, {0, -0.5f, 0},
+     0.4f, 5.0 * 4.0 * M_PI * 0.09 * M_PI},
+    {"point", {{"position", 3, {0.3f, 2.0f, 0.1f}}, {"intensity", 3, {1, 2, 3}}}, true, {0, 0, 0}, 0.5f, 2.0 * 4.0 * M_PI},
+    {"spot", {{"position", 3, {0.2f, 2.0f, -0.1f}}, {"direction", 3, {0, -1, 0}}, {"intensity", 3, {4, 4, 4}},
+              {"inner_deg", 1, {8}}, {"outer_deg", 1, {20}}}, true, {0, 0, 0}, 0.5f, 0 /* below: the smoothstep cone */},
+    {"directional", {{"direction", 3, {0, -1, 0}}, {"irradiance", 3, {1.5f, 1.5f, 1.5f}}}, true, {1, 0, 0}, 0.8f,
+     1.5 * M_PI * 3.0 * SQ(6.0) /* E π R², R = √3·6 (the enclosure's box) */},
+    /* no geometry: the environment's disc has radius 1 at the origin; power π R² · 4π L */
+    {"environment", {{"radiance", 3, {0.7f, 0.7f, 0.7f}}}, false, {0, 0, 0}, 0.5f, M_PI * 4.0 * M_PI * 0.7},
+};
+#undef SQ
+
+static void test_registry_cases(void **state)
+{
+    for (const pm_light_kind *k = pm_light_kinds(); k->name; k++) {
+        bool found = false;
+        for (size_t i = 0; i < sizeof light_cases / sizeof *light_cases; i++) found |= !strcmp(light_cases[i].type, k->name);
+        if (!found) fail_msg("light type \"%s\" has no row in light_cases[]", k->name);
+    }
+    for (size_t i = 0; i < sizeof light_cases / sizeof *light_cases; i++) {
+        const light_case *c = &light_cases[i];
+        const pm_light_kind *k = pm_light_kind_find(c->type);
+        if (!k) fail_msg("light_cases[%zu]: no light type \"%s\"", i, c->type);
+        pm_scene_desc d;
+        memset(&d, 0, sizeof d);
+        ts_set_camera(&d, f3(0, 0, 0), f3(0, 0, 1), f3(0, 1, 0), 40.0f, 8, 8);
+        if (c->enclosure) ts_add_sphere(&d, f3(0, 0, 0), 6.0f, ts_add_lambert(&d, "white", 0.5f, 0.5f, 0.5f));
+        pm_light_desc *l = ts_add_light(&d, k->type);
+        pm_params_set_defaults(k->params, &l->prm);
+        for (int j = 0; j < 5 && c->p[j].name; j++)
+            if (ts_param_setf(k->params, &l->prm, c->p[j].name, c->p[j].v, c->p[j].n) != 0)
+                fail_msg("light_cases[%zu] (%s): no parameter \"%s\"", i, c->type, c->p[j].name);
+        pm_scene *s = build(&d);
+        double power = c->power;
+        if (!strcmp(c->type, "spot")) {
+            double ci = cos(8.0 * M_PI / 180), co = cos(20.0 * M_PI / 180);
+            power = 4.0 * 2.0 * M_PI * ((1 - ci) + 0.5 * (ci - co));
+        }
+        int li = pm_scene_nlights(s) - 1;
+        check_light(s, li, c->c, c->rho, f3s((float)power));
+        pm_scene_free(s);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -317,6 +380,7 @@ int main(void)
         cmocka_unit_test(test_delta_lights),
         cmocka_unit_test(test_projection_maps),
         cmocka_unit_test(test_emissive_shapes),
+        cmocka_unit_test(test_registry_cases),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
