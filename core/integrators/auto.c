@@ -222,9 +222,7 @@ static pm_status prepare(pm_render_ctx *rc, pm_error *err)
 }
 
 const pm_integrator_type pm_integrator_auto = {
-    .name = "auto",
+    .name = "auto", .prepare = prepare, .li = li,
     .doc = "picks path, photonmap or sppm from a short pilot (lowest predicted error in the budget)",
     .kind = PM_INTEGRATOR_PER_SAMPLE,
-    .prepare = prepare,
-    .li = li,
 };

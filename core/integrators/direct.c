@@ -61,10 +61,7 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
 }
 
 const pm_integrator_type pm_integrator_direct = {
-    .name = "direct",
+    .name = "direct", .prepare = prepare, .li = li,
     .doc = "ray tracing of direct light with N shadow rays per area light and specular recursion",
-    .layers = pm_component_layers,
-    .kind = PM_INTEGRATOR_PER_SAMPLE,
-    .prepare = prepare,
-    .li = li,
+    .layers = pm_component_layers, .kind = PM_INTEGRATOR_PER_SAMPLE,
 };

@@ -102,10 +102,7 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
 }
 
 const pm_integrator_type pm_integrator_path = {
-    .name = "path",
+    .name = "path", .prepare = prepare, .li = li,
     .doc = "path tracing with next-event estimation, MIS and Russian roulette (unbiased reference)",
-    .layers = pm_component_layers,
-    .kind = PM_INTEGRATOR_PER_SAMPLE,
-    .prepare = prepare,
-    .li = li,
+    .layers = pm_component_layers, .kind = PM_INTEGRATOR_PER_SAMPLE,
 };

@@ -204,12 +204,7 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
 }
 
 const pm_integrator_type pm_integrator_photonmap = {
-    .name = "photonmap",
+    .name = "photonmap", .prepare = prepare, .li = li, .cleanup = pm_pm_cleanup,
     .doc = "photon mapping: direct by shadow rays, caustic map, final gathering on the global map",
-    .layers = pm_component_layers,
-    .kind = PM_INTEGRATOR_PER_SAMPLE,
-    .uses_photon_maps = true,
-    .prepare = prepare,
-    .li = li,
-    .cleanup = pm_pm_cleanup,
+    .layers = pm_component_layers, .kind = PM_INTEGRATOR_PER_SAMPLE, .uses_photon_maps = true,
 };

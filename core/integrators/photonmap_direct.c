@@ -49,12 +49,8 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
 }
 
 const pm_integrator_type pm_integrator_photonmap_direct = {
-    .name = "photonmap-direct",
+    .name = "photonmap-direct", .prepare = prepare, .li = li, .cleanup = pm_pm_cleanup,
     .doc = "direct visualisation of the global photon map at the first non-specular hit",
-    .layers = NULL, /* beauty only: the estimate does not separate components */
-    .kind = PM_INTEGRATOR_PER_SAMPLE,
-    .uses_photon_maps = true,
-    .prepare = prepare,
-    .li = li,
-    .cleanup = pm_pm_cleanup,
+    /* layers NULL: beauty only, the estimate does not separate components */
+    .layers = NULL, .kind = PM_INTEGRATOR_PER_SAMPLE, .uses_photon_maps = true,
 };

@@ -246,9 +246,7 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
 }
 
 const pm_integrator_type pm_integrator_sppm = {
-    .name = "sppm",
+    .name = "sppm", .run = run,
     .doc = "stochastic progressive photon mapping: eye and photon passes with shrinking radii (consistent)",
-    .layers = pm_component_layers,
-    .kind = PM_INTEGRATOR_WHOLE_IMAGE,
-    .run = run,
+    .layers = pm_component_layers, .kind = PM_INTEGRATOR_WHOLE_IMAGE,
 };
