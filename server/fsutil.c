@@ -1,5 +1,4 @@
-/* fsutil.c — atomic file writes (tmp + fsync + rename + directory fsync), mkdir -p, and
- * wall-clock time formatting. */
+/* fsutil.c — mkdir -p and wall-clock time formatting (atomic writes: core/pm_atomic_file.h). */
 #include "fsutil.h"
 
 #include <errno.h>
@@ -11,63 +10,6 @@
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
-
-static void fsync_dir_of(const char *path)
-{
-    char dir[PATH_MAX];
-    snprintf(dir, sizeof dir, "%s", path);
-    char *slash = strrchr(dir, '/');
-    if (slash == dir)
-        slash[1] = 0;
-    else if (slash)
-        *slash = 0;
-    else
-        snprintf(dir, sizeof dir, ".");
-    int fd = open(dir, O_RDONLY | O_DIRECTORY);
-    if (fd >= 0) {
-        fsync(fd);
-        close(fd);
-    }
-}
-
-pm_status pm_write_file_atomic(const char *path, const void *data, size_t len, pm_error *err)
-{
-    char tmp[PATH_MAX];
-    static _Atomic unsigned counter;
-    int n = snprintf(tmp, sizeof tmp, "%s.tmp.%d.%u", path, (int)getpid(), ++counter);
-    if (n < 0 || (size_t)n >= sizeof tmp)
-        return pm_error_set(err, PM_ERR_IO, NULL, "path too long: %s", path);
-    int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0)
-        return pm_error_set(err, PM_ERR_IO, NULL, "cannot create %s: %s", tmp, strerror(errno));
-    const char *p = data;
-    size_t left = len;
-    while (left > 0) {
-        ssize_t w = write(fd, p, left);
-        if (w < 0 && errno == EINTR)
-            continue;
-        if (w <= 0) {
-            int e = errno;
-            close(fd);
-            unlink(tmp);
-            return pm_error_set(err, PM_ERR_IO, NULL, "cannot write %s: %s", tmp, strerror(e));
-        }
-        p += w;
-        left -= (size_t)w;
-    }
-    if (fsync(fd) != 0 || close(fd) != 0) {
-        int e = errno;
-        unlink(tmp);
-        return pm_error_set(err, PM_ERR_IO, NULL, "cannot sync %s: %s", tmp, strerror(e));
-    }
-    if (rename(tmp, path) != 0) {
-        int e = errno;
-        unlink(tmp);
-        return pm_error_set(err, PM_ERR_IO, NULL, "cannot rename %s: %s", tmp, strerror(e));
-    }
-    fsync_dir_of(path);
-    return PM_OK;
-}
 
 pm_status pm_mkdir_p(const char *path, pm_error *err)
 {

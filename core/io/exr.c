@@ -1,7 +1,7 @@
 /* exr.c — OpenEXR files through the OpenEXR 3 Core C API (openexr.h, -lOpenEXRCore).
  * Writing: one scanline part, ZIP, float or half; film layer 0 as R,G,B, every other layer L
  * as L.R, L.G, L.B; data window = the film's region, display window = the full image; the
- * film's metadata as string attributes "photond:KEY"; atomic (PATH.tmp.PID, then rename()).
+ * film's metadata as string attributes "photond:KEY"; atomic (pm_atomic_file.h).
  * Reading: any scanline channel layout back into a film ("R,G,B" -> "beauty", "X.R,X.G,X.B"
  * -> "X", a lone "Y" replicated), windows kept, string attributes back into metadata; of a
  * multi-part file the first part; tiled and deep files are refused (pm_image_read sends tiled
@@ -18,6 +18,7 @@
 
 #include <openexr.h>
 
+#include "pm_atomic_file.h"
 #include "pm_image_io.h"
 #include "pm_limits.h"
 
@@ -196,8 +197,8 @@ pm_status pm_exr_write(const char *path, const pm_film *f, int half_float, pm_er
             return pm_error_set(err, PM_ERR_INVALID, "output", "writing '%s': film layer %d has no pixels", path, l);
 
     char tmp[4096];
-    if (snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid()) >= (int)sizeof tmp)
-        return pm_error_set(err, PM_ERR_INVALID, "output", "output path '%.200s...' is too long", path);
+    pm_status st = pm_atomic_tmp_name(tmp, sizeof tmp, path, NULL, "output", err);
+    if (st != PM_OK) return st;
 
     exr_context_initializer_t init;
     exr_init_ctx(&init);
@@ -209,7 +210,7 @@ pm_status pm_exr_write(const char *path, const pm_film *f, int half_float, pm_er
         return pm_error_set(err, PM_ERR_IO, "output", "cannot create '%s': %s", tmp, exr_detail(rv));
     }
 
-    pm_status st = exr_define_part(ctxt, f, half_float, path, err);
+    st = exr_define_part(ctxt, f, half_float, path, err);
     if (st == PM_OK) {
         rv = exr_write_header(ctxt);
         if (rv != EXR_ERR_SUCCESS)
@@ -221,17 +222,12 @@ pm_status pm_exr_write(const char *path, const pm_film *f, int half_float, pm_er
     if (st == PM_OK && rv != EXR_ERR_SUCCESS)
         st = pm_error_set(err, PM_ERR_IO, "output", "finishing '%s': %s", path, exr_detail(rv));
 
-    /* Flush to disk before the rename so a crash never leaves a truncated file at PATH. */
-    if (st == PM_OK) {
-        int fd = open(tmp, O_RDONLY);
-        if (fd < 0 || fsync(fd) != 0)
-            st = pm_error_set(err, PM_ERR_IO, "output", "flushing '%s': %s", tmp, strerror(errno));
-        if (fd >= 0) close(fd);
+    /* Flushed and renamed, so a crash never leaves a truncated file at PATH. */
+    if (st != PM_OK) {
+        unlink(tmp);
+        return st;
     }
-    if (st == PM_OK && rename(tmp, path) != 0)
-        st = pm_error_set(err, PM_ERR_IO, "output", "renaming '%s' to '%s': %s", tmp, path, strerror(errno));
-    if (st != PM_OK) unlink(tmp);
-    return st;
+    return pm_atomic_commit(tmp, path, "output", err);
 }
 
 /* ------------------------------------------------------------------------------------------ */

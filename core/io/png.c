@@ -1,7 +1,7 @@
 /* png.c — 8-bit output and generic image input. Converts a film layer to 8-bit sRGB (value *
  * 2^exposure, NaN -> 0, clamp to [0,1], the exact IEC 61966-2-1 sRGB curve, round to nearest)
- * and hands it to the OpenImageIO shim, either as a file written atomically (PATH.tmp.PID.EXT,
- * then rename(); the extension picks the format) or as PNG bytes in memory. pm_image_read
+ * and hands it to the OpenImageIO shim, either as a file written atomically (pm_atomic_file.h;
+ * the temporary name ends in PATH's extension, which picks the format) or as PNG bytes in memory. pm_image_read
  * sends OpenEXR files (recognised by their magic number) to pm_exr_read and everything else
  * to OpenImageIO. Owns only the temporary buffers of one call. */
 #include <errno.h>
@@ -13,6 +13,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "pm_atomic_file.h"
 #include "pm_image_io.h"
 #include "pm_oiio.h"
 
@@ -66,9 +67,9 @@ pm_status pm_png_write(const char *path, const pm_film *f, int layer, float expo
     const char *dot = strrchr(path, '.');
     const char *ext = (dot && (!slash || dot > slash + 1)) ? dot : ".png";
     char tmp[4096];
-    if (snprintf(tmp, sizeof tmp, "%s.tmp.%ld%s", path, (long)getpid(), ext) >= (int)sizeof tmp) {
+    if ((st = pm_atomic_tmp_name(tmp, sizeof tmp, path, ext, "output", err)) != PM_OK) {
         free(px);
-        return pm_error_set(err, PM_ERR_INVALID, "output", "output path '%.200s...' is too long", path);
+        return st;
     }
     char msg[256] = "";
     if (pm_oiio_write_rgb8(tmp, f->width, f->height, px, msg, sizeof msg) != 0) {
@@ -77,14 +78,8 @@ pm_status pm_png_write(const char *path, const pm_film *f, int layer, float expo
         return pm_error_set(err, PM_ERR_IO, "output", "%s: %s", what, msg);
     }
     free(px);
-    /* Flush before the rename so a crash never leaves a partial file at PATH. */
-    int fd = open(tmp, O_RDONLY);
-    if (fd < 0 || fsync(fd) != 0) st = pm_error_set(err, PM_ERR_IO, "output", "flushing '%s': %s", tmp, strerror(errno));
-    if (fd >= 0) close(fd);
-    if (st == PM_OK && rename(tmp, path) != 0)
-        st = pm_error_set(err, PM_ERR_IO, "output", "renaming '%s' to '%s': %s", tmp, path, strerror(errno));
-    if (st != PM_OK) unlink(tmp);
-    return st;
+    /* Flushed and renamed, so a crash never leaves a partial file at PATH. */
+    return pm_atomic_commit(tmp, path, "output", err);
 }
 
 pm_status pm_png_encode(const pm_film *f, int layer, float exposure, unsigned char **buf, size_t *len, pm_error *err)

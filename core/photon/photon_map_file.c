@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "photon_map_internal.h"
+#include "pm_atomic_file.h"
 
 enum { NMAPS = 5 };
 static const char MAGIC[8] = {'P', 'H', 'O', 'T', 'M', 'A', 'P', 'S'};
@@ -144,40 +145,9 @@ pm_status pm_photon_maps_write_file(const char *path, const struct pm_photon_map
     size_t len;
     pm_status s = pm_photon_maps_encode(m, key, decisions, &buf, &len, err);
     if (s != PM_OK) return s;
-    char tmp[PATH_MAX];
-    if (snprintf(tmp, sizeof tmp, "%s.tmp.%d", path, (int)getpid()) >= (int)sizeof tmp) {
-        free(buf);
-        return pm_error_set(err, PM_ERR_INVALID, "maps", "path too long: %s", path);
-    }
-    int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) {
-        free(buf);
-        return pm_error_set(err, PM_ERR_IO, "maps", "cannot create %s: %s", tmp, strerror(errno));
-    }
-    const unsigned char *p = buf;
-    size_t left = len;
-    while (left > 0) {
-        ssize_t w = write(fd, p, left);
-        if (w < 0 && errno == EINTR) continue;
-        if (w <= 0) break;
-        p += w;
-        left -= (size_t)w;
-    }
-    int e = left ? errno : 0;
+    s = pm_atomic_write(path, buf, len, "maps", err);
     free(buf);
-    if (left || fsync(fd) != 0) {
-        if (!e) e = errno;
-        close(fd);
-        unlink(tmp);
-        return pm_error_set(err, PM_ERR_IO, "maps", "cannot write %s: %s", tmp, strerror(e ? e : EIO));
-    }
-    close(fd);
-    if (rename(tmp, path) != 0) {
-        e = errno;
-        unlink(tmp);
-        return pm_error_set(err, PM_ERR_IO, "maps", "cannot rename %s to %s: %s", tmp, path, strerror(e));
-    }
-    return PM_OK;
+    return s;
 }
 
 /* Every photon inside the half-spaces of all its ancestors' splits, axes in range, finite
