@@ -16,6 +16,7 @@
  * overwrites a newer one; it is always taken before S.mu. Nothing waits for another lock or for
  * I/O while holding S.mu. */
 #include "jobs.h"
+#include "status_doc.h"
 
 #include "assets.h"
 
@@ -266,25 +267,14 @@ static bool id_is_safe(const char *s)
     return true;
 }
 
-static int64_t jint(json_t *o, const char *k)
-{
-    json_t *v = json_object_get(o, k);
-    return json_is_integer(v) ? (int64_t)json_integer_value(v) : 0;
-}
-
-static double jreal(json_t *o, const char *k)
-{
-    json_t *v = json_object_get(o, k);
-    return json_is_number(v) ? json_number_value(v) : 0;
-}
-
 static const char *jstr(json_t *o, const char *k)
 {
     json_t *v = json_object_get(o, k);
     return json_is_string(v) ? json_string_value(v) : "";
 }
 
-/* Fill a job from its status.json; false if the document is unusable. */
+/* Fill a job from its status.json (the table of status_doc.c, which json_out.c writes, plus
+ * the state, outputs, decisions and error); false if the document is unusable. */
 static bool job_from_status(pm_job *j, json_t *st)
 {
     json_t *in = json_object_get(st, "internal");
@@ -299,17 +289,9 @@ static bool job_from_status(pm_job *j, json_t *st)
         j->state = PM_JOB_CANCELLED;
     else
         j->state = PM_JOB_QUEUED;  /* queued, photons, rendering: run again */
-    j->priority = (int)jint(st, "priority");
-    j->seq = (uint64_t)jint(in, "seq");
-    j->created_ms = jint(in, "created_ms");
-    j->started_ms = jint(in, "started_ms");
-    j->finished_ms = jint(in, "finished_ms");
-    j->est_bytes = (uint64_t)jint(in, "est_bytes");
-    snprintf(j->scene_name, sizeof j->scene_name, "%s", jstr(st, "scene_name"));
-    snprintf(j->integrator, sizeof j->integrator, "%s", jstr(st, "integrator"));
-    json_t *img = json_object_get(st, "image");
-    j->width = (int)jint(img, "width");
-    j->height = (int)jint(img, "height");
+    json_t *stats = json_object_get(st, "stats");
+    j->has_stats = json_is_true(json_object_get(in, "has_stats")) && json_is_object(stats);
+    pm_status_doc_read(st, j, PM_SD_PUBLIC | PM_SD_INTERNAL | (j->has_stats ? PM_SD_STATS : 0));
     json_t *outs = json_object_get(st, "outputs");
     size_t i;
     json_t *v;
@@ -320,33 +302,9 @@ static bool job_from_status(pm_job *j, json_t *st)
         if (json_is_string(v) && !strcmp(json_string_value(v), "png"))
             j->outputs |= PM_OUT_PNG;
     }
-    json_t *pr = json_object_get(st, "progress");
-    atomic_store(&j->progress.tiles_done, jint(pr, "tiles_done"));
-    atomic_store(&j->progress.tiles_total, jint(pr, "tiles_total"));
-    atomic_store(&j->progress.photons_stored, jint(pr, "photons_stored"));
-    atomic_store(&j->progress.photons_target, jint(pr, "photons_target"));
-    atomic_store(&j->progress.phase, (int)jint(in, "phase"));
-
-    json_t *stats = json_object_get(st, "stats");
-    j->has_stats = json_is_true(json_object_get(in, "has_stats")) && json_is_object(stats);
     if (j->has_stats) {
-        const char *pc = jstr(stats, "photon_cache");
-        j->photon_cache = !strcmp(pc, "hit") ? PM_CACHE_HIT : !strcmp(pc, "miss") ? PM_CACHE_MISS : PM_CACHE_NONE;
-        const char *ms = jstr(stats, "photon_maps");
-        j->maps_source = !strcmp(ms, "memory") ? PM_MAPS_MEMORY : !strcmp(ms, "disk") ? PM_MAPS_DISK
-                         : !strcmp(ms, "traced") ? PM_MAPS_TRACED : PM_MAPS_NONE;
-        json_t *ph = json_object_get(stats, "photons");
-        j->stats.photons_emitted = (uint64_t)jint(ph, "emitted");
-        j->stats.photons_global = (uint64_t)jint(ph, "global");
-        j->stats.photons_caustic = (uint64_t)jint(ph, "caustic");
-        json_t *tm = json_object_get(stats, "times");
-        j->stats.photons_s = jreal(tm, "photons_s");
-        j->stats.preprocess_s = jreal(tm, "preprocess_s");
-        j->stats.render_s = jreal(tm, "render_s");
-        j->stats.total_s = jreal(tm, "total_s");
-        j->stats.nan_samples = (uint64_t)jint(stats, "nan_samples");
-        j->stats.negative_samples = (uint64_t)jint(stats, "negative_samples");
-        j->stats.samples = (uint64_t)jint(stats, "samples");
+        j->photon_cache = pm_cache_use_parse(jstr(stats, "photon_cache"));
+        j->maps_source = pm_maps_source_parse(jstr(stats, "photon_maps"));
         json_t *sk = json_object_get(stats, "skipped");
         json_array_foreach(sk, i, v)
         {
@@ -358,7 +316,6 @@ static bool job_from_status(pm_job *j, json_t *st)
     json_t *e = json_object_get(st, "error");
     if (json_is_object(e)) {
         j->has_error = true;
-        j->error.code = (pm_status)jint(in, "error_code");
         snprintf(j->error.message, sizeof j->error.message, "%s", jstr(e, "message"));
         snprintf(j->error.field, sizeof j->error.field, "%s", jstr(e, "field"));
     }

@@ -11,6 +11,7 @@
 
 #include "fsutil.h"
 #include "live.h"
+#include "status_doc.h"
 
 /* A JSON string of text that may not be valid UTF-8 (messages truncated to a fixed buffer can
  * end inside a multi-byte character): invalid bytes become '?'. */
@@ -57,16 +58,6 @@ static json_t *time_or_null(int64_t ms)
     char buf[40];
     pm_iso8601(ms, buf, sizeof buf);
     return json_string(buf);
-}
-
-static const char *cache_name(pm_cache_use c)
-{
-    return c == PM_CACHE_HIT ? "hit" : c == PM_CACHE_MISS ? "miss" : "none";
-}
-
-const char *pm_maps_source_name(pm_maps_source s)
-{
-    return s == PM_MAPS_MEMORY ? "memory" : s == PM_MAPS_DISK ? "disk" : s == PM_MAPS_TRACED ? "traced" : "none";
 }
 
 static const char *phase_of(const pm_job *j)
@@ -140,30 +131,13 @@ json_t *pm_json_curve(const pm_curve_point *curve, int n)
 static json_t *stats_json(const pm_job *j)
 {
     json_t *st = json_object();
-    json_object_set_new(st, "photon_cache", json_string(cache_name(j->photon_cache)));
+    json_object_set_new(st, "photon_cache", json_string(pm_cache_use_name(j->photon_cache)));
     json_object_set_new(st, "photon_maps", json_string(pm_maps_source_name(j->maps_source)));
-    json_t *ph = json_object();
-    json_object_set_new(ph, "emitted", json_integer((json_int_t)j->stats.photons_emitted));
-    json_object_set_new(ph, "global", json_integer((json_int_t)j->stats.photons_global));
-    json_object_set_new(ph, "caustic", json_integer((json_int_t)j->stats.photons_caustic));
-    json_object_set_new(st, "photons", ph);
     json_t *sk = json_array();
     int nd = j->stats.ndecisions < PM_MAX_DECISIONS ? j->stats.ndecisions : PM_MAX_DECISIONS;
     for (int i = 0; i < nd; i++)
         json_array_append_new(sk, pm_json_text(j->stats.decisions[i]));
     json_object_set_new(st, "skipped", sk);
-    json_t *tm = json_object();
-    json_object_set_new(tm, "photons_s", json_real(j->stats.photons_s));
-    json_object_set_new(tm, "preprocess_s", json_real(j->stats.preprocess_s));
-    json_object_set_new(tm, "render_s", json_real(j->stats.render_s));
-    json_object_set_new(tm, "total_s", json_real(j->stats.total_s));
-    json_object_set_new(st, "times", tm);
-    json_object_set_new(st, "nan_samples", json_integer((json_int_t)j->stats.nan_samples));
-    json_object_set_new(st, "negative_samples", json_integer((json_int_t)j->stats.negative_samples));
-    json_object_set_new(st, "samples", json_integer((json_int_t)j->stats.samples));
-    json_object_set_new(st, "passes", json_integer(j->stats.passes));
-    json_object_set_new(st, "spp", json_integer(j->stats.spp_done));
-    json_object_set_new(st, "mean_spp", json_real(j->stats.mean_spp));
     if (j->stats.stop_reason) json_object_set_new(st, "stop_reason", json_string(j->stats.stop_reason));
     if (j->stats.est_relmse >= 0) {
         json_t *e = json_object();
@@ -191,10 +165,6 @@ json_t *pm_job_json(const pm_job *j, int queue_position, int persist)
     json_t *o = json_object();
     json_object_set_new(o, "id", json_string(j->id));
     json_object_set_new(o, "state", json_string(pm_job_state_name(j)));
-    json_object_set_new(o, "priority", json_integer(j->priority));
-    json_object_set_new(o, "scene_name", j->scene_name[0] ? json_string(j->scene_name) : json_null());
-    json_object_set_new(o, "integrator", json_string(j->integrator));
-    json_object_set_new(o, "image", json_pack("{s:i,s:i}", "width", j->width, "height", j->height));
     json_object_set_new(o, "outputs", outputs_json(j->outputs));
 
     double eta;
@@ -202,12 +172,7 @@ json_t *pm_job_json(const pm_job *j, int queue_position, int persist)
     json_t *pr = json_object();
     json_object_set_new(pr, "phase", json_string(phase_of(j)));
     json_object_set_new(pr, "fraction", json_real(f));
-    json_object_set_new(pr, "tiles_done", json_integer(atomic_load(&j->progress.tiles_done)));
-    json_object_set_new(pr, "tiles_total", json_integer(atomic_load(&j->progress.tiles_total)));
-    json_object_set_new(pr, "photons_stored", json_integer(atomic_load(&j->progress.photons_stored)));
-    json_object_set_new(pr, "photons_target", json_integer(atomic_load(&j->progress.photons_target)));
     json_object_set_new(pr, "eta_s", eta >= 0 ? json_real(eta) : json_null());
-    json_object_set_new(pr, "passes", json_integer(atomic_load(&j->progress.passes_done)));
     double ee = atomic_load(&j->progress.est_error);
     json_object_set_new(pr, "est_error", ee >= 0 ? json_real(ee) : json_null());
     if (j->state == PM_JOB_RUNNING && j->live) {
@@ -222,7 +187,10 @@ json_t *pm_job_json(const pm_job *j, int queue_position, int persist)
     json_object_set_new(o, "created", time_or_null(j->created_ms));
     json_object_set_new(o, "started", time_or_null(j->started_ms));
     json_object_set_new(o, "finished", time_or_null(j->finished_ms));
-    json_object_set_new(o, "stats", j->has_stats || j->state == PM_JOB_RUNNING ? stats_json(j) : json_null());
+    bool stats = j->has_stats || j->state == PM_JOB_RUNNING;
+    json_object_set_new(o, "stats", stats ? stats_json(j) : json_null());
+    /* the fields of status_doc.c (recovery reads the same table back) */
+    pm_status_doc_write(o, j, PM_SD_PUBLIC | (stats ? PM_SD_STATS : 0) | (persist ? PM_SD_INTERNAL : 0));
     if (j->has_error) {
         json_t *e = json_object();
         json_object_set_new(e, "code", json_string(pm_status_name(j->error.code)));
@@ -248,19 +216,8 @@ json_t *pm_job_json(const pm_job *j, int queue_position, int persist)
     json_object_set_new(links, "preview", json_string(buf));
     json_object_set_new(o, "links", links);
 
-    if (persist) {
-        json_t *in = json_object();
-        json_object_set_new(in, "seq", json_integer((json_int_t)j->seq));
-        json_object_set_new(in, "created_ms", json_integer(j->created_ms));
-        json_object_set_new(in, "started_ms", json_integer(j->started_ms));
-        json_object_set_new(in, "finished_ms", json_integer(j->finished_ms));
-        json_object_set_new(in, "est_bytes", json_integer((json_int_t)j->est_bytes));
-        json_object_set_new(in, "phase", json_integer(atomic_load(&j->progress.phase)));
-        json_object_set_new(in, "has_stats", json_boolean(j->has_stats));
-        json_object_set_new(in, "error_code", json_integer(j->error.code));
-        json_object_set_new(in, "preprocess_s", json_real(j->stats.preprocess_s));
-        json_object_set_new(o, "internal", in);
-    }
+    if (persist) /* the rest of "internal" is in status_doc.c's table */
+        json_object_set_new(json_object_get(o, "internal"), "has_stats", json_boolean(j->has_stats));
     return o;
 }
 
