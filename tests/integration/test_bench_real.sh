@@ -5,17 +5,10 @@
 # refused with a named field (never a crash), and build/bench/exr_compare measures energy
 # correctly: a render whose light is twice as bright, with the same seed, has exactly twice the
 # mean (the transport is linear in the emitted radiance), and masking drops pixels it must.
-set -u
-cd "$(dirname "$0")/../.." || exit 2
-ROOT=$PWD
-PHOTON=${PHOTON:-$ROOT/bin/photon}
+. "$(dirname "$0")/lib.sh"
+lib_init bench-real python3
 CMP=${BENCH_BIN:-$ROOT/build/bench}/exr_compare
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/bench-real.XXXXXX")
-trap 'rm -rf "$TMP"' EXIT
-PASS=0 FAIL=0
-ok() { PASS=$((PASS + 1)); echo "ok   $*"; }
-bad() { FAIL=$((FAIL + 1)); echo "FAIL $*"; }
-check() { local d=$1; shift; if "$@"; then ok "$d"; else bad "$d"; fi; }
+# strict access (a missing key is an error, None prints null), unlike lib.sh's
 jget() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); v=eval(sys.argv[2]); print("null" if v is None else v)' "$1" "$2"; }
 near() { python3 -c 'import sys; a,b,t=map(float,sys.argv[1:]); sys.exit(0 if abs(a-b)<=t else 1)' "$1" "$2" "$3"; }
 S=scenes/bench-real
@@ -88,5 +81,4 @@ check "exr_compare: --mask-above 0 is a usage error (exit 2)" test $? = 2
 "$CMP" "$TMP/one.exr" "$TMP/floor.path.exr" >/dev/null 2>"$TMP/err"
 check "exr_compare: different sizes -> exit 1 naming both ($(cat "$TMP/err"))" grep -q "24x24.*8x8" "$TMP/err"
 
-echo "bench-real: $PASS passed, $FAIL failed"
-[ "$FAIL" = 0 ]
+summary bench-real

@@ -6,30 +6,10 @@
 # daemon job's started..finished likewise. Prints the measured ratios (wall / budget).
 # BUDGET=s sets the budget (default 4); PARTS=cli or PARTS=daemon runs one part. The last line
 # is "N passed, M failed".
-set -u
-cd "$(dirname "$0")/../.." || exit 2
-ROOT=$PWD
-PHOTON=$ROOT/bin/photon
-PHOTOND=${PHOTOND:-$ROOT/bin/photond}
+. "$(dirname "$0")/lib.sh"
+lib_init photond-budget python3
 BUDGET=${BUDGET:-4}
 PARTS=${PARTS:-cli,daemon}
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/photond-budget.XXXXXX")
-PASS=0 FAIL=0
-PID=""
-cleanup() {
-    [ -n "$PID" ] && kill -9 "$PID" 2>/dev/null
-    wait 2>/dev/null
-    rm -rf "$TMP"
-}
-trap cleanup EXIT
-ok() { PASS=$((PASS + 1)); echo "ok   $*"; }
-bad() { FAIL=$((FAIL + 1)); echo "FAIL $*"; }
-check() { local d=$1; shift; if "$@"; then ok "$d"; else bad "$d"; fi; }
-jget() { python3 -c 'import json,sys
-try:
-    d=json.load(open(sys.argv[1])); v=eval(sys.argv[2])
-    print(json.dumps(v) if isinstance(v,(dict,list,bool)) or v is None else v)
-except Exception: print("")' "$1" "$2"; }
 LIMIT=$(python3 -c "print(1.1 * $BUDGET + 0.3)")
 # Under ASan/UBSan (make test-asan) the fixed work a budget cannot shrink (loading, the pilot,
 # one pass, writing) runs several times slower than the optimised build the bound is about:
@@ -71,11 +51,7 @@ fi
 # 2. the daemon: a job's time from started (the scheduler took it; queue wait is not counted)
 # to finished (outputs written)
 if [[ ",$PARTS," == *,daemon,* ]]; then
-    PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1]); s.close()')
-    BASE="http://127.0.0.1:$PORT"
-    "$PHOTOND" --listen 127.0.0.1 --port "$PORT" --threads 2 --data-dir "$TMP/data" --scenes "$ROOT/scenes" 2>>"$TMP/daemon.log" &
-    PID=$!
-    for _ in $(seq 1 100); do curl -s -o /dev/null --max-time 1 "$BASE/v1/health" && break; sleep 0.1; done
+    start_daemon || bad "the daemon did not start"
     for it in photonmap sppm path; do
         CODE=$(curl -s -o "$TMP/body" -w '%{http_code}' --max-time 20 -H 'Content-Type: application/json' \
             -d "{\"scene_name\": \"cornell-specular\", \"render\": {\"integrator\": \"$it\"}, \"stop\": {\"max_seconds\": $BUDGET}}" \
@@ -105,5 +81,4 @@ s=json.load(open(sys.argv[1]))["stats"]["skipped"]; sys.exit(not any(x.startswit
     done
 fi
 
-echo "$PASS passed, $FAIL failed"
-[ "$FAIL" = 0 ]
+summary

@@ -9,61 +9,13 @@
 # images, a pair with known RMSE, relative MSE and PSNR, a size mismatch (exit 2), NaN pixels
 # (reported; failing when a threshold is given). Every wait is bounded; the daemons are killed
 # on exit. The last line is "N passed, M failed"; the exit status is non-zero on any failure.
-set -u
-cd "$(dirname "$0")/../.." || exit 2
-ROOT=$PWD
-PHOTOND=${PHOTOND:-$ROOT/bin/photond}
-PHOTON=${PHOTON:-$ROOT/bin/photon}
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/photon-cli-test.XXXXXX")
-PASS=0 FAIL=0
-PID="" PID2=""
+. "$(dirname "$0")/lib.sh"
+lib_init photon-cli-test python3 timeout
+lib_need "$PHOTON" "$PHOTOND"
 unset PHOTON_SERVER PHOTON_TOKEN_FILE
 
-cleanup() {
-    [ -n "$PID" ] && kill -9 "$PID" 2>/dev/null
-    [ -n "$PID2" ] && kill -9 "$PID2" 2>/dev/null
-    wait 2>/dev/null
-    rm -rf "$TMP"
-}
-trap cleanup EXIT
-
-ok() { PASS=$((PASS + 1)); echo "ok   $*"; }
-bad() { FAIL=$((FAIL + 1)); echo "FAIL $*"; }
-check() { # check DESC COND...
-    local d=$1
-    shift
-    if "$@"; then ok "$d"; else bad "$d"; fi
-}
-# run EXPECTED_RC DESC CMD...: runs CMD (bounded by 120 s) with stdout in $TMP/out and stderr in
-# $TMP/err, checks the exit status
-RC=0
-run() {
-    local want=$1 d=$2
-    shift 2
-    timeout 120 "$@" >"$TMP/out" 2>"$TMP/err"
-    RC=$?
-    if [ "$RC" = "$want" ]; then ok "$d (exit $RC)"; else
-        bad "$d (exit $RC, expected $want)"
-        head -5 "$TMP/err" | sed 's/^/     stderr: /'
-    fi
-}
-has() { grep -q -- "$1" "$2"; }
-is_exr() { python3 -c 'import sys; sys.exit(open(sys.argv[1],"rb").read(4)!=b"\x76\x2f\x31\x01")' "$1" 2>/dev/null; }
-is_png() { python3 -c 'import sys; sys.exit(open(sys.argv[1],"rb").read(8)!=b"\x89PNG\r\n\x1a\n")' "$1" 2>/dev/null; }
-jget() { python3 -c 'import json,sys
-try:
-    d=json.load(open(sys.argv[1])); v=eval(sys.argv[2])
-    print(json.dumps(v) if isinstance(v,(dict,list,bool)) or v is None else v)
-except Exception: print("")' "$1" "$2"; }
-
-for tool in python3 timeout; do
-    command -v $tool >/dev/null || { echo "test_cli: $tool is required"; echo "0 passed, 1 failed"; exit 1; }
-done
-for b in "$PHOTON" "$PHOTOND"; do
-    [ -x "$b" ] || { echo "test_cli: $b is not built"; echo "0 passed, 1 failed"; exit 1; }
-done
-
-free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1]); s.close()'; }
+# Two daemons at once (the second with a token file), each with its own data dir: this one
+# takes the data dir and leaves the pid in LASTPID.
 start_daemon() { # start_daemon DATADIR [options...]: sets PORT, BASE, LASTPID
     local data=$1
     shift
@@ -319,5 +271,4 @@ run 2 "an unreadable token file is a usage error" "$PHOTON" list "${S2[@]}" --to
 kill -TERM "$PID" "$PID2" 2>/dev/null
 wait "$PID" "$PID2" 2>/dev/null
 PID="" PID2=""
-echo "$PASS passed, $FAIL failed"
-[ "$FAIL" = 0 ]
+summary

@@ -6,95 +6,10 @@
 # statuses (400/401/404/405/409/413/415/429), kill -9 recovery, SIGTERM shutdown and 50
 # concurrent pollers. Every wait is bounded; the daemons are killed on exit. The last line is
 # "N passed, M failed[, K skipped]"; the exit status is non-zero on any failure.
-set -u
-cd "$(dirname "$0")/../.." || exit 2
-ROOT=$PWD
-PHOTOND=${PHOTOND:-$ROOT/bin/photond}   # override to test another build (e.g. with sanitizers)
-PHOTON=$ROOT/bin/photon
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/photond-test.XXXXXX")
-DATA=$TMP/data
-PASS=0 FAIL=0 SKIP=0
-PID=""
-PID2=""
-
-cleanup() {
-    [ -n "$PID" ] && kill -9 "$PID" 2>/dev/null
-    [ -n "$PID2" ] && kill -9 "$PID2" 2>/dev/null
-    wait 2>/dev/null
-    rm -rf "$TMP"
-}
-trap cleanup EXIT
-
-ok() { PASS=$((PASS + 1)); echo "ok   $*"; }
-bad() { FAIL=$((FAIL + 1)); echo "FAIL $*"; }
-skip() { SKIP=$((SKIP + 1)); echo "SKIP $*"; }
-check() { # check DESC COND...
-    local d=$1
-    shift
-    if "$@"; then ok "$d"; else bad "$d"; fi
-}
-
-for tool in curl python3; do
-    command -v $tool >/dev/null || { echo "test_daemon: $tool is required"; echo "0 passed, 1 failed"; exit 1; }
-done
-if [ ! -x "$PHOTOND" ]; then
-    echo "test_daemon: $PHOTOND is not built"
-    echo "0 passed, 1 failed"
-    exit 1
-fi
-
-free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1]); s.close()'; }
-
-# jq-like access: jget FILE 'd["a"]["b"]'  (prints "" on any error)
-jget() { python3 -c 'import json,sys
-try:
-    d=json.load(open(sys.argv[1])); v=eval(sys.argv[2])
-    print(json.dumps(v) if isinstance(v,(dict,list,bool)) or v is None else v)
-except Exception: print("")' "$1" "$2"; }
-
-PORT=""
-BASE=""
-start_daemon() { # start_daemon [extra options...]; sets PID
-    PORT=$(free_port)
-    BASE="http://127.0.0.1:$PORT"
-    "$PHOTOND" --listen 127.0.0.1 --port "$PORT" --threads 2 --data-dir "$DATA" --scenes "$ROOT/scenes" \
-        --max-queue 6 --max-body-mb 1 --max-job-mb 256 "$@" 2>>"$TMP/daemon.log" &
-    PID=$!
-    for _ in $(seq 1 100); do
-        curl -s -o /dev/null --max-time 1 "$BASE/v1/health" && return 0
-        sleep 0.1
-    done
-    echo "daemon did not come up; log:"
-    tail -20 "$TMP/daemon.log"
-    return 1
-}
-
-# req METHOD PATH [curl args...]: sets CODE, body in $TMP/body, headers in $TMP/hdr
-req() {
-    local m=$1 p=$2
-    shift 2
-    CODE=$(curl -s -X "$m" -o "$TMP/body" -D "$TMP/hdr" -w '%{http_code}' --max-time 20 "$@" "$BASE$p")
-}
-post_job() { # post_job JSON [curl args...] -> CODE, ID
-    local body=$1
-    shift
-    req POST /v1/jobs -H 'Content-Type: application/json' --data-binary "$body" "$@"
-    ID=$(jget "$TMP/body" 'd["id"]')
-}
-state_of() { req GET "/v1/jobs/$1"; jget "$TMP/body" 'd["state"]'; }
-# wait_for ID SECONDS STATE... : long-polls until the state is one of STATE (echoes the final state)
-wait_for() {
-    local id=$1 secs=$2 st
-    shift 2
-    local deadline=$((SECONDS + secs))
-    while [ $SECONDS -lt $deadline ]; do
-        curl -s -o "$TMP/w.json" --max-time 5 "$BASE/v1/jobs/$id?wait=2"
-        st=$(jget "$TMP/w.json" 'd["state"]')
-        for want in "$@"; do [ "$st" = "$want" ] && { echo "$st"; return 0; }; done
-    done
-    echo "$st"
-    return 1
-}
+. "$(dirname "$0")/lib.sh"
+lib_init photond-test curl python3
+lib_need "$PHOTOND"
+DAEMON_OPTS=(--max-queue 6 --max-body-mb 1 --max-job-mb 256)
 
 echo "# photond integration test (tmp $TMP)"
 start_daemon || { echo "0 passed, 1 failed"; exit 1; }
@@ -350,6 +265,8 @@ post_job '{"scene_name":"cornell-specular","image":{"width":64,"height":64},"ren
 KID=$ID
 st=$(wait_for "$KID" 30 rendering done)
 check "job to be killed is rendering ($st)" [ "$st" = rendering ]
+req GET "/v1/jobs/$FIRST_DONE"
+cp "$TMP/body" "$TMP/before-crash.json"
 kill -9 "$PID"
 wait "$PID" 2>/dev/null
 PID=""
@@ -360,6 +277,19 @@ st=$(wait_for "$KID" 120 done failed cancelled)
 check "the recovered job finishes ($st)" [ "$st" = done ]
 req GET "/v1/jobs/$FIRST_DONE/result.exr"
 check "results of jobs finished before the crash are still served" [ "$CODE" = 200 ]
+# the fields of server/status_doc.c's table (and the named ones beside it) come back as they were
+req GET "/v1/jobs/$FIRST_DONE"
+check "a finished job's status after the restart is what it was" python3 -c '
+import json, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:3])
+keys = ["state", "priority", "scene_name", "integrator", "image", "outputs", "error"]
+sk = ["photons", "times", "nan_samples", "negative_samples", "samples", "passes", "spp", "mean_spp",
+      "skipped", "photon_cache", "photon_maps"]
+diff = [k for k in keys if a.get(k) != b.get(k)] + ["stats." + k for k in sk if a["stats"].get(k) != b["stats"].get(k)]
+diff += ["progress." + k for k in ("tiles_done", "tiles_total", "photons_stored", "photons_target", "passes")
+         if a["progress"].get(k) != b["progress"].get(k)]
+print("differ:", diff) if diff else None
+sys.exit(1 if diff else 0)' "$TMP/before-crash.json" "$TMP/body"
 check "cancelled jobs stay cancelled after the restart" [ "$(state_of "$QID")" = cancelled ]
 
 # ---- SIGTERM: cancel cleanly, persist, exit 0; the job runs again after a restart ----
@@ -410,5 +340,4 @@ kill -TERM "$PID"
 wait "$PID"
 PID=""
 
-echo "$PASS passed, $FAIL failed, $SKIP skipped"
-[ "$FAIL" = 0 ]
+summary

@@ -6,22 +6,11 @@
 # cornell-diffuse set to 0.5) must exceed them with every integrator, by a wide margin. On a
 # failure the renders and diff maps are kept in build/golden/failed/. The last line is
 # "N passed, M failed"; the exit status is non-zero on any failure.
-set -u
-cd "$(dirname "$0")/../.." || exit 2
-ROOT=$PWD
+. "$(dirname "$0")/lib.sh"
+lib_init photon-golden
 . "$ROOT/tests/golden/golden.sh"
 PHOTON=$GOLDEN_PHOTON
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/photon-golden.XXXXXX")
-PASS=0 FAIL=0
-trap 'rm -rf "$TMP"' EXIT
-ok() { PASS=$((PASS + 1)); echo "ok   $*"; }
-bad() { FAIL=$((FAIL + 1)); echo "FAIL $*"; }
-
-if [ ! -x "$PHOTON" ]; then
-    echo "test_golden: $PHOTON is not built"
-    echo "0 passed, 1 failed"
-    exit 1
-fi
+lib_need "$PHOTON"
 t0=$SECONDS
 SCENES=$(golden_scenes)
 INTEGRATORS=$(golden_integrators)
@@ -122,5 +111,4 @@ for i in $INTEGRATORS; do
 done
 
 echo "# golden suite took $((SECONDS - t0)) s"
-echo "$PASS passed, $FAIL failed"
-[ "$FAIL" = 0 ]
+summary

@@ -7,28 +7,9 @@
 # loopback by default, that the bad scenes were left out at start-up with a reason, and that
 # `photon render` refuses the escaping mesh paths, and that `photon render --maps` refuses
 # lying photon-map files (tests/integration/lying_maps.py). The last line is "N passed, M failed".
-set -u
-cd "$(dirname "$0")/../.." || exit 2
-ROOT=$PWD
-PHOTOND=${PHOTOND:-$ROOT/bin/photond}
-PHOTON=${PHOTON:-$ROOT/bin/photon}
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/photond-hostile.XXXXXX")
-PASS=0 FAIL=0
-PID=""
-cleanup() {
-    [ -n "$PID" ] && kill -9 "$PID" 2>/dev/null
-    wait 2>/dev/null
-    rm -rf "$TMP"
-}
-trap cleanup EXIT
-ok() { PASS=$((PASS + 1)); echo "ok   $*"; }
-bad() { FAIL=$((FAIL + 1)); echo "FAIL $*"; }
-check() { local d=$1; shift; if "$@"; then ok "$d"; else bad "$d"; fi; }
-
-for tool in python3 curl; do
-    command -v $tool >/dev/null || { echo "test_hostile: $tool is required"; echo "0 passed, 1 failed"; exit 1; }
-done
-[ -x "$PHOTOND" ] || { echo "test_hostile: $PHOTOND is not built"; echo "0 passed, 1 failed"; exit 1; }
+. "$(dirname "$0")/lib.sh"
+lib_init photond-hostile python3 curl
+lib_need "$PHOTOND"
 
 # ---- the scenes dir: bundled scenes + lying meshes + escaping mesh paths
 S=$TMP/scenes
@@ -58,7 +39,6 @@ scene("escape-dotdot", "../outside/secret.obj"); scene("escape-abs", "/etc/passw
 scene("escape-link", "link.obj")
 EOF
 
-free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1]); s.close()'; }
 PORT=$(free_port)
 # No --listen: the default must be loopback.
 "$PHOTOND" --port "$PORT" --threads 2 --data-dir "$TMP/data" --scenes "$S" --max-queue 8 --max-body-mb 1 \
@@ -133,5 +113,4 @@ wait "$PID"
 rc=$?
 PID=""
 check "SIGTERM exit status 0 ($rc)" [ $rc = 0 ]
-echo "$PASS passed, $FAIL failed"
-[ "$FAIL" = 0 ]
+summary

@@ -8,33 +8,9 @@
 # headers, broken glTF) fail with exit 2 and a message, never a crash; pbrt's infinite lights
 # become environment lights in the JSON (rendered only once the environment light exists).
 # The last line is "N passed, M failed"; the exit status is non-zero on any failure.
-set -u
-cd "$(dirname "$0")/../.." || exit 2
-ROOT=$PWD
-PHOTON=${PHOTON:-$ROOT/bin/photon}
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/photon-import-test.XXXXXX")
-PASS=0 FAIL=0
-trap 'rm -rf "$TMP"' EXIT
-
-ok() { PASS=$((PASS + 1)); echo "ok   $*"; }
-bad() { FAIL=$((FAIL + 1)); echo "FAIL $*"; }
-check() { # check DESC COND...
-    local d=$1
-    shift
-    if "$@"; then ok "$d"; else bad "$d"; fi
-}
-RC=0
-run() { # run EXPECTED_RC DESC CMD...: stdout in $TMP/out, stderr in $TMP/err
-    local want=$1 d=$2
-    shift 2
-    timeout 300 "$@" >"$TMP/out" 2>"$TMP/err"
-    RC=$?
-    if [ "$RC" = "$want" ]; then ok "$d (exit $RC)"; else
-        bad "$d (exit $RC, expected $want)"
-        head -5 "$TMP/err" | sed 's/^/     stderr: /'
-    fi
-}
-has() { grep -q -- "$1" "$2"; }
+. "$(dirname "$0")/lib.sh"
+lib_init photon-import-test python3 timeout
+RUN_TIMEOUT=300
 # jq-like checks with python: jcheck FILE EXPR (EXPR sees d = the document)
 jcheck() { python3 -c 'import json,sys,math
 d=json.load(open(sys.argv[1]))
@@ -62,9 +38,8 @@ for y in range(h):
     rows.append(line); prev = line
 r = rows[h // 2]; x = w // 2
 print(r[x * bpp], r[x * bpp + 1], r[x * bpp + 2])' "$1" 2>/dev/null; }
-is_exr() { python3 -c 'import sys; sys.exit(open(sys.argv[1],"rb").read(4)!=b"\x76\x2f\x31\x01")' "$1" 2>/dev/null; }
 
-[ -x "$PHOTON" ] || { echo "test_import: $PHOTON is not built"; echo "0 passed, 1 failed"; exit 1; }
+lib_need "$PHOTON"
 LOUD=(--set image.width=64 --set image.height=64 --spp 4)
 SMALL=("${LOUD[@]}" --quiet)
 
@@ -210,5 +185,4 @@ run 2 "missing file" "$PHOTON" import "$TMP/h/nothere.pbrt" -o "$TMP/h/o.json"
 run 2 "output must be .json" "$PHOTON" import scenes/pbrt/bunny-box.pbrt -o "$TMP/h/o.txt"
 run 2 "render of a hostile pbrt" "$PHOTON" render "$TMP/h/liar.pbrt" -o "$TMP/h/o.exr" --quiet
 
-echo "import: $PASS passed, $FAIL failed"
-[ "$FAIL" = 0 ]
+summary import

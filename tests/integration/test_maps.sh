@@ -7,52 +7,9 @@
 # rebuilt; --cache-disk-mb evicts the least recently used file. CLI: `photon photons` + `render
 # --maps` gives the same pixels as tracing; a key mismatch (other seed) and a corrupt file exit 2;
 # the daemon's file loads in the CLI (one key for both). Last line "N passed, M failed".
-set -u
-cd "$(dirname "$0")/../.." || exit 2
-ROOT=$PWD
-PHOTOND=${PHOTOND:-$ROOT/bin/photond}
-PHOTON=$ROOT/bin/photon
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/photond-maps.XXXXXX")
-DATA=$TMP/data
-PASS=0 FAIL=0
-PID=""
-cleanup() {
-    [ -n "$PID" ] && kill -9 "$PID" 2>/dev/null
-    wait 2>/dev/null
-    rm -rf "$TMP"
-}
-trap cleanup EXIT
-ok() { PASS=$((PASS + 1)); echo "ok   $*"; }
-bad() { FAIL=$((FAIL + 1)); echo "FAIL $*"; }
-check() { local d=$1; shift; if "$@"; then ok "$d"; else bad "$d"; fi; }
-for f in "$PHOTOND" "$PHOTON"; do [ -x "$f" ] || { echo "test_maps: $f is not built"; echo "0 passed, 1 failed"; exit 1; }; done
-free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1]); s.close()'; }
-jget() { python3 -c 'import json,sys
-try:
-    d=json.load(open(sys.argv[1])); v=eval(sys.argv[2])
-    print(json.dumps(v) if isinstance(v,(dict,list,bool)) or v is None else v)
-except Exception: print("")' "$1" "$2"; }
-
-start_daemon() { # start_daemon [extra options...]
-    PORT=$(free_port)
-    BASE="http://127.0.0.1:$PORT"
-    "$PHOTOND" --listen 127.0.0.1 --port "$PORT" --threads 2 --data-dir "$DATA" --scenes "$ROOT/scenes" "$@" \
-        2>>"$TMP/daemon.log" &
-    PID=$!
-    for _ in $(seq 1 100); do
-        curl -s -o /dev/null --max-time 1 "$BASE/v1/health" && return 0
-        sleep 0.1
-    done
-    echo "daemon did not come up"; tail -5 "$TMP/daemon.log"; return 1
-}
-stop_daemon() {
-    kill -TERM "$PID" 2>/dev/null
-    for _ in $(seq 1 100); do kill -0 "$PID" 2>/dev/null || break; sleep 0.1; done
-    kill -9 "$PID" 2>/dev/null
-    wait "$PID" 2>/dev/null
-    PID=""
-}
-req() { local m=$1 p=$2; shift 2; CODE=$(curl -s -X "$m" -o "$TMP/body" -w '%{http_code}' --max-time 20 "$@" "$BASE$p"); }
+. "$(dirname "$0")/lib.sh"
+lib_init photond-maps curl python3
+lib_need "$PHOTOND" "$PHOTON"
 # job SEED: cornell-specular (global and caustic maps), small and cheap
 job() { echo '{"scene_name":"cornell-specular","image":{"width":48,"height":48},"outputs":["exr"],"render":{"integrator":"photonmap","spp":1,"seed":'"$1"',"photons":{"global":20000,"caustic":10000},"final_gather":{"rays":4}}}'; }
 # run_job SEED NAME: submit, wait, keep the status in $TMP/NAME.json and the image in $TMP/NAME.exr
@@ -183,5 +140,4 @@ check "... and gives the daemon's pixels" same_pixels "$TMP/dm.exr" "$TMP/g.exr"
 "$PHOTON" render "$SCENE" -o "$TMP/fm.exr" --maps "$TMP/fetched.pmaps" "${CLIOPT[@]}" --seed 8; rc=$?
 check "maps fetched over GET /v1/maps/KEY render the node's pixels (exit $rc)" same_pixels "$TMP/fm.exr" "$TMP/g.exr"
 
-echo "$PASS passed, $FAIL failed"
-[ $FAIL = 0 ]
+summary

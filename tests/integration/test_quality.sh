@@ -3,34 +3,10 @@
 # ("stop": {"max_seconds"}) and a reference image ("reference") returns the run-time-against-
 # error curve; a target-error job stops once its estimated error is reached; bad stop and
 # reference values are 400s naming the field. Starts its own daemon on a free loopback port.
-set -u
-cd "$(dirname "$0")/../.." || exit 2
-ROOT=$PWD
-PHOTOND=${PHOTOND:-$ROOT/bin/photond}
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/photond-quality.XXXXXX")
-PASS=0 FAIL=0
-PID=""
-cleanup() {
-    [ -n "$PID" ] && kill -9 "$PID" 2>/dev/null
-    wait 2>/dev/null
-    rm -rf "$TMP"
-}
-trap cleanup EXIT
-ok() { PASS=$((PASS + 1)); echo "ok   $*"; }
-bad() { FAIL=$((FAIL + 1)); echo "FAIL $*"; }
-check() { local d=$1; shift; if "$@"; then ok "$d"; else bad "$d"; fi; }
-jget() { python3 -c 'import json,sys
-try:
-    d=json.load(open(sys.argv[1])); v=eval(sys.argv[2])
-    print(json.dumps(v) if isinstance(v,(dict,list,bool)) or v is None else v)
-except Exception: print("")' "$1" "$2"; }
-
-PORT=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1]); s.close()')
-BASE="http://127.0.0.1:$PORT"
-"$PHOTOND" --listen 127.0.0.1 --port "$PORT" --threads 2 --data-dir "$TMP/data" --scenes "$ROOT/scenes" \
-    --references "$ROOT/tests/bench/ref" 2>>"$TMP/daemon.log" &
-PID=$!
-for _ in $(seq 1 100); do curl -s -o /dev/null --max-time 1 "$BASE/v1/health" && break; sleep 0.1; done
+. "$(dirname "$0")/lib.sh"
+lib_init photond-quality curl python3
+lib_need "$PHOTOND"
+start_daemon --references "$ROOT/tests/bench/ref" || { summary quality; exit 1; }
 
 post() { CODE=$(curl -s -o "$TMP/body" -w '%{http_code}' --max-time 20 -H 'Content-Type: application/json' -d "$1" "$BASE/v1/jobs"); }
 wait_done() { # wait_done ID -> $TMP/st
@@ -88,5 +64,4 @@ wait_done "$ID"
 check "a reference of the wrong size fails the job with a clear error" python3 -c '
 import json,sys; d=json.load(open(sys.argv[1])); sys.exit(0 if d["state"]=="failed" and "reference" in d["error"]["message"] else 1)' "$TMP/st"
 
-echo "quality: $PASS passed, $FAIL failed"
-[ "$FAIL" -eq 0 ]
+summary quality
