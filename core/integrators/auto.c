@@ -42,8 +42,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../scene_internal.h"
 #include "photon_common.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "pm_integrator.h"
 
 enum { PILOT_SIDE = 48, MIN_SIDE = 8, PATH_SPP = 4, SPPM_PASSES = 2, NCAND = 3, NL = 5 };
@@ -217,7 +218,8 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
     pm_render_settings *rs = &job->settings;
     const pm_scene *scene = job->scene;
     pm_render_stats *stt = &job->stats;
-    int W = scene->width, H = scene->height;
+    int W, H;
+    pm_scene_image_size(scene, &W, &H);
     double npx_full = (double)W * (double)H;
     double budget = rs->stop.max_seconds > 0.0f ? (double)rs->stop.max_seconds : 0.0;
     double work_budget = AUTO_RAYS_PER_S * budget * (1.0 - PM_BUDGET_PREP_SHARE);
@@ -506,11 +508,8 @@ static pm_status prepare(pm_render_ctx *rc, pm_error *err)
 }
 
 const pm_integrator_type pm_integrator_auto = {
-    "auto",
-    "the default: picks path, photonmap or sppm from the scene and a short pilot (lowest predicted error in the budget)",
-    pm_component_layers, /* every choice has them (sizes the film and the daemon's memory estimate) */
-    prepare,
-    li,
-    NULL,
-    NULL,
+    .name = "auto", .prepare = prepare, .li = li,
+    .doc = "the default: picks path, photonmap or sppm from the scene and a short pilot (lowest predicted error in the budget)",
+    /* every choice has them (sizes the film and the daemon's memory estimate) */
+    .layers = pm_component_layers, .kind = PM_INTEGRATOR_PER_SAMPLE,
 };

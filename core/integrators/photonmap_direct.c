@@ -2,7 +2,8 @@
  * and Tables 2, 4, 6, 8): camera rays follow specular surfaces; at the first non-specular hit
  * the radiance is the global map's estimate. Fast and blotchy; the reference for how much
  * final gathering gains. Writes the beauty layer only. */
-#include "../scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "photon_common.h"
 
 static pm_status prepare(pm_render_ctx *rc, pm_error *err) { return pm_pm_prepare(rc, false, err); }
@@ -48,11 +49,8 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
 }
 
 const pm_integrator_type pm_integrator_photonmap_direct = {
-    "photonmap-direct",
-    "direct visualisation of the global photon map at the first non-specular hit",
-    NULL, /* beauty only: the estimate does not separate components */
-    prepare,
-    li,
-    pm_pm_cleanup,
-    NULL,
+    .name = "photonmap-direct", .prepare = prepare, .li = li, .cleanup = pm_pm_cleanup,
+    .doc = "direct visualisation of the global photon map at the first non-specular hit",
+    /* layers NULL: beauty only, the estimate does not separate components */
+    .layers = NULL, .kind = PM_INTEGRATOR_PER_SAMPLE, .uses_photon_maps = true,
 };

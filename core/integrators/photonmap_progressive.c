@@ -21,7 +21,8 @@
 #include <string.h>
 
 #include "../photon/pm_photon_trace.h"
-#include "../scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "photon_common.h"
 
 /* Automatic per-pass photon counts: two stored global photons per pixel (5e4..1e6), one caustic
@@ -508,14 +509,10 @@ out:
     return st;
 }
 
-static void li_unused(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out) {}
-
+/* Not in the registry: photonmap's variant (pm_integrator_variant). Its maps are per pass, never
+ * cached, so uses_photon_maps (the cacheable maps) is false. */
 const pm_integrator_type pm_integrator_photonmap_progressive = {
-    "photonmap",
-    "progressive photon mapping (photonmap with photons.progressive): new maps and shrinking radii every pass",
-    pm_component_layers,
-    prepare,
-    li_unused,
-    NULL,
-    run,
+    .name = "photonmap", .prepare = prepare, .run = run,
+    .doc = "progressive photon mapping (photonmap with photons.progressive): new maps and shrinking radii every pass",
+    .layers = pm_component_layers, .kind = PM_INTEGRATOR_WHOLE_IMAGE,
 };
