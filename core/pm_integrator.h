@@ -44,10 +44,22 @@ typedef struct pm_integrator_type {
     void (*li)(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out);
     void (*cleanup)(pm_render_ctx *rc);                   /* optional */
     /* Optional: integrators that are not a per-sample estimate (e.g. SPPM's eye and photon
-     * passes over the whole image) render the film themselves, honouring the stop settings,
-     * progress and stats (passes, spp_done, samples, curve, stop_reason). */
-    pm_status (*run)(pm_render_ctx *rc, pm_film *film, pm_error *err);
+     * passes over the whole image) render whole-image passes; li is then unused. */
+    const struct pm_image_passes *passes;
 } pm_integrator_type;
+
+/* The passes of a whole-image integrator. The driver's one pass loop (core/render_loop.c)
+ * runs them as it runs the tiles of a per-sample one: render.spp passes (stop.max_spp under
+ * a time budget, which ends them before a pass that would overrun it), with the progress,
+ * the statistics (passes, spp_done = passes, samples, the curve, stop_reason) and
+ * cancellation handled there. There is no error estimate, so stop.target_error does not
+ * apply. State lives in rc->data and is freed by the type's cleanup. */
+typedef struct pm_image_passes {
+    /* Optional: once, with the film allocated, before the first pass. */
+    pm_status (*begin)(pm_render_ctx *rc, pm_film *film, pm_error *err);
+    /* Pass `pass` (0-based): leaves the film holding the estimate after pass + 1 passes. */
+    pm_status (*pass)(pm_render_ctx *rc, pm_film *film, int pass, pm_error *err);
+} pm_image_passes;
 
 const pm_integrator_type *pm_integrator_find(const char *name);
 

@@ -10,6 +10,7 @@
 
 #include "integrators/photon_common.h"
 #include "pm_integrator.h"
+#include "render_internal.h"
 #include "scene_internal.h"
 
 /* Emitted photons of the pilot: few enough to cost milliseconds, enough for the stored
@@ -250,4 +251,37 @@ done:
     rs->photons_given = 0;
     job->resolved = true;
     return PM_OK;
+}
+
+void pm_render_plan_make(const pm_render_job *job, const pm_integrator_type *it, pm_render_plan *plan)
+{
+    const pm_render_settings *rs = &job->settings;
+    memset(plan, 0, sizeof *plan);
+    plan->image = it->passes != NULL;
+    plan->budget = rs->stop.max_seconds > 0.0f && job->deadline_ns;
+    if (plan->image) {
+        /* Whole-image passes: render.spp of them, or up to stop.max_spp under a time budget;
+         * a pass cannot shrink or stop part-way, and there is no error estimate. */
+        bool timed = rs->stop.max_seconds > 0.0f;
+        plan->spp_max = (uint32_t)(timed ? rs->stop.max_spp : rs->spp);
+        plan->first_pass_spp = plan->pass_spp = 1;
+        plan->planned = timed ? 0 : (int)plan->spp_max;
+        return;
+    }
+    /* Per-sample: one pass of spp samples, or (with a stop criterion or adaptive sampling)
+     * several, each adding samples to every pixel still being refined. */
+    bool stop_mode = rs->stop.max_seconds > 0.0f || rs->stop.target_error > 0.0f;
+    plan->adaptive = rs->adaptive.enabled != 0;
+    plan->spp_max = (uint32_t)(stop_mode ? rs->stop.max_spp : rs->spp);
+    int pass_spp = (int)plan->spp_max;
+    if (stop_mode) pass_spp = rs->stop.pass_spp > 0 ? rs->stop.pass_spp : 4;
+    /* Under a time budget with automatic passes the first pass is 1 spp (the least work that
+     * gives every pixel a value); later ones are sized to the time left. */
+    plan->first_pass_spp = plan->budget && rs->stop.pass_spp <= 0 && !plan->adaptive ? 1 : pass_spp;
+    plan->pass_spp = plan->adaptive ? rs->adaptive.step : pass_spp;
+    plan->planned = plan->adaptive ? 0 : (int)((plan->spp_max + (uint32_t)pass_spp - 1) / (uint32_t)pass_spp);
+    if (stop_mode && rs->stop.max_seconds > 0.0f) plan->planned = 0;
+    plan->shrinkable = !plan->adaptive;
+    plan->cut = true;
+    plan->target_error = rs->stop.target_error;
 }

@@ -40,6 +40,7 @@ typedef struct {
     int pass;
     const pm_photon_map *map;
     float alpha;
+    bool black;          /* the lights emit no power: no photon passes */
 } sppm_ctx;
 
 static void eye_row(void *ctx, int64_t row, int thread_index)
@@ -164,17 +165,23 @@ static void gather_row(void *ctx, int64_t row, int thread_index)
     }
 }
 
-static double secs_since(int64_t t0) { return (double)(pm_now_ns() - t0) * 1e-9; }
-
-static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
+/* Once per render: the pixels' statistics at the initial radius, and the decisions. */
+static pm_status begin(pm_render_ctx *rc, pm_film *film, pm_error *err)
 {
     pm_render_job *job = rc->job;
     const pm_render_settings *rs = rc->settings;
     const pm_scene *scene = rc->scene;
     size_t npx = (size_t)film->width * film->height;
     if (film->nlayers < 5) return pm_error_set(err, PM_ERR_INTERNAL, "", "sppm needs 5 layers");
+    sppm_ctx *c = calloc(1, sizeof *c);
     sppm_pixel *px = calloc(npx, sizeof *px);
-    if (!px) return pm_error_set(err, PM_ERR_NOMEM, "render", "out of memory for %zu pixels", npx);
+    if (!c || !px) {
+        free(c);
+        free(px);
+        return pm_error_set(err, PM_ERR_NOMEM, "render", "out of memory for %zu pixels", npx);
+    }
+    *c = (sppm_ctx){rc, film, px, 0, NULL, rs->sppm.alpha, false};
+    rc->data = c;
     uint64_t per_pass = rs->sppm.photons_per_pass;
     float r0 = rs->sppm.initial_radius;
     if (!(r0 > 0.0f)) {
@@ -187,64 +194,48 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
         pm_stats_decide(&job->stats, "sppm initial radius %.4g (from scene area and photons per pass)", r0);
     }
     for (size_t i = 0; i < npx; i++) px[i].r2 = r0 * r0;
-    bool black = f3_is_zero(pm_scene_total_power(scene));
-    if (black) pm_stats_decide(&job->stats, "skipped photon passes: the lights emit no power");
+    c->black = f3_is_zero(pm_scene_total_power(scene));
+    if (c->black) pm_stats_decide(&job->stats, "skipped photon passes: the lights emit no power");
     pm_note_env_decisions(rc);
-    bool stop_mode = rs->stop.max_seconds > 0.0f;
-    int passes = stop_mode ? rs->stop.max_spp : rs->spp;
     if (rs->stop.target_error > 0.0f)
         pm_stats_decide(&job->stats, "sppm has no error estimate: stop.target_error is ignored (use max_seconds or spp)");
-    pm_progress *pg = job->progress;
-    const atomic_int *cancel = pg ? &pg->cancel : NULL;
-    if (pg) {
-        atomic_store(&pg->passes_total, stop_mode ? 0 : passes);
-        atomic_store(&pg->tiles_total, stop_mode ? 0 : passes);
-        atomic_store(&pg->tiles_done, 0);
+    return PM_OK;
+}
+
+/* One pass: the eye pass, this pass's photons, the gather. */
+static pm_status pass(pm_render_ctx *rc, pm_film *film, int pass, pm_error *err)
+{
+    sppm_ctx *c = rc->data;
+    const pm_render_settings *rs = rc->settings;
+    const atomic_int *cancel = rc->job->progress ? &rc->job->progress->cancel : NULL;
+    uint64_t per_pass = rs->sppm.photons_per_pass;
+    c->pass = pass;
+    pm_pool_run(rc->pool, film->height, eye_row, c, cancel);
+    pm_photon_map *map = NULL;
+    if (!c->black) {
+        pm_status st = pm_photon_pass(rc->scene, &rs->photons, rs->seed, (uint64_t)pass * per_pass, per_pass, rc->pool, cancel,
+                                      &map, err);
+        if (st != PM_OK) return st;
+        rc->job->stats.photons_emitted += per_pass;
     }
-    sppm_ctx c = {rc, film, px, 0, NULL, rs->sppm.alpha};
-    int64_t t0 = pm_now_ns(), t_start = job->start_ns ? job->start_ns : t0; /* the job's clock */
-    double last = 0.0;
-    pm_status st = PM_OK;
-    job->stats.stop_reason = "spp";
-    int pass;
-    for (pass = 0; pass < passes; pass++) {
-        if (stop_mode && pass > 0 && pm_render_over_budget(job, last)) { /* the job's deadline (pm_render_resolve) */
-            job->stats.stop_reason = "max_seconds";
-            break;
-        }
-        int64_t tp = pm_now_ns();
-        c.pass = pass;
-        pm_pool_run(rc->pool, film->height, eye_row, &c, cancel);
-        pm_photon_map *map = NULL;
-        if (!black) {
-            st = pm_photon_pass(scene, &rs->photons, rs->seed, (uint64_t)pass * per_pass, per_pass, rc->pool, cancel, &map, err);
-            if (st != PM_OK) break;
-            job->stats.photons_emitted += per_pass;
-        }
-        c.map = map;
-        pm_pool_run(rc->pool, film->height, gather_row, &c, cancel);
-        pm_photon_map_free(map);
-        if (cancel && *cancel) {
-            st = pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
-            break;
-        }
-        last = secs_since(tp);
-        job->stats.passes = pass + 1;
-        if (pg) {
-            atomic_store(&pg->passes_done, pass + 1);
-            atomic_store(&pg->tiles_done, pass + 1);
-        }
-        pm_render_record_pass(job, secs_since(t_start), pass + 1, -1.0, -1.0);
-    }
-    job->stats.spp_done = job->stats.passes;
-    job->stats.mean_spp = job->stats.passes;
-    job->stats.samples = (uint64_t)npx * (uint64_t)job->stats.passes;
-    job->stats.est_rmse = job->stats.est_relmse = -1.0;
-    free(px);
-    return st;
+    c->map = map;
+    pm_pool_run(rc->pool, film->height, gather_row, c, cancel);
+    c->map = NULL;
+    pm_photon_map_free(map);
+    return PM_OK;
+}
+
+static void cleanup(pm_render_ctx *rc)
+{
+    sppm_ctx *c = rc->data;
+    if (c) free(c->px);
+    free(c);
+    rc->data = NULL;
 }
 
 static void li_unused(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out) {}
+
+static const pm_image_passes sppm_passes = {begin, pass};
 
 const pm_integrator_type pm_integrator_sppm = {
     "sppm",
@@ -252,6 +243,6 @@ const pm_integrator_type pm_integrator_sppm = {
     pm_component_layers,
     NULL,
     li_unused,
-    NULL,
-    run,
+    cleanup,
+    &sppm_passes,
 };
