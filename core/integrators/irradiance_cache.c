@@ -4,8 +4,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../scene_internal.h"
 #include "irradiance_cache.h"
+#include "pm_chain.h"
 
 enum { IC_MAX_STRATA = 4096, IC_MAX_DEPTH = 24 };
 
@@ -285,25 +285,31 @@ typedef struct {
     const atomic_int *cancel;
 } fill_ctx;
 
-/* Follow the camera ray through delta scattering to the first non-delta hit. */
+/* Follow the camera ray through delta scattering to the first non-delta hit (unweighted: only
+ * where it lands matters), summing the distances along the way. */
+typedef struct {
+    pm_hit *hit;
+    float tsum;
+    bool found;
+} first_acc;
+
+static void first_surface(void *ctx, const pm_hit *hit, int k) { ((first_acc *)ctx)->tsum += hit->t; }
+
+static pm_chain_next first_gather(void *ctx, pm_sampler *s, const pm_hit *hit, const pm_shade *sh, float3 wo, rgb beta, bool spec)
+{
+    first_acc *a = ctx;
+    *a->hit = *hit;
+    a->found = true;
+    return PM_CHAIN_STOP;
+}
+
 static bool first_diffuse(const pm_render_ctx *rc, pm_sampler *s, float3 o, float3 d, pm_hit *hit, float *tsum)
 {
-    *tsum = 0.0f;
-    for (int k = 0; k < rc->settings->max_depth; k++) {
-        if (!pm_scene_intersect(rc->scene, o, d, INFINITY, hit) || !hit->mat) return false;
-        *tsum += hit->t;
-        if (pm_material_gathers(hit->mat)) return true;
-        pm_shade sh;
-        pm_shade_init(&sh, hit, f3_neg(d));
-        pm_bsdf_sample bs;
-        float u1 = pm_next1(s);
-        pm_float2 u2 = pm_next2(s);
-        if (!hit->mat->type->sample(hit->mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) return false;
-        float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
-        o = pm_scene_spawn(rc->scene, hit, wi);
-        d = wi;
-    }
-    return false;
+    first_acc a = {hit, 0.0f, false};
+    pm_chain c = {rc->settings->max_depth, NULL, NULL, false, &a, NULL, first_surface, first_gather};
+    pm_chain_trace(&c, rc->scene, s, o, d);
+    *tsum = a.tsum;
+    return a.found;
 }
 
 bool pm_ic_usable(const pm_material *m) { return m && (m->type->traits & PM_BSDF_TRAIT_LAMBERTIAN); }

@@ -8,47 +8,51 @@
  *            estimate toward x1 — or, on purely diffuse surfaces, the nearest precomputed
  *            irradiance record with a matching normal (Christensen 1999), one lookup.
  * The layers direct, specular, caustic and indirect sum to beauty. */
-#include "../scene_internal.h"
 #include "guided.h"
+#include "pm_chain.h"
 #include "photon_common.h"
+
+/* A final-gather ray's chain: at its first gathering hit y, the global map's estimate toward
+ * x1 (or y's precomputed irradiance record); emission along it is not counted (that is direct
+ * light or a caustic, both counted at x1). */
+typedef struct {
+    const pm_render_ctx *rc;
+    pm_thread_ctx *tc;
+    float *dist;
+    rgb l;
+} gather_acc;
+
+static void gather_surface(void *ctx, const pm_hit *hit, int k)
+{
+    gather_acc *g = ctx;
+    if (k == 1) *g->dist = hit->t;
+}
+
+static pm_chain_next gather_at(void *ctx, pm_sampler *s, const pm_hit *hit, const pm_shade *sh, float3 wo, rgb beta, bool spec)
+{
+    gather_acc *g = ctx;
+    const pm_render_ctx *rc = g->rc;
+    const pm_pm_data *pd = rc->data;
+    const pm_render_settings *rs = rc->settings;
+    if (pd->maps->irradiance && rs->fg_precomputed && !(pm_material_flags(hit->mat) & PM_BSDF_GLOSSY)) {
+        rgb l;
+        if (pm_pm_precomputed(rc, g->tc, hit, sh, &l)) {
+            g->l = f3_mul(beta, l);
+            return PM_CHAIN_STOP;
+        }
+    }
+    g->l = f3_mul(beta, pm_pm_estimate(rc, g->tc, pd->maps->global, rs->photons.estimate, pd->maps->global_radius, hit, sh));
+    return PM_CHAIN_STOP;
+}
 
 /* One final-gather ray from hit in world direction wi: radiance arriving from the global map;
  * *dist receives the distance to the first surface hit (INFINITY if none). */
 static rgb gather_ray(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *from, float3 wi, float *dist)
 {
-    const pm_pm_data *pd = rc->data;
-    const pm_scene *scene = rc->scene;
-    const pm_render_settings *rs = rc->settings;
-    float3 o = pm_scene_spawn(scene, from, wi), d = wi;
-    rgb beta = f3s(1.0f);
-    for (int depth = 0; depth < rs->max_depth; depth++) {
-        pm_hit hit;
-        tc->rays.bounce_rays++;
-        if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) return f3s(0.0f);
-        if (depth == 0 && dist) *dist = hit.t;
-        if (!hit.mat) return f3s(0.0f);
-        pm_shade sh;
-        pm_shade_init(&sh, &hit, f3_neg(d));
-        unsigned flags = pm_material_flags(hit.mat);
-        if (pm_material_gathers(hit.mat)) {
-            if (pd->maps->irradiance && rs->fg_precomputed && !(flags & PM_BSDF_GLOSSY)) {
-                rgb l;
-                if (pm_pm_precomputed(rc, tc, &hit, &sh, &l)) return f3_mul(beta, l);
-            }
-            return f3_mul(beta, pm_pm_estimate(rc, tc, pd->maps->global, rs->photons.estimate, pd->maps->global_radius, &hit, &sh));
-        }
-        pm_bsdf_sample bs;
-        float u1 = pm_next1(s);
-        pm_float2 u2 = pm_next2(s);
-        if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) return f3s(0.0f);
-        beta = f3_mul(beta, bs.weight);
-        if (f3_is_zero(beta)) return beta;
-        if (!pm_russian_roulette(rs, depth + 1, s, &beta)) return f3s(0.0f);
-        float3 w = pm_frame_to_world(&sh.frame, bs.wi);
-        o = pm_scene_spawn(scene, &hit, w);
-        d = w;
-    }
-    return f3s(0.0f);
+    gather_acc g = {rc, tc, dist, f3s(0.0f)};
+    pm_chain c = {rc->settings->max_depth, rc->settings, tc, false, &g, NULL, dist ? gather_surface : NULL, gather_at};
+    pm_chain_trace(&c, rc->scene, s, pm_scene_spawn(rc->scene, from, wi), wi);
+    return g.l;
 }
 
 static rgb ic_radiance(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *from, float3 wi, float *dist)
@@ -96,110 +100,95 @@ static pm_status prepare(pm_render_ctx *rc, pm_error *err)
     return PM_OK;
 }
 
+/* The camera path's chain: emission seen (direct, or specular through delta scattering), and
+ * at each gathering hit x1 direct light, the caustic estimate and the indirect term. */
+typedef struct {
+    const pm_render_ctx *rc;
+    pm_thread_ctx *tc;
+    rgb *out;
+} eye_acc;
+
+static void eye_emitted(void *ctx, rgb c, bool through_specular)
+{
+    eye_acc *e = ctx;
+    int layer = through_specular ? PM_LAYER_SPECULAR : PM_LAYER_DIRECT;
+    e->out[0] = f3_add(e->out[0], c);
+    e->out[layer] = f3_add(e->out[layer], c);
+}
+
+static pm_chain_next eye_gather(void *ctx, pm_sampler *s, const pm_hit *hit, const pm_shade *sh, float3 wo, rgb beta,
+                                bool through_specular)
+{
+    eye_acc *e = ctx;
+    const pm_render_ctx *rc = e->rc;
+    pm_thread_ctx *tc = e->tc;
+    const pm_pm_data *pd = rc->data;
+    const pm_render_settings *rs = rc->settings;
+    unsigned flags = pm_material_flags(hit->mat);
+    rgb ld = pm_estimate_direct(rc, tc, s, hit, sh, rs->shadow_rays, false);
+    rgb lc = f3s(0.0f), lg = f3s(0.0f);
+    if (pd->use_caustic)
+        lc = pm_pm_estimate(rc, tc, pd->maps->caustic, rs->photons.caustic_estimate, pd->maps->caustic_radius, hit, sh);
+    rgb e_ic;
+    if (pd->use_global && pd->ic && pm_ic_usable(hit->mat) && pm_ic_lookup(pd->ic, pd->ics.a, hit->p, sh->frame.n, &e_ic)) {
+        /* Cached indirect irradiance: a Lambertian BRDF turns it into radiance. */
+        rgb f = hit->mat->type->eval(hit->mat->params, &sh->sctx, sh->wo_local, f3(0.0f, 0.0f, 1.0f));
+        lg = f3_mul(f, e_ic);
+    } else if (pd->use_global) {
+        /* Stratified final gathering: a child stream over the gather rays. */
+        pm_sampler gs = pm_sampler_child(s, PM_DOMAIN_GATHER, 0);
+        rgb acc = f3s(0.0f);
+        /* Photon-guided gathering for reflection-only materials (Jensen 1995). */
+        bool guided = rs->fg_guided && !(flags & (PM_BSDF_TRANSMISSION | PM_BSDF_SPECULAR));
+        pm_guide guide;
+        if (guided)
+            pm_guide_build(&guide, pd->maps->global, &pd->scratch[tc->index], hit->p, &sh->frame, rs->fg_guide_photons,
+                           pd->maps->global_radius, rs->fg_guide_mix);
+        for (int j = 0; j < rs->fg_rays; j++) {
+            gs.index = (uint32_t)j;
+            gs.dim = 0;
+            float u1 = pm_next1(&gs);
+            pm_float2 u2 = pm_next2(&gs);
+            rgb weight;
+            float3 wl;
+            if (guided) {
+                float pdf;
+                wl = pm_guide_sample(&guide, u1, u2, &pdf);
+                if (!(pdf > 0.0f)) continue;
+                rgb f = hit->mat->type->eval(hit->mat->params, &sh->sctx, sh->wo_local, wl);
+                weight = f3_scale(f, wl.z / pdf);
+            } else {
+                pm_bsdf_sample bs;
+                if (!hit->mat->type->sample(hit->mat->params, &sh->sctx, sh->wo_local, u1, u2, &bs)) continue;
+                if (bs.lobe & PM_BSDF_SPECULAR) continue; /* delta lobes are traced as "specular" below */
+                wl = bs.wi;
+                weight = bs.weight;
+            }
+            if (f3_is_zero(weight)) continue;
+            float3 wi = pm_frame_to_world(&sh->frame, wl);
+            acc = f3_add(acc, f3_mul(weight, gather_ray(rc, tc, &gs, hit, wi, NULL)));
+        }
+        lg = f3_scale(acc, 1.0f / (float)rs->fg_rays);
+    }
+    ld = f3_mul(beta, ld);
+    lc = f3_mul(beta, lc);
+    lg = f3_mul(beta, lg);
+    e->out[0] = f3_add(e->out[0], f3_add(ld, f3_add(lc, lg)));
+    if (through_specular) {
+        e->out[PM_LAYER_SPECULAR] = f3_add(e->out[PM_LAYER_SPECULAR], f3_add(ld, f3_add(lc, lg)));
+    } else {
+        e->out[PM_LAYER_DIRECT] = f3_add(e->out[PM_LAYER_DIRECT], ld);
+        e->out[PM_LAYER_CAUSTIC] = f3_add(e->out[PM_LAYER_CAUSTIC], lc);
+        e->out[PM_LAYER_INDIRECT] = f3_add(e->out[PM_LAYER_INDIRECT], lg);
+    }
+    return PM_CHAIN_DELTA; /* on through a mixed material's delta lobe */
+}
+
 static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out)
 {
-    const pm_pm_data *pd = rc->data;
-    const pm_scene *scene = rc->scene;
-    const pm_render_settings *rs = rc->settings;
-    rgb beta = f3s(1.0f);
-    bool through_specular = false;
-    for (int k = 1; k <= rs->max_depth + 1; k++) {
-        pm_hit hit;
-        if (k == 1) tc->rays.primary_rays++;
-        else tc->rays.bounce_rays++;
-        if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) { /* escaped: the environment */
-            rgb c = f3_mul(beta, pm_escaped_radiance(scene, d));
-            int layer = through_specular ? PM_LAYER_SPECULAR : PM_LAYER_DIRECT;
-            out[0] = f3_add(out[0], c);
-            out[layer] = f3_add(out[layer], c);
-            return;
-        }
-        rgb le = pm_hit_emission(scene, &hit, d);
-        if (!f3_is_zero(le)) {
-            rgb c = f3_mul(beta, le);
-            out[0] = f3_add(out[0], c);
-            out[through_specular ? PM_LAYER_SPECULAR : PM_LAYER_DIRECT] =
-                f3_add(out[through_specular ? PM_LAYER_SPECULAR : PM_LAYER_DIRECT], c);
-        }
-        if (!hit.mat || k > rs->max_depth) return;
-        pm_shade sh;
-        pm_shade_init(&sh, &hit, f3_neg(d));
-        unsigned flags = pm_material_flags(hit.mat);
-        bool gathers = pm_material_gathers(hit.mat);
-        if (gathers) {
-            rgb ld = pm_estimate_direct(rc, tc, s, &hit, &sh, rs->shadow_rays, false);
-            rgb lc = f3s(0.0f), lg = f3s(0.0f);
-            if (pd->use_caustic)
-                lc = pm_pm_estimate(rc, tc, pd->maps->caustic, rs->photons.caustic_estimate, pd->maps->caustic_radius, &hit, &sh);
-            rgb e_ic;
-            if (pd->use_global && pd->ic && pm_ic_usable(hit.mat) && pm_ic_lookup(pd->ic, pd->ics.a, hit.p, sh.frame.n, &e_ic)) {
-                /* Cached indirect irradiance: a Lambertian BRDF turns it into radiance. */
-                rgb f = hit.mat->type->eval(hit.mat->params, &sh.sctx, sh.wo_local, f3(0.0f, 0.0f, 1.0f));
-                lg = f3_mul(f, e_ic);
-            } else if (pd->use_global) {
-                /* Stratified final gathering: a child stream over the gather rays. */
-                pm_sampler gs = pm_sampler_child(s, PM_DOMAIN_GATHER, 0);
-                rgb acc = f3s(0.0f);
-                /* Photon-guided gathering for reflection-only materials (Jensen 1995). */
-                bool guided = rs->fg_guided && !(flags & (PM_BSDF_TRANSMISSION | PM_BSDF_SPECULAR));
-                pm_guide guide;
-                if (guided)
-                    pm_guide_build(&guide, pd->maps->global, &pd->scratch[tc->index], hit.p, &sh.frame, rs->fg_guide_photons,
-                                   pd->maps->global_radius, rs->fg_guide_mix);
-                for (int j = 0; j < rs->fg_rays; j++) {
-                    gs.index = (uint32_t)j;
-                    gs.dim = 0;
-                    float u1 = pm_next1(&gs);
-                    pm_float2 u2 = pm_next2(&gs);
-                    rgb weight;
-                    float3 wl;
-                    if (guided) {
-                        float pdf;
-                        wl = pm_guide_sample(&guide, u1, u2, &pdf);
-                        if (!(pdf > 0.0f)) continue;
-                        rgb f = hit.mat->type->eval(hit.mat->params, &sh.sctx, sh.wo_local, wl);
-                        weight = f3_scale(f, wl.z / pdf);
-                    } else {
-                        pm_bsdf_sample bs;
-                        if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) continue;
-                        if (bs.lobe & PM_BSDF_SPECULAR) continue; /* delta lobes are traced as "specular" below */
-                        wl = bs.wi;
-                        weight = bs.weight;
-                    }
-                    if (f3_is_zero(weight)) continue;
-                    float3 wi = pm_frame_to_world(&sh.frame, wl);
-                    acc = f3_add(acc, f3_mul(weight, gather_ray(rc, tc, &gs, &hit, wi, NULL)));
-                }
-                lg = f3_scale(acc, 1.0f / (float)rs->fg_rays);
-            }
-            ld = f3_mul(beta, ld);
-            lc = f3_mul(beta, lc);
-            lg = f3_mul(beta, lg);
-            out[0] = f3_add(out[0], f3_add(ld, f3_add(lc, lg)));
-            if (through_specular) {
-                out[PM_LAYER_SPECULAR] = f3_add(out[PM_LAYER_SPECULAR], f3_add(ld, f3_add(lc, lg)));
-            } else {
-                out[PM_LAYER_DIRECT] = f3_add(out[PM_LAYER_DIRECT], ld);
-                out[PM_LAYER_CAUSTIC] = f3_add(out[PM_LAYER_CAUSTIC], lc);
-                out[PM_LAYER_INDIRECT] = f3_add(out[PM_LAYER_INDIRECT], lg);
-            }
-        }
-        if (gathers && !(flags & PM_BSDF_SPECULAR)) return;
-        /* Follow the delta lobe (a mixed material continues only through its delta part);
-         * through transmitting surfaces (smooth or rough glass) follow whatever is sampled. */
-        pm_bsdf_sample bs;
-        float u1 = pm_next1(s);
-        pm_float2 u2 = pm_next2(s);
-        if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) return;
-        if (gathers && !(bs.lobe & PM_BSDF_SPECULAR)) return;
-        beta = f3_mul(beta, bs.weight);
-        if (f3_is_zero(beta)) return;
-        if (!pm_russian_roulette(rs, k, s, &beta)) return;
-        through_specular = true;
-        float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
-        o = pm_scene_spawn(scene, &hit, wi);
-        d = wi;
-    }
+    eye_acc e = {rc, tc, out};
+    pm_chain c = {rc->settings->max_depth, rc->settings, tc, true, &e, eye_emitted, NULL, eye_gather};
+    pm_chain_trace(&c, rc->scene, s, o, d);
 }
 
 const pm_integrator_type pm_integrator_photonmap = {

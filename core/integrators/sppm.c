@@ -16,8 +16,7 @@
 #include <string.h>
 
 #include "../photon/pm_photon_trace.h"
-#include "../scene_internal.h"
-#include "pm_integrator.h"
+#include "pm_chain.h"
 
 typedef struct {
     /* this pass's visible point */
@@ -43,6 +42,40 @@ typedef struct {
     bool black;          /* the lights emit no power: no photon passes */
 } sppm_ctx;
 
+/* The eye pass's chain: emission seen and direct light at the visible point go to the
+ * pixel's direct (or, through specular surfaces, specular) sums; the chain ends at the first
+ * gathering hit, this pass's visible point. */
+typedef struct {
+    const pm_render_ctx *rc;
+    pm_thread_ctx *tc;
+    sppm_pixel *sp;
+} eye_acc;
+
+static void eye_emitted(void *ctx, rgb le, bool spec)
+{
+    sppm_pixel *sp = ((eye_acc *)ctx)->sp;
+    if (spec) sp->ld_spec = f3_add(sp->ld_spec, le);
+    else sp->ld = f3_add(sp->ld, le);
+}
+
+static pm_chain_next eye_visible(void *ctx, pm_sampler *s, const pm_hit *hit, const pm_shade *sh, float3 wo, rgb beta, bool spec)
+{
+    eye_acc *e = ctx;
+    sppm_pixel *sp = e->sp;
+    rgb ld = f3_mul(beta, pm_estimate_direct(e->rc, e->tc, s, hit, sh, e->rc->settings->shadow_rays, false));
+    if (spec) sp->ld_spec = f3_add(sp->ld_spec, ld);
+    else sp->ld = f3_add(sp->ld, ld);
+    sp->p = hit->p;
+    sp->n = sh->frame.n;
+    sp->wo = wo;
+    sp->mat = hit->mat;
+    sp->sh = *sh;
+    sp->beta = beta;
+    sp->through_specular = spec;
+    sp->valid = true;
+    return PM_CHAIN_STOP;
+}
+
 static void eye_row(void *ctx, int64_t row, int thread_index)
 {
     sppm_ctx *c = ctx;
@@ -61,46 +94,10 @@ static void eye_row(void *ctx, int64_t row, int thread_index)
         pm_float2 pl = rc->camera->aperture > 0.0f ? pm_next2(&s) : (pm_float2){0.5f, 0.5f};
         float3 o, d;
         pm_camera_ray(rc->camera, (float)fx + pf.u, (float)fy + pf.v, pl, &o, &d);
-        rgb beta = f3s(1.0f);
-        bool spec = false;
         sp->valid = false;
-        for (int k = 1; k <= rs->max_depth + 1; k++) {
-            pm_hit hit;
-            if (k == 1) tc->rays.primary_rays++;
-            else tc->rays.bounce_rays++;
-            bool escaped = !pm_scene_intersect(scene, o, d, INFINITY, &hit);
-            rgb le = f3_mul(beta, escaped ? pm_escaped_radiance(scene, d) : pm_hit_emission(scene, &hit, d));
-            if (spec) sp->ld_spec = f3_add(sp->ld_spec, le);
-            else sp->ld = f3_add(sp->ld, le);
-            if (escaped || !hit.mat || k > rs->max_depth) break;
-            pm_shade sh;
-            pm_shade_init(&sh, &hit, f3_neg(d));
-            if (pm_material_gathers(hit.mat)) {
-                rgb ld = f3_mul(beta, pm_estimate_direct(rc, tc, &s, &hit, &sh, rs->shadow_rays, false));
-                if (spec) sp->ld_spec = f3_add(sp->ld_spec, ld);
-                else sp->ld = f3_add(sp->ld, ld);
-                sp->p = hit.p;
-                sp->n = sh.frame.n;
-                sp->wo = f3_neg(d);
-                sp->mat = hit.mat;
-                sp->sh = sh;
-                sp->beta = beta;
-                sp->through_specular = spec;
-                sp->valid = true;
-                break;
-            }
-            pm_bsdf_sample bs;
-            float u1 = pm_next1(&s);
-            pm_float2 u2 = pm_next2(&s);
-            if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) break;
-            beta = f3_mul(beta, bs.weight);
-            if (f3_is_zero(beta)) break;
-            if (!pm_russian_roulette(rs, k, &s, &beta)) break;
-            spec = true;
-            float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
-            o = pm_scene_spawn(scene, &hit, wi);
-            d = wi;
-        }
+        eye_acc e = {rc, tc, sp};
+        pm_chain chain = {rs->max_depth, rs, tc, true, &e, eye_emitted, NULL, eye_visible};
+        pm_chain_trace(&chain, scene, &s, o, d);
     }
 }
 

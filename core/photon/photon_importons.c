@@ -4,8 +4,8 @@
  * lookup radii follow (photon_radius.c). */
 #include <stdlib.h>
 
-#include "../scene_internal.h"
 #include "photon_trace_internal.h"
+#include "pm_chain.h"
 
 typedef struct {
     const pm_scene *scene;
@@ -16,10 +16,31 @@ typedef struct {
     int failed;
 } imp_ctx;
 
+/* An importon path's chain: a record at each gathering hit, on with any sampled lobe until
+ * importon_depth are stored. Unweighted: only where the camera's paths land matters. */
+typedef struct {
+    imp_ctx *c;
+    raw_vec *v;
+    uint32_t i;
+    int stored;
+} imp_acc;
+
+static pm_chain_next imp_gather(void *ctx, pm_sampler *s, const pm_hit *hit, const pm_shade *sh, float3 wo, rgb beta, bool spec)
+{
+    imp_acc *a = ctx;
+    raw_photon p = {{hit->p.x, hit->p.y, hit->p.z}, f3s(1.0f), wo, hit->ns, 0, 0, a->i};
+    if (pm_raw_push(a->v, &p)) {
+        a->c->failed = 1;
+        return PM_CHAIN_STOP;
+    }
+    return ++a->stored < a->c->ps->importon_depth ? PM_CHAIN_ANY : PM_CHAIN_STOP;
+}
+
 static void importon_batch(void *ctx, int64_t item, int thread_index)
 {
     imp_ctx *c = ctx;
     raw_vec *v = &c->out[item];
+    if (c->ps->importon_depth < 1) return;
     for (uint64_t k = 0; k < PM_PHOTON_BATCH; k++) {
         uint64_t i = (uint64_t)item * PM_PHOTON_BATCH + k;
         if (i >= c->n) break;
@@ -27,28 +48,10 @@ static void importon_batch(void *ctx, int64_t item, int thread_index)
         pm_float2 pf = pm_next2(&s);
         float3 o, d;
         pm_camera_ray(c->cam, pf.u * c->cam->width, pf.v * c->cam->height, pm_next2(&s), &o, &d);
-        int stored = 0;
-        for (int depth = 0; depth < c->ps->max_depth && stored < c->ps->importon_depth; depth++) {
-            pm_hit hit;
-            if (!pm_scene_intersect(c->scene, o, d, INFINITY, &hit) || !hit.mat) break;
-            if (pm_material_gathers(hit.mat)) {
-                raw_photon p = {{hit.p.x, hit.p.y, hit.p.z}, f3s(1.0f), f3_neg(d), hit.ns, 0, 0, (uint32_t)i};
-                if (pm_raw_push(v, &p)) {
-                    c->failed = 1;
-                    return;
-                }
-                stored++;
-            }
-            pm_shade sh;
-            pm_shade_init(&sh, &hit, f3_neg(d));
-            pm_bsdf_sample bs;
-            float su = pm_next1(&s);
-            pm_float2 su2 = pm_next2(&s);
-            if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, su, su2, &bs)) break;
-            float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
-            o = pm_scene_spawn(c->scene, &hit, wi);
-            d = wi;
-        }
+        imp_acc a = {c, v, (uint32_t)i, 0};
+        pm_chain chain = {c->ps->max_depth, NULL, NULL, false, &a, NULL, NULL, imp_gather};
+        pm_chain_trace(&chain, c->scene, &s, o, d);
+        if (c->failed) return;
     }
 }
 
