@@ -5,6 +5,9 @@
  *   - analytic direct light on a diffuse floor from a point light and from a small rectangular
  *     area light (exact form factor), rendered with `direct`;
  *   - determinism: bit-identical films for 1 and 2 threads and different tile sizes;
+ *   - the pass loop: adaptive sampling and target_error stops bit-identical for 1 and 2
+ *     threads (sweep and estimate on the pool), settings untouched by the render, sppm's
+ *     passes with their progress and curve;
  *   - scale robustness: a Cornell-like box with a mirror and a glass sphere at scales 1, 1e-3,
  *     1e4 and translated by 1e5;
  *   - convergence of the path tracer with spp;
@@ -334,6 +337,113 @@ static void test_determinism_threads_tiles(void **state)
         pm_film_free(&b.film);
         pm_film_free(&c.film);
     }
+    pm_scene_free(s);
+}
+
+/* ---- the pass loop: adaptive sampling, stop criteria and whole-image passes ---- */
+
+/* A render of `s` with the settings `rs` on `pool`, tile `tile`; the settings must be exactly
+ * what they were once the render has resolved them (the render only reads them). */
+static void render_passes(const pm_scene *s, const pm_render_settings *rs, pm_pool *pool, int tile, pm_progress *pg,
+                          pm_render_job *job)
+{
+    memset(job, 0, sizeof *job);
+    job->scene = s;
+    job->settings = *rs;
+    job->settings.tile_size = tile;
+    job->pool = pool;
+    job->progress = pg;
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    if (pm_render_resolve(job, &err) != PM_OK) fail_msg("pm_render_resolve: %s", err.message);
+    pm_render_settings resolved = job->settings;
+    if (pm_render_run(job, &err) != PM_OK) fail_msg("pm_render_run(%s): %s (%s)", rs->integrator, err.message, err.field);
+    if (memcmp(&resolved, &job->settings, sizeof resolved) != 0)
+        fail_msg("%s: pm_render_run changed the job's settings (spp %d -> %d)", rs->integrator, resolved.spp, job->settings.spp);
+}
+
+static void assert_same_films(const pm_film *a, const pm_film *b, const char *what)
+{
+    assert_int_equal(a->nlayers, b->nlayers);
+    size_t bytes = (size_t)a->width * a->height * 3 * sizeof(float);
+    for (int l = 0; l < a->nlayers; l++)
+        if (memcmp(a->layers[l], b->layers[l], bytes) != 0)
+            fail_msg("%s: layer %s differs between 1 thread/tile 32 and 2 threads/tile 5", what, a->layer_names[l]);
+}
+
+/* The adaptive sweep and the error estimate run on the pool: the sample counts, the films and
+ * the estimates (hence when target_error stops) are identical for 1 and 2 threads and any
+ * tile size; the settings are read-only during the render (stop.max_spp is the cap, not a
+ * rewritten render.spp); sppm's passes run in the same loop, with its progress and curve. */
+static void test_pass_loop(void **state)
+{
+    pm_scene_desc d;
+    ts_cornell_box(&d, 1.0f, f3s(0.0f), 24, 20, 10.0f, true);
+    pm_scene *s = build(&d);
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    snprintf(rs.integrator, sizeof rs.integrator, "path");
+    rs.seed = 9;
+    rs.spp = 64;
+    rs.adaptive.enabled = 1;
+    rs.adaptive.min_spp = 4;
+    rs.adaptive.step = 4;
+    rs.adaptive.threshold = 0.1f;
+    for (int metric = 0; metric < 2; metric++) {
+        rs.adaptive.metric = metric;
+        pm_render_job a, b;
+        render_passes(s, &rs, g_pool1, 32, NULL, &a);
+        render_passes(s, &rs, g_pool2, 5, NULL, &b);
+        assert_same_films(&a.film, &b.film, "adaptive");
+        assert_string_equal(a.stats.stop_reason, "adaptive");
+        assert_int_equal(a.stats.passes, b.stats.passes);
+        assert_true(a.stats.passes > 2);
+        assert_true(a.stats.mean_spp < 64.0 && a.stats.spp_done <= 64);
+        assert_true(a.stats.est_relmse >= 0.0 && a.stats.est_relmse == b.stats.est_relmse);
+        printf("  adaptive (%s): %d passes, mean spp %.1f, identical for 1/2 threads\n", metric ? "relative" : "absolute",
+               a.stats.passes, a.stats.mean_spp);
+        pm_film_free(&a.film);
+        pm_film_free(&b.film);
+    }
+    rs.adaptive.enabled = 0;
+    rs.stop.target_error = 0.15f;
+    rs.stop.max_spp = 512;
+    rs.stop.pass_spp = 2;
+    rs.spp = 3; /* not the cap in stop mode */
+    pm_render_job a, b;
+    render_passes(s, &rs, g_pool1, 32, NULL, &a);
+    render_passes(s, &rs, g_pool2, 5, NULL, &b);
+    assert_same_films(&a.film, &b.film, "target_error");
+    assert_string_equal(a.stats.stop_reason, "target_error");
+    assert_int_equal(a.stats.passes, b.stats.passes);
+    assert_true(a.stats.est_rmse == b.stats.est_rmse && a.stats.est_relmse == b.stats.est_relmse);
+    assert_true(sqrt(a.stats.est_relmse) <= 0.15 && a.stats.spp_done > 3 && a.stats.spp_done == 2 * a.stats.passes);
+    printf("  target_error 0.15: %d passes of 2 spp, identical for 1/2 threads\n", a.stats.passes);
+    pm_film_free(&a.film);
+    pm_film_free(&b.film);
+
+    memset(&rs.stop, 0, sizeof rs.stop);
+    snprintf(rs.integrator, sizeof rs.integrator, "sppm");
+    rs.spp = 5;
+    rs.sppm.photons_per_pass = 4000;
+    pm_progress pa, pb;
+    memset(&pa, 0, sizeof pa);
+    memset(&pb, 0, sizeof pb);
+    render_passes(s, &rs, g_pool1, 32, &pa, &a);
+    render_passes(s, &rs, g_pool2, 5, &pb, &b);
+    assert_same_films(&a.film, &b.film, "sppm");
+    assert_int_equal(a.stats.passes, 5);
+    assert_int_equal(a.stats.spp_done, 5);
+    assert_int_equal(a.stats.ncurve, 5);
+    assert_int_equal(a.stats.curve[4].spp, 5);
+    assert_string_equal(a.stats.stop_reason, "spp");
+    assert_int_equal(atomic_load(&pa.passes_done), 5);
+    assert_int_equal(atomic_load(&pa.passes_total), 5);
+    assert_int_equal(atomic_load(&pa.tiles_done), atomic_load(&pa.tiles_total));
+    assert_true(a.stats.photons_emitted == 5 * 4000 && image_mean(&a.film, 0) > 0.0);
+    printf("  sppm: 5 passes in the pass loop, identical for 1/2 threads\n");
+    pm_film_free(&a.film);
+    pm_film_free(&b.film);
     pm_scene_free(s);
 }
 
@@ -704,6 +814,7 @@ int main(void)
         cmocka_unit_test(test_direct_point_light_floor),
         cmocka_unit_test(test_direct_area_light_floor),
         cmocka_unit_test(test_determinism_threads_tiles),
+        cmocka_unit_test(test_pass_loop),
         cmocka_unit_test(test_scale_robustness),
         cmocka_unit_test(test_path_convergence),
         cmocka_unit_test(test_no_self_intersection),
