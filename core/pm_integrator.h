@@ -49,8 +49,8 @@ typedef struct pm_integrator_type {
 } pm_integrator_type;
 
 /* The passes of a whole-image integrator. The driver's one pass loop (core/render_loop.c)
- * runs them as it runs the tiles of a per-sample one: render.spp passes (stop.max_spp under
- * a time budget, which ends them before a pass that would overrun it), with the progress,
+ * runs them as it runs the tiles of a per-sample one: render.spp passes (stop.max_spp with a
+ * stop criterion; a time budget ends them before a pass that would overrun it), with the progress,
  * the statistics (passes, spp_done = passes, samples, the curve, stop_reason) and
  * cancellation handled there. There is no error estimate, so stop.target_error does not
  * apply. State lives in rc->data and is freed by the type's cleanup. */

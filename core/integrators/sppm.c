@@ -11,7 +11,8 @@
  * The pixel's radiance after k passes is Ld/k + τ/(π R² k). Caustic photons (paths L S+ D)
  * feed the caustic layer, the others the indirect layer; what is seen through specular
  * surfaces goes to the specular layer, as in the other integrators. render.spp is the number
- * of passes; stop.max_seconds bounds the time. */
+ * of passes (stop.max_spp with a stop criterion); stop.max_seconds bounds the time. The
+ * driver's pass loop runs the passes (begin, pass). */
 #include <stdlib.h>
 #include <string.h>
 
