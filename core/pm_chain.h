@@ -36,6 +36,17 @@ typedef struct {
                             bool through_specular);
 } pm_chain;
 
+/* The accumulator of a camera path's chain that writes a sample's layers (photonmap,
+ * photonmap-direct): emission seen goes to out[0] and, with layers, to the direct layer, or
+ * the specular one after a delta scattering (pm_chain_eye_emitted). */
+typedef struct {
+    const pm_render_ctx *rc;
+    pm_thread_ctx *tc;
+    rgb *out;
+    bool layers;
+} pm_chain_eye;
+void pm_chain_eye_emitted(void *ctx, rgb le, bool through_specular);
+
 /* Follow the chain from o along d, drawing its scattering decisions from s (two dimensions per
  * vertex, one more per roulette). */
 void pm_chain_trace(const pm_chain *c, const pm_scene *scene, pm_sampler *s, float3 o, float3 d);

@@ -51,3 +51,12 @@ void pm_chain_trace(const pm_chain *c, const pm_scene *scene, pm_sampler *s, flo
         d = wi;
     }
 }
+
+void pm_chain_eye_emitted(void *ctx, rgb le, bool through_specular)
+{
+    pm_chain_eye *e = ctx;
+    e->out[0] = f3_add(e->out[0], le);
+    if (!e->layers) return;
+    int layer = through_specular ? PM_LAYER_SPECULAR : PM_LAYER_DIRECT;
+    e->out[layer] = f3_add(e->out[layer], le);
+}

@@ -102,24 +102,10 @@ static pm_status prepare(pm_render_ctx *rc, pm_error *err)
 
 /* The camera path's chain: emission seen (direct, or specular through delta scattering), and
  * at each gathering hit x1 direct light, the caustic estimate and the indirect term. */
-typedef struct {
-    const pm_render_ctx *rc;
-    pm_thread_ctx *tc;
-    rgb *out;
-} eye_acc;
-
-static void eye_emitted(void *ctx, rgb c, bool through_specular)
-{
-    eye_acc *e = ctx;
-    int layer = through_specular ? PM_LAYER_SPECULAR : PM_LAYER_DIRECT;
-    e->out[0] = f3_add(e->out[0], c);
-    e->out[layer] = f3_add(e->out[layer], c);
-}
-
 static pm_chain_next eye_gather(void *ctx, pm_sampler *s, const pm_hit *hit, const pm_shade *sh, float3 wo, rgb beta,
                                 bool through_specular)
 {
-    eye_acc *e = ctx;
+    pm_chain_eye *e = ctx;
     const pm_render_ctx *rc = e->rc;
     pm_thread_ctx *tc = e->tc;
     const pm_pm_data *pd = rc->data;
@@ -186,8 +172,8 @@ static pm_chain_next eye_gather(void *ctx, pm_sampler *s, const pm_hit *hit, con
 
 static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out)
 {
-    eye_acc e = {rc, tc, out};
-    pm_chain c = {rc->settings->max_depth, rc->settings, tc, true, &e, eye_emitted, NULL, eye_gather};
+    pm_chain_eye e = {rc, tc, out, true};
+    pm_chain c = {rc->settings->max_depth, rc->settings, tc, true, &e, pm_chain_eye_emitted, NULL, eye_gather};
     pm_chain_trace(&c, rc->scene, s, o, d);
 }
 

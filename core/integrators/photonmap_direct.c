@@ -8,22 +8,10 @@
 static pm_status prepare(pm_render_ctx *rc, pm_error *err) { return pm_pm_prepare(rc, false, err); }
 
 /* The camera path's chain: emission seen, and the global map's estimate at each gathering hit. */
-typedef struct {
-    const pm_render_ctx *rc;
-    pm_thread_ctx *tc;
-    rgb *out;
-} eye_acc;
-
-static void eye_emitted(void *ctx, rgb c, bool through_specular)
-{
-    eye_acc *e = ctx;
-    e->out[0] = f3_add(e->out[0], c);
-}
-
 static pm_chain_next eye_gather(void *ctx, pm_sampler *s, const pm_hit *hit, const pm_shade *sh, float3 wo, rgb beta,
                                 bool through_specular)
 {
-    eye_acc *e = ctx;
+    pm_chain_eye *e = ctx;
     const pm_pm_data *pd = e->rc->data;
     const pm_render_settings *rs = e->rc->settings;
     if (pd->use_global) {
@@ -35,8 +23,8 @@ static pm_chain_next eye_gather(void *ctx, pm_sampler *s, const pm_hit *hit, con
 
 static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out)
 {
-    eye_acc e = {rc, tc, out};
-    pm_chain c = {rc->settings->max_depth, rc->settings, tc, true, &e, eye_emitted, NULL, eye_gather};
+    pm_chain_eye e = {rc, tc, out, false};
+    pm_chain c = {rc->settings->max_depth, rc->settings, tc, true, &e, pm_chain_eye_emitted, NULL, eye_gather};
     pm_chain_trace(&c, rc->scene, s, o, d);
 }
 

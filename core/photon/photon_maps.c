@@ -183,16 +183,9 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
         }
     }
     m->build_s = (double)(pm_now_ns() - t1) * 1e-9;
-    pm_raw_free_batches(bo, nbatches);
-    free(gv.v);
-    free(cv.v);
-    free(sv.v);
-    if (iscratch)
-        for (int t = 0; t < nthreads; t++) pm_knn_scratch_release(&iscratch[t]);
-    free(iscratch);
     *out = m;
-    return PM_OK;
-fail:
+    m = NULL;
+fail: /* and success: the round buffers go either way, the maps only on failure */
     pm_raw_free_batches(bo, nbatches);
     free(gv.v);
     free(cv.v);
