@@ -1,5 +1,5 @@
-/* render_internal.h — what the render driver's modules share (core/render*.c, adaptive.c,
- * error_estimate.c): the per-pixel accumulators of a per-sample render, the pass description
+/* render_internal.h — what the render driver's modules share (core/render*.c, and the plan
+ * core/resolve.c makes): the per-pixel accumulators of a per-sample render, the pass description
  * the one pass loop hands each kind of integrator, and the modules' entry points. Private to
  * core/. */
 #ifndef PM_RENDER_INTERNAL_H
@@ -80,11 +80,11 @@ void pm_tiles_counts(const pm_tiles *t, uint64_t *total, uint32_t *max);
 void pm_tiles_free(pm_tiles *t);
 #define PM_COUNTER_PAD 8 /* uint64 slots per thread counter: one cache line */
 
-/* Adaptive sampling (adaptive.c): after a pass, mark the pixels whose standard error is small
+/* Adaptive sampling (render_adaptive.c): after a pass, mark the pixels whose standard error is small
  * enough; returns the pixels still open. Per-pixel work on the pool, deterministic. */
 size_t pm_adaptive_sweep(pm_pool *pool, const pm_film *f, pm_accum *a, const pm_render_settings *rs, uint32_t spp_max);
 
-/* The error of the image estimated from its two half-buffers (error_estimate.c); false with
+/* The error of the image estimated from its two half-buffers (render_estimate.c); false with
  * fewer than 2 samples. Per-pixel work on the pool, deterministic for any thread count. */
 bool pm_estimate_error(pm_pool *pool, const pm_film *f, const pm_accum *a, double *rmse, double *relmse);
 
