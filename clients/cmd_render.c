@@ -263,7 +263,9 @@ static int photons_only(const render_args *a, pm_render_job *job, const char *ke
     pm_cli_progress_stop(cp);
     int rc = PM_EXIT_OK;
     if (st == PM_OK && !job->maps) {
-        fprintf(stderr, "photon: photons: integrator %s with this scene builds no photon maps%s\n", job->settings.integrator,
+        bool progressive = pm_integrator_uses_photon_maps(job->settings.integrator) && !pm_render_uses_cached_maps(&job->settings);
+        fprintf(stderr, "photon: photons: integrator %s with this scene builds no photon maps%s%s\n", job->settings.integrator,
+                progressive ? " it keeps (render.photons.progressive is on: new maps every pass; set it to off)" : "",
                 a->allow_none ? "; nothing written" : "");
         rc = a->allow_none ? PM_EXIT_OK : PM_EXIT_USAGE;
     } else if (st != PM_OK) {
@@ -360,8 +362,11 @@ static int render_main(int argc, char **argv, int photons)
     struct pm_photon_maps *loaded = NULL;
     char maps_origin[PATH_MAX + 32];
     if (a.maps) {
-        if (!pm_integrator_uses_photon_maps(job.settings.integrator)) {
-            fprintf(stderr, "photon: --maps: integrator %s uses no photon maps\n", job.settings.integrator);
+        if (!pm_render_uses_cached_maps(&job.settings)) {
+            fprintf(stderr, "photon: --maps: integrator %s uses no photon maps%s\n", job.settings.integrator,
+                    pm_integrator_uses_photon_maps(job.settings.integrator)
+                        ? " it could read (photons.progressive is on: new maps every pass; set render.photons.progressive=off)"
+                        : "");
             pm_pool_free(pool);
             pm_scene_free(scene);
             return PM_EXIT_USAGE;

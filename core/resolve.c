@@ -133,6 +133,10 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
     pm_photon_settings *ps = &rs->photons;
     uint64_t full_g, full_c;
     pm_render_auto_photons(W, H, &full_g, &full_c);
+    /* Progressive photonmap: the counts are per pass, and a budget ends the passes instead of
+     * shrinking the maps (photonmap_progressive.c). */
+    bool progressive = pm_pm_progressive_decide(job);
+    if (progressive) pm_pm_progressive_auto_photons(W, H, &full_g, &full_c);
     bool auto_g = rs->photons_auto && !(rs->photons_given & PM_GIVEN_GLOBAL);
     bool auto_c = rs->photons_auto && !(rs->photons_given & PM_GIVEN_CAUSTIC);
     bool auto_e = !(rs->photons_given & PM_GIVEN_MAX_EMITTED) && ps->max_emitted == 0;
@@ -170,7 +174,7 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
         fc = (double)nc / e;
         t_emit = m->trace_s / e;
         t_store = ng + nc ? m->build_s / (double)(ng + nc) : 0.0;
-        if (budget > 0.0 && ps->irradiance_stride > 0 && ng > 0) {
+        if (budget > 0.0 && !progressive && ps->irradiance_stride > 0 && ng > 0) {
             enum { PROBES = 256 };
             pm_knn_scratch ks;
             if (pm_knn_scratch_init(&ks, ps->estimate, err) != PM_OK) {
@@ -195,7 +199,7 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
     /* Under a budget: halve the automatic counts until the predicted trace (with a 25% margin
      * for the kd-tree builds) fits the photon share. Halving keeps repeated jobs on the same
      * counts, so they share cached maps. */
-    if (budget > 0.0) {
+    if (budget > 0.0 && !progressive) {
         double share = PM_BUDGET_PHOTON_SHARE * budget;
         double left = budget * PM_BUDGET_PREP_SHARE - secs(pm_now_ns() - job->start_ns);
         if (left < share) share = left > 0.0 ? left : 0.0;
@@ -222,10 +226,29 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
                             (unsigned long long)(auto_g && ps->global ? full_g / ps->global : 1),
                             (unsigned long long)(auto_c && ps->caustic ? full_c / ps->caustic : 1));
     }
+    /* Progressive under a budget: one pass's maps may take PROGRESSIVE_PASS_SHARE of it (the
+     * first pass cannot be cut, and the radii shrink per pass, so passes should be many). */
+    if (budget > 0.0 && progressive) {
+        const double PROGRESSIVE_PASS_SHARE = 0.05;
+        double share = PROGRESSIVE_PASS_SHARE * budget;
+        photon_rates pr = {fg, fc, t_emit, t_store, 0.0, 0};
+        double cost = photon_cost(&pr, needs.global ? ps->global : 0, needs.caustic ? ps->caustic : 0, ps->max_emitted);
+        int halvings = 0;
+        while (cost > share && ((auto_g && ps->global / 2 >= BUDGET_MIN_GLOBAL) || (auto_c && ps->caustic / 2 >= BUDGET_MIN_CAUSTIC))) {
+            if (auto_g && ps->global / 2 >= BUDGET_MIN_GLOBAL) ps->global /= 2;
+            if (auto_c && ps->caustic / 2 >= BUDGET_MIN_CAUSTIC) ps->caustic /= 2;
+            if (auto_e) ps->max_emitted = auto_max_emitted(rs);
+            cost = photon_cost(&pr, needs.global ? ps->global : 0, needs.caustic ? ps->caustic : 0, ps->max_emitted);
+            halvings++;
+        }
+        pm_stats_decide(st, "progressive: one pass's photons about %.2f s (%.1f%% of %.3g s; a pass's photons may use %.0f%%)%s",
+                        cost, 100.0 * cost / budget, budget, 100.0 * PROGRESSIVE_PASS_SHARE,
+                        halvings ? "; automatic per-pass counts halved to fit" : "");
+    }
     if (auto_g) pm_stats_decide(st, "photons.global %llu (auto: %s)", (unsigned long long)ps->global,
-                                ps->global == full_g ? "2 per pixel" : "reduced for the budget");
+                                progressive ? (ps->global == full_g ? "per pass, 2 per pixel" : "per pass, reduced for the budget") : ps->global == full_g ? "2 per pixel" : "reduced for the budget");
     if (auto_c) pm_stats_decide(st, "photons.caustic %llu (auto: %s)", (unsigned long long)ps->caustic,
-                                ps->caustic == full_c ? "1 per pixel" : "reduced for the budget");
+                                progressive ? (ps->caustic == full_c ? "per pass, 1 per 2 pixels" : "per pass, reduced for the budget") : ps->caustic == full_c ? "1 per pixel" : "reduced for the budget");
     if (auto_e && rs->photons_auto) pm_stats_decide(st, "photons.max_emitted %llu (auto: 30 per stored photon of the larger map)",
                                                     (unsigned long long)ps->max_emitted);
 
@@ -234,7 +257,8 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
     if (want_radius) {
         if (needs.global && ps->max_radius <= 0.0f) {
             double n = fmin((double)ps->global, floor(fg * (double)ps->max_emitted));
-            ps->max_radius = pm_photon_default_radius(scene, ps->estimate, (uint64_t)n);
+            /* progressive: the bound of its k nearest, fewer than photons.estimate */
+            ps->max_radius = pm_photon_default_radius(scene, progressive ? pm_pm_progressive_k(ps) : ps->estimate, (uint64_t)n);
             pm_stats_decide(st, "global lookup radius %.4g (auto: from the scene area and %.0f photons%s)", ps->max_radius, n,
                             n < (double)ps->global ? ", where max_emitted will stop the map" : "");
         }
