@@ -46,6 +46,9 @@ typedef struct pm_integrator_type {
     /* Optional: integrators that are not a per-sample estimate (e.g. SPPM's eye and photon
      * passes over the whole image) render whole-image passes; li is then unused. */
     const struct pm_image_passes *passes;
+    /* Optional, to be folded into `passes`: a whole-image integrator that still drives its own
+     * pass loop (photonmap_progressive.c), honouring the stop settings, progress and stats. */
+    pm_status (*run)(pm_render_ctx *rc, pm_film *film, pm_error *err);
 } pm_integrator_type;
 
 /* The passes of a whole-image integrator. The driver's one pass loop (core/render_loop.c)

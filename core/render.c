@@ -58,6 +58,15 @@ static pm_status render_passes(pm_render_ctx *rc, const pm_integrator_type *it, 
     size_t npx = (size_t)job->film.width * (size_t)job->film.height;
     int64_t t_render = pm_now_ns();
     pm_status st;
+    if (it->run) { /* still its own loop (photonmap_progressive.c) */
+        int tile = job->settings.tile_size > 0 ? job->settings.tile_size : 32;
+        int64_t ntiles = (int64_t)((job->film.width + tile - 1) / tile) * ((job->film.height + tile - 1) / tile);
+        pm_render_progress_start(job, plan, ntiles);
+        st = it->run(rc, &job->film, err);
+        job->stats.render_s = secs_since(t_render);
+        if (st == PM_OK) zero_nonfinite(job);
+        return st;
+    }
     if (plan->image) {
         if (it->passes->begin && (st = it->passes->begin(rc, &job->film, err)) != PM_OK) return st;
         image_source is = {rc, it};

@@ -69,6 +69,9 @@ typedef struct {
  * budget ends, or the job is cancelled; records stats (passes, stop_reason, estimates, the
  * curve) and progress. Returns PM_OK also when cancelled (the caller checks). */
 pm_status pm_render_passes(pm_render_job *job, const pm_render_plan *plan, const pm_pass_source *src, pm_error *err);
+/* The loop's start: the RENDERING phase with the planned passes and tiles, and the stats'
+ * stop reason and estimates reset (also for an integrator that runs its own loop). */
+void pm_render_progress_start(pm_render_job *job, const pm_render_plan *plan, int64_t ntiles);
 
 /* The per-sample tile renderer (render_tiles.c). */
 typedef struct pm_tiles pm_tiles;

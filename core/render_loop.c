@@ -9,11 +9,11 @@
 
 static double secs_since(int64_t t0) { return (double)(pm_now_ns() - t0) * 1e-9; }
 
-pm_status pm_render_passes(pm_render_job *job, const pm_render_plan *plan, const pm_pass_source *src, pm_error *err)
+void pm_render_progress_start(pm_render_job *job, const pm_render_plan *plan, int64_t ntiles)
 {
     pm_progress *pg = job->progress;
-    const atomic_int *cancel = pg ? &pg->cancel : NULL;
-    int64_t ntiles = src->tiles_per_pass;
+    job->stats.stop_reason = "spp";
+    job->stats.est_rmse = job->stats.est_relmse = -1.0;
     if (pg) {
         atomic_store(&pg->tiles_total, plan->planned ? ntiles * plan->planned : ntiles);
         atomic_store(&pg->tiles_done, 0);
@@ -26,10 +26,16 @@ pm_status pm_render_passes(pm_render_job *job, const pm_render_plan *plan, const
         atomic_store(&pg->phase_start_ns, pm_now_ns());
         pm_progress_set_phase(pg, PM_PHASE_RENDERING);
     }
+}
+
+pm_status pm_render_passes(pm_render_job *job, const pm_render_plan *plan, const pm_pass_source *src, pm_error *err)
+{
+    pm_progress *pg = job->progress;
+    const atomic_int *cancel = pg ? &pg->cancel : NULL;
+    int64_t ntiles = src->tiles_per_pass;
+    pm_render_progress_start(job, plan, ntiles);
     int64_t t_render = pm_now_ns();
     int64_t t_start = job->start_ns ? job->start_ns : t_render; /* the job's clock */
-    job->stats.stop_reason = "spp";
-    job->stats.est_rmse = job->stats.est_relmse = -1.0;
     uint32_t done_spp = 0;
     double last_pass_s = 0.0;
     for (int pass = 0;; pass++) {

@@ -230,4 +230,5 @@ const pm_integrator_type pm_integrator_auto = {
     li,
     NULL,
     NULL,
+    NULL,
 };

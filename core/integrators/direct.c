@@ -67,4 +67,5 @@ const pm_integrator_type pm_integrator_direct = {
     li,
     NULL,
     NULL,
+    NULL,
 };

@@ -108,4 +108,5 @@ const pm_integrator_type pm_integrator_path = {
     li,
     NULL,
     NULL,
+    NULL,
 };

@@ -185,4 +185,5 @@ const pm_integrator_type pm_integrator_photonmap = {
     li,
     pm_pm_cleanup,
     NULL,
+    NULL,
 };

@@ -36,4 +36,5 @@ const pm_integrator_type pm_integrator_photonmap_direct = {
     li,
     pm_pm_cleanup,
     NULL,
+    NULL,
 };

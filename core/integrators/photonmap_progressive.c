@@ -517,5 +517,6 @@ const pm_integrator_type pm_integrator_photonmap_progressive = {
     prepare,
     li_unused,
     NULL,
+    NULL,
     run,
 };

@@ -243,4 +243,5 @@ const pm_integrator_type pm_integrator_sppm = {
     li_unused,
     cleanup,
     &sppm_passes,
+    NULL,
 };
