@@ -41,7 +41,8 @@ static pm_chain_next gather_at(void *ctx, pm_sampler *s, const pm_hit *hit, cons
             return PM_CHAIN_STOP;
         }
     }
-    g->l = f3_mul(beta, pm_pm_estimate(rc, g->tc, pd->maps->global, rs->photons.estimate, pd->maps->global_radius, hit, sh));
+    g->l = f3_mul(beta, pm_pm_estimate_gather(rc, g->tc, pd->maps->global, rs->photons.estimate, pd->maps->global_radius, hit,
+                                              sh));
     return PM_CHAIN_STOP;
 }
 

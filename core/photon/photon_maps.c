@@ -169,7 +169,7 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
     pm_photon_maps_radii(m, scene, ps, gv.n, cv.n);
     if (m->global && ps->irradiance_stride > 0) {
         if (progress) pm_progress_set_phase(progress, PM_PHASE_PREPROCESS);
-        m->irradiance = pm_irradiance_build(m->global, &gv, ps, m->global_radius, pool);
+        m->irradiance = pm_irradiance_build(m->global, scene, &gv, ps, m->global_radius, pool);
         if (!m->irradiance) {
             st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory precomputing irradiance");
             goto fail;

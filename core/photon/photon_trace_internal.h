@@ -63,8 +63,8 @@ float pm_importons_area(const pm_photon_map *imp, pm_knn_scratch *ks);
 
 /* photon_irradiance.c: precomputed irradiance at every stride-th global photon (NULL when
  * out of memory). */
-pm_photon_map *pm_irradiance_build(const pm_photon_map *global, const raw_vec *raw, const pm_photon_settings *ps, float radius,
-                                   pm_pool *pool);
+pm_photon_map *pm_irradiance_build(const pm_photon_map *global, const pm_scene *scene, const raw_vec *raw,
+                                   const pm_photon_settings *ps, float radius, pm_pool *pool);
 
 /* photon_radius.c: the lookup-radius heuristics. */
 /* The distance from an importon within which photons are kept (the global lookup radius the
