@@ -4,7 +4,7 @@
  * in `layers`, which must sum to beauty when the integrator says so).
  *
  * Adding an integrator is one file defining a pm_integrator_type and one line in
- * core/integrators/registry.c. */
+ * core/integrators/registry.c (docs/EXTENDING.md). */
 #ifndef PM_INTEGRATOR_H
 #define PM_INTEGRATOR_H
 
@@ -36,18 +36,31 @@ typedef struct pm_render_ctx {
     unsigned scene_flags;           /* union of material lobe flags present in the scene */
 } pm_render_ctx;
 
+/* How an integrator produces the image. */
+typedef enum {
+    PM_INTEGRATOR_PER_SAMPLE,   /* li() estimates one camera ray; the render driver runs the passes */
+    PM_INTEGRATOR_WHOLE_IMAGE,  /* passes or run() render the whole film (e.g. SPPM's eye and photon passes) */
+} pm_integrator_kind;
+
+/* One integrator: its traits (read by the render driver, the server, the CLI and the docs, so
+ * nothing outside this struct decides by the integrator's name) and its operations. */
 typedef struct pm_integrator_type {
-    const char *name;
-    const char *doc;
-    const char *const *layers;  /* NULL-terminated component layer names (not incl. beauty) */
+    const char *name;           /* the job's render.integrator */
+    const char *doc;            /* one line: `photon integrators`, scene.md's integrator table */
+    const char *const *layers;  /* NULL-terminated component layer names (not incl. beauty); NULL: beauty only */
+    pm_integrator_kind kind;    /* PER_SAMPLE: li is used; WHOLE_IMAGE: passes or run */
+    /* Builds the cacheable global and caustic photon maps of core/photon (keyed by the maps key,
+     * cached by the daemon, written by `photon photons`, read by --maps). */
+    bool uses_photon_maps;
     pm_status (*prepare)(pm_render_ctx *rc, pm_error *err); /* optional */
     void (*li)(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out);
     void (*cleanup)(pm_render_ctx *rc);                   /* optional */
-    /* Optional: integrators that are not a per-sample estimate (e.g. SPPM's eye and photon
-     * passes over the whole image) render whole-image passes; li is then unused. */
+    /* WHOLE_IMAGE integrators render the film themselves, by one of: `passes` (e.g. SPPM's eye
+     * and photon passes), run by the driver's pass loop like the tiles of a per-sample one; or,
+     * to be folded into `passes`, `run`, which drives its own pass loop (photonmap_progressive.c),
+     * honouring the stop settings, progress and stats (passes, spp_done, samples, curve,
+     * stop_reason). li is then unused. */
     const struct pm_image_passes *passes;
-    /* Optional, to be folded into `passes`: a whole-image integrator that still drives its own
-     * pass loop (photonmap_progressive.c), honouring the stop settings, progress and stats. */
     pm_status (*run)(pm_render_ctx *rc, pm_film *film, pm_error *err);
 } pm_integrator_type;
 
@@ -65,6 +78,8 @@ typedef struct pm_image_passes {
 } pm_image_passes;
 
 const pm_integrator_type *pm_integrator_find(const char *name);
+/* The registered integrators, NULL-terminated, in the order `photon integrators` lists them. */
+const pm_integrator_type *const *pm_integrator_all(void);
 /* The type that renders a job of integrator `it` with these (resolved) settings: `it`, or
  * the progressive photonmap when photons.progressive is on (photonmap_progressive.c). */
 const pm_integrator_type *pm_integrator_variant(const pm_integrator_type *it, const pm_render_settings *rs);

@@ -64,17 +64,16 @@ typedef struct {
     struct pm_csg_node *csg; /* csg: the tree (owned; its root carries csg_op and the transform) */
 } pm_shape_desc;
 
+/* One constant per line of core/lights/lights.def (the light registry). */
 typedef enum {
-    PM_LIGHT_AREA,       /* a quad emitting on its front side (edge1 × edge2) */
-    PM_LIGHT_SPHERE,     /* a sphere emitting outwards */
-    PM_LIGHT_POINT,
-    PM_LIGHT_SPOT,
-    PM_LIGHT_DIRECTIONAL,
-    PM_LIGHT_EMISSIVE,   /* a shape whose material emits (made by the scene build, never in a description) */
-    PM_LIGHT_ENVIRONMENT,/* light from infinitely far in every direction (core/lights/environment.c) */
+#define PM_LIGHT_TYPE(name, ops) PM_LIGHT_##name,
+#include "lights/lights.def"
+#undef PM_LIGHT_TYPE
     PM_LIGHT_TYPE_COUNT
 } pm_light_type;
 
+/* The parameters of the described lights: each light type's table (in its file under
+ * core/lights/) names the fields it uses. */
 typedef struct {
     rgb radiance;         /* area, sphere */
     rgb intensity;        /* point, spot (W/sr) */
@@ -135,10 +134,13 @@ typedef struct {
     const char *doc;
 } pm_light_kind;
 const pm_shape_kind *pm_shape_kinds(void);   /* terminated by name == NULL */
+/* The describable lights of core/lights/lights.def, in its order (terminated by name == NULL). */
 const pm_light_kind *pm_light_kinds(void);
+const pm_light_kind *pm_light_kind_find(const char *name); /* NULL if unknown */
+/* A light that is a shape (area: a quad, sphere: a sphere): that shape's description (no
+ * material, no mesh), for the shape's own checks; false for other lights. */
+bool pm_light_desc_shape(const pm_light_desc *l, pm_shape_desc *out);
 const pm_param *pm_camera_params(void);
-/* The environment light's own table (core/lights/environment.c). */
-extern const pm_param pm_environment_light_params[];
 /* Load an environment light's lat-long image (EXR, HDR, ... through OpenImageIO; linear values,
  * not clamped) into the table and give its index. name is the scene-relative name kept with it.
  * Errors (unreadable, too large, negative or non-finite pixels) come back with an empty field. */
@@ -162,6 +164,7 @@ typedef struct {
 
 typedef struct {
     uint64_t primary_rays, shadow_rays, bounce_rays; /* incremented per thread, summed by render */
+    uint64_t visibility_rays; /* density estimates' wall tests (estimate regions, irradiance-record checks) */
     uint64_t shadow_skipped;  /* shadow rays not cast because shadow photons decided visibility */
 } pm_ray_counts;
 
@@ -190,5 +193,9 @@ const pm_camera_desc *pm_scene_camera(const pm_scene *s);
 void pm_scene_image_size(const pm_scene *s, int *w, int *h);
 /* Number of degenerate primitives skipped at build (zero-area triangles, etc.). */
 int pm_scene_skipped_primitives(const pm_scene *s);
+/* Material index of shape i (0 .. pm_scene_nshapes - 1), or -1 (the black back of a light). */
+int pm_scene_shape_material(const pm_scene *s, int i);
+/* Total surface area of the shapes that have a material (for default photon lookup radii). */
+float pm_scene_surface_area(const pm_scene *s);
 
 #endif

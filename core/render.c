@@ -9,6 +9,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "render_internal.h"
 
 static const char *const phase_names[] = {"queued", "photons", "preprocess", "rendering", "writing", "done"};
@@ -187,6 +189,7 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
         job->stats.rays.primary_rays += threads[t].rays.primary_rays;
         job->stats.rays.shadow_rays += threads[t].rays.shadow_rays;
         job->stats.rays.bounce_rays += threads[t].rays.bounce_rays;
+        job->stats.rays.visibility_rays += threads[t].rays.visibility_rays;
         job->stats.rays.shadow_skipped += threads[t].rays.shadow_skipped;
     }
     job->stats.total_s = secs_since(t_start);

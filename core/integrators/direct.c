@@ -2,7 +2,8 @@
  * seen directly, direct illumination at non-specular surfaces by light sampling with
  * `shadow_rays` rays per area light (one for delta lights), and recursion through specular
  * reflection and refraction (one Fresnel-chosen branch per sample). No indirect diffuse light. */
-#include "../scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "pm_integrator.h"
 
 static pm_status prepare(pm_render_ctx *rc, pm_error *err)
@@ -60,12 +61,7 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
 }
 
 const pm_integrator_type pm_integrator_direct = {
-    "direct",
-    "ray tracing of direct light with N shadow rays per area light and specular recursion",
-    pm_component_layers,
-    prepare,
-    li,
-    NULL,
-    NULL,
-    NULL,
+    .name = "direct", .prepare = prepare, .li = li,
+    .doc = "ray tracing of direct light with N shadow rays per area light and specular recursion",
+    .layers = pm_component_layers, .kind = PM_INTEGRATOR_PER_SAMPLE,
 };

@@ -4,6 +4,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "irradiance_cache.h"
 #include "pm_chain.h"
 

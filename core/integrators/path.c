@@ -2,7 +2,8 @@
  * multiple importance sampling (power heuristic), Russian roulette after rr_depth bounces
  * (pm_russian_roulette: survival = throughput, so paths end by roulette, not by max_depth).
  * Contributions are split into the component layers by the eye path's scattering events. */
-#include "../scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "pm_integrator.h"
 
 /* Layer of a contribution at vertex k (1-based) given the path's history. */
@@ -101,12 +102,7 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
 }
 
 const pm_integrator_type pm_integrator_path = {
-    "path",
-    "path tracing with next-event estimation, MIS and Russian roulette (unbiased reference)",
-    pm_component_layers,
-    prepare,
-    li,
-    NULL,
-    NULL,
-    NULL,
+    .name = "path", .prepare = prepare, .li = li,
+    .doc = "path tracing with next-event estimation, MIS and Russian roulette (unbiased reference)",
+    .layers = pm_component_layers, .kind = PM_INTEGRATOR_PER_SAMPLE,
 };

@@ -2,7 +2,8 @@
  * the photon-map integrators. */
 #include <stdlib.h>
 
-#include "../scene_internal.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "photon_common.h"
 #include "photon/pm_region_scene.h"
 
@@ -54,7 +55,7 @@ rgb pm_pm_estimate(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_m
      * rays in its tangent plane and where the surface ends (pm_photon_region.h) */
     pm_region reg;
     pm_region_of_scene(&reg, rc->scene, hit->p, gather_side_normal(hit, sh), radius, PM_PM_SUPPORT);
-    tc->rays.shadow_rays += PM_REGION_SECTORS + 1;
+    tc->rays.visibility_rays += PM_REGION_SECTORS + 1;
     return estimate_in(rc, tc, map, k, radius, hit, sh, &reg);
 }
 
@@ -66,7 +67,7 @@ rgb pm_pm_estimate_gather(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_p
      * irradiance-cache fill took 4x as long) */
     pm_region reg;
     pm_region_of_scene(&reg, rc->scene, hit->p, gather_side_normal(hit, sh), radius, false);
-    tc->rays.shadow_rays += PM_REGION_SECTORS + 1;
+    tc->rays.visibility_rays += PM_REGION_SECTORS + 1;
     return estimate_in(rc, tc, map, k, radius, hit, sh, &reg);
 }
 
@@ -119,7 +120,7 @@ bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit 
     for (int i = 0; i < found && !rec; i++) {
         const pm_photon *q = &recs[c[i].index];
         if (f3_dot(pm_photon_dir(q), n) < 0.9f) continue;
-        tc->rays.shadow_rays++;
+        tc->rays.visibility_rays++;
         if (pm_surface_points_visible(rc->scene, hit->p, ng, pm_photon_pos(q), pm_photon_dir(q))) rec = q;
     }
     if (!rec) return false;
@@ -136,10 +137,10 @@ pm_photon_needs pm_pm_scene_needs(const pm_scene *scene, const pm_photon_setting
     /* Only materials some shape uses count: a defined but unused mirror would otherwise ask
      * for a caustic map no photon can reach, and tracing would run on to max_emitted (found by
      * the stress suite: 20 M photons and 30 s for a scene that needed 33 k). */
-    for (int si = 0; si < scene->nshapes; si++) {
-        int i = scene->shapes[si].material;
-        if (i < 0 || i >= scene->nmaterials) continue;
-        unsigned f = pm_material_flags(&scene->materials[i]);
+    for (int si = 0; si < pm_scene_nshapes(scene); si++) {
+        int i = pm_scene_shape_material(scene, si);
+        if (i < 0 || i >= pm_scene_nmaterials(scene)) continue;
+        unsigned f = pm_material_flags(pm_scene_material(scene, i));
         if (f & (PM_BSDF_DIFFUSE | PM_BSDF_GLOSSY)) nondelta = true;
         if (f & PM_BSDF_SPECULAR) delta = true;
         if (f & PM_BSDF_TRANSMISSION) transmission = true;

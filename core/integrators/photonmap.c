@@ -8,6 +8,8 @@
  *            estimate toward x1 — or, on purely diffuse surfaces, the nearest precomputed
  *            irradiance record with a matching normal (Christensen 1999), one lookup.
  * The layers direct, specular, caustic and indirect sum to beauty. */
+#include "pm_light.h"
+#include "pm_sampling.h"
 #include "guided.h"
 #include "pm_chain.h"
 #include "photon_common.h"
@@ -179,12 +181,7 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
 }
 
 const pm_integrator_type pm_integrator_photonmap = {
-    "photonmap",
-    "photon mapping: direct by shadow rays, caustic map, final gathering on the global map",
-    pm_component_layers,
-    prepare,
-    li,
-    pm_pm_cleanup,
-    NULL,
-    NULL,
+    .name = "photonmap", .prepare = prepare, .li = li, .cleanup = pm_pm_cleanup,
+    .doc = "photon mapping: direct by shadow rays, caustic map, final gathering on the global map",
+    .layers = pm_component_layers, .kind = PM_INTEGRATOR_PER_SAMPLE, .uses_photon_maps = true,
 };

@@ -18,6 +18,9 @@
 
 #include "../photon/pm_photon_trace.h"
 #include "pm_chain.h"
+#include "pm_light.h"
+#include "pm_sampling.h"
+#include "pm_integrator.h"
 
 typedef struct {
     /* this pass's visible point */
@@ -231,17 +234,10 @@ static void cleanup(pm_render_ctx *rc)
     rc->data = NULL;
 }
 
-static void li_unused(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out) {}
-
 static const pm_image_passes sppm_passes = {begin, pass};
 
 const pm_integrator_type pm_integrator_sppm = {
-    "sppm",
-    "stochastic progressive photon mapping: eye and photon passes with shrinking radii (consistent)",
-    pm_component_layers,
-    NULL,
-    li_unused,
-    cleanup,
-    &sppm_passes,
-    NULL,
+    .name = "sppm", .cleanup = cleanup, .passes = &sppm_passes,
+    .doc = "stochastic progressive photon mapping: eye and photon passes with shrinking radii (consistent)",
+    .layers = pm_component_layers, .kind = PM_INTEGRATOR_WHOLE_IMAGE,
 };

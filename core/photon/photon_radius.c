@@ -4,16 +4,7 @@
  * photons are worth keeping. */
 #include <math.h>
 
-#include "../scene_internal.h"
 #include "photon_trace_internal.h"
-
-float pm_scene_surface_area(const pm_scene *s)
-{
-    double a = 0.0;
-    for (int i = 0; i < s->nshapes; i++)
-        if (s->shapes[i].material >= 0) a += s->shapes[i].area;
-    return (float)a;
-}
 
 static float default_radius(const pm_scene *scene, int k, uint64_t n)
 {

@@ -1,7 +1,6 @@
 /* photon_shadow.c — shadow photons (Jensen & Christensen 1995): behind the first hit of a
  * photon from a light, one record at every surface its ray passes through, tagged with the
  * light, so lookups can tell lit from shadowed points without shadow rays. */
-#include "../scene_internal.h"
 #include "photon_trace_internal.h"
 
 /* Shadow photons (Jensen & Christensen 1995): the illumination photon at a first hit, and a
