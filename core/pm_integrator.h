@@ -39,7 +39,7 @@ typedef struct pm_render_ctx {
 /* How an integrator produces the image. */
 typedef enum {
     PM_INTEGRATOR_PER_SAMPLE,   /* li() estimates one camera ray; the render driver runs the passes */
-    PM_INTEGRATOR_WHOLE_IMAGE,  /* run() renders the whole film itself (e.g. SPPM's eye and photon passes) */
+    PM_INTEGRATOR_WHOLE_IMAGE,  /* passes or run() render the whole film (e.g. SPPM's eye and photon passes) */
 } pm_integrator_kind;
 
 /* One integrator: its traits (read by the render driver, the server, the CLI and the docs, so
@@ -48,17 +48,34 @@ typedef struct pm_integrator_type {
     const char *name;           /* the job's render.integrator */
     const char *doc;            /* one line: `photon integrators`, scene.md's integrator table */
     const char *const *layers;  /* NULL-terminated component layer names (not incl. beauty); NULL: beauty only */
-    pm_integrator_kind kind;    /* PER_SAMPLE: li is used; WHOLE_IMAGE: run is used */
+    pm_integrator_kind kind;    /* PER_SAMPLE: li is used; WHOLE_IMAGE: passes or run */
     /* Builds the cacheable global and caustic photon maps of core/photon (keyed by the maps key,
      * cached by the daemon, written by `photon photons`, read by --maps). */
     bool uses_photon_maps;
     pm_status (*prepare)(pm_render_ctx *rc, pm_error *err); /* optional */
     void (*li)(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out);
     void (*cleanup)(pm_render_ctx *rc);                   /* optional */
-    /* WHOLE_IMAGE integrators render the film themselves, honouring the stop settings,
-     * progress and stats (passes, spp_done, samples, curve, stop_reason). */
+    /* WHOLE_IMAGE integrators render the film themselves, by one of: `passes` (e.g. SPPM's eye
+     * and photon passes), run by the driver's pass loop like the tiles of a per-sample one; or,
+     * to be folded into `passes`, `run`, which drives its own pass loop (photonmap_progressive.c),
+     * honouring the stop settings, progress and stats (passes, spp_done, samples, curve,
+     * stop_reason). li is then unused. */
+    const struct pm_image_passes *passes;
     pm_status (*run)(pm_render_ctx *rc, pm_film *film, pm_error *err);
 } pm_integrator_type;
+
+/* The passes of a whole-image integrator. The driver's one pass loop (core/render_loop.c)
+ * runs them as it runs the tiles of a per-sample one: render.spp passes (stop.max_spp with a
+ * stop criterion; a time budget ends them before a pass that would overrun it), with the progress,
+ * the statistics (passes, spp_done = passes, samples, the curve, stop_reason) and
+ * cancellation handled there. There is no error estimate, so stop.target_error does not
+ * apply. State lives in rc->data and is freed by the type's cleanup. */
+typedef struct pm_image_passes {
+    /* Optional: once, with the film allocated, before the first pass. */
+    pm_status (*begin)(pm_render_ctx *rc, pm_film *film, pm_error *err);
+    /* Pass `pass` (0-based): leaves the film holding the estimate after pass + 1 passes. */
+    pm_status (*pass)(pm_render_ctx *rc, pm_film *film, int pass, pm_error *err);
+} pm_image_passes;
 
 const pm_integrator_type *pm_integrator_find(const char *name);
 /* The registered integrators, NULL-terminated, in the order `photon integrators` lists them. */

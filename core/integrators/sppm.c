@@ -11,11 +11,13 @@
  * The pixel's radiance after k passes is Ld/k + τ/(π R² k). Caustic photons (paths L S+ D)
  * feed the caustic layer, the others the indirect layer; what is seen through specular
  * surfaces goes to the specular layer, as in the other integrators. render.spp is the number
- * of passes; stop.max_seconds bounds the time. */
+ * of passes (stop.max_spp with a stop criterion); stop.max_seconds bounds the time. The
+ * driver's pass loop runs the passes (begin, pass). */
 #include <stdlib.h>
 #include <string.h>
 
 #include "../photon/pm_photon_trace.h"
+#include "pm_chain.h"
 #include "pm_light.h"
 #include "pm_sampling.h"
 #include "pm_integrator.h"
@@ -41,7 +43,42 @@ typedef struct {
     int pass;
     const pm_photon_map *map;
     float alpha;
+    bool black;          /* the lights emit no power: no photon passes */
 } sppm_ctx;
+
+/* The eye pass's chain: emission seen and direct light at the visible point go to the
+ * pixel's direct (or, through specular surfaces, specular) sums; the chain ends at the first
+ * gathering hit, this pass's visible point. */
+typedef struct {
+    const pm_render_ctx *rc;
+    pm_thread_ctx *tc;
+    sppm_pixel *sp;
+} eye_acc;
+
+static void eye_emitted(void *ctx, rgb le, bool spec)
+{
+    sppm_pixel *sp = ((eye_acc *)ctx)->sp;
+    if (spec) sp->ld_spec = f3_add(sp->ld_spec, le);
+    else sp->ld = f3_add(sp->ld, le);
+}
+
+static pm_chain_next eye_visible(void *ctx, pm_sampler *s, const pm_hit *hit, const pm_shade *sh, float3 wo, rgb beta, bool spec)
+{
+    eye_acc *e = ctx;
+    sppm_pixel *sp = e->sp;
+    rgb ld = f3_mul(beta, pm_estimate_direct(e->rc, e->tc, s, hit, sh, e->rc->settings->shadow_rays, false));
+    if (spec) sp->ld_spec = f3_add(sp->ld_spec, ld);
+    else sp->ld = f3_add(sp->ld, ld);
+    sp->p = hit->p;
+    sp->n = sh->frame.n;
+    sp->wo = wo;
+    sp->mat = hit->mat;
+    sp->sh = *sh;
+    sp->beta = beta;
+    sp->through_specular = spec;
+    sp->valid = true;
+    return PM_CHAIN_STOP;
+}
 
 static void eye_row(void *ctx, int64_t row, int thread_index)
 {
@@ -61,46 +98,10 @@ static void eye_row(void *ctx, int64_t row, int thread_index)
         pm_float2 pl = rc->camera->aperture > 0.0f ? pm_next2(&s) : (pm_float2){0.5f, 0.5f};
         float3 o, d;
         pm_camera_ray(rc->camera, (float)fx + pf.u, (float)fy + pf.v, pl, &o, &d);
-        rgb beta = f3s(1.0f);
-        bool spec = false;
         sp->valid = false;
-        for (int k = 1; k <= rs->max_depth + 1; k++) {
-            pm_hit hit;
-            if (k == 1) tc->rays.primary_rays++;
-            else tc->rays.bounce_rays++;
-            bool escaped = !pm_scene_intersect(scene, o, d, INFINITY, &hit);
-            rgb le = f3_mul(beta, escaped ? pm_escaped_radiance(scene, d) : pm_hit_emission(scene, &hit, d));
-            if (spec) sp->ld_spec = f3_add(sp->ld_spec, le);
-            else sp->ld = f3_add(sp->ld, le);
-            if (escaped || !hit.mat || k > rs->max_depth) break;
-            pm_shade sh;
-            pm_shade_init(&sh, &hit, f3_neg(d));
-            if (pm_material_gathers(hit.mat)) {
-                rgb ld = f3_mul(beta, pm_estimate_direct(rc, tc, &s, &hit, &sh, rs->shadow_rays, false));
-                if (spec) sp->ld_spec = f3_add(sp->ld_spec, ld);
-                else sp->ld = f3_add(sp->ld, ld);
-                sp->p = hit.p;
-                sp->n = sh.frame.n;
-                sp->wo = f3_neg(d);
-                sp->mat = hit.mat;
-                sp->sh = sh;
-                sp->beta = beta;
-                sp->through_specular = spec;
-                sp->valid = true;
-                break;
-            }
-            pm_bsdf_sample bs;
-            float u1 = pm_next1(&s);
-            pm_float2 u2 = pm_next2(&s);
-            if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) break;
-            beta = f3_mul(beta, bs.weight);
-            if (f3_is_zero(beta)) break;
-            if (!pm_russian_roulette(rs, k, &s, &beta)) break;
-            spec = true;
-            float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
-            o = pm_scene_spawn(scene, &hit, wi);
-            d = wi;
-        }
+        eye_acc e = {rc, tc, sp};
+        pm_chain chain = {rs->max_depth, rs, tc, true, &e, eye_emitted, NULL, eye_visible};
+        pm_chain_trace(&chain, scene, &s, o, d);
     }
 }
 
@@ -165,17 +166,23 @@ static void gather_row(void *ctx, int64_t row, int thread_index)
     }
 }
 
-static double secs_since(int64_t t0) { return (double)(pm_now_ns() - t0) * 1e-9; }
-
-static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
+/* Once per render: the pixels' statistics at the initial radius, and the decisions. */
+static pm_status begin(pm_render_ctx *rc, pm_film *film, pm_error *err)
 {
     pm_render_job *job = rc->job;
     const pm_render_settings *rs = rc->settings;
     const pm_scene *scene = rc->scene;
     size_t npx = (size_t)film->width * film->height;
     if (film->nlayers < 5) return pm_error_set(err, PM_ERR_INTERNAL, "", "sppm needs 5 layers");
+    sppm_ctx *c = calloc(1, sizeof *c);
     sppm_pixel *px = calloc(npx, sizeof *px);
-    if (!px) return pm_error_set(err, PM_ERR_NOMEM, "render", "out of memory for %zu pixels", npx);
+    if (!c || !px) {
+        free(c);
+        free(px);
+        return pm_error_set(err, PM_ERR_NOMEM, "render", "out of memory for %zu pixels", npx);
+    }
+    *c = (sppm_ctx){rc, film, px, 0, NULL, rs->sppm.alpha, false};
+    rc->data = c;
     uint64_t per_pass = rs->sppm.photons_per_pass;
     float r0 = rs->sppm.initial_radius;
     if (!(r0 > 0.0f)) {
@@ -188,65 +195,49 @@ static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
         pm_stats_decide(&job->stats, "sppm initial radius %.4g (from scene area and photons per pass)", r0);
     }
     for (size_t i = 0; i < npx; i++) px[i].r2 = r0 * r0;
-    bool black = f3_is_zero(pm_scene_total_power(scene));
-    if (black) pm_stats_decide(&job->stats, "skipped photon passes: the lights emit no power");
+    c->black = f3_is_zero(pm_scene_total_power(scene));
+    if (c->black) pm_stats_decide(&job->stats, "skipped photon passes: the lights emit no power");
     pm_note_env_decisions(rc);
-    bool stop_mode = rs->stop.max_seconds > 0.0f;
-    int passes = stop_mode ? rs->stop.max_spp : rs->spp;
     if (rs->stop.target_error > 0.0f)
         pm_stats_decide(&job->stats, "sppm has no error estimate: stop.target_error is ignored (use max_seconds or spp)");
-    pm_progress *pg = job->progress;
-    const atomic_int *cancel = pg ? &pg->cancel : NULL;
-    if (pg) {
-        atomic_store(&pg->passes_total, stop_mode ? 0 : passes);
-        atomic_store(&pg->tiles_total, stop_mode ? 0 : passes);
-        atomic_store(&pg->tiles_done, 0);
-    }
-    sppm_ctx c = {rc, film, px, 0, NULL, rs->sppm.alpha};
-    int64_t t0 = pm_now_ns(), t_start = job->start_ns ? job->start_ns : t0; /* the job's clock */
-    double last = 0.0;
-    pm_status st = PM_OK;
-    job->stats.stop_reason = "spp";
-    int pass;
-    for (pass = 0; pass < passes; pass++) {
-        if (stop_mode && pass > 0 && pm_render_over_budget(job, last)) { /* the job's deadline (pm_render_resolve) */
-            job->stats.stop_reason = "max_seconds";
-            break;
-        }
-        int64_t tp = pm_now_ns();
-        c.pass = pass;
-        pm_pool_run(rc->pool, film->height, eye_row, &c, cancel);
-        pm_photon_map *map = NULL;
-        if (!black) {
-            st = pm_photon_pass(scene, &rs->photons, rs->seed, (uint64_t)pass * per_pass, per_pass, rc->pool, cancel, &map, err);
-            if (st != PM_OK) break;
-            job->stats.photons_emitted += per_pass;
-        }
-        c.map = map;
-        pm_pool_run(rc->pool, film->height, gather_row, &c, cancel);
-        pm_photon_map_free(map);
-        if (cancel && *cancel) {
-            st = pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
-            break;
-        }
-        last = secs_since(tp);
-        job->stats.passes = pass + 1;
-        if (pg) {
-            atomic_store(&pg->passes_done, pass + 1);
-            atomic_store(&pg->tiles_done, pass + 1);
-        }
-        pm_render_record_pass(job, secs_since(t_start), pass + 1, -1.0, -1.0);
-    }
-    job->stats.spp_done = job->stats.passes;
-    job->stats.mean_spp = job->stats.passes;
-    job->stats.samples = (uint64_t)npx * (uint64_t)job->stats.passes;
-    job->stats.est_rmse = job->stats.est_relmse = -1.0;
-    free(px);
-    return st;
+    return PM_OK;
 }
 
+/* One pass: the eye pass, this pass's photons, the gather. */
+static pm_status pass(pm_render_ctx *rc, pm_film *film, int pass, pm_error *err)
+{
+    sppm_ctx *c = rc->data;
+    const pm_render_settings *rs = rc->settings;
+    const atomic_int *cancel = rc->job->progress ? &rc->job->progress->cancel : NULL;
+    uint64_t per_pass = rs->sppm.photons_per_pass;
+    c->pass = pass;
+    pm_pool_run(rc->pool, film->height, eye_row, c, cancel);
+    pm_photon_map *map = NULL;
+    if (!c->black) {
+        pm_status st = pm_photon_pass(rc->scene, &rs->photons, rs->seed, (uint64_t)pass * per_pass, per_pass, rc->pool, cancel,
+                                      &map, err);
+        if (st != PM_OK) return st;
+        rc->job->stats.photons_emitted += per_pass;
+    }
+    c->map = map;
+    pm_pool_run(rc->pool, film->height, gather_row, c, cancel);
+    c->map = NULL;
+    pm_photon_map_free(map);
+    return PM_OK;
+}
+
+static void cleanup(pm_render_ctx *rc)
+{
+    sppm_ctx *c = rc->data;
+    if (c) free(c->px);
+    free(c);
+    rc->data = NULL;
+}
+
+static const pm_image_passes sppm_passes = {begin, pass};
+
 const pm_integrator_type pm_integrator_sppm = {
-    .name = "sppm", .run = run,
+    .name = "sppm", .cleanup = cleanup, .passes = &sppm_passes,
     .doc = "stochastic progressive photon mapping: eye and photon passes with shrinking radii (consistent)",
     .layers = pm_component_layers, .kind = PM_INTEGRATOR_WHOLE_IMAGE,
 };
