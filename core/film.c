@@ -99,7 +99,7 @@ int pm_film_layer(const pm_film *f, const char *name)
     return -1;
 }
 
-/* Set or replace a value. Keys longer than 63 characters and values longer than 511 are
+/* Set or replace a value. Keys longer than 63 characters and values longer than 2047 are
  * truncated; when the table (32 entries) is full a new key is dropped. */
 void pm_film_set_meta(pm_film *f, const char *key, const char *fmt, ...)
 {

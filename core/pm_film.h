@@ -21,7 +21,7 @@ typedef struct {
     /* metadata written into output files: key/value strings */
     int nmeta;
     char meta_keys[32][64];
-    char meta_values[32][512];
+    char meta_values[32][2048]; /* room for the render's decisions (render_meta.c) */
 } pm_film;
 
 pm_status pm_film_init(pm_film *f, int full_w, int full_h, int x0, int y0, int w, int h,
