@@ -705,7 +705,8 @@ REAL_METHODS = [("path", "path", []),
                 ("photonmap", "photonmap", []),
                 ("photonmap+adaptive", "photonmap", ["render.adaptive.enabled=true", "render.adaptive.min_spp=16",
                                                      "render.adaptive.step=8"]),
-                ("sppm", "sppm", [])]
+                ("sppm", "sppm", []),
+                ("auto", "auto", [])]  # the default: what a job that names no integrator gets
 REAL_COLS = ["scene", "method", "budget_s", "wall_s", "total_s", "photons_s", "preprocess_s", "render_s", "cpu_s",
              "cpu_share", "spp", "rmse", "rmse_corr", "rel_mse", "mean", "mean_ref", "energy_ratio",
              "indirect_mean", "indirect_ref", "indirect_ratio", "caustic_ratio", "direct_ratio", "masked_pixels",

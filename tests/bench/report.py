@@ -218,14 +218,22 @@ def real_section(res, relimg, w, info):
                         secs(reach) if reach is not None else ("not reached" if p20 else "—"),
                         ", ".join(f"{r['method']} {pct(num(r['energy_ratio']))}" for r in rs if r["budget_s"] == "20")
                         or ", ".join(f"{r['method']} {pct(num(r['energy_ratio']))}" for r in rs),
-                        pct(num(pm["indirect_ratio"])) if pm else "—"])
+                        pct(num(pm["indirect_ratio"])) if pm else "—",
+                        " / ".join(auto_vs_best(by, B) for B in ("5", "20") if ("auto", B) in by) or "—"])
     w("### Against the targets\n")
     w("Targets (issue 16): photonmap no worse than path at 5 and 20 s on every real scene; on `glass` and `gap` "
       "photonmap reaches path's 20-s error in ≤ 5 s; every integrator's mean energy within 0.5% of the reference; "
-      "photonmap's indirect layer within 1% of path's. *pm ÷ path*: RMSE ratio at 5 s / 20 s (< 1: photonmap "
+      "photonmap's indirect layer within 1% of path's; where photonmap loses, `auto` (the default) picks the better one. *auto ÷ best*: auto's RMSE ÷ the best other method's at that budget, measured in the same sweep. *pm ÷ path*: RMSE ratio at 5 s / 20 s (< 1: photonmap "
       "better). *reaches*: total wall time on photonmap's curve (photon tracing and preprocessing included) to path's 20-s RMSE. *energy*: at 20 s.\n")
     w(table(["scene", "pm ÷ path RMSE (5 s / 20 s)", "pm reaches path's 20-s RMSE", "energy vs reference (20 s)",
-             "pm indirect vs path"], summary))
+             "pm indirect vs path", "auto ÷ best (5 s / 20 s)"], summary))
+
+
+def auto_vs_best(by, B):
+    """auto's RMSE over the lowest RMSE of the other methods at budget B, as text ('—' if missing)."""
+    others = [num(r["rmse"]) for (m, b), r in by.items() if b == B and m != "auto" and num(r["rmse"])]
+    a = num(by[("auto", B)]["rmse"])
+    return f"{a / min(others):.2f}×" if others and a else "—"
 
 
 def main():
