@@ -689,7 +689,7 @@ def sec_budget(b):
 # ---- real geometry (issue 16, item 5) ------------------------------------------------------
 # The scenes of scenes/bench-real/ (meshes from make_meshes.py there), each with what it tests.
 # Their references are tests/bench/ref/real-NAME.exr (references.sh, REAL_PLAN); a scene without
-# one, or one that does not validate (env.json before environment lights exist), is skipped
+# one, or one that does not validate, is skipped
 # with a printed note. mask_above: reference beauty values above this are emitters seen
 # directly and are left out of every number (with a 1-pixel rim); the scenes keep their lights
 # out of the frame, so None (no mask) is the rule.

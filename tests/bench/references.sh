@@ -11,7 +11,7 @@
 #   half-float, at REAL_RES (default 128), plan REAL_PLAN="name:N:SPP ...", rendered with
 #   render.max_depth=64 so that the reference's own path-length cutoff (16 by default) does not
 #   darken it (the closed rooms keep 0.72^16 = 0.5% of the light after 16 bounces). A scene
-#   that does not validate (bench-real/env.json before environment lights exist) is skipped
+#   that does not validate is skipped
 #   with a note. The committed ones are the low-cost set (~20 CPU-minutes in all); the full
 #   set is REAL_RES=256 REAL_PLAN="floor:4:4096 glass:4:4096 gap:8:4096 metal:4:4096
 #   window:4:4096 env:4:4096" (about 16x the cost; tests/bench/README.md).

@@ -116,7 +116,7 @@ REAL_INFO = {  # what each scene holds (scenes/bench-real/, make_meshes.py); tri
     "gap": ("area light in a corridor, seen only through a 4 × 22 door gap", "decimetres", "bunny 3,674 + torus knot 16,000"),
     "metal": ("area light 60 × 60 above", "centimetres", "copper knot 16,000 + gold blob 20,480 + silver bunny 3,674"),
     "window": ("directional sun through a 1.2 × 1.2 m window", "millimetres", "blob 20,480 + bunny-smooth 14,696"),
-    "env": ("environment light (no reference built yet: `make references` makes one)", "metres", "bunny-smooth + blob + knot"),
+    "env": ("environment light, uniform radiance 1 (a sky)", "metres", "bunny-smooth + blob + knot"),
 }
 
 
