@@ -23,6 +23,7 @@ while [ $# -gt 0 ]; do
 done
 SCENES=${*:-"real-floor real-glass real-gap real-metal real-window cornell-diffuse cornell-empty cornell-specular"}
 OUT=${OUT:-$(mktemp -d)}
+mkdir -p "$OUT"
 echo "scene,budget,method,total_s,rmse,energy,choice,pilot_s"
 for sc in $SCENES; do
     case "$sc" in
