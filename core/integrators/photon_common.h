@@ -15,6 +15,7 @@ typedef struct {
     bool use_global, use_caustic;
     pm_irr_cache *ic;              /* photonmap's irradiance cache, or NULL */
     pm_ic_settings ics;
+    bool glossy;                   /* photonmap: some shape is glossy without a diffuse lobe (metal) */
 } pm_pm_data;
 
 /* Which maps a scene's photon settings build (the same for every photon-map integrator, so

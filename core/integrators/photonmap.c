@@ -14,20 +14,57 @@
 #include "pm_chain.h"
 #include "photon_common.h"
 
-/* A final-gather ray's chain: at its first gathering hit y, the global map's estimate toward
- * x1 (or y's precomputed irradiance record); emission along it is not counted (that is direct
- * light or a caustic, both counted at x1). */
+/* A final-gather ray's chain: at its first diffuse hit y, the global map's estimate toward x1
+ * (or y's precomputed irradiance record); emission along it is not counted (that is direct
+ * light or a caustic, both counted at x1).
+ *
+ * A glossy hit g (a material with a glossy lobe and no diffuse one: metal) is not estimated
+ * from the map: the photons around g arrived with g's neighbours' normals and from all over
+ * the lobe, so f(wi_p, wo) evaluated in g's frame blurs a narrow lobe over the surface's
+ * curvature and reads low (metal bench scene: indirect -15%; tests/unit/test_glossy_gather.c).
+ * The chain goes on through g as a path tracer would: light sampled at g (paths L G x1, which
+ * no map term covers: the caustic map holds L S+ D only), then g's BSDF sampled to the next
+ * gathering hit, which takes the estimate (or is glossy again). Emission seen after g through
+ * delta scattering only (L S+ G x1, which light sampling at g cannot find) is counted;
+ * emission seen straight from g is g's light sample. */
+typedef enum {
+    GATHER_ALL,          /* the whole gather ray */
+    GATHER_SMOOTH,       /* all but the light sampled at a glossy first hit (irradiance cache records) */
+    GATHER_GLOSSY_FIRST, /* only that term (per pixel where the cache serves the rest) */
+} gather_part;
+
 typedef struct {
     const pm_render_ctx *rc;
     pm_thread_ctx *tc;
     float *dist;
+    gather_part part;
     rgb l;
+    int k;          /* the chain's current vertex */
+    bool glossy;    /* light was sampled at a glossy vertex and the chain went on from it */
+    int passed;     /* vertices passed through without gathering (delta) since that vertex */
 } gather_acc;
+
+/* A material the photon-map estimate is not used at (see above): a glossy lobe, no diffuse. */
+static bool passes_glossy(const pm_material *m)
+{
+    unsigned f = pm_material_flags(m);
+    return (f & PM_BSDF_GLOSSY) && !(f & PM_BSDF_DIFFUSE) && pm_material_gathers(m);
+}
 
 static void gather_surface(void *ctx, const pm_hit *hit, int k)
 {
     gather_acc *g = ctx;
-    if (k == 1) *g->dist = hit->t;
+    g->k = k;
+    if (k == 1 && g->dist) *g->dist = hit->t;
+    if (g->glossy && hit->light < 0 && hit->mat && !pm_material_gathers(hit->mat)) g->passed++;
+}
+
+/* Emission reached by the chain (beta applied): counted only after a glossy vertex and at least
+ * one delta scattering since (see above). */
+static void gather_emitted(void *ctx, rgb le, bool through_specular)
+{
+    gather_acc *g = ctx;
+    if (g->part != GATHER_GLOSSY_FIRST && g->glossy && g->passed > 0) g->l = f3_add(g->l, le);
 }
 
 static pm_chain_next gather_at(void *ctx, pm_sampler *s, const pm_hit *hit, const pm_shade *sh, float3 wo, rgb beta, bool spec)
@@ -36,31 +73,50 @@ static pm_chain_next gather_at(void *ctx, pm_sampler *s, const pm_hit *hit, cons
     const pm_render_ctx *rc = g->rc;
     const pm_pm_data *pd = rc->data;
     const pm_render_settings *rs = rc->settings;
+    if (g->part == GATHER_GLOSSY_FIRST) {
+        if (g->k == 1 && passes_glossy(hit->mat))
+            g->l = f3_mul(beta, pm_estimate_direct(rc, g->tc, s, hit, sh, 1, false));
+        return PM_CHAIN_STOP;
+    }
+    if (passes_glossy(hit->mat)) {
+        rgb ld = pm_estimate_direct(rc, g->tc, s, hit, sh, 1, false);
+        if (g->part == GATHER_ALL || g->k > 1) g->l = f3_add(g->l, f3_mul(beta, ld));
+        g->glossy = true;
+        g->passed = 0;
+        return PM_CHAIN_ANY;
+    }
+    g->glossy = false;
     if (pd->maps->irradiance && rs->fg_precomputed && !(pm_material_flags(hit->mat) & PM_BSDF_GLOSSY)) {
         rgb l;
         if (pm_pm_precomputed(rc, g->tc, hit, sh, &l)) {
-            g->l = f3_mul(beta, l);
+            g->l = f3_add(g->l, f3_mul(beta, l));
             return PM_CHAIN_STOP;
         }
     }
-    g->l = f3_mul(beta, pm_pm_estimate_gather(rc, g->tc, pd->maps->global, rs->photons.estimate, pd->maps->global_radius, hit,
-                                              sh));
+    g->l = f3_add(g->l, f3_mul(beta, pm_pm_estimate_gather(rc, g->tc, pd->maps->global, rs->photons.estimate,
+                                                           pd->maps->global_radius, hit, sh)));
     return PM_CHAIN_STOP;
 }
 
-/* One final-gather ray from hit in world direction wi: radiance arriving from the global map;
- * *dist receives the distance to the first surface hit (INFINITY if none). */
-static rgb gather_ray(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *from, float3 wi, float *dist)
+/* One final-gather ray from hit in world direction wi: radiance arriving from the global map
+ * (the part `part` of it); *dist receives the distance to the first surface hit (INFINITY if
+ * none). */
+static rgb gather_ray(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *from, float3 wi, float *dist,
+                      gather_part part)
 {
-    gather_acc g = {rc, tc, dist, f3s(0.0f)};
-    pm_chain c = {rc->settings->max_depth, rc->settings, tc, false, &g, NULL, dist ? gather_surface : NULL, gather_at};
+    gather_acc g = {rc, tc, dist, part, f3s(0.0f), 0, false, 0};
+    pm_chain c = {part == GATHER_GLOSSY_FIRST ? 1 : rc->settings->max_depth, rc->settings, tc, false, &g,
+                  part == GATHER_GLOSSY_FIRST ? NULL : gather_emitted, gather_surface, gather_at};
     pm_chain_trace(&c, rc->scene, s, pm_scene_spawn(rc->scene, from, wi), wi);
     return g.l;
 }
 
+/* The cache's records hold the smooth part: the light sampled at a glossy first hit is a
+ * glossy caustic (sharp, beside the metal that casts it), which Ward's interpolation and its
+ * gradients smear or miss; it is gathered per pixel instead (glossy_first below). */
 static rgb ic_radiance(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *from, float3 wi, float *dist)
 {
-    return gather_ray(rc, tc, s, from, wi, dist);
+    return gather_ray(rc, tc, s, from, wi, dist, GATHER_SMOOTH);
 }
 
 static pm_status prepare(pm_render_ctx *rc, pm_error *err)
@@ -69,6 +125,13 @@ static pm_status prepare(pm_render_ctx *rc, pm_error *err)
     if (st != PM_OK) return st;
     pm_pm_data *d = rc->data;
     const pm_render_settings *rs = rc->settings;
+    for (int si = 0; si < pm_scene_nshapes(rc->scene); si++) {
+        int i = pm_scene_shape_material(rc->scene, si);
+        if (i >= 0 && i < pm_scene_nmaterials(rc->scene) && passes_glossy(pm_scene_material(rc->scene, i))) d->glossy = true;
+    }
+    if (d->glossy && d->use_global)
+        pm_stats_decide(&rc->job->stats, "glossy surfaces (no diffuse lobe) are path traced through, not read from the "
+                        "global map; the light they reflect straight onto a cached diffuse point is gathered per pixel");
     bool lambertian = false;
     for (int i = 0; i < pm_scene_nmaterials(rc->scene); i++)
         if (pm_ic_usable(pm_scene_material(rc->scene, i))) lambertian = true;
@@ -103,67 +166,125 @@ static pm_status prepare(pm_render_ctx *rc, pm_error *err)
     return PM_OK;
 }
 
+/* Stratified final gathering at hit: fg_rays rays (a child stream), the part `part` of what
+ * each brings. */
+static rgb final_gather(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *hit, const pm_shade *sh,
+                        gather_part part)
+{
+    const pm_pm_data *pd = rc->data;
+    const pm_render_settings *rs = rc->settings;
+    unsigned flags = pm_material_flags(hit->mat);
+    pm_sampler gs = pm_sampler_child(s, PM_DOMAIN_GATHER, part == GATHER_GLOSSY_FIRST ? 1 : 0);
+    rgb acc = f3s(0.0f);
+    /* Photon-guided gathering for reflection-only materials (Jensen 1995). */
+    bool guided = rs->fg_guided && part != GATHER_GLOSSY_FIRST && !(flags & (PM_BSDF_TRANSMISSION | PM_BSDF_SPECULAR));
+    pm_guide guide;
+    if (guided)
+        pm_guide_build(&guide, pd->maps->global, &pd->scratch[tc->index], hit->p, &sh->frame, rs->fg_guide_photons,
+                       pd->maps->global_radius, rs->fg_guide_mix);
+    for (int j = 0; j < rs->fg_rays; j++) {
+        gs.index = (uint32_t)j;
+        gs.dim = 0;
+        float u1 = pm_next1(&gs);
+        pm_float2 u2 = pm_next2(&gs);
+        rgb weight;
+        float3 wl;
+        if (guided) {
+            float pdf;
+            wl = pm_guide_sample(&guide, u1, u2, &pdf);
+            if (!(pdf > 0.0f)) continue;
+            rgb f = hit->mat->type->eval(hit->mat->params, &sh->sctx, sh->wo_local, wl);
+            weight = f3_scale(f, wl.z / pdf);
+        } else {
+            pm_bsdf_sample bs;
+            if (!hit->mat->type->sample(hit->mat->params, &sh->sctx, sh->wo_local, u1, u2, &bs)) continue;
+            if (bs.lobe & PM_BSDF_SPECULAR) continue; /* delta lobes are traced as "specular" below */
+            wl = bs.wi;
+            weight = bs.weight;
+        }
+        if (f3_is_zero(weight)) continue;
+        float3 wi = pm_frame_to_world(&sh->frame, wl);
+        acc = f3_add(acc, f3_mul(weight, gather_ray(rc, tc, &gs, hit, wi, NULL, part)));
+    }
+    return f3_scale(acc, 1.0f / (float)rs->fg_rays);
+}
+
+/* The camera path's state. A glossy surface (passes_glossy) is passed as in a gather ray: light
+ * sampled there, the path goes on by its BSDF, and the next diffuse hit takes the full
+ * computation (direct, caustic, indirect) — Jensen's Monte Carlo ray tracing of the glossy
+ * part, so a mirror-like metal reflects the floor's accurate radiance, not its global map's
+ * blur. Layers follow path's split by the eye path's vertices: light sampled at a glossy x1 is
+ * direct; what arrives through it, indirect (emission through it and delta scattering only:
+ * caustic); everything after a delta x1 stays specular. */
+typedef struct {
+    pm_chain_eye e;
+    bool glossy_x1; /* x1 was a glossy surface the path went on from */
+    int nglossy;    /* glossy surfaces passed */
+    int passed;     /* delta or non-gathering vertices since the last glossy one */
+} eye_state;
+
+static void eye_surface(void *ctx, const pm_hit *hit, int k)
+{
+    eye_state *st = ctx;
+    if (st->nglossy > 0 && hit->light < 0 && hit->mat && !pm_material_gathers(hit->mat)) st->passed++;
+}
+
+static void eye_emitted(void *ctx, rgb le, bool through_specular)
+{
+    eye_state *st = ctx;
+    if (st->nglossy == 0) {
+        pm_chain_eye_emitted(&st->e, le, through_specular);
+        return;
+    }
+    if (st->passed == 0) return; /* straight from a glossy surface: its light sample counted it */
+    int layer = !st->glossy_x1 ? PM_LAYER_SPECULAR : st->nglossy == 1 ? PM_LAYER_CAUSTIC : PM_LAYER_INDIRECT;
+    st->e.out[0] = f3_add(st->e.out[0], le);
+    st->e.out[layer] = f3_add(st->e.out[layer], le);
+}
+
 /* The camera path's chain: emission seen (direct, or specular through delta scattering), and
  * at each gathering hit x1 direct light, the caustic estimate and the indirect term. */
 static pm_chain_next eye_gather(void *ctx, pm_sampler *s, const pm_hit *hit, const pm_shade *sh, float3 wo, rgb beta,
                                 bool through_specular)
 {
-    pm_chain_eye *e = ctx;
+    eye_state *st = ctx;
+    pm_chain_eye *e = &st->e;
     const pm_render_ctx *rc = e->rc;
     pm_thread_ctx *tc = e->tc;
     const pm_pm_data *pd = rc->data;
     const pm_render_settings *rs = rc->settings;
-    unsigned flags = pm_material_flags(hit->mat);
+    bool after_glossy = st->glossy_x1;
+    if (pd->glossy && pd->use_global && passes_glossy(hit->mat)) {
+        rgb ld = f3_mul(beta, pm_estimate_direct(rc, tc, s, hit, sh, rs->shadow_rays, false));
+        int layer = after_glossy ? PM_LAYER_INDIRECT : through_specular ? PM_LAYER_SPECULAR : PM_LAYER_DIRECT;
+        e->out[0] = f3_add(e->out[0], ld);
+        e->out[layer] = f3_add(e->out[layer], ld);
+        if (!through_specular) st->glossy_x1 = true;
+        st->nglossy++;
+        st->passed = 0;
+        return PM_CHAIN_ANY;
+    }
     rgb ld = pm_estimate_direct(rc, tc, s, hit, sh, rs->shadow_rays, false);
     rgb lc = f3s(0.0f), lg = f3s(0.0f);
     if (pd->use_caustic)
         lc = pm_pm_estimate(rc, tc, pd->maps->caustic, rs->photons.caustic_estimate, pd->maps->caustic_radius, hit, sh);
     rgb e_ic;
     if (pd->use_global && pd->ic && pm_ic_usable(hit->mat) && pm_ic_lookup(pd->ic, pd->ics.a, hit->p, sh->frame.n, &e_ic)) {
-        /* Cached indirect irradiance: a Lambertian BRDF turns it into radiance. */
+        /* Cached indirect irradiance: a Lambertian BRDF turns it into radiance; the records
+         * leave out the light glossy surfaces reflect straight here, gathered per pixel. */
         rgb f = hit->mat->type->eval(hit->mat->params, &sh->sctx, sh->wo_local, f3(0.0f, 0.0f, 1.0f));
         lg = f3_mul(f, e_ic);
+        if (pd->glossy) lg = f3_add(lg, final_gather(rc, tc, s, hit, sh, GATHER_GLOSSY_FIRST));
     } else if (pd->use_global) {
-        /* Stratified final gathering: a child stream over the gather rays. */
-        pm_sampler gs = pm_sampler_child(s, PM_DOMAIN_GATHER, 0);
-        rgb acc = f3s(0.0f);
-        /* Photon-guided gathering for reflection-only materials (Jensen 1995). */
-        bool guided = rs->fg_guided && !(flags & (PM_BSDF_TRANSMISSION | PM_BSDF_SPECULAR));
-        pm_guide guide;
-        if (guided)
-            pm_guide_build(&guide, pd->maps->global, &pd->scratch[tc->index], hit->p, &sh->frame, rs->fg_guide_photons,
-                           pd->maps->global_radius, rs->fg_guide_mix);
-        for (int j = 0; j < rs->fg_rays; j++) {
-            gs.index = (uint32_t)j;
-            gs.dim = 0;
-            float u1 = pm_next1(&gs);
-            pm_float2 u2 = pm_next2(&gs);
-            rgb weight;
-            float3 wl;
-            if (guided) {
-                float pdf;
-                wl = pm_guide_sample(&guide, u1, u2, &pdf);
-                if (!(pdf > 0.0f)) continue;
-                rgb f = hit->mat->type->eval(hit->mat->params, &sh->sctx, sh->wo_local, wl);
-                weight = f3_scale(f, wl.z / pdf);
-            } else {
-                pm_bsdf_sample bs;
-                if (!hit->mat->type->sample(hit->mat->params, &sh->sctx, sh->wo_local, u1, u2, &bs)) continue;
-                if (bs.lobe & PM_BSDF_SPECULAR) continue; /* delta lobes are traced as "specular" below */
-                wl = bs.wi;
-                weight = bs.weight;
-            }
-            if (f3_is_zero(weight)) continue;
-            float3 wi = pm_frame_to_world(&sh->frame, wl);
-            acc = f3_add(acc, f3_mul(weight, gather_ray(rc, tc, &gs, hit, wi, NULL)));
-        }
-        lg = f3_scale(acc, 1.0f / (float)rs->fg_rays);
+        lg = final_gather(rc, tc, s, hit, sh, GATHER_ALL);
     }
     ld = f3_mul(beta, ld);
     lc = f3_mul(beta, lc);
     lg = f3_mul(beta, lg);
     e->out[0] = f3_add(e->out[0], f3_add(ld, f3_add(lc, lg)));
-    if (through_specular) {
+    if (after_glossy) {
+        e->out[PM_LAYER_INDIRECT] = f3_add(e->out[PM_LAYER_INDIRECT], f3_add(ld, f3_add(lc, lg)));
+    } else if (through_specular) {
         e->out[PM_LAYER_SPECULAR] = f3_add(e->out[PM_LAYER_SPECULAR], f3_add(ld, f3_add(lc, lg)));
     } else {
         e->out[PM_LAYER_DIRECT] = f3_add(e->out[PM_LAYER_DIRECT], ld);
@@ -175,8 +296,8 @@ static pm_chain_next eye_gather(void *ctx, pm_sampler *s, const pm_hit *hit, con
 
 static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out)
 {
-    pm_chain_eye e = {rc, tc, out, true};
-    pm_chain c = {rc->settings->max_depth, rc->settings, tc, true, &e, pm_chain_eye_emitted, NULL, eye_gather};
+    eye_state st = {{rc, tc, out, true}, false, 0, 0};
+    pm_chain c = {rc->settings->max_depth, rc->settings, tc, true, &st, eye_emitted, eye_surface, eye_gather};
     pm_chain_trace(&c, rc->scene, s, o, d);
 }
 
