@@ -18,6 +18,16 @@ typedef struct {
     bool glossy;                   /* photonmap: some shape is glossy without a diffuse lobe (metal) */
 } pm_pm_data;
 
+/* A surface final gathering passes instead of reading the global map there: a glossy lobe and
+ * no diffuse one (metal). The map's estimate at such a surface blurs a narrow lobe over photons
+ * with other normals (and over the empty disc beside a thin part); light is sampled there and
+ * the gather ray goes on by the BSDF (photonmap.c). */
+static inline bool pm_pm_passes_glossy(const pm_material *m)
+{
+    unsigned f = pm_material_flags(m);
+    return (f & PM_BSDF_GLOSSY) && !(f & PM_BSDF_DIFFUSE) && pm_material_gathers(m);
+}
+
 /* Which maps a scene's photon settings build (the same for every photon-map integrator, so
  * cached maps carry what any of them needs), and why (each out-pointer may be NULL). */
 pm_photon_needs pm_pm_scene_needs(const pm_scene *scene, const pm_photon_settings *ps, bool *any_nondelta, bool *any_delta,

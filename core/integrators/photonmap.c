@@ -45,11 +45,7 @@ typedef struct {
 } gather_acc;
 
 /* A material the photon-map estimate is not used at (see above): a glossy lobe, no diffuse. */
-static bool passes_glossy(const pm_material *m)
-{
-    unsigned f = pm_material_flags(m);
-    return (f & PM_BSDF_GLOSSY) && !(f & PM_BSDF_DIFFUSE) && pm_material_gathers(m);
-}
+static bool passes_glossy(const pm_material *m) { return pm_pm_passes_glossy(m); }
 
 static void gather_surface(void *ctx, const pm_hit *hit, int k)
 {

@@ -153,36 +153,41 @@ static rgb prog_estimate(const prog_ctx *c, pm_knn_scratch *ks, const pm_photon_
     return f3_scale(sum, 1.0f / (PM_PI * rr2));
 }
 
-/* One final-gather ray: radiance from the global map at the first non-specular hit. */
+/* One final-gather ray: radiance from the global map at the first non-specular hit; glossy
+ * surfaces (pm_pm_passes_glossy) are passed, their light sampled. */
 static rgb gather_ray(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *from, float3 wi)
 {
     const pm_render_ctx *rc = c->rc;
     const pm_scene *scene = rc->scene;
     const pm_render_settings *rs = rc->settings;
     float3 o = pm_scene_spawn(scene, from, wi), d = wi;
-    rgb beta = f3s(1.0f);
+    rgb beta = f3s(1.0f), acc = f3s(0.0f);
     for (int depth = 0; depth < rs->max_depth; depth++) {
         pm_hit hit;
         tc->rays.bounce_rays++;
-        if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) return f3s(0.0f);
-        if (!hit.mat) return f3s(0.0f);
+        if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) return acc;
+        if (!hit.mat) return acc;
         pm_shade sh;
         pm_shade_init(&sh, &hit, f3_neg(d));
-        if (pm_material_gathers(hit.mat))
-            return f3_mul(beta, prog_estimate(c, &c->scratch[tc->index], c->maps->global, c->k_global,
-                                              c->maps->global_radius, &hit, &sh));
+        rgb ld = f3s(0.0f);
+        if (pm_pm_passes_glossy(hit.mat)) /* glossy: light sampled, then on by the BSDF (photonmap.c) */
+            ld = f3_mul(beta, pm_estimate_direct(rc, tc, s, &hit, &sh, 1, false));
+        else if (pm_material_gathers(hit.mat))
+            return f3_add(acc, f3_mul(beta, prog_estimate(c, &c->scratch[tc->index], c->maps->global, c->k_global,
+                                                          c->maps->global_radius, &hit, &sh)));
+        acc = f3_add(acc, ld);
         pm_bsdf_sample bs;
         float u1 = pm_next1(s);
         pm_float2 u2 = pm_next2(s);
-        if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) return f3s(0.0f);
+        if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) return acc;
         beta = f3_mul(beta, bs.weight);
-        if (f3_is_zero(beta)) return beta;
-        if (!pm_russian_roulette(rs, depth + 1, s, &beta)) return f3s(0.0f);
+        if (f3_is_zero(beta)) return acc;
+        if (!pm_russian_roulette(rs, depth + 1, s, &beta)) return acc;
         float3 w = pm_frame_to_world(&sh.frame, bs.wi);
         o = pm_scene_spawn(scene, &hit, w);
         d = w;
     }
-    return f3s(0.0f);
+    return acc;
 }
 
 /* One camera sample, split into out[0..4] (beauty, direct, specular, caustic, indirect), as
