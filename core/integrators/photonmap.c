@@ -170,7 +170,7 @@ static rgb final_gather(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *
     const pm_pm_data *pd = rc->data;
     const pm_render_settings *rs = rc->settings;
     unsigned flags = pm_material_flags(hit->mat);
-    pm_sampler gs = pm_sampler_child(s, PM_DOMAIN_GATHER, part == GATHER_GLOSSY_FIRST ? 1 : 0);
+    pm_sampler gs = pm_sampler_child(s, PM_DOMAIN_GATHER, 0);
     rgb acc = f3s(0.0f);
     /* Photon-guided gathering for reflection-only materials (Jensen 1995). */
     bool guided = rs->fg_guided && part != GATHER_GLOSSY_FIRST && !(flags & (PM_BSDF_TRANSMISSION | PM_BSDF_SPECULAR));
