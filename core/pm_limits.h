@@ -28,6 +28,12 @@
 #define PM_MAX_MESH_TRIANGLES 20000000u
 #define PM_MAX_MESH_BYTES (512LL * 1024 * 1024)
 
+/* A light's own parameter struct (core/lights/NAME.c) lives in a fixed block of this many
+ * bytes in pm_light_desc and the built light, so generic code copies, parses and hashes it
+ * through the type's table without knowing its layout. Each light file checks its struct fits
+ * (_Static_assert); the largest, the environment's, is 284 bytes (a 256-byte file name). */
+#define PM_LIGHT_PARAM_BYTES 384
+
 /* Textures per scene and pixels per image texture (stored as float RGB: 16 Mpixel = 192 MB). */
 #define PM_MAX_TEXTURES 256
 #define PM_MAX_TEXTURE_PIXELS (16LL * 1024 * 1024)

@@ -36,7 +36,10 @@ enum {
     PM_PF_REQUIRED = 1,     /* must be given */
     PM_PF_MIN_EXCL = 2,     /* value must be > min instead of >= min */
     PM_PF_AUTO = 4,         /* absent means "choose from the scene"; stored as default < 0 */
-    PM_PF_MAX_EXCL = 8      /* value must be < max instead of <= max */
+    PM_PF_MAX_EXCL = 8,     /* value must be < max instead of <= max */
+    PM_PF_IMAGE = 16        /* a light's PM_P_STRING naming an image file relative to the scene
+                             * (at most one per table): proto resolves and loads it into the
+                             * texture table and sets pm_light_desc.image */
 };
 
 typedef struct {
@@ -56,5 +59,11 @@ typedef struct {
 /* Write every default of a table into dst (the component's parameter struct). */
 void pm_params_set_defaults(const pm_param *table, void *dst);
 const pm_param *pm_params_find(const pm_param *table, const char *name);
+/* Set parameter `name` of a table's struct from n floats: 1 for FLOAT, INT, BOOL and ENUM
+ * (converted), 3 for RGB, VEC3, DIR3 (normalised, as parsing does) and RGB_TEX (its constant).
+ * No range check (that is validation's job). 0, or -1: no such parameter, wrong n or kind. */
+int pm_params_set(const pm_param *table, void *dst, const char *name, const float *v, int n);
+/* Read it back the same way (0, or -1). */
+int pm_params_get(const pm_param *table, const void *src, const char *name, float *v, int n);
 
 #endif

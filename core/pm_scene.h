@@ -12,6 +12,7 @@
 
 #include "pm_bsdf.h"
 #include "pm_error.h"
+#include "pm_limits.h"
 #include "pm_math.h"
 #include "pm_params.h"
 #include "pm_texture.h"
@@ -72,28 +73,15 @@ typedef enum {
     PM_LIGHT_TYPE_COUNT
 } pm_light_type;
 
-/* The parameters of the described lights: each light type's table (in its file under
- * core/lights/) names the fields it uses. */
-typedef struct {
-    rgb radiance;         /* area, sphere */
-    rgb intensity;        /* point, spot (W/sr) */
-    rgb irradiance;       /* directional (W/m² perpendicular to the direction) */
-    float3 position;      /* point, spot */
-    float3 direction;     /* spot, directional: the direction light travels */
-    float inner_deg, outer_deg; /* spot cone half-angles */
-    float3 center;        /* sphere light */
-    float radius;
-    float3 origin, edge1, edge2; /* area light quad */
-    /* environment: uniform radiance, or a lat-long image (a texture of the description's table) */
-    char file[PM_PARAM_STRLEN];
-    float scale;
-    float3 rotate_deg;
-    int env_tex;          /* 1 + index of the loaded image in pm_scene_desc.textures; 0: none (uniform) */
-} pm_light_params;
-
+/* A described light: its type and the type's own parameter struct (defined in its file
+ * under core/lights/, laid out by nothing outside it) in a fixed block that generic code
+ * fills, checks and hashes through the type's table (pm_light_kind.params). Build one with
+ * pm_light_desc_init and pm_light_set (or parse it from JSON, proto/). */
 typedef struct {
     pm_light_type type;
-    pm_light_params prm;
+    _Alignas(16) unsigned char prm[PM_LIGHT_PARAM_BYTES];
+    int image;            /* 1 + index in pm_scene_desc.textures of the image its PM_PF_IMAGE
+                           * parameter names (loaded by proto); 0: none */
     int shape;            /* for area/sphere lights: index of the emitting shape, set by build */
 } pm_light_desc;
 
@@ -128,21 +116,41 @@ typedef struct {
     const char *doc;
 } pm_shape_kind;
 typedef struct {
-    const char *name;
+    const char *name;        /* JSON "type" */
     pm_light_type type;
-    const pm_param *params;
+    const pm_param *params;  /* offsets into the type's own struct in pm_light_desc.prm */
+    size_t params_size;      /* sizeof that struct (<= PM_LIGHT_PARAM_BYTES) */
     const char *doc;
+    bool infinite;           /* seen by escaping rays: at most one such light per scene */
+    /* Optional cross-parameter check after the table's own checks. given has bit i set when
+     * params[i] was in the input. Non-zero: invalid; *param (NULL: the light itself) and
+     * *message say why. */
+    int (*check)(const void *prm, uint64_t given, const char **param, const char **message);
 } pm_light_kind;
 const pm_shape_kind *pm_shape_kinds(void);   /* terminated by name == NULL */
 /* The describable lights of core/lights/lights.def, in its order (terminated by name == NULL). */
 const pm_light_kind *pm_light_kinds(void);
 const pm_light_kind *pm_light_kind_find(const char *name); /* NULL if unknown */
+/* A description of the named light type holding its table's defaults (image 0, shape -1);
+ * false for a name pm_light_kinds does not list. */
+bool pm_light_desc_init(pm_light_desc *l, const char *type);
+/* Set or read a parameter of l's type by its table name (pm_params_set: n = 1 or 3 floats;
+ * DIR3 stored normalised). 0, or -1: the type has no such parameter, or n does not fit. */
+int pm_light_set(pm_light_desc *l, const char *name, const float *v, int n);
+int pm_light_get(const pm_light_desc *l, const char *name, float *v, int n);
+static inline int pm_light_setf(pm_light_desc *l, const char *name, float v) { return pm_light_set(l, name, &v, 1); }
+static inline int pm_light_set3(pm_light_desc *l, const char *name, float3 v)
+{
+    float a[3] = {v.x, v.y, v.z};
+    return pm_light_set(l, name, a, 3);
+}
 /* A light that is a shape (area: a quad, sphere: a sphere): that shape's description (no
  * material, no mesh), for the shape's own checks; false for other lights. */
 bool pm_light_desc_shape(const pm_light_desc *l, pm_shape_desc *out);
 const pm_param *pm_camera_params(void);
-/* Load an environment light's lat-long image (EXR, HDR, ... through OpenImageIO; linear values,
- * not clamped) into the table and give its index. name is the scene-relative name kept with it.
+/* Load a light's image (the file of a PM_PF_IMAGE parameter, e.g. the environment's lat-long
+ * map; EXR, HDR, ... through OpenImageIO; linear values, not clamped) into the table and give
+ * its index. name is the scene-relative name kept with it.
  * Errors (unreadable, too large, negative or non-finite pixels) come back with an empty field. */
 pm_status pm_environment_load(pm_texture_table *tt, const char *path, const char *name, int *index, pm_error *err);
 

@@ -123,7 +123,8 @@ pm_status pm_scene_build(const pm_scene_desc *d, pm_scene **out, pm_error *err)
     for (int i = 0; i < d->nlights; i++) {
         pm_light *l = &s->lights[i];
         l->type = d->lights[i].type;
-        l->prm = d->lights[i].prm;
+        memcpy(l->prm, d->lights[i].prm, sizeof l->prm);
+        l->image = d->lights[i].image;
         l->shape = -1;
         l->ops = pm_light_ops_of(l->type);
         if (!l->ops) {
@@ -175,7 +176,7 @@ pm_status pm_scene_build(const pm_scene_desc *d, pm_scene **out, pm_error *err)
     }
     for (int i = 0; i < s->nlights; i++) { /* point and spot lights count too (open scenes) */
         float3 p;
-        if (s->lights[i].ops->bounds_point && s->lights[i].ops->bounds_point(&s->lights[i].prm, &p)) {
+        if (s->lights[i].ops->bounds_point && s->lights[i].ops->bounds_point(s->lights[i].prm, &p)) {
             float c[3] = {p.x, p.y, p.z};
             for (int k = 0; k < 3; k++) {
                 lo[k] = fmin(lo[k], c[k]);

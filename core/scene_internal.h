@@ -37,7 +37,8 @@ typedef struct pm_light_ops pm_light_ops;
 struct pm_light {
     pm_light_type type;
     const pm_light_ops *ops;
-    pm_light_params prm;
+    _Alignas(16) unsigned char prm[PM_LIGHT_PARAM_BYTES]; /* the type's own parameters (pm_light_desc.prm) */
+    int image;              /* pm_light_desc.image: 1 + texture index, 0: none */
     int shape;              /* emitting shape for area/sphere/emissive lights, else -1 */
     const pm_shape *sh;     /* emissive lights: that shape (the scene's shape array never moves) */
     float3 normal;          /* area: unit normal */
@@ -66,11 +67,15 @@ struct pm_light {
 /* A light type: one file in core/lights/ defines one of these (its description and its
  * operations) and one line of core/lights/lights.def registers it. */
 struct pm_light_ops {
-    /* the description: JSON "type" (NULL: never described, e.g. emissive shapes), doc and
-     * parameter table (fields of pm_light_params; drives parsing, validation, hashing, docs) */
+    /* the description: JSON "type" (NULL: never described, e.g. emissive shapes), doc, and the
+     * parameter table with the size of the light's own struct its offsets point into (kept in
+     * pm_light.prm; drives parsing, validation, hashing, docs) and an optional cross-parameter
+     * check (pm_light_kind.check) */
     const char *name;
     const char *doc;
     const pm_param *params;
+    size_t params_size;
+    int (*check)(const void *prm, uint64_t given, const char **param, const char **message);
     bool delta;
     bool (*sample_li)(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sample *out);
     float (*pdf_li)(const pm_light *l, float3 p, float3 wi, float3 q, float3 nq);
@@ -82,11 +87,12 @@ struct pm_light_ops {
     pm_status (*prepare)(pm_light *l, const pm_scene *s, int index, pm_error *err);
     void (*release)(pm_light *l);  /* optional: free what prepare made */
     bool infinite;                 /* seen by rays that escape the scene (pm_light_le with w = -d) */
-    /* Optional: the light is a shape (area, sphere): fill d->type and d->prm; the build adds it
-     * as geometry (material -1, the light's index) and sets l->shape and l->area. */
-    void (*shape)(const pm_light_params *prm, pm_shape_desc *d);
+    /* Optional: the light is a shape (area, sphere): from its parameters (prm: its own struct)
+     * fill d->type and d->prm; the build adds it as geometry (material -1, the light's index)
+     * and sets l->shape and l->area. */
+    void (*shape)(const void *prm, pm_shape_desc *d);
     /* Optional: a point of the light the scene's bounds must contain (point, spot: open scenes). */
-    bool (*bounds_point)(const pm_light_params *prm, float3 *p);
+    bool (*bounds_point)(const void *prm, float3 *p);
 };
 
 /* The registered type (core/lights/lights.def), or NULL. */
@@ -95,8 +101,6 @@ const pm_light_ops *pm_light_ops_of(pm_light_type t);
  * (2: every direction): aim photons at the cone the geometry's bounding sphere subtends when
  * that is narrower (core/lights/prepare.c). For prepare hooks. */
 void pm_light_projection_prepare(pm_light *l, const pm_scene *s, float3 p, double full_omc);
-/* A bounds_point hook: the light's "position" (point, spot). */
-bool pm_light_bounds_position(const pm_light_params *prm, float3 *p);
 /* The bounding sphere of the geometry alone (a unit sphere at the origin without geometry). */
 void pm_light_geometry_sphere(const pm_scene *s, float3 *c, float *R);
 /* Make light l the emission of shape si of s (material emission em); 0, or -1 on OOM. */

@@ -235,7 +235,7 @@ void pm_proto_photon_key(const pm_scene_desc *desc, const pm_render_settings *rs
         const pm_light_desc *l = &desc->lights[i];
         const pm_light_kind *k = light_kind(l->type);
         h_str(&c, k ? k->name : "", 64);
-        if (k) h_table_contents(&c, k->params, &l->prm, sizeof l->prm);
+        if (k) h_table_contents(&c, k->params, l->prm, k->params_size);
     }
 
     const pm_param *rt = pm_render_params();

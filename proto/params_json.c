@@ -68,6 +68,14 @@ static const json_t *lookup(const json_t *obj, const char *name)
     }
 }
 
+uint64_t pm_proto_params_given(const json_t *obj, const pm_param *table)
+{
+    uint64_t given = 0;
+    for (int i = 0; table[i].name && i < 64; i++)
+        if (lookup(obj, table[i].name)) given |= (uint64_t)1 << i;
+    return given;
+}
+
 /* Comma-separated list of the keys allowed at one nesting level (prefix "" or "transform."). */
 static void allowed_keys(const pm_param *table, const char *prefix, const char *const *extra, char *out, size_t n)
 {

@@ -81,6 +81,8 @@ pm_status pm_proto_apply_params_tex(const json_t *obj, const pm_param *table, vo
 const pm_param *pm_proto_checker_params(void);
 /* True for a selector parameter (see above). */
 int pm_proto_param_is_selector(const pm_param *p);
+/* Which parameters of a table obj gives (by dotted name): bit i for table[i] (the first 64). */
+uint64_t pm_proto_params_given(const json_t *obj, const pm_param *table);
 /* Bytes available for a PM_P_STRING parameter in its struct (including the NUL). */
 size_t pm_proto_string_capacity(const pm_param *table, const pm_param *p, size_t dst_size);
 /* A number as errors and docs print it: integers below 1e7 in full (1048576), else compact

@@ -335,29 +335,33 @@ static pm_status parse_shapes(const json_t *root, pm_scene_desc *d, const char *
 
 /* ---- lights ---- */
 
-/* The environment light: "radiance" or "file" (loaded into the scene's texture table). */
-static pm_status check_environment(const json_t *obj, pm_light_desc *l, const char *path, pm_scene_desc *d,
-                                   const char *base_dir, pm_error *err)
+/* A light's image (its PM_PF_IMAGE parameter, e.g. the environment's "file"), when given
+ * (bit i of given: params[i]): resolved against the scene directory and loaded into the
+ * scene's texture table. */
+static pm_status load_light_image(const pm_light_kind *k, uint64_t given, pm_light_desc *l, const char *path,
+                                  pm_scene_desc *d, const char *base_dir, pm_error *err)
 {
-    char fpath[PATH_LEN];
-    bool has_rad = json_object_get(obj, "radiance") != NULL, has_file = json_object_get(obj, "file") != NULL;
-    path_cat(fpath, path, ".file");
-    if (has_rad && has_file)
-        return pm_error_set(err, PM_ERR_INVALID, fpath, "%s: give either radiance or file, not both", fpath);
-    if (!has_rad && !has_file)
-        return pm_error_set(err, PM_ERR_INVALID, path, "%s: an environment light needs radiance or file", path);
-    if (!has_file) return PM_OK;
-    char real[PATH_MAX];
-    pm_status st = pm_proto_resolve_path(base_dir, l->prm.file, real, sizeof real, fpath, err);
-    if (st != PM_OK) return st;
-    pm_error e = {0};
-    int idx;
-    if ((st = pm_environment_load(&d->textures, real, l->prm.file, &idx, &e)) != PM_OK)
-        return pm_error_set(err, st, fpath, "%s: %s", fpath, e.message);
-    l->prm.env_tex = idx + 1;
+    for (int i = 0; k->params[i].name && i < 64; i++) {
+        const pm_param *p = &k->params[i];
+        if (!(p->flags & PM_PF_IMAGE) || p->kind != PM_P_STRING || !(given >> i & 1)) continue;
+        const char *rel = (const char *)l->prm + p->offset;
+        char fpath[PATH_LEN], real[PATH_MAX];
+        path_cat(fpath, path, ".");
+        path_cat(fpath, fpath, p->name);
+        pm_status st = pm_proto_resolve_path(base_dir, rel, real, sizeof real, fpath, err);
+        if (st != PM_OK) return st;
+        pm_error e = {0};
+        int idx;
+        if ((st = pm_environment_load(&d->textures, real, rel, &idx, &e)) != PM_OK)
+            return pm_error_set(err, st, fpath, "%s: %s", fpath, e.message);
+        l->image = idx + 1;
+        return PM_OK; /* one image per light */
+    }
     return PM_OK;
 }
 
+/* Every light through its type's table: defaults, the JSON values, the type's own check, its
+ * image, and the checks of the shape a light that is a shape is. Nothing here knows a type. */
 static pm_status parse_light(const json_t *obj, int i, pm_light_desc *l, pm_scene_desc *d, const char *base_dir,
                              pm_error *err)
 {
@@ -372,11 +376,8 @@ static pm_status parse_light(const json_t *obj, int i, pm_light_desc *l, pm_scen
         if (len < sizeof expected)
             len += (size_t)snprintf(expected + len, sizeof expected - len, "%s%s", len ? ", " : "", k->name);
     if (!k->name) return unknown_type(path, type, expected, err);
-    memset(l, 0, sizeof *l);
-    l->type = k->type;
-    l->shape = -1;
-    pm_params_set_defaults(k->params, &l->prm);
-    if ((st = pm_proto_apply_params(obj, k->params, &l->prm, sizeof l->prm, path, type_key, err)) != PM_OK) return st;
+    pm_light_desc_init(l, k->name);
+    if ((st = pm_proto_apply_params(obj, k->params, l->prm, k->params_size, path, type_key, err)) != PM_OK) return st;
     /* Selector parameters ("shape.type"): only quads can be area lights for now. */
     for (const pm_param *p = k->params; p->name; p++) {
         if (!pm_proto_param_is_selector(p)) continue;
@@ -391,7 +392,15 @@ static pm_status parse_light(const json_t *obj, int i, pm_light_desc *l, pm_scen
                                 tpath, json_string_value(t));
         }
     }
-    if (l->type == PM_LIGHT_ENVIRONMENT) return check_environment(obj, l, path, d, base_dir, err);
+    uint64_t given = pm_proto_params_given(obj, k->params);
+    const char *pname = NULL, *msg = NULL;
+    if (k->check && k->check(l->prm, given, &pname, &msg) != 0) {
+        char ppath[PATH_LEN];
+        path_cat(ppath, path, pname ? "." : "");
+        path_cat(ppath, ppath, pname ? pname : "");
+        return pm_error_set(err, PM_ERR_INVALID, ppath, "%s: %s", ppath, msg ? msg : "invalid");
+    }
+    if ((st = load_light_image(k, given, l, path, d, base_dir, err)) != PM_OK) return st;
     pm_shape_desc sd;
     if (pm_light_desc_shape(l, &sd)) { /* a light that is a shape gets the shape's checks */
         char spath[PATH_LEN];
@@ -399,6 +408,13 @@ static pm_status parse_light(const json_t *obj, int i, pm_light_desc *l, pm_scen
         return check_shape(obj, &sd, spath, base_dir, err);
     }
     return PM_OK;
+}
+
+static bool infinite(pm_light_type t)
+{
+    for (const pm_light_kind *k = pm_light_kinds(); k->name; k++)
+        if (k->type == t) return k->infinite;
+    return false;
 }
 
 static pm_status parse_lights(const json_t *root, pm_scene_desc *d, const char *base_dir, pm_error *err)
@@ -424,9 +440,9 @@ static pm_status parse_lights(const json_t *root, pm_scene_desc *d, const char *
     for (size_t i = 0; i < n; i++) {
         pm_status st = parse_light(json_array_get(arr, i), (int)i, &d->lights[i], d, base_dir, err);
         if (st != PM_OK) return st;
-        if (d->lights[i].type == PM_LIGHT_ENVIRONMENT)
+        if (infinite(d->lights[i].type))
             for (size_t j = 0; j < i; j++)
-                if (d->lights[j].type == PM_LIGHT_ENVIRONMENT) {
+                if (infinite(d->lights[j].type)) {
                     char path[PATH_LEN];
                     snprintf(path, sizeof path, "lights[%zu].type", i);
                     return pm_error_set(err, PM_ERR_INVALID, path,

@@ -186,7 +186,7 @@ void pm_proto_write_schema(FILE *f)
         json_array_append_new(shapes, o);
     }
     for (const pm_light_kind *k = pm_light_kinds(); k->name; k++)
-        json_array_append_new(lights, object_schema(k->params, "", sizeof(pm_light_params), k->name, k->doc, NULL));
+        json_array_append_new(lights, object_schema(k->params, "", k->params_size, k->name, k->doc, NULL));
 
     char name_pattern[64];
     snprintf(name_pattern, sizeof name_pattern, "^[A-Za-z0-9_-]{1,%d}$", PM_NAME_LEN - 1);

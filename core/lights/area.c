@@ -3,9 +3,17 @@
  * emission is a uniform point and a cosine-weighted direction. */
 #include "light_util.h"
 
+/* The parameters (its table below): the quad and its radiance. */
+typedef struct {
+    float3 origin, edge1, edge2;
+    rgb radiance;
+} area_params;
+PM_LIGHT_PARAMS(area_params)
+#define LP(f) offsetof(area_params, f)
+
 static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sample *out)
 {
-    float3 q = pm_sample_rectangle(l->prm.origin, l->prm.edge1, l->prm.edge2, u);
+    float3 q = pm_sample_rectangle(prm_of(l)->origin, prm_of(l)->edge1, prm_of(l)->edge2, u);
     float3 d = f3_sub(q, p);
     float dist2 = f3_len2(d);
     if (!(dist2 > 0.0f)) return false;
@@ -16,7 +24,7 @@ static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_samp
     out->wi = wi;
     out->dist = dist;
     out->p = q;
-    out->li = l->prm.radiance;
+    out->li = prm_of(l)->radiance;
     out->pdf = dist2 / (cos_l * l->area);
     out->delta = false;
     return isfinite(out->pdf) && out->pdf > 0.0f;
@@ -31,26 +39,27 @@ static float pdf_li(const pm_light *l, float3 p, float3 wi, float3 q, float3 nq)
 
 static rgb le(const pm_light *l, float3 q, float3 nq, float3 w)
 {
-    return f3_dot(w, l->normal) > 0.0f ? l->prm.radiance : f3s(0.0f);
+    return f3_dot(w, l->normal) > 0.0f ? prm_of(l)->radiance : f3s(0.0f);
 }
 
 static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_float2 u2, pm_light_le_sample *out)
 {
-    out->p = pm_sample_rectangle(l->prm.origin, l->prm.edge1, l->prm.edge2, u1);
+    out->p = pm_sample_rectangle(prm_of(l)->origin, prm_of(l)->edge1, prm_of(l)->edge2, u1);
     out->n = l->normal;
     pm_frame f = pm_frame_from_normal(l->normal);
     float3 local = pm_sample_cosine_hemisphere(u2);
     if (local.z <= 0.0f) return false;
     out->dir = pm_frame_to_world(&f, local);
     /* Le cos / (1/A · cos/π) = Le · A · π */
-    out->weight = f3_scale(l->prm.radiance, l->area * PM_PI);
+    out->weight = f3_scale(prm_of(l)->radiance, l->area * PM_PI);
     return true;
 }
 
-static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(l->prm.radiance, l->area * PM_PI); }
+static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(prm_of(l)->radiance, l->area * PM_PI); }
 
-static void shape(const pm_light_params *prm, pm_shape_desc *d)
+static void shape(const void *params, pm_shape_desc *d)
 {
+    const area_params *prm = params;
     d->type = PM_SHAPE_QUAD;
     d->prm.origin = prm->origin;
     d->prm.edge1 = prm->edge1;
@@ -59,7 +68,7 @@ static void shape(const pm_light_params *prm, pm_shape_desc *d)
 
 static pm_status prepare(pm_light *l, const pm_scene *s, int index, pm_error *err)
 {
-    l->normal = f3_norm(f3_cross(l->prm.edge1, l->prm.edge2));
+    l->normal = f3_norm(f3_cross(prm_of(l)->edge1, prm_of(l)->edge2));
     return PM_OK;
 }
 
@@ -74,7 +83,7 @@ static const pm_param params[] = {
     PM_PARAM_END};
 
 const pm_light_ops pm_area_light_ops = {
-    .name = "area", .params = params,
+    .name = "area", .params = params, .params_size = sizeof(area_params),
     .doc = "a one-sided rectangular area light (visible to camera rays)",
     .sample_li = sample_li, .pdf_li = pdf_li, .le = le, .sample_le = sample_le, .power = power,
     .prepare = prepare, .shape = shape,

@@ -4,14 +4,22 @@
  * so the emitted power is E times the disc's area. */
 #include "light_util.h"
 
+/* The parameters (its table below). */
+typedef struct {
+    float3 direction;
+    rgb irradiance;
+} directional_params;
+PM_LIGHT_PARAMS(directional_params)
+#define LP(f) offsetof(directional_params, f)
+
 static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sample *out)
 {
-    out->wi = f3_neg(l->prm.direction);
+    out->wi = f3_neg(prm_of(l)->direction);
     /* Far enough to leave the bounding sphere from anywhere inside it, finite for Embree. */
     float reach = f3_len(f3_sub(p, l->disc_center)) + l->far_dist;
     out->dist = INFINITY;
     out->p = f3_madd(p, out->wi, reach);
-    out->li = l->prm.irradiance;
+    out->li = prm_of(l)->irradiance;
     out->pdf = 1.0f;
     out->delta = true;
     return isfinite(reach);
@@ -23,14 +31,14 @@ static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_flo
     float r = l->disc_radius;
     out->p = f3_add(l->disc_center, f3_add(f3_scale(l->frame.s, d.u * r), f3_scale(l->frame.t, d.v * r)));
     out->n = f3s(0.0f);
-    out->dir = l->prm.direction;
-    out->weight = f3_scale(l->prm.irradiance, PM_PI * r * r);
+    out->dir = prm_of(l)->direction;
+    out->weight = f3_scale(prm_of(l)->irradiance, PM_PI * r * r);
     return true;
 }
 
 static rgb power(const pm_light *l, const pm_scene *s)
 {
-    return f3_scale(l->prm.irradiance, PM_PI * l->disc_radius * l->disc_radius);
+    return f3_scale(prm_of(l)->irradiance, PM_PI * l->disc_radius * l->disc_radius);
 }
 
 /* The disc: radius R, centred 2R up-light from the geometry's bounding sphere (outside it). */
@@ -39,7 +47,7 @@ static pm_status prepare(pm_light *l, const pm_scene *s, int index, pm_error *er
     float3 c;
     float R;
     pm_light_geometry_sphere(s, &c, &R);
-    l->frame = pm_frame_from_normal(f3_norm(l->prm.direction));
+    l->frame = pm_frame_from_normal(f3_norm(prm_of(l)->direction));
     l->disc_radius = R;
     l->disc_center = f3_madd(c, l->frame.n, -2.0f * R);
     l->far_dist = 4.0f * R;
@@ -53,7 +61,7 @@ static const pm_param params[] = {
     PM_PARAM_END};
 
 const pm_light_ops pm_directional_light_ops = {
-    .name = "directional", .params = params, .delta = true,
+    .name = "directional", .params = params, .params_size = sizeof(directional_params), .delta = true,
     .doc = "a distant light: parallel rays from one direction",
     .sample_li = sample_li, .sample_le = sample_le, .power = power, .prepare = prepare,
 };

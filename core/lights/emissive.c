@@ -8,7 +8,7 @@
 
 #include "light_util.h"
 
-extern const pm_light_ops pm_emissive_light_ops, pm_sphere_light_ops; /* lights.def */
+extern const pm_light_ops pm_emissive_light_ops; /* lights.def */
 
 int pm_emissive_light_init(pm_light *l, const pm_scene *s, int si, rgb em)
 {
@@ -18,12 +18,7 @@ int pm_emissive_light_init(pm_light *l, const pm_scene *s, int si, rgb em)
     l->shape = si;
     l->sh = sh;
     l->emission = em;
-    l->prm.radiance = em;
     l->area = sh->area;
-    if (sh->type == PM_SHAPE_SPHERE) { /* the sphere light's code reads these */
-        l->prm.center = f3((float)sh->center[0], (float)sh->center[1], (float)sh->center[2]);
-        l->prm.radius = (float)sh->radius;
-    }
     if (sh->p) {
         float *w = malloc(sizeof(float) * (sh->ntris ? sh->ntris : 1));
         if (!w) return -1;
@@ -97,7 +92,8 @@ static bool sample_point(const pm_light *l, pm_float2 u, float3 *q, float3 *n)
 
 static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sample *out)
 {
-    if (l->sh->type == PM_SHAPE_SPHERE) return pm_sphere_light_ops.sample_li(l, p, u, out);
+    if (l->sh->type == PM_SHAPE_SPHERE) /* by the cone it subtends, as the sphere light does */
+        return pm_sphere_light_sample_li(d3f(l->sh->center), (float)l->sh->radius, l->emission, p, u, out);
     float3 q, n;
     if (!sample_point(l, u, &q, &n)) return false;
     float3 d = f3_sub(q, p);
@@ -118,7 +114,7 @@ static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_samp
 
 static float pdf_li(const pm_light *l, float3 p, float3 wi, float3 q, float3 nq)
 {
-    if (l->sh->type == PM_SHAPE_SPHERE) return pm_sphere_light_ops.pdf_li(l, p, wi, q, nq);
+    if (l->sh->type == PM_SHAPE_SPHERE) return pm_sphere_light_pdf_li(d3f(l->sh->center), (float)l->sh->radius, p);
     float cos_l = -f3_dot(wi, nq);
     if (cos_l <= 0.0f) return 0.0f;
     return f3_len2(f3_sub(q, p)) / (cos_l * l->area);

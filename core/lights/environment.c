@@ -30,15 +30,44 @@
 #include "../pm_oiio.h"
 #include "light_util.h"
 
+/* The parameters (the table below). The image "file" names is loaded by proto into the
+ * description's texture table (PM_PF_IMAGE): the light gets it as l->image. */
+typedef struct {
+    rgb radiance;
+    float scale;
+    float3 rotate_deg;
+    char file[PM_PARAM_STRLEN];
+} env_params;
+PM_LIGHT_PARAMS(env_params)
+#define LP(f) offsetof(env_params, f)
+
 static const pm_param params[] = {
     {"radiance", PM_P_RGB, LP(radiance), {0, 0, 0}, 0, 1e9, 0, NULL,
      "uniform radiance from every direction (W/(m²·sr)); give this or file"},
-    {"file", PM_P_STRING, LP(file), {0, 0, 0}, 0, 0, 0, NULL,
+    {"file", PM_P_STRING, LP(file), {0, 0, 0}, 0, 0, PM_PF_IMAGE, NULL,
      "lat-long image (EXR, HDR, ...; linear) relative to the scene file's directory; give this or radiance"},
     {"scale", PM_P_FLOAT, LP(scale), {1, 0, 0}, 0, 1e9, 0, NULL, "multiplies the radiance or the image"},
     {"transform.rotate_deg", PM_P_VEC3, LP(rotate_deg), {0, 0, 0}, -3600, 3600, 0, NULL,
      "rotation of the environment about x, then y, then z (degrees)"},
     PM_PARAM_END};
+
+/* Exactly one of radiance and file (bit i of given: params[i] was in the input). */
+static int check(const void *prm, uint64_t given, const char **param, const char **message)
+{
+    bool rad = given >> (pm_params_find(params, "radiance") - params) & 1;
+    bool file = given >> (pm_params_find(params, "file") - params) & 1;
+    if (rad && file) {
+        *param = "file";
+        *message = "give either radiance or file, not both";
+        return -1;
+    }
+    if (!rad && !file) {
+        *param = NULL;
+        *message = "an environment light needs radiance or file";
+        return -1;
+    }
+    return 0;
+}
 
 enum { WALKS = 1024, WALK_DEPTH = 16 };
 
@@ -217,13 +246,14 @@ static pm_status prepare(pm_light *l, const pm_scene *s, int index, pm_error *er
     env_data *e = calloc(1, sizeof *e);
     if (!e) return pm_error_set(err, PM_ERR_NOMEM, field, "%s: out of memory", field);
     l->priv = e;
-    pm_xform x = pm_xform_trs(f3s(0.0f), l->prm.rotate_deg, f3s(1.0f));
+    const env_params *prm = prm_of(l);
+    pm_xform x = pm_xform_trs(f3s(0.0f), prm->rotate_deg, f3s(1.0f));
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) e->m[i][j] = x.m[i][j];
-    e->scale = l->prm.scale;
+    e->scale = prm->scale;
     e->c = s->has_geometry ? s->geo_center : f3s(0.0f);
     e->R = s->has_geometry && s->geo_radius > 0.0f ? s->geo_radius : 1.0f;
-    int ti = l->prm.env_tex - 1;
+    int ti = l->image - 1;
     if (ti >= 0) {
         if (ti >= s->textures.n || !s->textures.tex[ti].px)
             return pm_error_set(err, PM_ERR_INVALID, field, "%s: the environment image (texture %d) is missing", field, ti);
@@ -249,7 +279,7 @@ static pm_status prepare(pm_light *l, const pm_scene *s, int index, pm_error *er
         free(w);
         if (!e->have_dist) e->integral = f3s(0.0f); /* all black (or out of memory: nothing sampled) */
     } else {
-        e->L = f3_scale(l->prm.radiance, e->scale);
+        e->L = f3_scale(prm->radiance, e->scale);
         e->integral = f3_scale(e->L, 4.0f * PM_PI);
     }
     if (s->has_geometry && !escapes(s, s->camera.position)) e->blocked = true;
@@ -266,7 +296,8 @@ static void release(pm_light *l)
 }
 
 const pm_light_ops pm_environment_light_ops = {
-    .name = "environment", .params = params, .delta = false, .infinite = true,
+    .name = "environment", .params = params, .params_size = sizeof(env_params), .check = check,
+    .delta = false, .infinite = true,
     .doc = "light from infinitely far away in every direction: uniform radiance or a lat-long image",
     .sample_li = sample_li, .pdf_li = pdf_li, .le = le, .sample_le = sample_le, .power = power,
     .prepare = prepare, .release = release,

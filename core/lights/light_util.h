@@ -1,13 +1,22 @@
-/* light_util.h — helpers shared by the light types in this folder: uniform sampling of a cone
- * of directions given 1 - cos θmax (kept in that form so tiny cones keep their solid angle),
- * and the spot light's smooth falloff. Private to core/lights/. */
+/* light_util.h — helpers shared by the light types in this folder: the declaration of a light's
+ * own parameter struct (PM_LIGHT_PARAMS), uniform sampling of a cone of directions given
+ * 1 - cos θmax (kept in that form so tiny cones keep their solid angle), the sphere light's
+ * point sampling and the spot light's smooth falloff. Private to core/lights/. */
 #ifndef PM_LIGHT_UTIL_H
 #define PM_LIGHT_UTIL_H
 
 #include "../scene_internal.h"
 
+/* A light file's own parameter struct T (its table's offsets point into it): check that it
+ * fits the fixed block of pm_light_desc.prm and pm_light.prm, and define prm_of(l), the
+ * parameters of a built light of that type. Each file then has `#define LP(f) offsetof(T, f)`
+ * for its table. */
+#define PM_LIGHT_PARAMS(T)                                                                                    \
+    _Static_assert(sizeof(T) <= PM_LIGHT_PARAM_BYTES, #T " must fit pm_light_desc.prm (PM_LIGHT_PARAM_BYTES)"); \
+    _Static_assert(_Alignof(T) <= 16, #T " must fit the alignment of pm_light_desc.prm");                    \
+    static inline const T *prm_of(const pm_light *l) { return (const T *)(const void *)l->prm; }
+
 /* For the light types' parameter tables. */
-#define LP(f) offsetof(pm_light_params, f)
 #define LIGHT_BIG 1e7
 #define LIGHT_REQ PM_PF_REQUIRED
 
@@ -33,6 +42,11 @@ static inline bool pm_light_sphere_cone(float3 p, float3 c, float r, double *omc
     *axis = f3((float)(dx / d), (float)(dy / d), (float)(dz / d));
     return true;
 }
+
+/* The sphere light's point sampling (sphere.c), for emissive spheres too: a direction
+ * uniform in the cone the sphere (c, r) of radiance L subtends from p; false inside it. */
+bool pm_sphere_light_sample_li(float3 c, float r, rgb L, float3 p, pm_float2 u, pm_light_li_sample *out);
+float pm_sphere_light_pdf_li(float3 c, float r, float3 p);
 
 /* pbrt's spot falloff: smoothstep from cos_outer (0) to cos_inner (1) in cos θ. */
 static inline float pm_spot_falloff(const pm_light *l, float cos_t)

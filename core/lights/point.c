@@ -5,16 +5,24 @@
  * directions that cannot hit anything, and the emitted power stays exact. */
 #include "light_util.h"
 
+/* The parameters (its table below). */
+typedef struct {
+    float3 position;
+    rgb intensity;
+} point_params;
+PM_LIGHT_PARAMS(point_params)
+#define LP(f) offsetof(point_params, f)
+
 static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sample *out)
 {
-    float3 d = f3_sub(l->prm.position, p);
+    float3 d = f3_sub(prm_of(l)->position, p);
     float dist2 = f3_len2(d);
     if (!(dist2 > 0.0f)) return false;
     float dist = sqrtf(dist2);
     out->wi = f3_scale(d, 1.0f / dist);
     out->dist = dist;
-    out->p = l->prm.position;
-    out->li = f3_scale(l->prm.intensity, 1.0f / dist2);
+    out->p = prm_of(l)->position;
+    out->li = f3_scale(prm_of(l)->intensity, 1.0f / dist2);
     out->pdf = 1.0f;
     out->delta = true;
     return isfinite(out->li.x);
@@ -22,25 +30,31 @@ static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_samp
 
 static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_float2 u2, pm_light_le_sample *out)
 {
-    out->p = l->prm.position;
+    out->p = prm_of(l)->position;
     out->n = f3s(0.0f);
     if (l->proj) {
         double omc = l->proj_omc;
         out->dir = pm_light_sample_cone(&l->proj_frame, omc, u2);
-        out->weight = f3_scale(l->prm.intensity, (float)(2.0 * M_PI * omc));
+        out->weight = f3_scale(prm_of(l)->intensity, (float)(2.0 * M_PI * omc));
         return true;
     }
     out->dir = pm_sample_uniform_sphere(u2);
-    out->weight = f3_scale(l->prm.intensity, 4.0f * PM_PI);
+    out->weight = f3_scale(prm_of(l)->intensity, 4.0f * PM_PI);
     return true;
 }
 
-static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(l->prm.intensity, 4.0f * PM_PI); }
+static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(prm_of(l)->intensity, 4.0f * PM_PI); }
 
 static pm_status prepare(pm_light *l, const pm_scene *s, int index, pm_error *err)
 {
-    pm_light_projection_prepare(l, s, l->prm.position, 2.0);
+    pm_light_projection_prepare(l, s, prm_of(l)->position, 2.0);
     return PM_OK;
+}
+
+static bool bounds_point(const void *prm, float3 *p)
+{
+    *p = ((const point_params *)prm)->position;
+    return true;
 }
 
 static const pm_param params[] = {
@@ -49,8 +63,8 @@ static const pm_param params[] = {
     PM_PARAM_END};
 
 const pm_light_ops pm_point_light_ops = {
-    .name = "point", .params = params, .delta = true,
+    .name = "point", .params = params, .params_size = sizeof(point_params), .delta = true,
     .doc = "an isotropic point light",
     .sample_li = sample_li, .sample_le = sample_le, .power = power, .prepare = prepare,
-    .bounds_point = pm_light_bounds_position,
+    .bounds_point = bounds_point,
 };

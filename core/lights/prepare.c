@@ -31,12 +31,6 @@ bool pm_light_projection(const pm_light *l, float *fraction)
     return true;
 }
 
-bool pm_light_bounds_position(const pm_light_params *prm, float3 *p)
-{
-    *p = prm->position;
-    return true;
-}
-
 /* The bounding sphere of the geometry alone (unit sphere at the origin without geometry). */
 void pm_light_geometry_sphere(const pm_scene *s, float3 *c, float *R)
 {

@@ -3,12 +3,21 @@
  * area sampling); emission is a uniform surface point and a cosine-weighted direction. */
 #include "light_util.h"
 
+/* The parameters (its table below). */
+typedef struct {
+    float3 center;
+    float radius;
+    rgb radiance;
+} sphere_params;
+PM_LIGHT_PARAMS(sphere_params)
+#define LP(f) offsetof(sphere_params, f)
+
 /* 1 - cos θmax and sin² θmax of the cone the sphere subtends from p, in double precision so
  * tiny or distant lights keep their solid angle. Returns false if p is inside the sphere. */
-static bool cone(const pm_light *l, float3 p, double *one_minus_cos, double *sin2, double *dist_c)
+static bool cone(float3 center, float radius, float3 p, double *one_minus_cos, double *sin2, double *dist_c)
 {
-    double dx = (double)l->prm.center.x - p.x, dy = (double)l->prm.center.y - p.y, dz = (double)l->prm.center.z - p.z;
-    double d2 = dx * dx + dy * dy + dz * dz, r = l->prm.radius;
+    double dx = (double)center.x - p.x, dy = (double)center.y - p.y, dz = (double)center.z - p.z;
+    double d2 = dx * dx + dy * dy + dz * dz, r = radius;
     if (d2 <= r * r) return false;
     *sin2 = r * r / d2;
     double cos_max = sqrt(1.0 - *sin2);
@@ -17,11 +26,11 @@ static bool cone(const pm_light *l, float3 p, double *one_minus_cos, double *sin
     return true;
 }
 
-static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sample *out)
+bool pm_sphere_light_sample_li(float3 center, float radius, rgb L, float3 p, pm_float2 u, pm_light_li_sample *out)
 {
     double omc, sin2, dc;
-    if (!cone(l, p, &omc, &sin2, &dc)) return false; /* inside the light: nothing sampled */
-    float3 wc = f3_scale(f3_sub(l->prm.center, p), (float)(1.0 / dc));
+    if (!cone(center, radius, p, &omc, &sin2, &dc)) return false; /* inside the light: nothing sampled */
+    float3 wc = f3_scale(f3_sub(center, p), (float)(1.0 / dc));
     pm_frame f = pm_frame_from_normal(wc);
     /* cos θ = 1 - u·(1 - cos θmax), computed through sin² θ to keep precision. */
     double one_minus_cos_t = u.u * omc;
@@ -31,48 +40,60 @@ static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_samp
     float3 local = f3((float)(sin_t * cos(phi)), (float)(sin_t * sin(phi)), (float)cos_t);
     float3 wi = f3_norm(pm_frame_to_world(&f, local));
     /* Distance to the near intersection with the sphere along wi. */
-    double r = l->prm.radius;
+    double r = radius;
     double b = dc * cos_t;
     double disc = r * r - dc * dc * sin2_t;
     double t = b - sqrt(fmax(0.0, disc));
     out->wi = wi;
     out->dist = (float)t;
     out->p = f3_madd(p, wi, (float)t);
-    out->li = l->prm.radiance;
+    out->li = L;
     out->pdf = (float)(1.0 / (2.0 * M_PI * omc));
     out->delta = false;
     return isfinite(out->pdf) && out->pdf > 0.0f && t > 0.0;
 }
 
-static float pdf_li(const pm_light *l, float3 p, float3 wi, float3 q, float3 nq)
+float pm_sphere_light_pdf_li(float3 center, float radius, float3 p)
 {
     double omc, sin2, dc;
-    if (!cone(l, p, &omc, &sin2, &dc)) return 0.0f;
+    if (!cone(center, radius, p, &omc, &sin2, &dc)) return 0.0f;
     return (float)(1.0 / (2.0 * M_PI * omc));
+}
+
+static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sample *out)
+{
+    const sphere_params *prm = prm_of(l);
+    return pm_sphere_light_sample_li(prm->center, prm->radius, prm->radiance, p, u, out);
+}
+
+static float pdf_li(const pm_light *l, float3 p, float3 wi, float3 q, float3 nq)
+{
+    return pm_sphere_light_pdf_li(prm_of(l)->center, prm_of(l)->radius, p);
 }
 
 static rgb le(const pm_light *l, float3 q, float3 nq, float3 w)
 {
-    return f3_dot(w, nq) > 0.0f ? l->prm.radiance : f3s(0.0f);
+    return f3_dot(w, nq) > 0.0f ? prm_of(l)->radiance : f3s(0.0f);
 }
 
 static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_float2 u2, pm_light_le_sample *out)
 {
     float3 n = pm_sample_uniform_sphere(u1);
-    out->p = f3_madd(l->prm.center, n, l->prm.radius);
+    out->p = f3_madd(prm_of(l)->center, n, prm_of(l)->radius);
     out->n = n;
     pm_frame f = pm_frame_from_normal(n);
     float3 local = pm_sample_cosine_hemisphere(u2);
     if (local.z <= 0.0f) return false;
     out->dir = pm_frame_to_world(&f, local);
-    out->weight = f3_scale(l->prm.radiance, l->area * PM_PI);
+    out->weight = f3_scale(prm_of(l)->radiance, l->area * PM_PI);
     return true;
 }
 
-static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(l->prm.radiance, l->area * PM_PI); }
+static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(prm_of(l)->radiance, l->area * PM_PI); }
 
-static void shape(const pm_light_params *prm, pm_shape_desc *d)
+static void shape(const void *params, pm_shape_desc *d)
 {
+    const sphere_params *prm = params;
     d->type = PM_SHAPE_SPHERE;
     d->prm.center = prm->center;
     d->prm.radius = prm->radius;
@@ -85,7 +106,7 @@ static const pm_param params[] = {
     PM_PARAM_END};
 
 const pm_light_ops pm_sphere_light_ops = {
-    .name = "sphere", .params = params,
+    .name = "sphere", .params = params, .params_size = sizeof(sphere_params),
     .doc = "a spherical area light",
     .sample_li = sample_li, .pdf_li = pdf_li, .le = le, .sample_le = sample_le, .power = power,
     .shape = shape,

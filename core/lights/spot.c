@@ -5,9 +5,18 @@
  * is the photon's weight. */
 #include "light_util.h"
 
+/* The parameters (its table below). */
+typedef struct {
+    float3 position, direction;
+    rgb intensity;
+    float inner_deg, outer_deg;
+} spot_params;
+PM_LIGHT_PARAMS(spot_params)
+#define LP(f) offsetof(spot_params, f)
+
 static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_sample *out)
 {
-    float3 d = f3_sub(l->prm.position, p);
+    float3 d = f3_sub(prm_of(l)->position, p);
     float dist2 = f3_len2(d);
     if (!(dist2 > 0.0f)) return false;
     float dist = sqrtf(dist2);
@@ -15,8 +24,8 @@ static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_samp
     float fall = pm_spot_falloff(l, -f3_dot(out->wi, l->frame.n));
     if (fall <= 0.0f) return false;
     out->dist = dist;
-    out->p = l->prm.position;
-    out->li = f3_scale(l->prm.intensity, fall / dist2);
+    out->p = prm_of(l)->position;
+    out->li = f3_scale(prm_of(l)->intensity, fall / dist2);
     out->pdf = 1.0f;
     out->delta = true;
     return isfinite(out->li.x);
@@ -24,38 +33,44 @@ static bool sample_li(const pm_light *l, float3 p, pm_float2 u, pm_light_li_samp
 
 static double outer_omc(const pm_light *l)
 {
-    double s = sin((double)l->prm.outer_deg * (M_PI / 180.0)), c = cos((double)l->prm.outer_deg * (M_PI / 180.0));
+    double s = sin((double)prm_of(l)->outer_deg * (M_PI / 180.0)), c = cos((double)prm_of(l)->outer_deg * (M_PI / 180.0));
     return s * s / (1.0 + c);
 }
 
 static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_float2 u2, pm_light_le_sample *out)
 {
-    out->p = l->prm.position;
+    out->p = prm_of(l)->position;
     out->n = f3s(0.0f);
     double omc = l->proj ? l->proj_omc : outer_omc(l);
     out->dir = pm_light_sample_cone(l->proj ? &l->proj_frame : &l->frame, omc, u2);
     float fall = pm_spot_falloff(l, f3_dot(out->dir, l->frame.n));
     if (fall <= 0.0f) return false;
-    out->weight = f3_scale(l->prm.intensity, (float)(fall * 2.0 * M_PI * omc));
+    out->weight = f3_scale(prm_of(l)->intensity, (float)(fall * 2.0 * M_PI * omc));
     return true;
 }
 
 /* ∫ falloff dω = 2π [(1 - cos_inner) + (cos_inner - cos_outer)/2]: the smoothstep averages 1/2. */
 static rgb power(const pm_light *l, const pm_scene *s)
 {
-    double ci = cos((double)l->prm.inner_deg * (M_PI / 180.0));
+    double ci = cos((double)prm_of(l)->inner_deg * (M_PI / 180.0));
     double omc = outer_omc(l), omi = 1.0 - ci;
-    return f3_scale(l->prm.intensity, (float)(2.0 * M_PI * (omi + 0.5 * (omc - omi))));
+    return f3_scale(prm_of(l)->intensity, (float)(2.0 * M_PI * (omi + 0.5 * (omc - omi))));
 }
 
 static pm_status prepare(pm_light *l, const pm_scene *s, int index, pm_error *err)
 {
-    l->frame = pm_frame_from_normal(f3_norm(l->prm.direction));
-    float outer = l->prm.outer_deg, inner = fminf(l->prm.inner_deg, outer);
+    l->frame = pm_frame_from_normal(f3_norm(prm_of(l)->direction));
+    float outer = prm_of(l)->outer_deg, inner = fminf(prm_of(l)->inner_deg, outer);
     l->cos_outer = cosf(outer * (PM_PI / 180.0f));
     l->cos_inner = cosf(inner * (PM_PI / 180.0f));
-    pm_light_projection_prepare(l, s, l->prm.position, 1.0 - cos((double)l->prm.outer_deg * (M_PI / 180.0)));
+    pm_light_projection_prepare(l, s, prm_of(l)->position, 1.0 - cos((double)prm_of(l)->outer_deg * (M_PI / 180.0)));
     return PM_OK;
+}
+
+static bool bounds_point(const void *prm, float3 *p)
+{
+    *p = ((const spot_params *)prm)->position;
+    return true;
 }
 
 static const pm_param params[] = {
@@ -69,8 +84,8 @@ static const pm_param params[] = {
     PM_PARAM_END};
 
 const pm_light_ops pm_spot_light_ops = {
-    .name = "spot", .params = params, .delta = true,
+    .name = "spot", .params = params, .params_size = sizeof(spot_params), .delta = true,
     .doc = "a spot light: a point light limited to a cone with a smooth edge",
     .sample_li = sample_li, .sample_le = sample_le, .power = power, .prepare = prepare,
-    .bounds_point = pm_light_bounds_position,
+    .bounds_point = bounds_point,
 };

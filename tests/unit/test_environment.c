@@ -87,11 +87,9 @@ static pm_scene *build(pm_scene_desc *d)
 
 static pm_light_desc *add_env(pm_scene_desc *d)
 {
-    pm_light_desc *l = ts_add_light(d, PM_LIGHT_ENVIRONMENT);
-    pm_params_set_defaults(pm_light_kind_find("environment")->params, &l->prm);
-    return l;
+    return ts_add_light(d, "environment");
 }
-static void add_env_uniform(pm_scene_desc *d, float L) { add_env(d)->prm.radiance = f3s(L); }
+static void add_env_uniform(pm_scene_desc *d, float L) { pm_light_set3(add_env(d), "radiance", f3s(L)); }
 
 typedef rgb (*texel_fn)(int x, int y, int w, int h);
 
@@ -117,8 +115,8 @@ static pm_light_desc *add_env_image(pm_scene_desc *d, int w, int h, texel_fn fn,
     int idx = pm_texture_table_add(&d->textures, &t);
     assert_true(idx >= 0);
     pm_light_desc *l = add_env(d);
-    l->prm.env_tex = idx + 1;
-    l->prm.rotate_deg = rot;
+    l->image = idx + 1; /* what parsing its "file" does */
+    pm_light_set3(l, "transform.rotate_deg", rot);
     return l;
 }
 

@@ -161,10 +161,10 @@ static void test_area_and_sphere(void **state)
     pm_scene_desc d;
     memset(&d, 0, sizeof d);
     ts_add_area_light(&d, f3(-0.5f, 1.0f, -0.25f), f3(1.0f, 0, 0), f3(0, 0, 0.5f), f3(2.0f, 3.0f, 4.0f)); /* faces -y */
-    pm_light_desc *sl = ts_add_light(&d, PM_LIGHT_SPHERE);
-    sl->prm.center = f3(1.2f, 0.0f, 0.0f);
-    sl->prm.radius = 0.3f;
-    sl->prm.radiance = f3s(5.0f);
+    pm_light_desc *sl = ts_add_light(&d, "sphere");
+    pm_light_set3(sl, "center", f3(1.2f, 0.0f, 0.0f));
+    pm_light_setf(sl, "radius", 0.3f);
+    pm_light_set3(sl, "radiance", f3s(5.0f));
     pm_scene *s = build(&d);
     check_light(s, 0, f3(0, -0.5f, 0), 0.4f, f3_scale(f3(2, 3, 4), 0.5f * PM_PI));
     check_light(s, 1, f3(0, -0.5f, 0), 0.4f, f3s(5.0f * 4.0f * PM_PI * 0.09f * PM_PI));
@@ -182,15 +182,15 @@ static void test_delta_lights(void **state)
     int m = ts_add_lambert(&d, "white", 0.5f, 0.5f, 0.5f);
     ts_add_sphere(&d, f3(0, 0, 0), 6.0f, m);
     ts_add_point_light(&d, f3(0.3f, 2.0f, 0.1f), f3(1.0f, 2.0f, 3.0f));
-    pm_light_desc *sp = ts_add_light(&d, PM_LIGHT_SPOT);
-    sp->prm.position = f3(0.2f, 2.0f, -0.1f);
-    sp->prm.direction = f3_norm(f3(0.1f, -1.0f, 0.05f));
-    sp->prm.intensity = f3s(4.0f);
-    sp->prm.inner_deg = 8.0f;
-    sp->prm.outer_deg = 20.0f;
-    pm_light_desc *dl = ts_add_light(&d, PM_LIGHT_DIRECTIONAL);
-    dl->prm.direction = f3_norm(f3(0.3f, -1.0f, 0.2f));
-    dl->prm.irradiance = f3s(1.5f);
+    pm_light_desc *sp = ts_add_light(&d, "spot");
+    pm_light_set3(sp, "position", f3(0.2f, 2.0f, -0.1f));
+    pm_light_set3(sp, "direction", f3(0.1f, -1.0f, 0.05f)); /* stored normalised */
+    pm_light_set3(sp, "intensity", f3s(4.0f));
+    pm_light_setf(sp, "inner_deg", 8.0f);
+    pm_light_setf(sp, "outer_deg", 20.0f);
+    pm_light_desc *dl = ts_add_light(&d, "directional");
+    pm_light_set3(dl, "direction", f3(0.3f, -1.0f, 0.2f));
+    pm_light_set3(dl, "irradiance", f3s(1.5f));
     pm_scene *s = build(&d);
     for (int i = 0; i < 3; i++) {
         assert_true(pm_light_is_delta(pm_scene_light(s, i)));
@@ -223,12 +223,12 @@ static void test_projection_maps(void **state)
     ts_add_sphere(&d, f3(0, 0, 0), rho, m);
     float3 pos = f3(0.4f, 3.0f, 0.2f);
     ts_add_point_light(&d, pos, f3s(2.0f));
-    pm_light_desc *sp = ts_add_light(&d, PM_LIGHT_SPOT);
-    sp->prm.position = pos;
-    sp->prm.direction = f3(0, -1, 0);
-    sp->prm.intensity = f3s(3.0f);
-    sp->prm.inner_deg = 10.0f;
-    sp->prm.outer_deg = 45.0f;
+    pm_light_desc *sp = ts_add_light(&d, "spot");
+    pm_light_set3(sp, "position", pos);
+    pm_light_set3(sp, "direction", f3(0, -1, 0));
+    pm_light_set3(sp, "intensity", f3s(3.0f));
+    pm_light_setf(sp, "inner_deg", 10.0f);
+    pm_light_setf(sp, "outer_deg", 45.0f);
     pm_scene *s = build(&d);
     float R = sqrtf(3.0f) * rho, dist = f3_len(pos); /* the bounding sphere of the sphere's box */
     double sin2 = (double)R * R / ((double)dist * dist), omc = sin2 / (1.0 + sqrt(1.0 - sin2));
@@ -315,31 +315,112 @@ static void test_emissive_shapes(void **state)
  * Each row builds its light through the type's own parameter table (by JSON name), inside an
  * optional enclosing sphere of radius 6 (so point-like lights are inside the bounds: no
  * projection map), and checks emission against point sampling on a receiver sphere and the
- * mean emission weight against the analytic power. A described type without a row fails. */
+ * mean emission weight against the analytic power (a number, or a function for the lights
+ * whose power is not one line). A described type without a row fails. */
 typedef struct {
     const char *type;
     struct { const char *name; int n; float v[3]; } p[5];
     bool enclosure;
     float3 c;
     float rho;
-    double power;          /* analytic power (mean over channels) */
+    double power;          /* analytic power (mean over channels), or 0 and power_fn */
+    double (*power_fn)(void);
 } light_case;
+
+/* The spot row: I · 2π[(1 - cos inner) + (cos inner - cos outer)/2] (the smoothstep averages 1/2). */
+static double spot_power(void)
+{
+    double ci = cos(8.0 * M_PI / 180), co = cos(20.0 * M_PI / 180);
+    return 4.0 * 2.0 * M_PI * ((1 - ci) + 0.5 * (ci - co));
+}
 
 #define SQ(x) ((x) * (x))
 static const light_case light_cases[] = {
     {"area", {{"shape.origin", 3, {-0.5f, 1.0f, -0.25f}}, {"shape.edge1", 3, {1, 0, 0}}, {"shape.edge2", 3, {0, 0, 0.5f}},
-              {"radiance", 3, {2, 3, 4}}}, false, {0, -0.5f, 0}, 0.4f, 3.0 * 0.5 * M_PI},
+              {"radiance", 3, {2, 3, 4}}}, false, {0, -0.5f, 0}, 0.4f, 3.0 * 0.5 * M_PI, NULL},
     {"sphere", {{"center", 3, {1.2f, 0, 0}}, {"radius", 1, {0.3f}}, {"radiance", 3, {5, 5, 5}}}, false, {0, -0.5f, 0},
-     0.4f, 5.0 * 4.0 * M_PI * 0.09 * M_PI},
-    {"point", {{"position", 3, {0.3f, 2.0f, 0.1f}}, {"intensity", 3, {1, 2, 3}}}, true, {0, 0, 0}, 0.5f, 2.0 * 4.0 * M_PI},
+     0.4f, 5.0 * 4.0 * M_PI * 0.09 * M_PI, NULL},
+    {"point", {{"position", 3, {0.3f, 2.0f, 0.1f}}, {"intensity", 3, {1, 2, 3}}}, true, {0, 0, 0}, 0.5f, 2.0 * 4.0 * M_PI, NULL},
     {"spot", {{"position", 3, {0.2f, 2.0f, -0.1f}}, {"direction", 3, {0, -1, 0}}, {"intensity", 3, {4, 4, 4}},
-              {"inner_deg", 1, {8}}, {"outer_deg", 1, {20}}}, true, {0, 0, 0}, 0.5f, 0 /* below: the smoothstep cone */},
+              {"inner_deg", 1, {8}}, {"outer_deg", 1, {20}}}, true, {0, 0, 0}, 0.5f, 0, spot_power},
     {"directional", {{"direction", 3, {0, -1, 0}}, {"irradiance", 3, {1.5f, 1.5f, 1.5f}}}, true, {1, 0, 0}, 0.8f,
-     1.5 * M_PI * 3.0 * SQ(6.0) /* E π R², R = √3·6 (the enclosure's box) */},
+     1.5 * M_PI * 3.0 * SQ(6.0) /* E π R², R = √3·6 (the enclosure's box) */, NULL},
     /* no geometry: the environment's disc has radius 1 at the origin; power π R² · 4π L */
-    {"environment", {{"radiance", 3, {0.7f, 0.7f, 0.7f}}}, false, {0, 0, 0}, 0.5f, M_PI * 4.0 * M_PI * 0.7},
+    {"environment", {{"radiance", 3, {0.7f, 0.7f, 0.7f}}}, false, {0, 0, 0}, 0.5f, M_PI * 4.0 * M_PI * 0.7, NULL},
 };
 #undef SQ
+
+static size_t stored_size(pm_param_kind k)
+{
+    switch (k) {
+    case PM_P_FLOAT: return sizeof(float);
+    case PM_P_INT:
+    case PM_P_BOOL:
+    case PM_P_ENUM: return sizeof(int);
+    case PM_P_U64: return sizeof(uint64_t);
+    case PM_P_RGB:
+    case PM_P_VEC3:
+    case PM_P_DIR3: return 3 * sizeof(float);
+    case PM_P_STRING: return 1; /* at least its terminator; the next field bounds the rest */
+    case PM_P_RGB_TEX: return sizeof(pm_rgb_tex);
+    }
+    return 0;
+}
+
+/* Every described type's table lies inside its own struct, which fits the fixed block, and its
+ * fields do not overlap (a mistyped offset in a light file is caught here, not by a render). */
+static void test_registry_tables(void **state)
+{
+    for (const pm_light_kind *k = pm_light_kinds(); k->name; k++) {
+        if (!(k->params_size > 0 && k->params_size <= PM_LIGHT_PARAM_BYTES))
+            fail_msg("light \"%s\": parameter struct of %zu bytes (block %d)", k->name, k->params_size, PM_LIGHT_PARAM_BYTES);
+        int images = 0;
+        for (const pm_param *p = k->params; p->name; p++) {
+            if (p->kind == PM_P_STRING && !strcmp(p->name + (strlen(p->name) >= 4 ? strlen(p->name) - 4 : 0), "type"))
+                continue; /* selectors ("shape.type") are not stored */
+            size_t n = stored_size(p->kind);
+            if (p->offset + n > k->params_size)
+                fail_msg("light \"%s\": parameter %s at %zu (+%zu) past its struct (%zu)", k->name, p->name, p->offset, n,
+                         k->params_size);
+            for (const pm_param *q = k->params; q < p; q++) {
+                if (q->kind == PM_P_STRING && !strcmp(q->name + (strlen(q->name) >= 4 ? strlen(q->name) - 4 : 0), "type"))
+                    continue;
+                size_t m = stored_size(q->kind);
+                if (p->offset < q->offset + m && q->offset < p->offset + n)
+                    fail_msg("light \"%s\": parameters %s and %s overlap", k->name, q->name, p->name);
+            }
+            images += (p->flags & PM_PF_IMAGE) != 0;
+            if ((p->flags & PM_PF_IMAGE) && p->kind != PM_P_STRING) fail_msg("light \"%s\": %s: an image is a file name", k->name, p->name);
+        }
+        if (images > 1) fail_msg("light \"%s\": %d image parameters (at most one)", k->name, images);
+        /* Defaults land in the block and read back through the table. */
+        pm_light_desc l;
+        assert_true(pm_light_desc_init(&l, k->name));
+        assert_int_equal(l.type, k->type);
+        assert_int_equal(l.shape, -1);
+        for (const pm_param *p = k->params; p->name; p++) {
+            float v[3];
+            if (p->kind == PM_P_FLOAT) {
+                assert_int_equal(pm_light_get(&l, p->name, v, 1), 0);
+                assert_true(v[0] == (float)p->def[0]);
+            } else if (p->kind == PM_P_RGB || p->kind == PM_P_VEC3 || p->kind == PM_P_DIR3) {
+                assert_int_equal(pm_light_get(&l, p->name, v, 3), 0);
+                for (int i = 0; i < 3; i++) assert_true(v[i] == (float)p->def[i]);
+                assert_int_equal(pm_light_get(&l, p->name, v, 1), -1); /* wrong arity */
+            }
+        }
+        assert_int_equal(pm_light_set(&l, "no-such-parameter", (float[3]){0, 0, 0}, 3), -1);
+    }
+    assert_false(pm_light_desc_init(&(pm_light_desc){0}, "no-such-light"));
+    /* DIR3 parameters are stored normalised, as parsing does. */
+    pm_light_desc l;
+    assert_true(pm_light_desc_init(&l, "directional"));
+    assert_int_equal(pm_light_set3(&l, "direction", f3(0, -3, 4)), 0);
+    float v[3];
+    assert_int_equal(pm_light_get(&l, "direction", v, 3), 0);
+    assert_true(fabsf(v[0]) < 1e-7f && fabsf(v[1] + 0.6f) < 1e-6f && fabsf(v[2] - 0.8f) < 1e-6f);
+    assert_int_equal(pm_light_set3(&l, "direction", f3s(0.0f)), -1); /* no direction */
+}
 
 static void test_registry_cases(void **state)
 {
@@ -350,23 +431,17 @@ static void test_registry_cases(void **state)
     }
     for (size_t i = 0; i < sizeof light_cases / sizeof *light_cases; i++) {
         const light_case *c = &light_cases[i];
-        const pm_light_kind *k = pm_light_kind_find(c->type);
-        if (!k) fail_msg("light_cases[%zu]: no light type \"%s\"", i, c->type);
+        if (!pm_light_kind_find(c->type)) fail_msg("light_cases[%zu]: no light type \"%s\"", i, c->type);
         pm_scene_desc d;
         memset(&d, 0, sizeof d);
         ts_set_camera(&d, f3(0, 0, 0), f3(0, 0, 1), f3(0, 1, 0), 40.0f, 8, 8);
         if (c->enclosure) ts_add_sphere(&d, f3(0, 0, 0), 6.0f, ts_add_lambert(&d, "white", 0.5f, 0.5f, 0.5f));
-        pm_light_desc *l = ts_add_light(&d, k->type);
-        pm_params_set_defaults(k->params, &l->prm);
+        pm_light_desc *l = ts_add_light(&d, c->type);
         for (int j = 0; j < 5 && c->p[j].name; j++)
-            if (ts_param_setf(k->params, &l->prm, c->p[j].name, c->p[j].v, c->p[j].n) != 0)
-                fail_msg("light_cases[%zu] (%s): no parameter \"%s\"", i, c->type, c->p[j].name);
+            if (pm_light_set(l, c->p[j].name, c->p[j].v, c->p[j].n) != 0)
+                fail_msg("light_cases[%zu] (%s): no parameter \"%s\" of %d values", i, c->type, c->p[j].name, c->p[j].n);
         pm_scene *s = build(&d);
-        double power = c->power;
-        if (!strcmp(c->type, "spot")) {
-            double ci = cos(8.0 * M_PI / 180), co = cos(20.0 * M_PI / 180);
-            power = 4.0 * 2.0 * M_PI * ((1 - ci) + 0.5 * (ci - co));
-        }
+        double power = c->power_fn ? c->power_fn() : c->power;
         int li = pm_scene_nlights(s) - 1;
         check_light(s, li, c->c, c->rho, f3s((float)power));
         pm_scene_free(s);
@@ -380,6 +455,7 @@ int main(void)
         cmocka_unit_test(test_delta_lights),
         cmocka_unit_test(test_projection_maps),
         cmocka_unit_test(test_emissive_shapes),
+        cmocka_unit_test(test_registry_tables),
         cmocka_unit_test(test_registry_cases),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -85,7 +85,10 @@ static void test_bundled_scenes(void **state)
         assert_int_equal(d.lights[0].type, PM_LIGHT_AREA);
         assert_int_equal(d.lights[0].shape, -1);
         /* The light faces down into the room. */
-        float3 n = f3_cross(d.lights[0].prm.edge1, d.lights[0].prm.edge2);
+        float e1[3], e2[3];
+        assert_int_equal(pm_light_get(&d.lights[0], "shape.edge1", e1, 3), 0);
+        assert_int_equal(pm_light_get(&d.lights[0], "shape.edge2", e2, 3), 0);
+        float3 n = f3_cross(f3(e1[0], e1[1], e1[2]), f3(e2[0], e2[1], e2[2]));
         assert_true(n.y < 0 && n.x == 0 && n.z == 0);
         /* Every wall's normal (edge1 × edge2) points into the room. */
         float3 centre = f3(278, 274.4f, 279.6f);

@@ -146,28 +146,32 @@ static inline void ts_add_mesh(pm_scene_desc *d, pm_mesh *mesh, int material)
     s->mesh = mesh;
 }
 
-static inline pm_light_desc *ts_add_light(pm_scene_desc *d, pm_light_type type)
+/* Adds a light of the named type (a name of pm_light_kinds) with its table's defaults; set its
+ * parameters by name with pm_light_set3 / pm_light_setf (pm_scene.h). */
+static inline pm_light_desc *ts_add_light(pm_scene_desc *d, const char *type)
 {
     d->lights = ts_grow(d->lights, d->nlights, sizeof(pm_light_desc));
     pm_light_desc *l = &d->lights[d->nlights++];
-    l->type = type;
-    l->shape = -1;
+    if (!pm_light_desc_init(l, type)) {
+        fprintf(stderr, "test_scenes.h: unknown light type %s\n", type);
+        abort();
+    }
     return l;
 }
 static inline void ts_add_point_light(pm_scene_desc *d, float3 p, float3 intensity)
 {
-    pm_light_desc *l = ts_add_light(d, PM_LIGHT_POINT);
-    l->prm.position = p;
-    l->prm.intensity = intensity;
+    pm_light_desc *l = ts_add_light(d, "point");
+    pm_light_set3(l, "position", p);
+    pm_light_set3(l, "intensity", intensity);
 }
 /* One-sided rectangle light, emitting toward e1 × e2. */
 static inline void ts_add_area_light(pm_scene_desc *d, float3 o, float3 e1, float3 e2, float3 radiance)
 {
-    pm_light_desc *l = ts_add_light(d, PM_LIGHT_AREA);
-    l->prm.origin = o;
-    l->prm.edge1 = e1;
-    l->prm.edge2 = e2;
-    l->prm.radiance = radiance;
+    pm_light_desc *l = ts_add_light(d, "area");
+    pm_light_set3(l, "shape.origin", o);
+    pm_light_set3(l, "shape.edge1", e1);
+    pm_light_set3(l, "shape.edge2", e2);
+    pm_light_set3(l, "radiance", radiance);
 }
 static inline void ts_set_camera(pm_scene_desc *d, float3 pos, float3 look_at, float3 up, float fov_y_deg, int w, int h)
 {
