@@ -1,8 +1,9 @@
 /* environment.c — the environment light: radiance arriving from infinitely far away in every
  * direction, either uniform ("radiance") or from a lat-long image ("file", loaded through
  * OpenImageIO into the description's texture table, so the scene hash covers its pixels). It
- * owns its parameter table, its image loading, its built data (rotation, the importance
- * distribution, the emission disc) and the "can it reach the camera" analysis.
+ * owns its parameter struct and table, the "radiance or file" check, its image loading, its
+ * built data (rotation, the importance distribution, the emission disc) and the "can it reach
+ * the camera" analysis.
  *
  * Lat-long convention (light space, before "transform.rotate_deg", which rotates it like a
  * shape: about x, then y, then z): +Y is up; the image's top row looks at +Y, its bottom row

@@ -12,7 +12,9 @@
  * Lights: area, sphere, point (inside the scene and outside it, with a projection map), spot
  * (the same two cases), directional, and emissive quads, meshes, spheres, disks and
  * cylinders (shapes whose material emits); and light_cases[], one row per type of the
- * registry (core/lights/lights.def), which fails for a type without a row. */
+ * registry (core/lights/lights.def), which fails for a type without a row. Lights are built
+ * by parameter name through each type's table (pm_light_set); test_registry_tables checks the
+ * tables against their structs (inside, no overlaps, defaults read back). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -367,6 +369,13 @@ static size_t stored_size(pm_param_kind k)
     return 0;
 }
 
+/* A selector ("shape.type") is read by the parser, not stored. */
+static bool is_selector(const pm_param *p)
+{
+    size_t n = strlen(p->name);
+    return p->kind == PM_P_STRING && (!strcmp(p->name, "type") || (n > 5 && !strcmp(p->name + n - 5, ".type")));
+}
+
 /* Every described type's table lies inside its own struct, which fits the fixed block, and its
  * fields do not overlap (a mistyped offset in a light file is caught here, not by a render). */
 static void test_registry_tables(void **state)
@@ -376,15 +385,13 @@ static void test_registry_tables(void **state)
             fail_msg("light \"%s\": parameter struct of %zu bytes (block %d)", k->name, k->params_size, PM_LIGHT_PARAM_BYTES);
         int images = 0;
         for (const pm_param *p = k->params; p->name; p++) {
-            if (p->kind == PM_P_STRING && !strcmp(p->name + (strlen(p->name) >= 4 ? strlen(p->name) - 4 : 0), "type"))
-                continue; /* selectors ("shape.type") are not stored */
+            if (is_selector(p)) continue;
             size_t n = stored_size(p->kind);
             if (p->offset + n > k->params_size)
                 fail_msg("light \"%s\": parameter %s at %zu (+%zu) past its struct (%zu)", k->name, p->name, p->offset, n,
                          k->params_size);
             for (const pm_param *q = k->params; q < p; q++) {
-                if (q->kind == PM_P_STRING && !strcmp(q->name + (strlen(q->name) >= 4 ? strlen(q->name) - 4 : 0), "type"))
-                    continue;
+                if (is_selector(q)) continue;
                 size_t m = stored_size(q->kind);
                 if (p->offset < q->offset + m && q->offset < p->offset + n)
                     fail_msg("light \"%s\": parameters %s and %s overlap", k->name, q->name, p->name);
