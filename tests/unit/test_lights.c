@@ -400,6 +400,11 @@ static void test_registry_tables(void **state)
             if ((p->flags & PM_PF_IMAGE) && p->kind != PM_P_STRING) fail_msg("light \"%s\": %s: an image is a file name", k->name, p->name);
         }
         if (images > 1) fail_msg("light \"%s\": %d image parameters (at most one)", k->name, images);
+        /* check hooks learn which parameters were given as the bits of a uint64_t */
+        size_t count = 0;
+        while (k->params[count].name) count++;
+        if (count > 64) fail_msg("light \"%s\": %zu parameters (check's given mask holds 64)", k->name, count);
+
         /* Defaults land in the block and read back through the table. */
         pm_light_desc l;
         assert_true(pm_light_desc_init(&l, k->name));
