@@ -36,6 +36,7 @@ typedef struct {
     uint64_t importons;       /* visual importance: importon paths traced from the camera (0: off) */
     int importon_depth;       /* non-specular bounces an importon path is followed */
     int shadow_estimate;      /* photons looked at to decide a point's visibility of a light */
+    int caustic_aim;          /* caustic photons emitted only toward the specular shapes (photon_aim.c) */
     /* Progressive photonmap (core/integrators/photonmap_progressive.c): PM_PROGRESSIVE_*;
      * pm_render_resolve turns AUTO into ON or OFF. */
     int progressive;

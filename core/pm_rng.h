@@ -20,7 +20,8 @@ enum {
     PM_DOMAIN_TEST = 4,
     PM_DOMAIN_IMPORTON = 5,
     PM_DOMAIN_PASS = 6,
-    PM_DOMAIN_CACHE = 7
+    PM_DOMAIN_CACHE = 7,
+    PM_DOMAIN_CAUSTIC_AIM = 8  /* caustic photons aimed at specular objects */
 };
 
 static inline uint64_t pm_mix64(uint64_t z)

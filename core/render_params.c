@@ -62,6 +62,12 @@ static pm_param render_params[] = {
     {"photons.shadow", PM_P_BOOL, PP(shadow), {0, 0, 0}, 0, 1, 0, NULL,
      "shadow photons: skip shadow rays where nearby photons of a light are all lit or all shadow "
      "(Jensen & Christensen 1995; photonmap)"},
+    {"photons.caustic_aim", PM_P_BOOL, PP(caustic_aim), {1, 0, 0}, 0, 1, 0, NULL,
+     "caustic photons aimed at the specular shapes: emitted only into the cones (directional lights: "
+     "the discs) of the bounding spheres of mirrors, glass and other shapes with a specular lobe, each "
+     "photon's power divided by the density it was emitted with (unbiased; Jensen's projection maps). "
+     "The caustic map then has a photon stream of its own; off: caustic photons are those of the global "
+     "stream that happen to hit a specular surface first"},
     {"photons.shadow_estimate", PM_P_INT, PP(shadow_estimate), {24, 0, 0}, 4, 10000, 0, NULL,
      "photons examined per visibility decision"},
     {"photons.progressive", PM_P_ENUM, PP(progressive), {0, 0, 0}, 0, 2, 0, progressive_modes,

@@ -61,22 +61,29 @@ typedef struct {
     double fg, fc;              /* stored per emitted photon */
     double t_emit, t_store, t_irr; /* seconds per emitted photon, stored photon, irradiance record */
     int stride;                 /* photons.irradiance_stride */
+    bool separate;              /* the caustic map has an (aimed) stream of its own */
 } photon_rates;
 
-static double emitted_for(uint64_t tg, uint64_t tc, double fg, double fc, uint64_t max_emitted);
+static double emitted_for(uint64_t tg, uint64_t tc, double fg, double fc, uint64_t max_emitted, bool separate);
 
 /* Predicted seconds to build maps of tg, tc photons, with a 25% margin. */
 static double photon_cost(const photon_rates *r, uint64_t tg, uint64_t tc, uint64_t max_emitted)
 {
-    double e = emitted_for(tg, tc, r->fg, r->fc, max_emitted);
+    double e = emitted_for(tg, tc, r->fg, r->fc, max_emitted, r->separate);
     double ng = fmin((double)tg, r->fg * e), nc = fmin((double)tc, r->fc * e);
     double irr = r->stride > 0 ? ng / r->stride * r->t_irr : 0.0;
     return 1.25 * (e * r->t_emit + (ng + nc) * r->t_store + irr);
 }
 
 /* Emitted photons the build needs for targets tg, tc, given the stored fractions. */
-static double emitted_for(uint64_t tg, uint64_t tc, double fg, double fc, uint64_t max_emitted)
+static double emitted_for(uint64_t tg, uint64_t tc, double fg, double fc, uint64_t max_emitted, bool separate)
 {
+    if (separate) { /* two streams, each bounded by max_emitted */
+        double m = (double)max_emitted;
+        double e_g = tg ? (fg > 0.0 ? fmin((double)tg / fg, m) : m) : 0.0;
+        double e_c = tc ? (fc > 0.0 ? fmin((double)tc / fc, m) : m) : 0.0;
+        return e_g + e_c;
+    }
     double e = 0.0;
     if (tg) e = fmax(e, fg > 0.0 ? (double)tg / fg : (double)max_emitted);
     if (tc) e = fmax(e, fc > 0.0 ? (double)tc / fc : (double)max_emitted);
@@ -211,6 +218,7 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
      * precomputed irradiance record (timed on the pilot's global map). */
     bool want_radius = ps->importons == 0 && ((needs.global && ps->max_radius <= 0.0f) || (needs.caustic && ps->caustic_max_radius <= 0.0f));
     double fg = 0.0, fc = 0.0, t_emit = 0.0, t_store = 0.0, t_irr = 0.0;
+    bool aimed_streams = false; /* caustic photons from an aimed stream of their own */
     double vis_lo = 0.0, vis_med = 0.0, vis_n = 0.0; /* visible density of the pilot's global map */
     int vis_hits = 0;
     if (want_radius || budget > 0.0) {
@@ -228,8 +236,13 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
         if (s != PM_OK) return s;
         double e = m->emitted ? (double)m->emitted : 1.0;
         size_t ng = m->global ? pm_photon_map_count(m->global) : 0, nc = m->caustic ? pm_photon_map_count(m->caustic) : 0;
-        fg = (double)ng / e;
-        fc = (double)nc / e;
+        /* Aimed caustic photons (photon_aim.c) are a stream of their own: each map's fraction
+         * is over its own stream, and the streams' costs add (photon_cost). */
+        double eu = m->caustic_aimed && m->emitted_unaimed ? (double)m->emitted_unaimed : e;
+        double ea = m->caustic_aimed && m->emitted_aim ? (double)m->emitted_aim : e;
+        fg = (double)ng / eu;
+        fc = (double)nc / ea;
+        aimed_streams = m->caustic_aimed;
         t_emit = m->trace_s / e;
         t_store = ng + nc ? m->build_s / (double)(ng + nc) : 0.0;
         if (budget > 0.0 && !progressive && ps->irradiance_stride > 0 && ng > 0) {
@@ -265,7 +278,7 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
         double share = PM_BUDGET_PHOTON_SHARE * budget;
         double left = budget * PM_BUDGET_PREP_SHARE - secs(pm_now_ns() - job->start_ns);
         if (left < share) share = left > 0.0 ? left : 0.0;
-        photon_rates pr = {fg, fc, t_emit, t_store, t_irr, ps->irradiance_stride};
+        photon_rates pr = {fg, fc, t_emit, t_store, t_irr, ps->irradiance_stride, aimed_streams};
         double cost = photon_cost(&pr, needs.global ? ps->global : 0, needs.caustic ? ps->caustic : 0, ps->max_emitted);
         int halvings = 0;
         while (cost > share && ((auto_g && ps->global / 2 >= BUDGET_MIN_GLOBAL) || (auto_c && ps->caustic / 2 >= BUDGET_MIN_CAUSTIC))) {
@@ -293,7 +306,7 @@ pm_status pm_render_resolve(pm_render_job *job, pm_error *err)
     if (budget > 0.0 && progressive) {
         const double PROGRESSIVE_PASS_SHARE = 0.05;
         double share = PROGRESSIVE_PASS_SHARE * budget;
-        photon_rates pr = {fg, fc, t_emit, t_store, 0.0, 0};
+        photon_rates pr = {fg, fc, t_emit, t_store, 0.0, 0, aimed_streams};
         double cost = photon_cost(&pr, needs.global ? ps->global : 0, needs.caustic ? ps->caustic : 0, ps->max_emitted);
         int halvings = 0;
         while (cost > share && ((auto_g && ps->global / 2 >= BUDGET_MIN_GLOBAL) || (auto_c && ps->caustic / 2 >= BUDGET_MIN_CAUSTIC))) {

@@ -204,8 +204,9 @@ void pm_proto_photon_key(const pm_scene_desc *desc, const pm_render_settings *rs
 {
     hctx c;
     sha256_init(&c);
-    /* v3: precomputed irradiance within wall-cut regions, k - 1 (issue 16): maps cached before differ */
-    h_str(&c, "photond photon_key v3", 64);
+    /* v3: precomputed irradiance within wall-cut regions, k - 1 (issue 16): maps cached before differ.
+     * v4: caustic photons aimed at the specular shapes (photons.caustic_aim, issue 16). */
+    h_str(&c, "photond photon_key v4", 64);
 
     h_u64(&c, (uint64_t)desc->nmaterials);
     for (int i = 0; i < desc->nmaterials; i++) {

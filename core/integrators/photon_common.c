@@ -1,5 +1,6 @@
 /* photon_common.c — scene analysis, map building/reuse and the BSDF-weighted estimate for
  * the photon-map integrators. */
+#include <stdio.h>
 #include <stdlib.h>
 
 #include "pm_light.h"
@@ -159,6 +160,31 @@ pm_photon_needs pm_pm_scene_needs(const pm_scene *scene, const pm_photon_setting
     return n;
 }
 
+/* The caustic map's emission (photon_aim.c): aimed at the specular shapes or not, why, and
+ * its stored photons per emitted photon against the unaimed stream's. */
+void pm_pm_note_aim(pm_render_stats *st, const struct pm_photon_maps *m, const pm_photon_settings *ps)
+{
+    if (!m || !m->caustic) return;
+    double unaimed = m->emitted_unaimed && m->global ? (double)m->caustic_seen / (double)m->emitted_unaimed : -1.0;
+    size_t nc = pm_photon_map_count(m->caustic);
+    if (m->caustic_aimed) {
+        double per = m->emitted_caustic ? (double)nc / (double)m->emitted_caustic : 0.0;
+        char cmp[64] = "";
+        if (unaimed > 0.0) snprintf(cmp, sizeof cmp, " (unaimed: %.3g; %.3gx)", unaimed, per / unaimed);
+        else if (unaimed == 0.0) snprintf(cmp, sizeof cmp, " (unaimed: none)");
+        pm_stats_decide(st, "caustic photons aimed at %d specular shape%s (%d bounding sphere%s), where %.3g of the "
+                        "lights' power goes (photons.caustic_aim)",
+                        m->aim_shapes, m->aim_shapes == 1 ? "" : "s", m->aim_spheres, m->aim_spheres == 1 ? "" : "s",
+                        m->aim_fraction);
+        pm_stats_decide(st, "caustic map: %.3g photons stored per emitted one%s, %llu emitted for it", per, cmp,
+                        (unsigned long long)m->emitted_caustic);
+    } else if (m->emitted_caustic && m->aim_spheres == 0 && m->aim_shapes == 0 && m->emitted_unaimed) {
+        pm_stats_decide(st, "caustic photons not aimed (%s): the caustic map stores %.3g per emitted photon",
+                        ps->caustic_aim ? "no specular shape to aim at" : "photons.caustic_aim off",
+                        (double)nc / (double)m->emitted_caustic);
+    }
+}
+
 pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
 {
     const pm_scene *scene = rc->scene;
@@ -217,7 +243,9 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
                             pm_photon_map_count(d->maps->global), (unsigned long long)d->maps->emitted);
         if (d->maps->caustic && pm_photon_map_count(d->maps->caustic) < ps->caustic)
             pm_stats_decide(st, "caustic map stopped at %zu photons: %llu emitted (photons.max_emitted)",
-                            pm_photon_map_count(d->maps->caustic), (unsigned long long)d->maps->emitted);
+                            pm_photon_map_count(d->maps->caustic),
+                            (unsigned long long)(d->maps->caustic_aimed ? d->maps->emitted_caustic : d->maps->emitted));
+        pm_pm_note_aim(st, d->maps, ps);
         st->global_radius = d->maps->global_radius;
         st->caustic_radius = d->maps->caustic_radius;
         if (d->maps->importons)

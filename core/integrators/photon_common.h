@@ -50,6 +50,9 @@ bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit 
 bool pm_pm_progressive_decide(pm_render_job *job);
 /* The automatic per-pass photon counts of a width x height image when progressive. */
 void pm_pm_progressive_auto_photons(int width, int height, uint64_t *global, uint64_t *caustic);
+/* The decision on how the caustic map's photons were emitted (aimed at the specular shapes
+ * or not) and how many it stores per emitted photon against the unaimed stream. */
+void pm_pm_note_aim(pm_render_stats *st, const struct pm_photon_maps *m, const pm_photon_settings *ps);
 /* The k nearest photons that set a progressive global estimate's first radius. */
 int pm_pm_progressive_k(const pm_photon_settings *ps);
 /* The squared radius scale of 0-based pass i for alpha (s_0^2 = 1). */

@@ -76,7 +76,7 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
     uint64_t max_emit = ps->max_emitted ? ps->max_emitted : 200 * (tg > tc ? tg : tc) + 100000;
     raw_vec gv = {0}, cv = {0}, sv = {0};
     bool gdone = tg == 0, cdone = tc == 0;
-    uint64_t eg = 0, ec = 0, emitted = 0;
+    uint64_t eg = 0, ec = 0, emitted = 0; /* emitted: both streams */
     int nthreads = pm_pool_size(pool);
     int nbatches = nthreads * 8;
     batch_out *bo = calloc((size_t)nbatches, sizeof *bo);
@@ -108,44 +108,75 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
         atomic_store(&progress->photons_target, (long long)(tg + tc));
         atomic_store(&progress->photons_stored, 0);
     }
-    while ((!gdone || !cdone) && emitted < max_emit) {
-        if (progress && atomic_load(&progress->cancel)) {
-            st = pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
-            goto fail;
+    /* Caustic photons aimed at the specular shapes (photon_aim.c): a stream of their own, so
+     * the global stream's photons no longer fill the caustic map. */
+    pm_aim aim;
+    pm_aim_init(scene, &aim);
+    bool aimed = ps->caustic_aim && tc > 0 && aim.n > 0;
+    uint64_t emitted_aim = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        bool aim_pass = pass == 1;
+        if (aim_pass && !aimed) break;
+        uint64_t done_e = 0;
+        while (aim_pass ? !cdone && done_e < max_emit : ((!gdone || (!cdone && !aimed)) && done_e < max_emit)) {
+            if (progress && atomic_load(&progress->cancel)) {
+                st = pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
+                goto fail;
+            }
+            bool wg = !aim_pass && !gdone, wc = !cdone && (aim_pass || !aimed);
+            round_ctx rc = {scene, ps, seed, done_e, max_emit, wg, wc, needs.shadow && wg, bo, 0,
+                            m->importons, importon_radius, iscratch, aim_pass ? &aim : NULL};
+            uint64_t span = (uint64_t)nbatches * PM_PHOTON_BATCH;
+            if (rc.limit > done_e + span) rc.limit = done_e + span;
+            int nb = (int)((rc.limit - done_e + PM_PHOTON_BATCH - 1) / PM_PHOTON_BATCH);
+            for (int b = 0; b < nb; b++) {
+                bo[b].global.n = bo[b].caustic.n = bo[b].shadow.n = 0;
+                bo[b].discarded = bo[b].traced = bo[b].caustic_seen = 0;
+                bo[b].aim_flux = 0.0;
+            }
+            pm_pool_run(pool, nb, pm_trace_batch, &rc, progress ? &progress->cancel : NULL);
+            if (rc.failed) {
+                st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory while tracing photons");
+                goto fail;
+            }
+            int fail = 0;
+            if (wg) {
+                uint64_t stop = merge_round(&gv, needs.shadow ? &sv : NULL, bo, nb, done_e, rc.limit, tg, false, &fail);
+                if (stop < rc.limit || gv.n >= tg) gdone = true;
+                eg = stop;
+            }
+            if (wc) {
+                uint64_t stop = merge_round(&cv, NULL, bo, nb, done_e, rc.limit, tc, true, &fail);
+                if (stop < rc.limit || cv.n >= tc) cdone = true;
+                ec = stop;
+            }
+            if (fail) {
+                st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory while storing photons");
+                goto fail;
+            }
+            for (int b = 0; b < nb; b++) {
+                m->discarded += bo[b].discarded;
+                m->caustic_seen += bo[b].caustic_seen;
+                m->aim_flux += bo[b].aim_flux;
+            }
+            done_e = rc.limit;
+            if (progress) atomic_store(&progress->photons_stored, (long long)(gv.n + cv.n));
         }
-        round_ctx rc = {scene, ps, seed, emitted, max_emit, !gdone, !cdone, needs.shadow && !gdone, bo, 0,
-                        m->importons, importon_radius, iscratch};
-        uint64_t span = (uint64_t)nbatches * PM_PHOTON_BATCH;
-        if (rc.limit > emitted + span) rc.limit = emitted + span;
-        int nb = (int)((rc.limit - emitted + PM_PHOTON_BATCH - 1) / PM_PHOTON_BATCH);
-        for (int b = 0; b < nb; b++) {
-            bo[b].global.n = bo[b].caustic.n = bo[b].shadow.n = 0;
-            bo[b].discarded = 0;
-            bo[b].traced = 0;
-        }
-        pm_pool_run(pool, nb, pm_trace_batch, &rc, progress ? &progress->cancel : NULL);
-        if (rc.failed) {
-            st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory while tracing photons");
-            goto fail;
-        }
-        int fail = 0;
-        if (!gdone) {
-            uint64_t stop = merge_round(&gv, needs.shadow ? &sv : NULL, bo, nb, emitted, rc.limit, tg, false, &fail);
-            if (stop < rc.limit || gv.n >= tg) gdone = true;
-            eg = stop;
-        }
-        if (!cdone) {
-            uint64_t stop = merge_round(&cv, NULL, bo, nb, emitted, rc.limit, tc, true, &fail);
-            if (stop < rc.limit || cv.n >= tc) cdone = true;
-            ec = stop;
-        }
-        if (fail) {
-            st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory while storing photons");
-            goto fail;
-        }
-        for (int b = 0; b < nb; b++) m->discarded += bo[b].discarded;
-        emitted = rc.limit;
-        if (progress) atomic_store(&progress->photons_stored, (long long)(gv.n + cv.n));
+        if (aim_pass) emitted_aim = done_e;
+        else emitted = done_e;
+    }
+    m->caustic_aimed = aimed;
+    m->aim_spheres = aim.n;
+    m->aim_shapes = aim.nshapes;
+    m->emitted_unaimed = emitted;
+    m->emitted_aim = emitted_aim;
+    if (aimed) {
+        /* The aimed photons' mean flux over the lights' total power: the share of the emitted
+         * power that heads for the specular shapes. */
+        rgb P = pm_scene_total_power(scene);
+        double tp = (double)(P.x + P.y + P.z) / 3.0;
+        m->aim_fraction = emitted_aim && tp > 0.0 ? m->aim_flux / (double)emitted_aim / tp : 0.0;
+        emitted += emitted_aim;
     }
     m->emitted = emitted;
     m->emitted_global = eg;

@@ -70,15 +70,21 @@ static int trace_one(const round_ctx *rc, uint64_t i, batch_out *b, int thread_i
     const pm_scene *scene = rc->scene;
     /* 64-bit emission index: the low 32 bits index the Sobol stream, the high bits pick the
      * stream, so photons past 2^32 never repeat earlier ones (and photons below are unchanged). */
-    pm_sampler s = pm_sampler_make(rc->seed, PM_DOMAIN_PHOTON, i >> 32, (uint32_t)i);
+    pm_sampler s = pm_sampler_make(rc->seed, rc->aim ? PM_DOMAIN_CAUSTIC_AIM : PM_DOMAIN_PHOTON, i >> 32, (uint32_t)i);
     float pmf;
     int li = pm_scene_sample_light(scene, pm_next1(&s), &pmf);
     if (li < 0 || pmf <= 0.0f) return 0;
     const pm_light *l = pm_scene_light(scene, li);
     pm_light_le_sample le;
     pm_float2 u1 = pm_next2(&s), u2 = pm_next2(&s);
-    if (!pm_light_sample_le(l, scene, u1, u2, &le)) return 0;
+    if (rc->aim) {
+        /* Aimed caustic stream: into the specular shapes' bounds only (photon_aim.c). */
+        if (!pm_aim_sample_le(rc->aim, l, scene, pm_next1(&s), u1, u2, &le)) return 0;
+    } else if (!pm_light_sample_le(l, scene, u1, u2, &le)) {
+        return 0;
+    }
     rgb flux = f3_scale(le.weight, 1.0f / pmf);
+    if (rc->aim) b->aim_flux += (double)(flux.x + flux.y + flux.z) / 3.0;
     float3 o = le.p, d = le.dir;
     if (!f3_is_zero(le.n)) o = f3_madd(o, le.n, pm_scene_eps(scene, o));
     int nspec = 0;
@@ -97,6 +103,7 @@ static int trace_one(const round_ctx *rc, uint64_t i, batch_out *b, int thread_i
             bool caustic = specular_path && nspec > 0;
             if (depth == 0) p.flags |= PM_PHOTON_DIRECT;
             if (caustic) p.flags |= PM_PHOTON_CAUSTIC;
+            if (caustic && !rc->want_caustic) b->caustic_seen++;
             if (rc->want_global && pm_raw_push(&b->global, &p)) return -1;
             if (rc->want_caustic && caustic && pm_raw_push(&b->caustic, &p)) return -1;
         }

@@ -5,6 +5,7 @@
 #define PM_PHOTON_TRACE_INTERNAL_H
 
 #include "pm_integrator.h"
+#include "pm_light.h"
 #include "pm_photon_trace.h"
 
 /* Emitted photons per batch (one pool item). */
@@ -28,7 +29,23 @@ typedef struct {
 typedef struct {
     raw_vec global, caustic, shadow;
     uint64_t traced, discarded;
+    uint64_t caustic_seen;  /* unaimed stream: caustic photons among the global ones */
+    double aim_flux;        /* aimed stream: the emitted photons' flux (mean of RGB, / light pmf) */
 } batch_out;
+
+/* photon_aim.c: caustic photons aimed at the specular shapes' bounding spheres. */
+enum { PM_AIM_MAX_SPHERES = 32 };
+typedef struct {
+    int n;                          /* spheres (0: no specular shape) */
+    int nshapes;                    /* specular shapes they bound */
+    float3 c[PM_AIM_MAX_SPHERES];
+    float r[PM_AIM_MAX_SPHERES];
+} pm_aim;
+void pm_aim_init(const pm_scene *s, pm_aim *a);
+/* An emitted ray of light l aimed at a's spheres, its weight divided by the density it was
+ * emitted with (environment lights: their own emission). uc picks the sphere. */
+bool pm_aim_sample_le(const pm_aim *a, const pm_light *l, const pm_scene *s, float uc, pm_float2 u1, pm_float2 u2,
+                      pm_light_le_sample *out);
 
 typedef struct {
     const pm_scene *scene;
@@ -42,6 +59,7 @@ typedef struct {
     const pm_photon_map *importons; /* store only near these (visual importance), or NULL */
     float importon_radius;
     pm_knn_scratch *iscratch;       /* per thread */
+    const pm_aim *aim;              /* aimed caustic stream (caustic photons only), or NULL */
 } round_ctx;
 
 /* photon_trace.c: raw records and batches */

@@ -33,7 +33,17 @@ struct pm_photon_maps {
     float important_area;      /* surface area the importons cover */
     uint64_t emitted;          /* photons emitted in total */
     uint64_t emitted_global;   /* emitted paths whose photons are in the global map */
-    uint64_t emitted_caustic;
+    uint64_t emitted_caustic;  /* emitted paths of the caustic map (aimed: of the aimed stream) */
+    /* Caustic photons aimed at the specular shapes (photons.caustic_aim, photon_aim.c): the
+     * caustic map is then filled from a stream of its own, emitted only toward the bounding
+     * spheres of the specular shapes, and `emitted` counts both streams. */
+    bool caustic_aimed;
+    int aim_spheres, aim_shapes;  /* bounding spheres aimed at, specular shapes they bound */
+    double aim_fraction;          /* share of the lights' power the aimed directions carry */
+    double aim_flux;              /* (internal) sum of the aimed photons' emitted flux */
+    uint64_t emitted_unaimed;     /* photons of the unaimed (global) stream */
+    uint64_t emitted_aim;         /* photons of the aimed caustic stream (0 when not aimed) */
+    uint64_t caustic_seen;        /* caustic photons among the unaimed stream's global photons */
     float global_radius;       /* lookup radii resolved from the settings and the scene */
     float caustic_radius;
     double trace_s, build_s, importon_s;
