@@ -37,6 +37,7 @@ typedef struct {
     int importon_depth;       /* non-specular bounces an importon path is followed */
     int shadow_estimate;      /* photons looked at to decide a point's visibility of a light */
     int caustic_aim;          /* caustic photons emitted only toward the specular shapes (photon_aim.c) */
+    int importon_aim;         /* with importons: global photons emitted half toward them (photon_aim.c) */
     /* Progressive photonmap (core/integrators/photonmap_progressive.c): PM_PROGRESSIVE_*;
      * pm_render_resolve turns AUTO into ON or OFF. */
     int progressive;

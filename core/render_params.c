@@ -68,6 +68,10 @@ static pm_param render_params[] = {
      "photon's power divided by the density it was emitted with (unbiased; Jensen's projection maps). "
      "The caustic map then has a photon stream of its own; off: caustic photons are those of the global "
      "stream that happen to hit a specular surface first"},
+    {"photons.importon_aim", PM_P_BOOL, PP(importon_aim), {1, 0, 0}, 0, 1, 0, NULL,
+     "with photons.importons: emit global photons half by the lights' own emission and half toward spheres "
+     "around the importons (a grid of at most 32, grown by the keep radius), each photon's power divided by "
+     "the mixture density (unbiased), so fewer are emitted to be discarded away from what is seen"},
     {"photons.shadow_estimate", PM_P_INT, PP(shadow_estimate), {24, 0, 0}, 4, 10000, 0, NULL,
      "photons examined per visibility decision"},
     {"photons.progressive", PM_P_ENUM, PP(progressive), {0, 0, 0}, 0, 2, 0, progressive_modes,

@@ -180,7 +180,7 @@ static int shapes_maps(const pm_param *p, const pm_render_settings *rs)
     if (!strcmp(n, "photons.shadow_estimate")) return 0;
     /* Progressive photonmap traces its own maps every pass and never caches them. */
     if (!strncmp(n, "photons.progressive", 19)) return 0;
-    if (!strcmp(n, "photons.importon_depth")) return ps->importons > 0;
+    if (!strcmp(n, "photons.importon_depth") || !strcmp(n, "photons.importon_aim")) return ps->importons > 0;
     if (!strcmp(n, "photons.estimate")) /* also an automatic radius (with importons: at build) */
         return irradiance || ps->max_radius <= 0.0f || ps->importons > 0;
     if (!strcmp(n, "photons.caustic_estimate")) return ps->caustic_max_radius <= 0.0f;

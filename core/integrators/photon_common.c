@@ -251,6 +251,16 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
         if (d->maps->importons)
             pm_stats_decide(st, "visual importance: %zu importons; %llu photons not stored away from them",
                             pm_photon_map_count(d->maps->importons), (unsigned long long)d->maps->discarded);
+        if (d->maps->importons && d->maps->global) {
+            size_t ng = pm_photon_map_count(d->maps->global);
+            double kept = ng + d->maps->discarded ? (double)ng / (double)(ng + d->maps->discarded) : 0.0;
+            if (d->maps->seen_spheres)
+                pm_stats_decide(st, "global photons aimed at what is seen: %d spheres round the importons, %.2g of the "
+                                "emission; %.3g of photon hits kept (photons.importon_aim)",
+                                d->maps->seen_spheres, 1.0 - d->maps->seen_alpha, kept);
+            else
+                pm_stats_decide(st, "global photons not aimed at what is seen (photons.importon_aim off): %.3g of photon hits kept", kept);
+        }
         if (d->maps->irradiance && rc->settings->fg_precomputed)
             pm_stats_decide(st, "final gathering reads precomputed irradiance (%zu records, every %d-th photon)",
                             pm_photon_map_count(d->maps->irradiance), ps->irradiance_stride);

@@ -213,3 +213,173 @@ bool pm_aim_sample_le(const pm_aim *a, const pm_light *l, const pm_scene *s, flo
     }
     }
 }
+
+/* ---- global photons toward what the camera sees (with importons) ----
+ * A defensive mixture per light: with probability alpha the light's own emission, else the
+ * aimed emission above into the importons' bounding sphere; the photon's weight is the
+ * emitted Le·cos / (pdf_pos · (alpha · p_own + (1 - alpha) · p_aim)) at the direction (or,
+ * for directional lights, the point) it took, so every direction the light emits into keeps
+ * a positive density and the global map stays unbiased. */
+
+/* The light's own direction density at d from q (n: the emitter's normal or zero), as its
+ * sample_le draws it (core/lights/): cosine for shape lights, uniform in the projection cone or
+ * the whole sphere for point lights, in the projection or outer cone for spots. */
+static double own_pdf_dir(const pm_light *l, float3 n, float3 d)
+{
+    switch (l->type) {
+    case PM_LIGHT_POINT:
+    case PM_LIGHT_SPOT: {
+        double omc;
+        const pm_frame *f;
+        if (l->proj) {
+            omc = l->proj_omc;
+            f = &l->proj_frame;
+        } else if (l->type == PM_LIGHT_POINT) {
+            return 1.0 / (4.0 * M_PI);
+        } else { /* spot.c's outer_omc, in double */
+            double rad = (double)l->prm.outer_deg * (M_PI / 180.0), sn = sin(rad);
+            omc = sn * sn / (1.0 + cos(rad));
+            f = &l->frame;
+        }
+        float3 e = f3_sub(d, f->n);
+        return 0.5 * (double)f3_len2(e) <= omc ? 1.0 / (2.0 * M_PI * omc) : 0.0;
+    }
+    default: {
+        double c = f3_dot(d, n);
+        return c > 0.0 ? c / M_PI : 0.0;
+    }
+    }
+}
+
+/* The aimed density at d from q: the mixture of the cones (0 outside every cone). */
+static double cones_pdf(const pm_aim *a, float3 q, float3 n, float3 d)
+{
+    double omc[PM_AIM_MAX_SPHERES], total = 0.0;
+    float3 axis[PM_AIM_MAX_SPHERES];
+    bool one_sided = !f3_is_zero(n);
+    for (int j = 0; j < a->n; j++) {
+        if (!pm_light_sphere_cone(q, a->c[j], a->r[j], &omc[j], &axis[j])) {
+            omc[j] = 2.0;
+            axis[j] = one_sided ? n : f3(0, 0, 1);
+        } else if (one_sided) {
+            double sin2 = omc[j] * (2.0 - omc[j]), ca = f3_dot(axis[j], n);
+            if (ca < 0.0 && ca * ca > sin2) {
+                omc[j] = 0.0;
+                continue;
+            }
+        }
+        total += omc[j];
+    }
+    if (!(total > 0.0)) return 0.0;
+    double p = 0.0;
+    for (int j = 0; j < a->n; j++) {
+        if (omc[j] == 0.0) continue;
+        if (omc[j] >= 2.0 || 0.5 * (double)f3_len2(f3_sub(d, axis[j])) <= omc[j]) p += (omc[j] / total) / (2.0 * M_PI * omc[j]);
+    }
+    return p;
+}
+
+/* The aimed density of point p on a directional light's emission plane (o, normal d). */
+static double discs_pdf(const pm_aim *a, float3 o, float3 d, float3 p)
+{
+    double total = 0.0, dens = 0.0;
+    for (int j = 0; j < a->n; j++) total += (double)a->r[j] * a->r[j];
+    for (int j = 0; j < a->n; j++) {
+        float3 cp = f3_madd(a->c[j], d, f3_dot(f3_sub(o, a->c[j]), d));
+        double r2 = (double)a->r[j] * a->r[j];
+        if (f3_len2(f3_sub(p, cp)) <= r2) dens += (r2 / total) / (M_PI * r2);
+    }
+    return dens;
+}
+
+bool pm_aim_mix_sample_le(const pm_aim *a, float alpha, const pm_light *l, const pm_scene *s, float usel, float uc,
+                          pm_float2 u1, pm_float2 u2, pm_light_le_sample *out)
+{
+    if (l->type == PM_LIGHT_ENVIRONMENT || a->n == 0) return pm_light_sample_le(l, s, u1, u2, out);
+    bool own = usel < alpha;
+    if (l->type == PM_LIGHT_DIRECTIONAL) {
+        /* Own: uniform on the light's disc (radius disc_radius around disc_center). */
+        double own_dens = 1.0 / (M_PI * (double)l->disc_radius * l->disc_radius);
+        pm_light_le_sample c;
+        if (own) {
+            if (!pm_light_sample_le(l, s, u1, u2, &c)) return false;
+        } else if (!pm_aim_sample_le(a, l, s, uc, u1, u2, &c)) {
+            return false;
+        }
+        float3 off = f3_sub(c.p, l->disc_center);
+        bool on_disc = f3_len2(off) <= l->disc_radius * l->disc_radius * 1.0001f;
+        double p_own = on_disc ? own_dens : 0.0, p_aim = discs_pdf(a, l->disc_center, c.dir, c.p);
+        double mix = alpha * p_own + (1.0 - alpha) * p_aim;
+        if (!(mix > 0.0)) return false;
+        /* E from the sample: own weight = E / own_dens, aimed weight = E / p_aim. */
+        rgb E = own ? f3_scale(c.weight, (float)own_dens) : f3_scale(c.weight, (float)p_aim);
+        *out = c;
+        out->weight = f3_scale(E, (float)(1.0 / mix));
+        return true;
+    }
+    pm_light_le_sample c;
+    if (own) {
+        if (!pm_light_sample_le(l, s, u1, u2, &c)) return false;
+        double p_own = own_pdf_dir(l, c.n, c.dir);
+        if (!(p_own > 0.0)) return false;
+        double mix = alpha * p_own + (1.0 - alpha) * cones_pdf(a, c.p, c.n, c.dir);
+        *out = c;
+        out->weight = f3_scale(c.weight, (float)(p_own / mix));
+        return true;
+    }
+    if (!pm_aim_sample_le(a, l, s, uc, u1, u2, &c)) return false;
+    double p_aim = cones_pdf(a, c.p, c.n, c.dir);
+    if (!(p_aim > 0.0)) return false;
+    double mix = alpha * own_pdf_dir(l, c.n, c.dir) + (1.0 - alpha) * p_aim;
+    *out = c;
+    out->weight = f3_scale(c.weight, (float)(p_aim / mix));
+    return true;
+}
+
+/* Spheres around where points lie: the occupied cells of the coarsest grid over their bounds
+ * (4³, else 3³, else 2³ cells) that leaves at most PM_AIM_MAX_SPHERES occupied, each cell's
+ * sphere around the points in it, grown by margin. */
+void pm_aim_from_points(const float3 *p, size_t n, size_t stride, float margin, pm_aim *a)
+{
+    memset(a, 0, sizeof *a);
+    if (!n) return;
+    float3 lo = p[0], hi = p[0];
+#define PT(i) (*(const float3 *)((const char *)p + (i) * stride))
+    for (size_t i = 0; i < n; i++) {
+        float3 q = PT(i);
+        lo = f3(fminf(lo.x, q.x), fminf(lo.y, q.y), fminf(lo.z, q.z));
+        hi = f3(fmaxf(hi.x, q.x), fmaxf(hi.y, q.y), fmaxf(hi.z, q.z));
+    }
+    float3 ext = f3_sub(hi, lo);
+    for (int g = 4; g >= 1; g--) {
+        float3 clo[64], chi[64];
+        int used[64] = {0}, nused = 0;
+        for (size_t i = 0; i < n; i++) {
+            float3 q = PT(i);
+            int ix = ext.x > 0 ? (int)((q.x - lo.x) / ext.x * g) : 0, iy = ext.y > 0 ? (int)((q.y - lo.y) / ext.y * g) : 0,
+                iz = ext.z > 0 ? (int)((q.z - lo.z) / ext.z * g) : 0;
+            ix = ix >= g ? g - 1 : ix < 0 ? 0 : ix;
+            iy = iy >= g ? g - 1 : iy < 0 ? 0 : iy;
+            iz = iz >= g ? g - 1 : iz < 0 ? 0 : iz;
+            int c = (ix * g + iy) * g + iz;
+            if (!used[c]) {
+                used[c] = 1;
+                nused++;
+                clo[c] = chi[c] = q;
+            } else {
+                clo[c] = f3(fminf(clo[c].x, q.x), fminf(clo[c].y, q.y), fminf(clo[c].z, q.z));
+                chi[c] = f3(fmaxf(chi[c].x, q.x), fmaxf(chi[c].y, q.y), fmaxf(chi[c].z, q.z));
+            }
+        }
+        if (nused > PM_AIM_MAX_SPHERES && g > 1) continue;
+        for (int c = 0; c < g * g * g; c++) {
+            if (!used[c]) continue;
+            a->c[a->n] = f3_scale(f3_add(clo[c], chi[c]), 0.5f);
+            a->r[a->n] = 0.5f * f3_len(f3_sub(chi[c], clo[c])) + margin;
+            a->n++;
+        }
+        break;
+    }
+#undef PT
+    a->nshapes = a->n;
+}

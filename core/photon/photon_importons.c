@@ -28,7 +28,9 @@ typedef struct {
 static pm_chain_next imp_gather(void *ctx, pm_sampler *s, const pm_hit *hit, const pm_shade *sh, float3 wo, rgb beta, bool spec)
 {
     imp_acc *a = ctx;
-    raw_photon p = {{hit->p.x, hit->p.y, hit->p.z}, f3s(1.0f), wo, hit->ns, 0, 0, a->i};
+    /* The first record of a path (what the camera sees, directly or through specular
+     * surfaces) is flagged PM_PHOTON_DIRECT: global photons are aimed there (photon_aim.c). */
+    raw_photon p = {{hit->p.x, hit->p.y, hit->p.z}, f3s(1.0f), wo, hit->ns, a->stored == 0 ? PM_PHOTON_DIRECT : 0, 0, a->i};
     if (pm_raw_push(a->v, &p)) {
         a->c->failed = 1;
         return PM_CHAIN_STOP;

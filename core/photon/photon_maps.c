@@ -87,6 +87,8 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
         goto fail;
     }
     float importon_radius = 0.0f;
+    pm_aim seen;
+    const pm_aim *seen_p = NULL;
     if (ps->importons > 0) {
         /* Visual importance first: photons will be kept only within reach of an importon,
          * at twice the global lookup radius (so every lookup still sees all it needs). */
@@ -102,6 +104,28 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
             if ((st = pm_knn_scratch_init(&iscratch[t], 8, err)) != PM_OK) goto fail;
         m->important_area = pm_importons_area(m->importons, &iscratch[0]);
         importon_radius = pm_importon_keep_radius(ps, m->important_area, tg, tc);
+        if (ps->importon_aim && tg > 0) {
+            /* Global photons toward what is seen: spheres around the importons the camera sees
+             * (each path's first), grown by the keep radius (photon_aim.c), mixed half and half
+             * with the lights' own emission, which reaches the importons farther out. */
+            size_t ni = pm_photon_map_count(m->importons);
+            float3 *pts = malloc((ni ? ni : 1) * sizeof *pts);
+            if (!pts) {
+                st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
+                goto fail;
+            }
+            const pm_photon *ip = pm_photon_map_photons(m->importons);
+            size_t np = 0;
+            for (size_t k = 0; k < ni; k++)
+                if (ip[k].flags & PM_PHOTON_DIRECT) pts[np++] = pm_photon_pos(&ip[k]);
+            pm_aim_from_points(pts, np, sizeof *pts, importon_radius, &seen);
+            free(pts);
+            if (seen.n > 0) {
+                seen_p = &seen;
+                m->seen_spheres = seen.n;
+                m->seen_alpha = 0.5f;
+            }
+        }
         m->importon_s = (double)(pm_now_ns() - ti) * 1e-9;
     }
     if (progress) {
@@ -125,7 +149,8 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
             }
             bool wg = !aim_pass && !gdone, wc = !cdone && (aim_pass || !aimed);
             round_ctx rc = {scene, ps, seed, done_e, max_emit, wg, wc, needs.shadow && wg, bo, 0,
-                            m->importons, importon_radius, iscratch, aim_pass ? &aim : NULL};
+                            m->importons, importon_radius, iscratch, aim_pass ? &aim : NULL,
+                            aim_pass ? NULL : seen_p, m->seen_alpha};
             uint64_t span = (uint64_t)nbatches * PM_PHOTON_BATCH;
             if (rc.limit > done_e + span) rc.limit = done_e + span;
             int nb = (int)((rc.limit - done_e + PM_PHOTON_BATCH - 1) / PM_PHOTON_BATCH);

@@ -15,7 +15,7 @@ pm_status pm_photon_pass(const pm_scene *scene, const pm_photon_settings *ps, ui
     int nbatches = (int)((count + PM_PHOTON_BATCH - 1) / PM_PHOTON_BATCH);
     batch_out *bo = calloc((size_t)(nbatches > 0 ? nbatches : 1), sizeof *bo);
     if (!bo) return pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
-    round_ctx rc = {scene, ps, seed, first, first + count, true, false, false, bo, 0, NULL, 0.0f, NULL, NULL};
+    round_ctx rc = {scene, ps, seed, first, first + count, true, false, false, bo, 0, NULL, 0.0f, NULL, NULL, NULL, 0.0f};
     pm_pool_run(pool, nbatches, pm_trace_batch, &rc, cancel);
     pm_status st = PM_OK;
     raw_vec all = {0};

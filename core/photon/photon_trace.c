@@ -80,6 +80,10 @@ static int trace_one(const round_ctx *rc, uint64_t i, batch_out *b, int thread_i
     if (rc->aim) {
         /* Aimed caustic stream: into the specular shapes' bounds only (photon_aim.c). */
         if (!pm_aim_sample_le(rc->aim, l, scene, pm_next1(&s), u1, u2, &le)) return 0;
+    } else if (rc->seen) {
+        /* Global stream with importons: a mixture aimed at where the importons are. */
+        pm_float2 us = pm_next2(&s);
+        if (!pm_aim_mix_sample_le(rc->seen, rc->seen_alpha, l, scene, us.u, us.v, u1, u2, &le)) return 0;
     } else if (!pm_light_sample_le(l, scene, u1, u2, &le)) {
         return 0;
     }

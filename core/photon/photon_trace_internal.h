@@ -46,6 +46,12 @@ void pm_aim_init(const pm_scene *s, pm_aim *a);
  * emitted with (environment lights: their own emission). uc picks the sphere. */
 bool pm_aim_sample_le(const pm_aim *a, const pm_light *l, const pm_scene *s, float uc, pm_float2 u1, pm_float2 u2,
                       pm_light_le_sample *out);
+/* Global photons toward what is seen: with probability alpha (usel < alpha) the light's own
+ * emission, else aimed at a's spheres; the weight divided by the mixture density. */
+bool pm_aim_mix_sample_le(const pm_aim *a, float alpha, const pm_light *l, const pm_scene *s, float usel, float uc,
+                          pm_float2 u1, pm_float2 u2, pm_light_le_sample *out);
+/* Spheres (at most PM_AIM_MAX_SPHERES, from a grid) around n points (stride bytes apart), grown by margin. */
+void pm_aim_from_points(const float3 *p, size_t n, size_t stride, float margin, pm_aim *a);
 
 typedef struct {
     const pm_scene *scene;
@@ -60,6 +66,8 @@ typedef struct {
     float importon_radius;
     pm_knn_scratch *iscratch;       /* per thread */
     const pm_aim *aim;              /* aimed caustic stream (caustic photons only), or NULL */
+    const pm_aim *seen;             /* global stream: a mixture aimed at what is seen, or NULL */
+    float seen_alpha;               /* its share of the lights' own emission */
 } round_ctx;
 
 /* photon_trace.c: raw records and batches */

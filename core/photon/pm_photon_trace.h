@@ -44,6 +44,11 @@ struct pm_photon_maps {
     uint64_t emitted_unaimed;     /* photons of the unaimed (global) stream */
     uint64_t emitted_aim;         /* photons of the aimed caustic stream (0 when not aimed) */
     uint64_t caustic_seen;        /* caustic photons among the unaimed stream's global photons */
+    /* With importons and photons.importon_aim: the global stream mixes the lights' own
+     * emission (share seen_alpha) with emission aimed at seen_spheres spheres around the
+     * importons, each photon weighted by the mixture density. 0 spheres: not aimed. */
+    int seen_spheres;
+    float seen_alpha;
     float global_radius;       /* lookup radii resolved from the settings and the scene */
     float caustic_radius;
     double trace_s, build_s, importon_s;

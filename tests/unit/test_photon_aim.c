@@ -258,6 +258,109 @@ static void test_aimed_deterministic(void **state)
     pm_scene_free(s);
 }
 
+/* Global photons toward what is seen (photons.importons with photons.importon_aim): the power
+ * of the first-hit photons kept near the importons must not change (z-test against the unaimed
+ * map), and more of them are kept per emitted photon. Each emitted path leaves at most one
+ * first-hit photon, so their total is a sum over independent emissions. */
+typedef struct {
+    double sum, var, per_emitted;
+    int spheres;
+} direct_total;
+
+static direct_total seen_map(const pm_scene *s, bool aim, uint64_t n)
+{
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    rs.photons.global = n;
+    rs.photons.caustic = 0;
+    rs.photons.irradiance_stride = 0;
+    rs.photons.importons = 20000;
+    rs.photons.importon_aim = aim;
+    rs.photons.max_radius = 0.5f; /* a fixed keep radius: equal for both maps */
+    rs.photons.max_emitted = 400 * n;
+    pm_photon_needs needs = {true, false, false};
+    struct pm_photon_maps *m = NULL;
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    if (pm_photon_maps_build(s, &rs.photons, 5, needs, g_pool2, NULL, &m, &err) != PM_OK) fail_msg("build: %s", err.message);
+    direct_total t = {0};
+    const pm_photon *ph = pm_photon_map_photons(m->global);
+    size_t cnt = pm_photon_map_count(m->global), nd = 0;
+    double s2 = 0.0;
+    for (size_t i = 0; i < cnt; i++) {
+        if (!(ph[i].flags & PM_PHOTON_DIRECT)) continue;
+        rgb p = pm_photon_power(&ph[i]);
+        double v = (p.x + p.y + p.z) / 3.0;
+        t.sum += v;
+        s2 += v * v;
+        nd++;
+    }
+    t.var = fmax(0.0, s2 - t.sum * t.sum / (double)m->emitted_global);
+    t.per_emitted = (double)nd / (double)m->emitted_global;
+    t.spheres = m->seen_spheres;
+    pm_photon_maps_free(m);
+    return t;
+}
+
+static void check_seen(const char *what, pm_scene *s)
+{
+    direct_total u = seen_map(s, false, 20000), a = seen_map(s, true, 20000);
+    assert_int_equal(u.spheres, 0);
+    assert_true(a.spheres > 0);
+    double sd = sqrt(u.var + a.var), z = (a.sum - u.sum) / sd;
+    print_message("%s: first-hit power near the importons: unaimed %.6g (%.4g kept per emitted), aimed at %d spheres %.6g "
+                  "(%.4g per emitted), z %+.2f\n",
+                  what, u.sum, u.per_emitted, a.spheres, a.sum, a.per_emitted, z);
+    if (!(fabs(a.sum - u.sum) < 4.5 * sd + 0.003 * u.sum)) fail_msg("%s: aimed %g vs unaimed %g (sd %g)", what, a.sum, u.sum, sd);
+    assert_true(a.per_emitted > 1.5 * u.per_emitted);
+}
+
+/* A 200 x 200 floor with a few boxes; the camera sees a small part of it. */
+static void seen_scene(pm_scene_desc *d)
+{
+    memset(d, 0, sizeof *d);
+    int floor_m = ts_add_lambert(d, "floor", 0.6f, 0.6f, 0.6f);
+    ts_add_quad(d, f3(-100, 0, -100), f3(0, 0, 200), f3(200, 0, 0), floor_m);
+    for (int i = 0; i < 4; i++) {
+        pm_shape_desc *b = ts_add_shape(d, PM_SHAPE_BOX, floor_m);
+        b->prm.min = f3(-60.0f + 40.0f * i, 0.0f, 10.0f);
+        b->prm.max = f3(-58.0f + 40.0f * i, 3.0f, 12.0f);
+    }
+    ts_set_camera(d, f3(0, 4, -10), f3(0, 0, 0), f3(0, 1, 0), 30.0f, 32, 32);
+}
+
+static void test_seen_point_light(void **state)
+{
+    pm_scene_desc d;
+    seen_scene(&d);
+    ts_add_point_light(&d, f3(5, 30, 5), f3s(1000.0f));
+    pm_scene *s = build(&d);
+    check_seen("point light", s);
+    pm_scene_free(s);
+}
+
+static void test_seen_area_light(void **state)
+{
+    pm_scene_desc d;
+    seen_scene(&d);
+    ts_add_area_light(&d, f3(-20, 40, -20), f3(40, 0, 0), f3(0, 0, 40), f3s(2.0f));
+    pm_scene *s = build(&d);
+    check_seen("area light", s);
+    pm_scene_free(s);
+}
+
+static void test_seen_directional_light(void **state)
+{
+    pm_scene_desc d;
+    seen_scene(&d);
+    pm_light_desc *l = ts_add_light(&d, PM_LIGHT_DIRECTIONAL);
+    l->prm.direction = f3_norm(f3(0.2f, -1, 0.3f));
+    l->prm.irradiance = f3s(3.0f);
+    pm_scene *s = build(&d);
+    check_seen("directional light", s);
+    pm_scene_free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -265,6 +368,8 @@ int main(void)
         cmocka_unit_test(test_area_light_equal),       cmocka_unit_test(test_sphere_light_equal),
         cmocka_unit_test(test_spot_light_equal),       cmocka_unit_test(test_directional_light_equal),
         cmocka_unit_test(test_aimed_deterministic),
+        cmocka_unit_test(test_seen_point_light),       cmocka_unit_test(test_seen_area_light),
+        cmocka_unit_test(test_seen_directional_light),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
