@@ -201,8 +201,11 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
         rgb P = pm_scene_total_power(scene);
         double tp = (double)(P.x + P.y + P.z) / 3.0;
         m->aim_fraction = emitted_aim && tp > 0.0 ? m->aim_flux / (double)emitted_aim / tp : 0.0;
-        emitted += emitted_aim;
     }
+    /* The photons the maps were built from (thread-independent; the rounds traced beyond a
+     * map's stop index depend on the round size): with aiming, the two streams' counts add. */
+    if (aimed) emitted = (tg ? eg : 0) + ec;
+    else emitted = eg > ec ? eg : ec;
     m->emitted = emitted;
     m->emitted_global = eg;
     m->emitted_caustic = ec;

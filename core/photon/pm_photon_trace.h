@@ -31,7 +31,7 @@ struct pm_photon_maps {
     pm_photon_map *importons;
     uint64_t discarded;        /* photons not stored because no importon was near */
     float important_area;      /* surface area the importons cover */
-    uint64_t emitted;          /* photons emitted in total */
+    uint64_t emitted;          /* photons emitted for the maps (both streams when aimed; not the rounds traced past the maps' stop) */
     uint64_t emitted_global;   /* emitted paths whose photons are in the global map */
     uint64_t emitted_caustic;  /* emitted paths of the caustic map (aimed: of the aimed stream) */
     /* Caustic photons aimed at the specular shapes (photons.caustic_aim, photon_aim.c): the
