@@ -10,7 +10,10 @@
  *     with several specular shapes (overlapping cones and discs, one-sided emitters), the
  *     aimed caustic map's total power equals the unaimed one's within the two noises;
  *   - more caustic photons are stored per emitted photon when aimed, and the decisions say so;
- *   - determinism: the aimed maps are identical for 1 and 2 threads. */
+ *   - determinism: the aimed maps are identical for 1 and 2 threads;
+ *   - global photons aimed at what is seen (photons.importons + importon_aim): the first-hit
+ *     power kept near the importons equals the unaimed map's within the noises (point, area,
+ *     directional, spot, sphere lights), with more photons kept per emitted one. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -361,6 +364,29 @@ static void test_seen_directional_light(void **state)
     pm_scene_free(s);
 }
 
+static void test_seen_spot_and_sphere_lights(void **state)
+{
+    pm_scene_desc d;
+    seen_scene(&d);
+    pm_light_desc *l = ts_add_light(&d, PM_LIGHT_SPOT);
+    l->prm.position = f3(0, 40, 0);
+    l->prm.direction = f3_norm(f3(0.1f, -1, 0.1f));
+    l->prm.intensity = f3s(800.0f);
+    l->prm.inner_deg = 30.0f;
+    l->prm.outer_deg = 60.0f;
+    pm_scene *s = build(&d);
+    check_seen("spot light", s);
+    pm_scene_free(s);
+    seen_scene(&d);
+    l = ts_add_light(&d, PM_LIGHT_SPHERE);
+    l->prm.center = f3(-10, 25, 10);
+    l->prm.radius = 3.0f;
+    l->prm.radiance = f3s(5.0f);
+    s = build(&d);
+    check_seen("sphere light", s);
+    pm_scene_free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -369,7 +395,7 @@ int main(void)
         cmocka_unit_test(test_spot_light_equal),       cmocka_unit_test(test_directional_light_equal),
         cmocka_unit_test(test_aimed_deterministic),
         cmocka_unit_test(test_seen_point_light),       cmocka_unit_test(test_seen_area_light),
-        cmocka_unit_test(test_seen_directional_light),
+        cmocka_unit_test(test_seen_directional_light), cmocka_unit_test(test_seen_spot_and_sphere_lights),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
