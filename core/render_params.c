@@ -64,7 +64,7 @@ static pm_param render_params[] = {
      "(Jensen & Christensen 1995; photonmap)"},
     {"photons.caustic_aim", PM_P_BOOL, PP(caustic_aim), {1, 0, 0}, 0, 1, 0, NULL,
      "caustic photons aimed at the specular shapes: emitted only into the cones (directional lights: "
-     "the discs) of the bounding spheres of mirrors, glass and other shapes with a specular lobe, each "
+     "the discs) of the bounding spheres of mirrors, smooth conductors, glass and other shapes with a delta lobe or that store no photons, each "
      "photon's power divided by the density it was emitted with (unbiased; Jensen's projection maps). "
      "The caustic map then has a photon stream of its own; off: caustic photons are those of the global "
      "stream that happen to hit a specular surface first"},
