@@ -76,7 +76,7 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
     uint64_t max_emit = ps->max_emitted ? ps->max_emitted : 200 * (tg > tc ? tg : tc) + 100000;
     raw_vec gv = {0}, cv = {0}, sv = {0};
     bool gdone = tg == 0, cdone = tc == 0;
-    uint64_t eg = 0, ec = 0, emitted = 0;
+    uint64_t eg = 0, ec = 0, emitted = 0; /* emitted: both streams */
     int nthreads = pm_pool_size(pool);
     int nbatches = nthreads * 8;
     batch_out *bo = calloc((size_t)nbatches, sizeof *bo);
@@ -87,6 +87,8 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
         goto fail;
     }
     float importon_radius = 0.0f;
+    pm_aim seen;
+    const pm_aim *seen_p = NULL;
     if (ps->importons > 0) {
         /* Visual importance first: photons will be kept only within reach of an importon,
          * at twice the global lookup radius (so every lookup still sees all it needs). */
@@ -102,51 +104,108 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
             if ((st = pm_knn_scratch_init(&iscratch[t], 8, err)) != PM_OK) goto fail;
         m->important_area = pm_importons_area(m->importons, &iscratch[0]);
         importon_radius = pm_importon_keep_radius(ps, m->important_area, tg, tc);
+        if (ps->importon_aim && tg > 0) {
+            /* Global photons toward what is seen: spheres around the importons the camera sees
+             * (each path's first), grown by the keep radius (photon_aim.c), mixed half and half
+             * with the lights' own emission, which reaches the importons farther out. */
+            size_t ni = pm_photon_map_count(m->importons);
+            float3 *pts = malloc((ni ? ni : 1) * sizeof *pts);
+            if (!pts) {
+                st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory");
+                goto fail;
+            }
+            const pm_photon *ip = pm_photon_map_photons(m->importons);
+            size_t np = 0;
+            for (size_t k = 0; k < ni; k++)
+                if (ip[k].flags & PM_PHOTON_DIRECT) pts[np++] = pm_photon_pos(&ip[k]);
+            pm_aim_from_points(pts, np, sizeof *pts, importon_radius, &seen);
+            free(pts);
+            if (seen.n > 0) {
+                seen_p = &seen;
+                m->seen_spheres = seen.n;
+                m->seen_alpha = 0.5f;
+            }
+        }
         m->importon_s = (double)(pm_now_ns() - ti) * 1e-9;
     }
     if (progress) {
         atomic_store(&progress->photons_target, (long long)(tg + tc));
         atomic_store(&progress->photons_stored, 0);
     }
-    while ((!gdone || !cdone) && emitted < max_emit) {
-        if (progress && atomic_load(&progress->cancel)) {
-            st = pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
-            goto fail;
+    /* Caustic photons aimed at the specular shapes (photon_aim.c): a stream of their own, so
+     * the global stream's photons no longer fill the caustic map. */
+    pm_aim aim;
+    pm_aim_init(scene, &aim);
+    bool aimed = ps->caustic_aim && tc > 0 && aim.n > 0;
+    uint64_t emitted_aim = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        bool aim_pass = pass == 1;
+        if (aim_pass && !aimed) break;
+        uint64_t done_e = 0;
+        while (aim_pass ? !cdone && done_e < max_emit : ((!gdone || (!cdone && !aimed)) && done_e < max_emit)) {
+            if (progress && atomic_load(&progress->cancel)) {
+                st = pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
+                goto fail;
+            }
+            bool wg = !aim_pass && !gdone, wc = !cdone && (aim_pass || !aimed);
+            round_ctx rc = {scene, ps, seed, done_e, max_emit, wg, wc, needs.shadow && wg, bo, 0,
+                            m->importons, importon_radius, iscratch, aim_pass ? &aim : NULL,
+                            aim_pass ? NULL : seen_p, m->seen_alpha};
+            uint64_t span = (uint64_t)nbatches * PM_PHOTON_BATCH;
+            if (rc.limit > done_e + span) rc.limit = done_e + span;
+            int nb = (int)((rc.limit - done_e + PM_PHOTON_BATCH - 1) / PM_PHOTON_BATCH);
+            for (int b = 0; b < nb; b++) {
+                bo[b].global.n = bo[b].caustic.n = bo[b].shadow.n = 0;
+                bo[b].discarded = bo[b].traced = bo[b].caustic_seen = 0;
+                bo[b].aim_flux = 0.0;
+            }
+            pm_pool_run(pool, nb, pm_trace_batch, &rc, progress ? &progress->cancel : NULL);
+            if (rc.failed) {
+                st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory while tracing photons");
+                goto fail;
+            }
+            int fail = 0;
+            if (wg) {
+                uint64_t stop = merge_round(&gv, needs.shadow ? &sv : NULL, bo, nb, done_e, rc.limit, tg, false, &fail);
+                if (stop < rc.limit || gv.n >= tg) gdone = true;
+                eg = stop;
+            }
+            if (wc) {
+                uint64_t stop = merge_round(&cv, NULL, bo, nb, done_e, rc.limit, tc, true, &fail);
+                if (stop < rc.limit || cv.n >= tc) cdone = true;
+                ec = stop;
+            }
+            if (fail) {
+                st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory while storing photons");
+                goto fail;
+            }
+            for (int b = 0; b < nb; b++) {
+                m->discarded += bo[b].discarded;
+                m->caustic_seen += bo[b].caustic_seen;
+                m->aim_flux += bo[b].aim_flux;
+            }
+            done_e = rc.limit;
+            if (progress) atomic_store(&progress->photons_stored, (long long)(gv.n + cv.n));
         }
-        round_ctx rc = {scene, ps, seed, emitted, max_emit, !gdone, !cdone, needs.shadow && !gdone, bo, 0,
-                        m->importons, importon_radius, iscratch};
-        uint64_t span = (uint64_t)nbatches * PM_PHOTON_BATCH;
-        if (rc.limit > emitted + span) rc.limit = emitted + span;
-        int nb = (int)((rc.limit - emitted + PM_PHOTON_BATCH - 1) / PM_PHOTON_BATCH);
-        for (int b = 0; b < nb; b++) {
-            bo[b].global.n = bo[b].caustic.n = bo[b].shadow.n = 0;
-            bo[b].discarded = 0;
-            bo[b].traced = 0;
-        }
-        pm_pool_run(pool, nb, pm_trace_batch, &rc, progress ? &progress->cancel : NULL);
-        if (rc.failed) {
-            st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory while tracing photons");
-            goto fail;
-        }
-        int fail = 0;
-        if (!gdone) {
-            uint64_t stop = merge_round(&gv, needs.shadow ? &sv : NULL, bo, nb, emitted, rc.limit, tg, false, &fail);
-            if (stop < rc.limit || gv.n >= tg) gdone = true;
-            eg = stop;
-        }
-        if (!cdone) {
-            uint64_t stop = merge_round(&cv, NULL, bo, nb, emitted, rc.limit, tc, true, &fail);
-            if (stop < rc.limit || cv.n >= tc) cdone = true;
-            ec = stop;
-        }
-        if (fail) {
-            st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory while storing photons");
-            goto fail;
-        }
-        for (int b = 0; b < nb; b++) m->discarded += bo[b].discarded;
-        emitted = rc.limit;
-        if (progress) atomic_store(&progress->photons_stored, (long long)(gv.n + cv.n));
+        if (aim_pass) emitted_aim = done_e;
+        else emitted = done_e;
     }
+    m->caustic_aimed = aimed;
+    m->aim_spheres = aim.n;
+    m->aim_shapes = aim.nshapes;
+    m->emitted_unaimed = emitted;
+    m->emitted_aim = emitted_aim;
+    if (aimed) {
+        /* The aimed photons' mean flux over the lights' total power: the share of the emitted
+         * power that heads for the specular shapes. */
+        rgb P = pm_scene_total_power(scene);
+        double tp = (double)(P.x + P.y + P.z) / 3.0;
+        m->aim_fraction = emitted_aim && tp > 0.0 ? m->aim_flux / (double)emitted_aim / tp : 0.0;
+    }
+    /* The photons the maps were built from (thread-independent; the rounds traced beyond a
+     * map's stop index depend on the round size): with aiming, the two streams' counts add. */
+    if (aimed) emitted = (tg ? eg : 0) + ec;
+    else emitted = eg > ec ? eg : ec;
     m->emitted = emitted;
     m->emitted_global = eg;
     m->emitted_caustic = ec;
