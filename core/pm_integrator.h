@@ -39,7 +39,7 @@ typedef struct pm_render_ctx {
 /* How an integrator produces the image. */
 typedef enum {
     PM_INTEGRATOR_PER_SAMPLE,   /* li() estimates one camera ray; the render driver runs the passes */
-    PM_INTEGRATOR_WHOLE_IMAGE,  /* passes or run() render the whole film (e.g. SPPM's eye and photon passes) */
+    PM_INTEGRATOR_WHOLE_IMAGE,  /* its passes render the whole film (e.g. SPPM's eye and photon passes) */
 } pm_integrator_kind;
 
 /* One integrator: its traits (read by the render driver, the server, the CLI and the docs, so
@@ -48,33 +48,43 @@ typedef struct pm_integrator_type {
     const char *name;           /* the job's render.integrator */
     const char *doc;            /* one line: `photon integrators`, scene.md's integrator table */
     const char *const *layers;  /* NULL-terminated component layer names (not incl. beauty); NULL: beauty only */
-    pm_integrator_kind kind;    /* PER_SAMPLE: li is used; WHOLE_IMAGE: passes or run */
+    pm_integrator_kind kind;    /* PER_SAMPLE: li is used; WHOLE_IMAGE: passes */
     /* Builds the cacheable global and caustic photon maps of core/photon (keyed by the maps key,
      * cached by the daemon, written by `photon photons`, read by --maps). */
     bool uses_photon_maps;
     pm_status (*prepare)(pm_render_ctx *rc, pm_error *err); /* optional */
     void (*li)(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out);
     void (*cleanup)(pm_render_ctx *rc);                   /* optional */
-    /* WHOLE_IMAGE integrators render the film themselves, by one of: `passes` (e.g. SPPM's eye
-     * and photon passes), run by the driver's pass loop like the tiles of a per-sample one; or,
-     * to be folded into `passes`, `run`, which drives its own pass loop (photonmap_progressive.c),
-     * honouring the stop settings, progress and stats (passes, spp_done, samples, curve,
-     * stop_reason). li is then unused. */
+    /* WHOLE_IMAGE integrators render the film themselves by their `passes` (e.g. SPPM's eye
+     * and photon passes, progressive photonmap's new maps per pass), run by the driver's one
+     * pass loop like the tiles of a per-sample one. li is then unused. */
     const struct pm_image_passes *passes;
-    pm_status (*run)(pm_render_ctx *rc, pm_film *film, pm_error *err);
 } pm_integrator_type;
 
 /* The passes of a whole-image integrator. The driver's one pass loop (core/render_loop.c)
  * runs them as it runs the tiles of a per-sample one: render.spp passes (stop.max_spp with a
  * stop criterion; a time budget ends them before a pass that would overrun it), with the progress,
  * the statistics (passes, spp_done = passes, samples, the curve, stop_reason) and
- * cancellation handled there. There is no error estimate, so stop.target_error does not
- * apply. State lives in rc->data and is freed by the type's cleanup. */
+ * cancellation handled there. Without `estimate` stop.target_error does not apply. State
+ * lives in rc->data and is freed by the type's cleanup. */
 typedef struct pm_image_passes {
     /* Optional: once, with the film allocated, before the first pass. */
     pm_status (*begin)(pm_render_ctx *rc, pm_film *film, pm_error *err);
-    /* Pass `pass` (0-based): leaves the film holding the estimate after pass + 1 passes. */
-    pm_status (*pass)(pm_render_ctx *rc, pm_film *film, int pass, pm_error *err);
+    /* Pass `pass` (0-based): leaves the film holding the estimate after pass + 1 passes.
+     * deadline_ns is 0, or (`cut` passes under a time budget, after the first) the time after
+     * which the pass leaves its remaining pixels as they are. */
+    pm_status (*pass)(pm_render_ctx *rc, pm_film *film, int pass, int64_t deadline_ns, pm_error *err);
+    /* Optional: the error of the image so far (false: none yet); stop.target_error then applies. */
+    bool (*estimate)(pm_render_ctx *rc, double *rmse, double *relmse);
+    /* Optional: under a time budget, the seconds the next pass needs to be worth starting
+     * (without it: the last pass's time). */
+    double (*next_cost)(pm_render_ctx *rc, double last_pass_s);
+    /* Optional: once after the last pass of a render that did not fail: final statistics
+     * (the driver has set spp_done, mean_spp and samples as if every pass covered every pixel). */
+    void (*end)(pm_render_ctx *rc, pm_film *film);
+    /* A pass after the first may stop part-way at the budget's deadline (pixels then hold
+     * different numbers of passes: with adaptive.enabled the film gets an "spp" layer of them). */
+    bool cut;
 } pm_image_passes;
 
 const pm_integrator_type *pm_integrator_find(const char *name);
@@ -101,6 +111,11 @@ void pm_shade_init(pm_shade *sh, const pm_hit *hit, float3 wo_world);
  * radiance toward wo. */
 rgb pm_estimate_direct(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *hit,
                        const pm_shade *sh, int nshadow, bool mis);
+/* One vertex of a camera path (k: 1-based, 1 the primary ray): counts the ray, intersects it
+ * and adds beta times the radiance it sees (the environment when it escapes, the emission at
+ * the hit) to out[0] and out[layer]. Returns false when the ray escaped. */
+bool pm_camera_vertex(const pm_render_ctx *rc, pm_thread_ctx *tc, int k, float3 o, float3 d, rgb beta, int layer,
+                      pm_hit *hit, rgb *out);
 /* Emitted radiance seen at hit from direction -d (d is the ray direction). */
 rgb pm_hit_emission(const pm_scene *scene, const pm_hit *hit, float3 d);
 /* Density with which pm_estimate_direct would have sampled direction wi from p toward the

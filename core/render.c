@@ -36,7 +36,19 @@ typedef struct {
 static pm_status image_run(void *self, const pm_pass *p, pm_error *err)
 {
     image_source *s = self;
-    return s->it->passes->pass(s->rc, &s->rc->job->film, p->index, err);
+    return s->it->passes->pass(s->rc, &s->rc->job->film, p->index, p->deadline_ns, err);
+}
+
+static bool image_estimate(void *self, double *rmse, double *relmse)
+{
+    image_source *s = self;
+    return s->it->passes->estimate(s->rc, rmse, relmse);
+}
+
+static double image_next_cost(void *self, double last_pass_s)
+{
+    image_source *s = self;
+    return s->it->passes->next_cost(s->rc, last_pass_s);
 }
 
 /* Whole-image integrators are checked per pixel value instead of per sample. */
@@ -60,19 +72,12 @@ static pm_status render_passes(pm_render_ctx *rc, const pm_integrator_type *it, 
     size_t npx = (size_t)job->film.width * (size_t)job->film.height;
     int64_t t_render = pm_now_ns();
     pm_status st;
-    if (it->run) { /* still its own loop (photonmap_progressive.c) */
-        int tile = job->settings.tile_size > 0 ? job->settings.tile_size : 32;
-        int64_t ntiles = (int64_t)((job->film.width + tile - 1) / tile) * ((job->film.height + tile - 1) / tile);
-        pm_render_progress_start(job, plan, ntiles);
-        st = it->run(rc, &job->film, err);
-        job->stats.render_s = secs_since(t_render);
-        if (st == PM_OK) zero_nonfinite(job);
-        return st;
-    }
     if (plan->image) {
-        if (it->passes->begin && (st = it->passes->begin(rc, &job->film, err)) != PM_OK) return st;
+        const pm_image_passes *ip = it->passes;
+        if (ip->begin && (st = ip->begin(rc, &job->film, err)) != PM_OK) return st;
         image_source is = {rc, it};
-        pm_pass_source src = {&is, image_run, NULL, NULL, NULL, 1, false};
+        pm_pass_source src = {&is, image_run, ip->estimate ? image_estimate : NULL, NULL, NULL,
+                              ip->next_cost ? image_next_cost : NULL, 1, false};
         st = pm_render_passes(job, plan, &src, err);
         job->stats.render_s = secs_since(t_render);
         if (st != PM_OK) return st;
@@ -80,6 +85,7 @@ static pm_status render_passes(pm_render_ctx *rc, const pm_integrator_type *it, 
         job->stats.spp_done = job->stats.passes;
         job->stats.mean_spp = job->stats.passes;
         job->stats.samples = (uint64_t)npx * (uint64_t)job->stats.passes;
+        if (ip->end) ip->end(rc, &job->film);
         return PM_OK;
     }
     pm_tiles *tiles;
@@ -134,9 +140,10 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
     names[nlayers++] = "beauty";
     for (int i = 0; it->layers && it->layers[i] && nlayers < PM_MAX_LAYERS - 1; i++) names[nlayers++] = it->layers[i];
     int it_layers = nlayers, spp_layer = -1;
-    if (plan.adaptive) {
+    /* the sample count map: adaptive sampling's, or the passes of each pixel of cut passes */
+    if (plan.adaptive || (plan.image && plan.cut && rs->adaptive.enabled)) {
         spp_layer = nlayers;
-        names[nlayers++] = "spp"; /* the sample count map */
+        names[nlayers++] = "spp";
     }
 
     pm_render_ctx rc;

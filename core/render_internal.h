@@ -58,6 +58,9 @@ typedef struct {
     size_t (*sweep)(void *self);
     /* Samples per pixel so far: the largest over pixels. */
     uint32_t (*max_spp)(void *self);
+    /* Optional (a time budget, passes that cannot shrink): the seconds the next pass needs to
+     * be worth starting, from the last pass's (without it: the last pass's). */
+    double (*next_cost)(void *self, double last_pass_s);
     /* Progress tiles one pass counts (the tile renderer's tiles; 1 for a whole-image pass,
      * which the loop counts itself). */
     int64_t tiles_per_pass;
@@ -70,7 +73,7 @@ typedef struct {
  * curve) and progress. Returns PM_OK also when cancelled (the caller checks). */
 pm_status pm_render_passes(pm_render_job *job, const pm_render_plan *plan, const pm_pass_source *src, pm_error *err);
 /* The loop's start: the RENDERING phase with the planned passes and tiles, and the stats'
- * stop reason and estimates reset (also for an integrator that runs its own loop). */
+ * stop reason and estimates reset. */
 void pm_render_progress_start(pm_render_job *job, const pm_render_plan *plan, int64_t ntiles);
 
 /* The per-sample tile renderer (render_tiles.c). */

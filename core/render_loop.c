@@ -1,5 +1,6 @@
 /* render_loop.c — the one pass/stop/progress loop of every render (pm_render_passes): it runs
- * the passes of a per-sample tile renderer or of a whole-image integrator (sppm) alike, and
+ * the passes of a per-sample tile renderer or of a whole-image integrator (sppm, progressive
+ * photonmap) alike, and
  * decides when to stop — samples taken, every pixel converged (adaptive), the estimated error
  * below stop.target_error, the time budget spent, or cancelled — keeping the progress, the
  * statistics and the error curve. Owns nothing beyond one call. */
@@ -57,7 +58,7 @@ pm_status pm_render_passes(pm_render_job *job, const pm_render_plan *plan, const
                 double per_spp = secs_since(t_render) / (double)done_spp;
                 int fit = per_spp > 0.0 ? (int)fmin(left / per_spp, (double)this_spp) : this_spp;
                 if (fit < this_spp) this_spp = fit;
-            } else if (left < last_pass_s) {
+            } else if (left < (src->next_cost ? src->next_cost(src->self, last_pass_s) : last_pass_s)) {
                 this_spp = 0;
             }
             if (this_spp < 1) {

@@ -221,5 +221,5 @@ static uint32_t tiles_max_spp(void *self)
 
 void pm_tiles_source(pm_tiles *t, pm_pass_source *src)
 {
-    *src = (pm_pass_source){t, tiles_run, tiles_estimate, t->plan->adaptive ? tiles_sweep : NULL, tiles_max_spp, t->ntiles, true};
+    *src = (pm_pass_source){t, tiles_run, tiles_estimate, t->plan->adaptive ? tiles_sweep : NULL, tiles_max_spp, NULL, t->ntiles, true};
 }

@@ -366,12 +366,14 @@ void pm_render_plan_make(const pm_render_job *job, const pm_integrator_type *it,
     plan->budget = rs->stop.max_seconds > 0.0f && job->deadline_ns;
     if (plan->image) {
         /* Whole-image passes: render.spp of them, or with a stop criterion up to stop.max_spp
-         * (as for per-sample integrators); a pass cannot shrink or stop part-way, and there is
-         * no error estimate, so only the time budget ends them early. */
+         * (as for per-sample integrators); a pass cannot shrink, stops part-way only when the
+         * integrator says so (cut), and the error criterion needs its estimate. */
         bool stop_mode = rs->stop.max_seconds > 0.0f || rs->stop.target_error > 0.0f;
         plan->spp_max = (uint32_t)(stop_mode ? rs->stop.max_spp : rs->spp);
         plan->first_pass_spp = plan->pass_spp = 1;
         plan->planned = rs->stop.max_seconds > 0.0f ? 0 : (int)plan->spp_max;
+        plan->cut = it->passes->cut;
+        plan->target_error = it->passes->estimate ? rs->stop.target_error : 0.0f;
         return;
     }
     /* Per-sample: one pass of spp samples, or (with a stop criterion or adaptive sampling)

@@ -36,6 +36,22 @@ rgb pm_hit_emission(const pm_scene *scene, const pm_hit *hit, float3 d)
     return le;
 }
 
+bool pm_camera_vertex(const pm_render_ctx *rc, pm_thread_ctx *tc, int k, float3 o, float3 d, rgb beta, int layer,
+                      pm_hit *hit, rgb *out)
+{
+    const pm_scene *scene = rc->scene;
+    if (k == 1) tc->rays.primary_rays++;
+    else tc->rays.bounce_rays++;
+    bool found = pm_scene_intersect(scene, o, d, INFINITY, hit);
+    rgb e = found ? pm_hit_emission(scene, hit, d) : pm_escaped_radiance(scene, d);
+    if (!found || !f3_is_zero(e)) {
+        e = f3_mul(beta, e);
+        out[0] = f3_add(out[0], e);
+        out[layer] = f3_add(out[layer], e);
+    }
+    return found;
+}
+
 rgb pm_escaped_radiance(const pm_scene *scene, float3 d)
 {
     int env = pm_scene_env_light(scene);

@@ -20,21 +20,8 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
     bool through_specular = false;
     for (int k = 1; k <= rs->max_depth + 1; k++) {
         pm_hit hit;
-        if (k == 1) tc->rays.primary_rays++;
-        else tc->rays.bounce_rays++;
         int layer = through_specular ? PM_LAYER_SPECULAR : PM_LAYER_DIRECT;
-        if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) { /* escaped: the environment */
-            rgb c = f3_mul(beta, pm_escaped_radiance(scene, d));
-            out[0] = f3_add(out[0], c);
-            out[layer] = f3_add(out[layer], c);
-            break;
-        }
-        rgb le = pm_hit_emission(scene, &hit, d);
-        if (!f3_is_zero(le)) {
-            rgb c = f3_mul(beta, le);
-            out[0] = f3_add(out[0], c);
-            out[layer] = f3_add(out[layer], c);
-        }
+        if (!pm_camera_vertex(rc, tc, k, o, d, beta, layer, &hit, out)) break; /* escaped: the environment */
         if (!hit.mat || k > rs->max_depth) break;
         pm_shade sh;
         pm_shade_init(&sh, &hit, f3_neg(d));

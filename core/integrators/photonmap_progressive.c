@@ -112,6 +112,9 @@ typedef struct {
     double *odd;                       /* beauty: sum over the odd passes */
     uint32_t *n, *nodd;                /* per pixel: passes in the sums, odd ones among them */
     int64_t deadline_ns;               /* 0, or when this pass leaves the remaining rows as they are */
+    pm_photon_needs needs;             /* the maps each pass traces */
+    int nscratch;                      /* scratch initialised */
+    double last_photons_s;             /* the last pass's photon tracing */
 } prog_ctx;
 
 typedef struct {
@@ -196,21 +199,8 @@ static void li(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, float3 o, fl
     bool through_specular = false;
     for (int k = 1; k <= rs->max_depth + 1; k++) {
         pm_hit hit;
-        if (k == 1) tc->rays.primary_rays++;
-        else tc->rays.bounce_rays++;
         int elayer = through_specular ? PM_LAYER_SPECULAR : PM_LAYER_DIRECT;
-        if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) {
-            rgb e = f3_mul(beta, pm_escaped_radiance(scene, d));
-            out[0] = f3_add(out[0], e);
-            out[elayer] = f3_add(out[elayer], e);
-            return;
-        }
-        rgb le = pm_hit_emission(scene, &hit, d);
-        if (!f3_is_zero(le)) {
-            rgb e = f3_mul(beta, le);
-            out[0] = f3_add(out[0], e);
-            out[elayer] = f3_add(out[elayer], e);
-        }
+        if (!pm_camera_vertex(rc, tc, k, o, d, beta, elayer, &hit, out)) return;
         if (!hit.mat || k > rs->max_depth) return;
         pm_shade sh;
         pm_shade_init(&sh, &hit, f3_neg(d));
@@ -370,149 +360,135 @@ static pm_status prepare(pm_render_ctx *rc, pm_error *err)
 
 static double secs_since(int64_t t0) { return (double)(pm_now_ns() - t0) * 1e-9; }
 
-static pm_status run(pm_render_ctx *rc, pm_film *film, pm_error *err)
+static void cleanup(pm_render_ctx *rc)
 {
-    pm_render_job *job = rc->job;
+    prog_ctx *c = rc->data;
+    if (!c) return;
+    for (int i = 0; i < c->nscratch; i++) pm_knn_scratch_release(&c->scratch[i]);
+    free(c->scratch);
+    for (int l = 0; l < 5; l++) free(c->sum[l]);
+    free(c->odd);
+    free(c->n);
+    free(c->nodd);
+    free(c);
+    rc->data = NULL;
+}
+
+static pm_status begin(pm_render_ctx *rc, pm_film *film, pm_error *err)
+{
     const pm_render_settings *rs = rc->settings;
     const pm_photon_settings *ps = &rs->photons;
-    const pm_scene *scene = rc->scene;
-    pm_render_stats *rst = &job->stats;
+    pm_render_stats *rst = &rc->job->stats;
     if (film->nlayers < 5) return pm_error_set(err, PM_ERR_INTERNAL, "", "photonmap needs 5 layers");
     size_t npx = (size_t)film->width * film->height;
     bool nondelta, delta, transmission, black;
-    pm_photon_needs needs = pm_pm_scene_needs(scene, ps, &nondelta, &delta, &transmission, &black);
+    pm_photon_needs needs = pm_pm_scene_needs(rc->scene, ps, &nondelta, &delta, &transmission, &black);
     needs.shadow = false;
     if (black) pm_stats_decide(rst, "skipped photon tracing: the lights emit no power");
     else if (!nondelta) pm_stats_decide(rst, "skipped photon maps: no diffuse or glossy surface can store photons");
     if (!delta) pm_stats_decide(rst, "skipped caustic map: no specular surface");
-    prog_ctx c;
-    memset(&c, 0, sizeof c);
-    c.rc = rc;
-    c.film = film;
-    c.gather_rays = ps->progressive_gather_rays > 0 ? ps->progressive_gather_rays : AUTO_GATHER_RAYS;
-    c.k_global = pm_pm_progressive_k(ps);
+    prog_ctx *c = calloc(1, sizeof *c);
+    if (!c) return pm_error_set(err, PM_ERR_NOMEM, "render", "out of memory for %zu pixels", npx);
+    rc->data = c;
+    c->rc = rc;
+    c->film = film;
+    c->needs = needs;
+    c->gather_rays = ps->progressive_gather_rays > 0 ? ps->progressive_gather_rays : AUTO_GATHER_RAYS;
+    c->k_global = pm_pm_progressive_k(ps);
     int nthreads = pm_pool_size(rc->pool);
-    pm_status st = PM_OK;
-    c.scratch = pm_alloc_lines((size_t)nthreads, sizeof *c.scratch);
-    for (int l = 0; l < 5; l++) c.sum[l] = calloc(npx * 3, sizeof(double));
-    c.odd = calloc(npx * 3, sizeof(double));
-    c.n = calloc(npx, sizeof *c.n);
-    c.nodd = calloc(npx, sizeof *c.nodd);
-    int ninit = 0;
-    bool oom = !c.scratch || !c.odd || !c.n || !c.nodd;
-    for (int l = 0; l < 5; l++) oom = oom || !c.sum[l];
-    if (oom) {
-        st = pm_error_set(err, PM_ERR_NOMEM, "render", "out of memory for %zu pixels", npx);
-        goto out;
-    }
-    int kmax = c.k_global > ps->caustic_estimate ? c.k_global : ps->caustic_estimate;
-    for (; ninit < nthreads; ninit++)
-        if ((st = pm_knn_scratch_init(&c.scratch[ninit], kmax, err)) != PM_OK) goto out;
+    c->scratch = pm_alloc_lines((size_t)nthreads, sizeof *c->scratch);
+    for (int l = 0; l < 5; l++) c->sum[l] = calloc(npx * 3, sizeof(double));
+    c->odd = calloc(npx * 3, sizeof(double));
+    c->n = calloc(npx, sizeof *c->n);
+    c->nodd = calloc(npx, sizeof *c->nodd);
+    bool oom = !c->scratch || !c->odd || !c->n || !c->nodd;
+    for (int l = 0; l < 5; l++) oom = oom || !c->sum[l];
+    if (oom) return pm_error_set(err, PM_ERR_NOMEM, "render", "out of memory for %zu pixels", npx);
+    int kmax = c->k_global > ps->caustic_estimate ? c->k_global : ps->caustic_estimate;
+    for (pm_status st; c->nscratch < nthreads; c->nscratch++)
+        if ((st = pm_knn_scratch_init(&c->scratch[c->nscratch], kmax, err)) != PM_OK) return st;
     pm_stats_decide(rst, "progressive: per pass %llu global, %llu caustic photons, %d gather ray%s per pixel%s; first radii "
                     "from the %d (global), %d (caustic) nearest", (unsigned long long)(needs.global ? ps->global : 0),
-                    (unsigned long long)(needs.caustic ? ps->caustic : 0), c.gather_rays, c.gather_rays == 1 ? "" : "s",
-                    ps->progressive_gather_rays > 0 ? "" : " (auto)", c.k_global, ps->caustic_estimate);
+                    (unsigned long long)(needs.caustic ? ps->caustic : 0), c->gather_rays, c->gather_rays == 1 ? "" : "s",
+                    ps->progressive_gather_rays > 0 ? "" : " (auto)", c->k_global, ps->caustic_estimate);
+    return PM_OK;
+}
 
-    bool budget = rs->stop.max_seconds > 0.0f && job->deadline_ns;
-    bool stop_mode = rs->stop.max_seconds > 0.0f || rs->stop.target_error > 0.0f;
-    int passes = stop_mode ? rs->stop.max_spp : rs->spp;
-    pm_progress *pg = job->progress;
-    const atomic_int *cancel = pg ? &pg->cancel : NULL;
-    if (pg) {
-        atomic_store(&pg->passes_total, budget ? 0 : passes);
-        atomic_store(&pg->tiles_total, budget ? 0 : passes);
-        atomic_store(&pg->tiles_done, 0);
+/* Pass i: its own maps (seed hash(seed, i)), every row (after the first pass, up to the
+ * deadline), then the film holds each pixel's average of its passes. */
+static pm_status pass(pm_render_ctx *rc, pm_film *film, int pass, int64_t deadline_ns, pm_error *err)
+{
+    prog_ctx *c = rc->data;
+    const pm_render_settings *rs = rc->settings;
+    const pm_photon_settings *ps = &rs->photons;
+    pm_render_stats *rst = &rc->job->stats;
+    const atomic_int *cancel = rc->job->progress ? &rc->job->progress->cancel : NULL;
+    c->pass = pass;
+    double s2 = pm_pm_progressive_scale2(pass, ps->progressive_alpha);
+    c->s2 = (float)s2;
+    struct pm_photon_maps *maps = NULL;
+    if (c->needs.global || c->needs.caustic) {
+        pm_photon_settings pps = *ps;
+        pps.irradiance_stride = 0;
+        pps.shadow = 0;
+        pps.importons = 0;
+        int64_t t0 = pm_now_ns();
+        pm_status st = pm_photon_maps_build(rc->scene, &pps, pm_hash3(rs->seed, PM_DOMAIN_PASS, (uint64_t)pass), c->needs,
+                                            rc->pool, NULL, &maps, err);
+        c->last_photons_s = secs_since(t0);
+        rst->photons_s += c->last_photons_s;
+        if (st != PM_OK) return st;
+        rst->photons_emitted += maps->emitted;
+        rst->photons_global = maps->global ? pm_photon_map_count(maps->global) : 0;
+        rst->photons_caustic = maps->caustic ? pm_photon_map_count(maps->caustic) : 0;
+        rst->global_radius = maps->global_radius * (float)sqrt(s2);
+        rst->caustic_radius = maps->caustic_radius * (float)sqrt(s2);
     }
-    int64_t t_start = job->start_ns ? job->start_ns : pm_now_ns();
-    double last = 0.0, last_photons = 0.0;
-    rst->stop_reason = "spp";
-    int pass;
-    for (pass = 0; pass < passes; pass++) {
-        /* Another pass if its maps and a fifth of its rows fit before the deadline (the rest
-         * of its rows are cut there). */
-        if (budget && pass > 0 && pm_render_over_budget(job, last_photons + 0.2 * (last - last_photons))) {
-            rst->stop_reason = "max_seconds";
-            break;
-        }
-        int64_t tp = pm_now_ns();
-        c.pass = pass;
-        double s2 = pm_pm_progressive_scale2(pass, ps->progressive_alpha);
-        c.s2 = (float)s2;
-        struct pm_photon_maps *maps = NULL;
-        if (needs.global || needs.caustic) {
-            pm_photon_settings pps = *ps;
-            pps.irradiance_stride = 0;
-            pps.shadow = 0;
-            pps.importons = 0;
-            int64_t t0 = pm_now_ns();
-            st = pm_photon_maps_build(scene, &pps, pm_hash3(rs->seed, PM_DOMAIN_PASS, (uint64_t)pass), needs, rc->pool, NULL,
-                                      &maps, err);
-            last_photons = secs_since(t0);
-            rst->photons_s += last_photons;
-            if (st != PM_OK) break;
-            rst->photons_emitted += maps->emitted;
-            rst->photons_global = maps->global ? pm_photon_map_count(maps->global) : 0;
-            rst->photons_caustic = maps->caustic ? pm_photon_map_count(maps->caustic) : 0;
-            rst->global_radius = maps->global_radius * (float)sqrt(s2);
-            rst->caustic_radius = maps->caustic_radius * (float)sqrt(s2);
-        }
-        c.maps = maps;
-        c.deadline_ns = budget && pass > 0 ? job->deadline_ns : 0;
-        c.use_global = maps && maps->global && pm_photon_map_count(maps->global) > 0;
-        c.use_caustic = maps && maps->caustic && pm_photon_map_count(maps->caustic) > 0;
-        pm_pool_run(rc->pool, film->height, pass_row, &c, cancel);
-        pm_photon_maps_free(maps);
-        c.maps = NULL;
-        if (cancel && atomic_load(cancel)) {
-            st = pm_error_set(err, PM_ERR_CANCELLED, "", "cancelled");
-            break;
-        }
-        bool cut = c.deadline_ns && pm_now_ns() > c.deadline_ns; /* the deadline ended this pass */
-        store_film(&c);
-        last = secs_since(tp);
-        rst->passes = pass + 1;
-        double ermse = -1.0, erel = -1.0;
-        if (estimate_error(&c, &ermse, &erel)) {
-            rst->est_rmse = ermse;
-            rst->est_relmse = erel;
-        }
-        if (pg) {
-            atomic_store(&pg->passes_done, pass + 1);
-            atomic_store(&pg->tiles_done, pass + 1);
-            atomic_store(&pg->est_error, erel >= 0.0 ? sqrt(erel) : -1.0);
-        }
-        pm_render_record_pass(job, secs_since(t_start), pass + 1, ermse, erel);
-        if (rs->stop.target_error > 0.0f && erel >= 0.0 && sqrt(erel) <= rs->stop.target_error) {
-            rst->stop_reason = "target_error";
-            break;
-        }
-        if (cut) {
-            rst->stop_reason = "max_seconds";
-            break;
-        }
-    }
-    if (st == PM_OK && rst->passes > 1)
+    c->maps = maps;
+    c->deadline_ns = deadline_ns;
+    c->use_global = maps && maps->global && pm_photon_map_count(maps->global) > 0;
+    c->use_caustic = maps && maps->caustic && pm_photon_map_count(maps->caustic) > 0;
+    pm_pool_run(rc->pool, film->height, pass_row, c, cancel);
+    pm_photon_maps_free(maps);
+    c->maps = NULL;
+    if (cancel && atomic_load(cancel)) return PM_OK; /* the loop stops; the driver reports it */
+    store_film(c);
+    return PM_OK;
+}
+
+static bool estimate(pm_render_ctx *rc, double *rmse, double *relmse) { return estimate_error(rc->data, rmse, relmse); }
+
+/* Another pass under a time budget if its maps and a fifth of its rows fit before the deadline
+ * (the rest of its rows are cut there). */
+static double next_cost(pm_render_ctx *rc, double last_pass_s)
+{
+    const prog_ctx *c = rc->data;
+    return c->last_photons_s + 0.2 * (last_pass_s - c->last_photons_s);
+}
+
+/* The samples are the rows the passes covered (cut passes leave some out). */
+static void end(pm_render_ctx *rc, pm_film *film)
+{
+    const prog_ctx *c = rc->data;
+    pm_render_stats *rst = &rc->job->stats;
+    if (rst->passes > 1)
         pm_stats_decide(rst, "progressive: %d passes; last radius scale %.3g of the first", rst->passes,
-                        sqrt(pm_pm_progressive_scale2(rst->passes - 1, ps->progressive_alpha)));
+                        sqrt(pm_pm_progressive_scale2(rst->passes - 1, rc->settings->photons.progressive_alpha)));
+    size_t npx = (size_t)film->width * film->height;
     uint64_t total = 0;
-    for (size_t px = 0; px < npx; px++) total += c.n[px];
-    rst->spp_done = rst->passes;
+    for (size_t px = 0; px < npx; px++) total += c->n[px];
     rst->mean_spp = npx ? (double)total / (double)npx : 0.0;
     rst->samples = total;
-out:
-    for (int i = 0; i < ninit; i++) pm_knn_scratch_release(&c.scratch[i]);
-    free(c.scratch);
-    for (int l = 0; l < 5; l++) free(c.sum[l]);
-    free(c.odd);
-    free(c.n);
-    free(c.nodd);
-    return st;
 }
+
+static const pm_image_passes prog_passes = {
+    .begin = begin, .pass = pass, .estimate = estimate, .next_cost = next_cost, .end = end, .cut = true,
+};
 
 /* Not in the registry: photonmap's variant (pm_integrator_variant). Its maps are per pass, never
  * cached, so uses_photon_maps (the cacheable maps) is false. */
 const pm_integrator_type pm_integrator_photonmap_progressive = {
-    .name = "photonmap", .prepare = prepare, .run = run,
+    .name = "photonmap", .prepare = prepare, .cleanup = cleanup, .passes = &prog_passes,
     .doc = "progressive photon mapping (photonmap with photons.progressive): new maps and shrinking radii every pass",
     .layers = pm_component_layers, .kind = PM_INTEGRATOR_WHOLE_IMAGE,
 };

@@ -204,7 +204,7 @@ static pm_status begin(pm_render_ctx *rc, pm_film *film, pm_error *err)
 }
 
 /* One pass: the eye pass, this pass's photons, the gather. */
-static pm_status pass(pm_render_ctx *rc, pm_film *film, int pass, pm_error *err)
+static pm_status pass(pm_render_ctx *rc, pm_film *film, int pass, int64_t deadline_ns, pm_error *err)
 {
     sppm_ctx *c = rc->data;
     const pm_render_settings *rs = rc->settings;
@@ -234,7 +234,7 @@ static void cleanup(pm_render_ctx *rc)
     rc->data = NULL;
 }
 
-static const pm_image_passes sppm_passes = {begin, pass};
+static const pm_image_passes sppm_passes = {.begin = begin, .pass = pass};
 
 const pm_integrator_type pm_integrator_sppm = {
     .name = "sppm", .cleanup = cleanup, .passes = &sppm_passes,
