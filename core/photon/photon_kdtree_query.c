@@ -206,27 +206,11 @@ int pm_photon_map_knn(const pm_photon_map *m, float3 x, int k, float max_radius,
     return s->count;
 }
 
-int pm_photon_map_knn_surface(const pm_photon_map *m, float3 x, float3 nrm, int k, float max_radius, int envelope,
-                              pm_knn_scratch *s, float *r2)
+/* The surface and region lookups: one body, inlined into each (a NULL reg stays a constant). */
+static inline __attribute__((always_inline)) int knn_envelope(const pm_photon_map *m, float3 x, float3 nrm, int k,
+                                                              float max_radius, int envelope, const pm_region *reg,
+                                                              pm_knn_scratch *s, float *r2)
 {
-    float rr;
-    uint32_t n = m ? m->n : 0;
-    const pm_photon *ph = n ? m->ph : NULL;
-    k = clamp_k(k, s);
-    float md2 = max_r2(max_radius);
-    if (envelope == PM_ENVELOPE_DISC)
-        s->count = knn_core(ph, n, x, nrm, k, md2, s->heap, KNN_DISC, NULL, &rr);
-    else
-        s->count = knn_core(ph, n, x, nrm, k, md2, s->heap, KNN_SPHERE, NULL, &rr);
-    s->r2 = rr;
-    if (r2) *r2 = rr;
-    return s->count;
-}
-
-int pm_photon_map_knn_region(const pm_photon_map *m, float3 x, float3 nrm, int k, float max_radius, int envelope,
-                             const pm_region *reg, pm_knn_scratch *s, float *r2)
-{
-    if (!reg) return pm_photon_map_knn_surface(m, x, nrm, k, max_radius, envelope, s, r2);
     float rr;
     uint32_t n = m ? m->n : 0;
     const pm_photon *ph = n ? m->ph : NULL;
@@ -239,6 +223,18 @@ int pm_photon_map_knn_region(const pm_photon_map *m, float3 x, float3 nrm, int k
     s->r2 = rr;
     if (r2) *r2 = rr;
     return s->count;
+}
+
+int pm_photon_map_knn_surface(const pm_photon_map *m, float3 x, float3 nrm, int k, float max_radius, int envelope,
+                              pm_knn_scratch *s, float *r2)
+{
+    return knn_envelope(m, x, nrm, k, max_radius, envelope, NULL, s, r2);
+}
+
+int pm_photon_map_knn_region(const pm_photon_map *m, float3 x, float3 nrm, int k, float max_radius, int envelope,
+                             const pm_region *reg, pm_knn_scratch *s, float *r2)
+{
+    return knn_envelope(m, x, nrm, k, max_radius, envelope, reg, s, r2);
 }
 
 size_t pm_photon_map_range(const pm_photon_map *m, float3 x, float radius, pm_photon_visit_fn fn, void *ctx)
