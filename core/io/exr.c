@@ -54,68 +54,84 @@ void exr_channel_name(const pm_film *f, int l, int c, char *out, size_t n)
     else snprintf(out, n, "%s.%c", f->layer_names[l], comp[c]);
 }
 
+uint8_t *exr_film_channel(exr_coding_channel_info_t *ch, const pm_film *f, int l, int comp, int first_row)
+{
+    ch->user_bytes_per_element = sizeof(float);
+    ch->user_data_type = EXR_PIXEL_FLOAT;
+    ch->user_pixel_stride = (int32_t)(3 * sizeof(float));
+    ch->user_line_stride = (int32_t)((size_t)f->width * 3 * sizeof(float));
+    return (uint8_t *)(f->layers[l] + (size_t)first_row * f->width * 3 + comp);
+}
+
+exr_result_t exr_walk_chunks(exr_context_t ctxt, bool write, int y0, int height, exr_chunk_fn fn, void *ctx)
+{
+    int32_t lines_per_chunk = 0;
+    exr_result_t rv = exr_get_scanlines_per_chunk(ctxt, 0, &lines_per_chunk);
+    if (rv != EXR_ERR_SUCCESS) return rv;
+    if (lines_per_chunk <= 0) return EXR_ERR_INVALID_ARGUMENT;
+    for (int row = 0; row < height && rv == EXR_ERR_SUCCESS; row += lines_per_chunk) {
+        exr_chunk_info_t cinfo;
+        rv = write ? exr_write_scanline_chunk_info(ctxt, 0, y0 + row, &cinfo)
+                   : exr_read_scanline_chunk_info(ctxt, 0, y0 + row, &cinfo);
+        if (rv == EXR_ERR_SUCCESS) rv = fn(ctxt, &cinfo, row == 0, ctx);
+    }
+    return rv;
+}
+
 /* ------------------------------------------------------------------------------------------ */
 /* Writing                                                                                     */
 
+typedef struct {
+    const pm_film *f;
+    const char *path;
+    pm_error *err;
+    pm_status st;
+    exr_encode_pipeline_t enc;
+    bool have_enc;
+} exr_writer;
+
+/* One chunk: every file channel pointed at its component of the interleaved film rows. */
+static exr_result_t write_chunk(exr_context_t ctxt, const exr_chunk_info_t *cinfo, bool first, void *ctx)
+{
+    exr_writer *w = ctx;
+    const pm_film *f = w->f;
+    exr_result_t rv = w->have_enc ? exr_encoding_update(ctxt, 0, cinfo, &w->enc) : exr_encoding_initialize(ctxt, 0, cinfo, &w->enc);
+    if (rv != EXR_ERR_SUCCESS) return rv;
+    w->have_enc = true;
+    int first_row = cinfo->start_y - f->y0;
+    for (int c = 0; c < w->enc.channel_count; c++) {
+        exr_coding_channel_info_t *ch = &w->enc.channels[c];
+        const uint8_t *src = NULL;
+        for (int l = 0; l < f->nlayers && !src; l++)
+            for (int k = 0; k < 3; k++) {
+                char name[PM_LAYER_NAME_LEN + 4];
+                exr_channel_name(f, l, k, name, sizeof name);
+                if (strcmp(name, ch->channel_name) == 0) {
+                    src = exr_film_channel(ch, f, l, k, first_row);
+                    break;
+                }
+            }
+        if (!src) {
+            w->st = pm_error_set(w->err, PM_ERR_INTERNAL, "output", "writing '%s': channel '%s' has no film layer", w->path,
+                                 ch->channel_name);
+            return EXR_ERR_UNKNOWN;
+        }
+        ch->encode_from_ptr = src;
+    }
+    rv = exr_encoding_choose_default_routines(ctxt, 0, &w->enc);
+    if (rv == EXR_ERR_SUCCESS) rv = exr_encoding_run(ctxt, 0, &w->enc);
+    return rv;
+}
+
 static pm_status exr_write_pixels(exr_context_t ctxt, const pm_film *f, const char *path, pm_error *err)
 {
-    exr_result_t rv;
-    int32_t lines_per_chunk = 0;
-    exr_encode_pipeline_t enc = EXR_ENCODE_PIPELINE_INITIALIZER;
-    int have_enc = 0;
-    pm_status st = PM_OK;
-
-    rv = exr_get_scanlines_per_chunk(ctxt, 0, &lines_per_chunk);
-    if (rv != EXR_ERR_SUCCESS || lines_per_chunk <= 0)
-        return pm_error_set(err, PM_ERR_INTERNAL, "output", "writing '%s': %s", path, exr_detail(rv));
-
-    const size_t pixel_stride = 3 * sizeof(float);
-    const size_t line_stride = (size_t)f->width * pixel_stride;
-    for (int row = 0; row < f->height; row += lines_per_chunk) {
-        exr_chunk_info_t cinfo;
-        int y = f->y0 + row;
-        rv = exr_write_scanline_chunk_info(ctxt, 0, y, &cinfo);
-        if (rv == EXR_ERR_SUCCESS) {
-            rv = have_enc ? exr_encoding_update(ctxt, 0, &cinfo, &enc) : exr_encoding_initialize(ctxt, 0, &cinfo, &enc);
-            have_enc = 1;
-        }
-        if (rv != EXR_ERR_SUCCESS) break;
-
-        /* Point every file channel at its component of the interleaved film rows. */
-        int first_row = cinfo.start_y - f->y0;
-        for (int c = 0; c < enc.channel_count; c++) {
-            exr_coding_channel_info_t *ch = &enc.channels[c];
-            const float *src = NULL;
-            for (int l = 0; l < f->nlayers && !src; l++)
-                for (int k = 0; k < 3; k++) {
-                    char name[PM_LAYER_NAME_LEN + 4];
-                    exr_channel_name(f, l, k, name, sizeof name);
-                    if (strcmp(name, ch->channel_name) == 0) {
-                        src = f->layers[l] + (size_t)first_row * f->width * 3 + k;
-                        break;
-                    }
-                }
-            if (!src) {
-                st = pm_error_set(err, PM_ERR_INTERNAL, "output", "writing '%s': channel '%s' has no film layer",
-                                  path, ch->channel_name);
-                goto done;
-            }
-            ch->user_bytes_per_element = sizeof(float);
-            ch->user_data_type = EXR_PIXEL_FLOAT;
-            ch->user_pixel_stride = (int32_t)pixel_stride;
-            ch->user_line_stride = (int32_t)line_stride;
-            ch->encode_from_ptr = (const uint8_t *)src;
-        }
-        rv = exr_encoding_choose_default_routines(ctxt, 0, &enc);
-        if (rv == EXR_ERR_SUCCESS) rv = exr_encoding_run(ctxt, 0, &enc);
-        if (rv != EXR_ERR_SUCCESS) break;
-    }
-    if (rv != EXR_ERR_SUCCESS)
-        st = pm_error_set(err, rv == EXR_ERR_WRITE_IO ? PM_ERR_IO : PM_ERR_INTERNAL, "output", "writing '%s': %s", path,
-                          exr_detail(rv));
-done:
-    if (have_enc) exr_encoding_destroy(ctxt, &enc);
-    return st;
+    exr_writer w = {f, path, err, PM_OK, EXR_ENCODE_PIPELINE_INITIALIZER, false};
+    exr_result_t rv = exr_walk_chunks(ctxt, true, f->y0, f->height, write_chunk, &w);
+    if (w.st == PM_OK && rv != EXR_ERR_SUCCESS)
+        w.st = pm_error_set(err, rv == EXR_ERR_WRITE_IO ? PM_ERR_IO : PM_ERR_INTERNAL, "output", "writing '%s': %s", path,
+                            exr_detail(rv));
+    if (w.have_enc) exr_encoding_destroy(ctxt, &w.enc);
+    return w.st;
 }
 
 static pm_status exr_define_part(exr_context_t ctxt, const pm_film *f, int half_float, const char *path, pm_error *err)

@@ -79,60 +79,55 @@ static void exr_order_layers(exr_layer_found *found, int nfound, const char *ord
     memcpy(found, sorted, (size_t)nfound * sizeof found[0]);
 }
 
+typedef struct {
+    pm_film *f;
+    int file_y0;
+    const exr_chan_map *map;
+    int nch;
+    const char *path;
+    pm_error *err;
+    pm_status st;
+    exr_decode_pipeline_t dec;
+    bool have_dec;
+} exr_reader;
+
+/* One chunk decoded into the film rows it covers. */
+static exr_result_t read_chunk(exr_context_t ctxt, const exr_chunk_info_t *cinfo, bool first, void *ctx)
+{
+    exr_reader *r = ctx;
+    pm_film *f = r->f;
+    exr_result_t rv = r->have_dec ? exr_decoding_update(ctxt, 0, cinfo, &r->dec) : exr_decoding_initialize(ctxt, 0, cinfo, &r->dec);
+    if (rv != EXR_ERR_SUCCESS) return rv;
+    r->have_dec = true;
+    int first_row = cinfo->start_y - r->file_y0;
+    if (first_row < 0 || first_row + cinfo->height > f->height || r->dec.channel_count != r->nch) {
+        r->st = pm_error_set(r->err, PM_ERR_INVALID, "input", "reading '%s': chunk at line %d lies outside the data window",
+                             r->path, cinfo->start_y);
+        return EXR_ERR_UNKNOWN;
+    }
+    for (int c = 0; c < r->dec.channel_count; c++) {
+        exr_coding_channel_info_t *ch = &r->dec.channels[c];
+        const exr_chan_map *m = &r->map[c];
+        /* Y lands in R, replicated later */
+        ch->decode_to_ptr = m->layer < 0 ? NULL : exr_film_channel(ch, f, m->layer, m->comp == 3 ? 0 : m->comp, first_row);
+    }
+    rv = exr_decoding_choose_default_routines(ctxt, 0, &r->dec);
+    if (rv == EXR_ERR_SUCCESS) rv = exr_decoding_run(ctxt, 0, &r->dec);
+    return rv;
+}
+
 /* Decode every scanline chunk into the film; file_y0 is the data window's first line in the
  * file's own coordinates. */
 static pm_status exr_read_pixels(exr_context_t ctxt, pm_film *f, int file_y0, const exr_chan_map *map, int nch,
                                  const char *path, pm_error *err)
 {
-    exr_result_t rv = EXR_ERR_SUCCESS;
-    int32_t lines_per_chunk = 0;
-    exr_decode_pipeline_t dec = EXR_DECODE_PIPELINE_INITIALIZER;
-    int have_dec = 0;
-    pm_status st = PM_OK;
-
-    rv = exr_get_scanlines_per_chunk(ctxt, 0, &lines_per_chunk);
-    if (rv != EXR_ERR_SUCCESS || lines_per_chunk <= 0)
-        return pm_error_set(err, PM_ERR_INVALID, "input", "reading '%s': %s", path, exr_detail(rv));
-
-    const size_t pixel_stride = 3 * sizeof(float);
-    const size_t line_stride = (size_t)f->width * pixel_stride;
-    for (int row = 0; row < f->height; row += lines_per_chunk) {
-        exr_chunk_info_t cinfo;
-        rv = exr_read_scanline_chunk_info(ctxt, 0, file_y0 + row, &cinfo);
-        if (rv == EXR_ERR_SUCCESS) {
-            rv = have_dec ? exr_decoding_update(ctxt, 0, &cinfo, &dec) : exr_decoding_initialize(ctxt, 0, &cinfo, &dec);
-            have_dec = 1;
-        }
-        if (rv != EXR_ERR_SUCCESS) break;
-        int first_row = cinfo.start_y - file_y0;
-        if (first_row < 0 || first_row + cinfo.height > f->height || dec.channel_count != nch) {
-            st = pm_error_set(err, PM_ERR_INVALID, "input", "reading '%s': chunk at line %d lies outside the data window",
-                              path, cinfo.start_y);
-            goto done;
-        }
-        for (int c = 0; c < dec.channel_count; c++) {
-            exr_coding_channel_info_t *ch = &dec.channels[c];
-            if (map[c].layer < 0) {
-                ch->decode_to_ptr = NULL;
-                continue;
-            }
-            int comp = map[c].comp == 3 ? 0 : map[c].comp; /* Y lands in R, replicated later */
-            ch->user_bytes_per_element = sizeof(float);
-            ch->user_data_type = EXR_PIXEL_FLOAT;
-            ch->user_pixel_stride = (int32_t)pixel_stride;
-            ch->user_line_stride = (int32_t)line_stride;
-            ch->decode_to_ptr = (uint8_t *)(f->layers[map[c].layer] + (size_t)first_row * f->width * 3 + comp);
-        }
-        rv = exr_decoding_choose_default_routines(ctxt, 0, &dec);
-        if (rv == EXR_ERR_SUCCESS) rv = exr_decoding_run(ctxt, 0, &dec);
-        if (rv != EXR_ERR_SUCCESS) break;
-    }
-    if (rv != EXR_ERR_SUCCESS)
-        st = pm_error_set(err, PM_ERR_INVALID, "input", "reading '%s': truncated or corrupt pixel data (%s)", path,
-                          exr_detail(rv));
-done:
-    if (have_dec) exr_decoding_destroy(ctxt, &dec);
-    return st;
+    exr_reader r = {f, file_y0, map, nch, path, err, PM_OK, EXR_DECODE_PIPELINE_INITIALIZER, false};
+    exr_result_t rv = exr_walk_chunks(ctxt, false, file_y0, f->height, read_chunk, &r);
+    if (r.st == PM_OK && rv != EXR_ERR_SUCCESS)
+        r.st = pm_error_set(err, PM_ERR_INVALID, "input", "reading '%s': truncated or corrupt pixel data (%s)", path,
+                            exr_detail(rv));
+    if (r.have_dec) exr_decoding_destroy(ctxt, &r.dec);
+    return r.st;
 }
 
 static void exr_read_meta(exr_context_t ctxt, pm_film *f)
