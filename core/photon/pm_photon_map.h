@@ -99,8 +99,9 @@ static inline rgb pm_rgbe_decode(const uint8_t in[4])
 
 /* Direction codec (unit vector in, unit vector out). Decoding is four table lookups. */
 void pm_dir_encode(float3 w, uint8_t *theta, uint8_t *phi);
-extern const float pm_dir_cos_theta[256], pm_dir_sin_theta[256]; /* photon_dir_table.c */
-extern const float pm_dir_cos_phi[256], pm_dir_sin_phi[256];
+/* photon_dir_table.c; filled before main, read-only after */
+extern float pm_dir_cos_theta[256], pm_dir_sin_theta[256];
+extern float pm_dir_cos_phi[256], pm_dir_sin_phi[256];
 static inline float3 pm_dir_decode(uint8_t theta, uint8_t phi)
 {
     float st = pm_dir_sin_theta[theta];
