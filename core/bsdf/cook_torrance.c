@@ -29,17 +29,13 @@ static const pm_param params[] = {
 static int check(const void *p, const char **name, const char **msg)
 {
     const ct_params *cp = p;
-    if (pm_mf_check(&cp->mf, name, msg)) return -1;
-    return pm_fresnel_model_check(&cp->fr, name, msg);
+    return pm_mf_fresnel_check(&cp->mf, &cp->fr, name, msg);
 }
 
 static unsigned flags(const void *p)
 {
     const ct_params *cp = p;
-    unsigned f = PM_BSDF_REFLECTION;
-    if (pm_tex_maybe_nonzero(&cp->diffuse)) f |= PM_BSDF_DIFFUSE;
-    if (pm_tex_maybe_nonzero(&cp->specular)) f |= PM_BSDF_GLOSSY;
-    return f;
+    return pm_mf_mix_flags(&cp->diffuse, &cp->specular);
 }
 
 typedef struct {
@@ -96,13 +92,8 @@ static bool sample(const void *p, const pm_shading_ctx *ctx, float3 wo, float u1
     if (wo.z <= 0.0f) return false;
     ct_lobes l = lobes(cp, ctx);
     if (l.p_spec <= 0.0f && f3_is_zero(l.kd)) return false;
-    bool spec = u1 < l.p_spec;
-    if (spec) {
-        pm_microfacet m = pm_mf_from_params(&cp->mf);
-        if (!pm_mf_sample_reflect(&m, wo, u2, &out->wi)) return false;
-    } else {
-        out->wi = pm_sample_cosine_hemisphere(u2);
-    }
+    bool spec;
+    if (!pm_mf_sample_mix(&cp->mf, l.p_spec, wo, u1, u2, &out->wi, &spec)) return false;
     out->pdf = pdf_l(cp, &l, wo, out->wi);
     if (!(out->pdf > 0.0f) || out->wi.z <= 0.0f) return false;
     out->weight = f3_scale(eval_l(cp, &l, wo, out->wi), out->wi.z / out->pdf);

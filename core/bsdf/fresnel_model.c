@@ -64,3 +64,9 @@ int pm_fresnel_model_check(const pm_fresnel_params *p, const char **param_name, 
     }
     return 0;
 }
+
+int pm_mf_fresnel_check(const pm_mf_params *mf, const pm_fresnel_params *fr, const char **param_name, const char **message)
+{
+    if (pm_mf_check(mf, param_name, message)) return -1;
+    return pm_fresnel_model_check(fr, param_name, message);
+}

@@ -6,6 +6,7 @@
 
 #include <stddef.h>
 
+#include "microfacet.h"
 #include "pm_bsdf.h"
 
 enum { PM_FR_DIELECTRIC = 0, PM_FR_CONDUCTOR = 1, PM_FR_NONE = 2 };
@@ -41,6 +42,8 @@ typedef struct {
 rgb pm_fresnel_model_eval(const pm_fresnel_params *p, float cos_i);
 /* For a material's check(): preset/eta/k only with the conductor model, and then one of them. */
 int pm_fresnel_model_check(const pm_fresnel_params *p, const char **param_name, const char **message);
+/* check() of a material with a microfacet distribution and a Fresnel model. */
+int pm_mf_fresnel_check(const pm_mf_params *mf, const pm_fresnel_params *fr, const char **param_name, const char **message);
 /* The same rule for a conductor's own preset/eta/k. */
 int pm_metal_check(int preset, rgb eta, rgb k, const char **param_name, const char **message);
 

@@ -3,6 +3,7 @@
 #include "microfacet.h"
 
 #include "pm_sampling.h"
+#include "pm_texture.h"
 
 const char *const pm_mf_names[] = {"blinn", "beckmann", "ggx", NULL};
 
@@ -156,4 +157,23 @@ bool pm_mf_sample_reflect(const pm_microfacet *m, float3 wo, pm_float2 u, float3
     if (f3_dot(wo, wh) * wo.z <= 0.0f) return false; /* all-normal sampling may face away */
     *wi = f3_reflect(wo, wh);
     return wi->z * wo.z > 0.0f;
+}
+
+bool pm_mf_sample_mix(const pm_mf_params *p, float p_spec, float3 wo, float u1, pm_float2 u2, float3 *wi, bool *spec)
+{
+    *spec = u1 < p_spec;
+    if (!*spec) {
+        *wi = pm_sample_cosine_hemisphere(u2);
+        return true;
+    }
+    pm_microfacet m = pm_mf_from_params(p);
+    return pm_mf_sample_reflect(&m, wo, u2, wi);
+}
+
+unsigned pm_mf_mix_flags(const pm_rgb_tex *diffuse, const pm_rgb_tex *specular)
+{
+    unsigned f = PM_BSDF_REFLECTION;
+    if (diffuse && pm_tex_maybe_nonzero(diffuse)) f |= PM_BSDF_DIFFUSE;
+    if (pm_tex_maybe_nonzero(specular)) f |= PM_BSDF_GLOSSY;
+    return f;
 }

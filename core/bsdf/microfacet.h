@@ -66,5 +66,12 @@ float pm_mf_reflect_f(const pm_microfacet *m, float3 wo, float3 wi, float *cos_o
 float pm_mf_reflect_pdf(const pm_microfacet *m, float3 wo, float3 wi);
 /* Sample wi by reflecting wo about a sampled microfacet normal; false if it leaves the side. */
 bool pm_mf_sample_reflect(const pm_microfacet *m, float3 wo, pm_float2 u, float3 *wi);
+/* Sample wi of a glossy-over-diffuse reflection (cook_torrance, plastic): the microfacet
+ * reflection of p with probability p_spec (*spec: u1 < p_spec), else the cosine-weighted
+ * hemisphere; false if the microfacet reflection leaves the side. */
+bool pm_mf_sample_mix(const pm_mf_params *p, float p_spec, float3 wo, float u1, pm_float2 u2, float3 *wi, bool *spec);
+/* The flags of such a reflection: diffuse when the diffuse reflectance may be nonzero (NULL:
+ * none), glossy when the specular one may be. */
+unsigned pm_mf_mix_flags(const pm_rgb_tex *diffuse, const pm_rgb_tex *specular);
 
 #endif

@@ -35,10 +35,7 @@ static int check(const void *p, const char **name, const char **msg)
 static unsigned flags(const void *p)
 {
     const plastic_params *pp = p;
-    unsigned f = PM_BSDF_REFLECTION;
-    if (pm_tex_maybe_nonzero(&pp->diffuse)) f |= PM_BSDF_DIFFUSE;
-    if (pm_tex_maybe_nonzero(&pp->specular)) f |= PM_BSDF_GLOSSY;
-    return f;
+    return pm_mf_mix_flags(&pp->diffuse, &pp->specular);
 }
 
 typedef struct {
@@ -96,13 +93,8 @@ static bool sample(const void *p, const pm_shading_ctx *ctx, float3 wo, float u1
     const plastic_params *pp = p;
     if (wo.z <= 0.0f) return false;
     plastic_lobes l = lobes(pp, ctx, wo);
-    bool spec = u1 < l.p_spec;
-    if (spec) {
-        pm_microfacet m = pm_mf_from_params(&pp->mf);
-        if (!pm_mf_sample_reflect(&m, wo, u2, &out->wi)) return false;
-    } else {
-        out->wi = pm_sample_cosine_hemisphere(u2);
-    }
+    bool spec;
+    if (!pm_mf_sample_mix(&pp->mf, l.p_spec, wo, u1, u2, &out->wi, &spec)) return false;
     out->pdf = pdf_l(pp, &l, wo, out->wi);
     if (!(out->pdf > 0.0f) || out->wi.z <= 0.0f) return false;
     out->weight = f3_scale(eval_l(pp, &l, wo, out->wi), out->wi.z / out->pdf);

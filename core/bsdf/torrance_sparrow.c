@@ -25,14 +25,13 @@ static const pm_param params[] = {
 static int check(const void *p, const char **name, const char **msg)
 {
     const ts_params *tp = p;
-    if (pm_mf_check(&tp->mf, name, msg)) return -1;
-    return pm_fresnel_model_check(&tp->fr, name, msg);
+    return pm_mf_fresnel_check(&tp->mf, &tp->fr, name, msg);
 }
 
 static unsigned flags(const void *p)
 {
     const ts_params *tp = p;
-    return pm_tex_maybe_nonzero(&tp->specular) ? (PM_BSDF_GLOSSY | PM_BSDF_REFLECTION) : PM_BSDF_REFLECTION;
+    return pm_mf_mix_flags(NULL, &tp->specular);
 }
 
 static rgb eval(const void *p, const pm_shading_ctx *ctx, float3 wo, float3 wi)
