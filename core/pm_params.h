@@ -53,6 +53,22 @@ typedef struct {
 /* A table ends with an entry whose name is NULL. */
 #define PM_PARAM_END {NULL, PM_P_FLOAT, 0, {0, 0, 0}, 0, 0, 0, NULL, NULL}
 
+/* Table lines of an object's transform: keys transform.translate, .rotate_deg and .scale, at
+ * the float3 fields translate, rotate_deg and scale of struct T (shapes, CSG operands); the
+ * scale's doc is given. */
+#define PM_TRANSFORM_PARAM_LINES(T, scale_doc)                                                              \
+    {"transform.translate", PM_P_VEC3, offsetof(T, translate), {0, 0, 0}, -1e7, 1e7, 0, NULL, "translation"}, \
+    {"transform.rotate_deg", PM_P_VEC3, offsetof(T, rotate_deg), {0, 0, 0}, -3600, 3600, 0, NULL,           \
+     "rotation about x, then y, then z (degrees)"},                                                          \
+    {"transform.scale", PM_P_VEC3, offsetof(T, scale), {1, 1, 1}, -1e7, 1e7, 0, NULL, scale_doc}
+
+/* Table lines of a solid around an axis (cylinder, cone): required float3 fields p0, p1 and a
+ * positive float radius of struct T, with the docs of p1 and radius given. */
+#define PM_AXIS_PARAM_LINES(T, p1_doc, radius_doc)                                                         \
+    {"p0", PM_P_VEC3, offsetof(T, p0), {0, 0, 0}, -1e7, 1e7, PM_PF_REQUIRED, NULL, "centre of the base"},   \
+    {"p1", PM_P_VEC3, offsetof(T, p1), {0, 1, 0}, -1e7, 1e7, PM_PF_REQUIRED, NULL, p1_doc},                 \
+    {"radius", PM_P_FLOAT, offsetof(T, radius), {1, 0, 0}, 0, 1e7, PM_PF_REQUIRED | PM_PF_MIN_EXCL, NULL, radius_doc}
+
 /* Write every default of a table into dst (the component's parameter struct). */
 void pm_params_set_defaults(const pm_param *table, void *dst);
 const pm_param *pm_params_find(const pm_param *table, const char *name);

@@ -14,11 +14,7 @@
 /* Keys every shape accepts besides its own (material, transform.*). */
 #define SHAPE_COMMON                                                                                      \
     {"material", PM_P_STRING, SP(material), {0, 0, 0}, 0, 0, REQ, NULL, "name of an entry in \"materials\""}, \
-    {"transform.translate", PM_P_VEC3, SP(translate), {0, 0, 0}, -BIG, BIG, 0, NULL, "translation"},       \
-    {"transform.rotate_deg", PM_P_VEC3, SP(rotate_deg), {0, 0, 0}, -3600, 3600, 0, NULL,                 \
-     "rotation about x, then y, then z (degrees)"},                                                       \
-    {"transform.scale", PM_P_VEC3, SP(scale), {1, 1, 1}, -BIG, BIG, 0, NULL,                             \
-     "scale (a number or [x, y, z]); applied first"}
+    PM_TRANSFORM_PARAM_LINES(pm_shape_params, "scale (a number or [x, y, z]); applied first")
 
 static const pm_param sphere_params[] = {
     {"center", PM_P_VEC3, SP(center), {0, 0, 0}, -BIG, BIG, REQ, NULL, "centre"},
@@ -39,9 +35,7 @@ static const pm_param disk_params[] = {
     {"radius", PM_P_FLOAT, SP(radius), {1, 0, 0}, 0, BIG, REQ | PM_PF_MIN_EXCL, NULL, "radius"},
     SHAPE_COMMON, PM_PARAM_END};
 static const pm_param cylinder_params[] = {
-    {"p0", PM_P_VEC3, SP(p0), {0, 0, 0}, -BIG, BIG, REQ, NULL, "centre of the base"},
-    {"p1", PM_P_VEC3, SP(p1), {0, 1, 0}, -BIG, BIG, REQ, NULL, "centre of the top (≠ p0)"},
-    {"radius", PM_P_FLOAT, SP(radius), {1, 0, 0}, 0, BIG, REQ | PM_PF_MIN_EXCL, NULL, "radius"},
+    PM_AXIS_PARAM_LINES(pm_shape_params, "centre of the top (≠ p0)", "radius"),
     {"capped", PM_P_BOOL, SP(capped), {1, 0, 0}, 0, 1, 0, NULL, "close both ends with disks"},
     SHAPE_COMMON, PM_PARAM_END};
 static const pm_param mesh_params[] = {

@@ -10,12 +10,8 @@
 
 static const char *const op_names[] = {"union", "intersection", "difference", NULL};
 
-#define CSG_TRANSFORM                                                                                  \
-    {"transform.translate", PM_P_VEC3, CP(translate), {0, 0, 0}, -BIG, BIG, 0, NULL, "translation"},   \
-    {"transform.rotate_deg", PM_P_VEC3, CP(rotate_deg), {0, 0, 0}, -3600, 3600, 0, NULL,               \
-     "rotation about x, then y, then z (degrees)"},                                                   \
-    {"transform.scale", PM_P_VEC3, CP(scale), {1, 1, 1}, -BIG, BIG, 0, NULL,                         \
-     "scale (a number or [x, y, z], non-uniform allowed); applied first"}
+#define CSG_TRANSFORM \
+    PM_TRANSFORM_PARAM_LINES(pm_csg_params, "scale (a number or [x, y, z], non-uniform allowed); applied first")
 
 static const pm_param op_params[] = {
     {"op", PM_P_ENUM, CP(op), {0, 0, 0}, 0, 0, REQ, op_names, "the operation on the operands \"a\" and \"b\" (difference: a minus b)"},
@@ -29,14 +25,10 @@ static const pm_param box_params[] = {
     {"max", PM_P_VEC3, CP(max), {1, 1, 1}, -BIG, BIG, REQ, NULL, "upper corner; each component > min"},
     CSG_TRANSFORM, PM_PARAM_END};
 static const pm_param cylinder_params[] = {
-    {"p0", PM_P_VEC3, CP(p0), {0, 0, 0}, -BIG, BIG, REQ, NULL, "centre of the base"},
-    {"p1", PM_P_VEC3, CP(p1), {0, 1, 0}, -BIG, BIG, REQ, NULL, "centre of the top (≠ p0)"},
-    {"radius", PM_P_FLOAT, CP(radius), {1, 0, 0}, 0, BIG, REQ | PM_PF_MIN_EXCL, NULL, "radius"},
+    PM_AXIS_PARAM_LINES(pm_csg_params, "centre of the top (≠ p0)", "radius"),
     CSG_TRANSFORM, PM_PARAM_END};
 static const pm_param cone_params[] = {
-    {"p0", PM_P_VEC3, CP(p0), {0, 0, 0}, -BIG, BIG, REQ, NULL, "centre of the base"},
-    {"p1", PM_P_VEC3, CP(p1), {0, 1, 0}, -BIG, BIG, REQ, NULL, "centre of the top or the apex (≠ p0)"},
-    {"radius", PM_P_FLOAT, CP(radius), {1, 0, 0}, 0, BIG, REQ | PM_PF_MIN_EXCL, NULL, "radius at p0"},
+    PM_AXIS_PARAM_LINES(pm_csg_params, "centre of the top or the apex (≠ p0)", "radius at p0"),
     {"radius1", PM_P_FLOAT, CP(radius1), {0, 0, 0}, 0, BIG, 0, NULL, "radius at p1 (0: a pointed cone)"},
     CSG_TRANSFORM, PM_PARAM_END};
 
