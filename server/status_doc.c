@@ -132,23 +132,21 @@ static const char *const source_names[] = {[PM_MAPS_NONE] = "none", [PM_MAPS_MEM
                                            [PM_MAPS_DISK] = "disk", [PM_MAPS_TRACED] = "traced",
                                            [PM_MAPS_SHARED] = "shared", [PM_MAPS_PEER] = "peer"};
 
-const char *pm_cache_use_name(pm_cache_use c)
+/* One name table in both directions: the name of v ("none" outside it), and the index of
+ * name s (0, "none", when it is not there). */
+static const char *name_of(const char *const *names, unsigned n, unsigned v)
 {
-    return (unsigned)c < sizeof cache_names / sizeof *cache_names && cache_names[c] ? cache_names[c] : "none";
+    return v < n && names[v] ? names[v] : "none";
 }
-pm_cache_use pm_cache_use_parse(const char *s)
+static unsigned index_of(const char *const *names, unsigned n, const char *s)
 {
-    for (unsigned i = 0; i < sizeof cache_names / sizeof *cache_names; i++)
-        if (cache_names[i] && s && !strcmp(s, cache_names[i])) return (pm_cache_use)i;
-    return PM_CACHE_NONE;
+    for (unsigned i = 0; i < n; i++)
+        if (names[i] && s && !strcmp(s, names[i])) return i;
+    return 0;
 }
-const char *pm_maps_source_name(pm_maps_source s)
-{
-    return (unsigned)s < sizeof source_names / sizeof *source_names && source_names[s] ? source_names[s] : "none";
-}
-pm_maps_source pm_maps_source_parse(const char *s)
-{
-    for (unsigned i = 0; i < sizeof source_names / sizeof *source_names; i++)
-        if (source_names[i] && s && !strcmp(s, source_names[i])) return (pm_maps_source)i;
-    return PM_MAPS_NONE;
-}
+#define NNAMES(a) (unsigned)(sizeof a / sizeof *a)
+
+const char *pm_cache_use_name(pm_cache_use c) { return name_of(cache_names, NNAMES(cache_names), (unsigned)c); }
+pm_cache_use pm_cache_use_parse(const char *s) { return (pm_cache_use)index_of(cache_names, NNAMES(cache_names), s); }
+const char *pm_maps_source_name(pm_maps_source s) { return name_of(source_names, NNAMES(source_names), (unsigned)s); }
+pm_maps_source pm_maps_source_parse(const char *s) { return (pm_maps_source)index_of(source_names, NNAMES(source_names), s); }
