@@ -22,22 +22,7 @@
 
 #include "pm_proto.h"
 #include "pm_render.h"
-
-static pm_pool *g_pool1, *g_pool2;
-
-static int setup(void **state)
-{
-    g_pool1 = pm_pool_new(1);
-    g_pool2 = pm_pool_new(2);
-    return g_pool1 && g_pool2 ? 0 : -1;
-}
-
-static int teardown(void **state)
-{
-    pm_pool_free(g_pool1);
-    pm_pool_free(g_pool2);
-    return 0;
-}
+#include "render_fixture.h"
 
 /* An open diffuse scene: a dark 40 x 40 floor and a box under a 6 x 6 light 2 units up. */
 static const char OPEN_SCENE[] =
@@ -224,5 +209,5 @@ int main(void)
         cmocka_unit_test(test_pilot_cost_under_cap),
         cmocka_unit_test(test_choice_independent_of_threads),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, rf_setup, rf_teardown);
 }

@@ -32,44 +32,8 @@
 #include "pm_render.h"
 #include "test_bundled.h"
 #include "test_scenes.h"
+#include "render_fixture.h"
 
-static pm_pool *g_pool1, *g_pool2;
-
-static int setup(void **state)
-{
-    g_pool1 = pm_pool_new(1);
-    g_pool2 = pm_pool_new(2);
-    return g_pool1 && g_pool2 ? 0 : -1;
-}
-static int teardown(void **state)
-{
-    pm_pool_free(g_pool1);
-    pm_pool_free(g_pool2);
-    return 0;
-}
-
-static pm_scene *build(pm_scene_desc *d)
-{
-    pm_scene *s = NULL;
-    pm_error err;
-    memset(&err, 0, sizeof err);
-    if (pm_scene_build(d, &s, &err) != PM_OK) fail_msg("pm_scene_build: %s (%s)", err.message, err.field);
-    pm_scene_desc_free(d);
-    return s;
-}
-
-
-static void render(pm_render_job *job, const pm_scene *s, const pm_render_settings *rs, pm_pool *pool)
-{
-    memset(job, 0, sizeof *job);
-    job->scene = s;
-    job->settings = *rs;
-    job->pool = pool;
-    pm_error err;
-    memset(&err, 0, sizeof err);
-    if (pm_render_run(job, &err) != PM_OK) fail_msg("render: %s: %s", err.field, err.message);
-    assert_int_equal(job->stats.nan_samples, 0);
-}
 
 static double layer_mean(const pm_film *f, int layer)
 {
@@ -93,7 +57,7 @@ static void test_photon_pass_deterministic(void **state)
 {
     pm_scene_desc d;
     closed_box(&d);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     pm_render_settings rs;
     pm_render_settings_default(&rs);
     rs.photons.global = 30000;
@@ -132,7 +96,7 @@ static void test_photon_power_conserved(void **state)
     ts_cornell_box(&d, 1.0f, f3s(0.0f), 16, 16, 10.0f, false);
     int white = pm_scene_desc_find_material(&d, "white");
     ts_add_quad(&d, f3(-1, -1, 1), f3(0, 2, 0), f3(2, 0, 0), white);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     pm_render_settings rs;
     pm_render_settings_default(&rs);
     rs.photons.global = 100000;
@@ -175,7 +139,7 @@ static pm_scene *sphere_furnace(float rho)
     /* A point light of intensity π·r² at the centre: irradiance π on the wall. */
     ts_add_point_light(&d, f3(0.0f, 0.0f, 0.0f), f3s(PM_PI));
     ts_set_camera(&d, f3(0.0f, 0.0f, 0.0f), f3(0.0f, 0.0f, 1.0f), f3(0, 1, 0), 60.0f, 12, 12);
-    return build(&d);
+    return rf_build(&d);
 }
 
 static void check_furnace(const char *integrator, float rho, int ic, int precomputed)
@@ -192,7 +156,7 @@ static void check_furnace(const char *integrator, float rho, int ic, int precomp
     rs.fg_precomputed = precomputed;
     rs.max_depth = 64;
     pm_render_job job;
-    render(&job, s, &rs, g_pool2);
+    rf_render(&job, s, &rs, g_pool2);
     double mean = layer_mean(&job.film, 0) / 1.0;
     double expect = rho / (1.0 - rho);
     print_message("furnace %s rho=%.1f ic=%d pre=%d: %.5f (exact %.5f, %+.2f%%)\n", integrator, rho, ic, precomputed, mean,
@@ -246,7 +210,7 @@ static pm_scene *unit_furnace(float rho)
     ts_add_sphere(&d, f3s(0.0f), 1.0f, m);
     ts_add_point_light(&d, f3s(0.0f), f3s(PM_PI * (1.0f - rho) / rho));
     ts_set_camera(&d, f3(0.1f, -0.2f, 0.05f), f3(0.3f, 0.4f, 1.0f), f3(0, 1, 0), 60.0f, 16, 16);
-    return build(&d);
+    return rf_build(&d);
 }
 
 static double rgbe_factor(const pm_photon_map *m, double exact)
@@ -277,7 +241,7 @@ static void furnace_one(const char *integrator, float rho)
         rs.sppm.photons_per_pass = 50000;
     }
     pm_render_job job;
-    render(&job, s, &rs, g_pool2);
+    rf_render(&job, s, &rs, g_pool2);
     double mean = layer_mean(&job.film, 0);
     double expect = strcmp(integrator, "direct") == 0 ? 1.0 - rho : 1.0, c = 1.0, tol = 0.005;
     const double knn = 1.0 / (rs.photons.estimate - 1); /* k/(k-1) - 1 */
@@ -335,7 +299,7 @@ static void test_enclosed_light_black(void **state)
     ts_add_quad(&d, f3(-2, -0.5f, -2), f3(0, 0, 4), f3(4, 0, 0), m); /* floor */
     ts_add_point_light(&d, f3(0.02f, 0.03f, -0.01f), f3s(5.0f));
     ts_set_camera(&d, f3(0.5f, 0.45f, -0.9f), f3(0, -0.1f, 0), f3(0, 1, 0), 50.0f, 24, 24);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     const char *ints[] = {"photonmap", "photonmap-direct", "sppm"};
     for (int e = 0; e < 2; e++)
         for (int i = 0; i < 3; i++) {
@@ -348,7 +312,7 @@ static void test_enclosed_light_black(void **state)
             rs.fg_rays = 16;
             rs.sppm.photons_per_pass = 20000;
             pm_render_job job;
-            render(&job, s, &rs, g_pool2);
+            rf_render(&job, s, &rs, g_pool2);
             assert_true(strcmp(ints[i], "sppm") == 0 || (job.maps && job.maps->global && pm_photon_map_count(job.maps->global) > 0));
             size_t n = (size_t)job.film.width * job.film.height * 3, lit = 0;
             for (int l = 0; l < job.film.nlayers; l++)
@@ -370,7 +334,7 @@ static void test_photon_streams_64bit(void **state)
 {
     pm_scene_desc d;
     closed_box(&d);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     pm_render_settings rs;
     pm_render_settings_default(&rs);
     pm_photon_map *a = NULL, *b = NULL, *c = NULL;
@@ -406,7 +370,7 @@ static void test_shadow_photon_light_tags(void **state)
     closed_box(&d);
     for (int i = 0; i < 300; i++)
         ts_add_point_light(&d, f3(-0.9f + 1.8f * (float)(i % 20) / 19.0f, 0.9f, -0.9f + 1.8f * (float)(i / 20) / 14.0f), f3s(0.05f));
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     int nl = pm_scene_nlights(s);
     pm_render_settings rs;
     pm_render_settings_default(&rs);
@@ -443,7 +407,7 @@ static void test_layers_sum_and_reuse(void **state)
     pm_render_settings rs;
     pm_scene *s = ts_load_bundled("cornell-specular", sets, &rs);
     pm_render_job a, b;
-    render(&a, s, &rs, g_pool2);
+    rf_render(&a, s, &rs, g_pool2);
     assert_int_equal(a.film.nlayers, 5);
     size_t n = (size_t)a.film.width * a.film.height * 3;
     for (size_t i = 0; i < n; i++) {
@@ -484,7 +448,7 @@ static void test_scene_analysis(void **state)
     pm_render_settings rs;
     pm_scene *s = ts_load_bundled("cornell-diffuse", sets, &rs);
     pm_render_job job;
-    render(&job, s, &rs, g_pool2);
+    rf_render(&job, s, &rs, g_pool2);
     assert_true(has_decision(&job.stats, "skipped caustic map"));
     assert_true(has_decision(&job.stats, "no refraction"));
     assert_non_null(job.maps);
@@ -500,11 +464,11 @@ static void test_scene_analysis(void **state)
     ts_add_sphere(&d, f3(0, 0, 5), 1.0f, mir);
     ts_add_point_light(&d, f3(0, 3, 5), f3s(10.0f));
     ts_set_camera(&d, f3(0, 0, 0), f3(0, 0, 1), f3(0, 1, 0), 40.0f, 8, 8);
-    s = build(&d);
+    s = rf_build(&d);
     pm_render_settings_default(&rs);
     snprintf(rs.integrator, sizeof rs.integrator, "photonmap");
     rs.spp = 1;
-    render(&job, s, &rs, g_pool2);
+    rf_render(&job, s, &rs, g_pool2);
     assert_true(has_decision(&job.stats, "skipped photon maps"));
     assert_true(has_decision(&job.stats, "one shadow ray per delta light"));
     assert_null(job.maps);
@@ -530,7 +494,7 @@ static void component_errors(const char *scene, int n, const pm_film *ref, const
     pm_render_settings rs;
     pm_scene *s = ts_load_bundled(scene, sets, &rs);
     pm_render_job job;
-    render(&job, s, &rs, g_pool2);
+    rf_render(&job, s, &rs, g_pool2);
     for (int i = 0; layers[i]; i++) {
         /* RMSE over 4x4 block means: pixel-sampling noise (16 eye samples straddling sharp
          * caustics) and the reference's own noise average out there, the photon map's blur
@@ -602,5 +566,5 @@ int main(void)
     if (filter) cmocka_set_test_filter(filter);
     const char *skip = getenv("PM_TEST_SKIP");
     if (skip) cmocka_set_skip_filter(skip);
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, rf_setup, rf_teardown);
 }

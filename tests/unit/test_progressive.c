@@ -28,21 +28,7 @@
 #include "pm_camera.h"
 #include "pm_render.h"
 #include "test_scenes.h"
-
-static pm_pool *g_pool1, *g_pool2;
-
-static int setup(void **state)
-{
-    g_pool1 = pm_pool_new(1);
-    g_pool2 = pm_pool_new(2);
-    return g_pool1 && g_pool2 ? 0 : -1;
-}
-static int teardown(void **state)
-{
-    pm_pool_free(g_pool1);
-    pm_pool_free(g_pool2);
-    return 0;
-}
+#include "render_fixture.h"
 
 /* The mirror scene (y up): floor y = 0 and a mirror y = MIRROR_H, both [-4, 4]², a point light
  * of intensity I at height LIGHT_H, the camera between them looking straight down. */
@@ -66,12 +52,7 @@ static pm_scene *mirror_scene(void)
     ts_add_point_light(&d, f3(0, LIGHT_H, 0), f3s(INTENSITY));
     ts_set_camera(&d, f3(0, CAM_H, 0), f3(0, 0, 0), f3(0, 0, -1), 70.0f, RES, RES);
     g_cam = d.camera;
-    pm_scene *s = NULL;
-    pm_error err;
-    memset(&err, 0, sizeof err);
-    if (pm_scene_build(&d, &s, &err) != PM_OK) fail_msg("pm_scene_build: %s (%s)", err.message, err.field);
-    pm_scene_desc_free(&d);
-    return s;
+    return rf_build(&d);
 }
 
 /* Exact caustic radiance per pixel: (ρ/π) E_c at the floor, averaged over 8x8 points. */
@@ -113,18 +94,6 @@ static void base_settings(pm_render_settings *rs, const char *integrator)
     rs->max_depth = 8;
 }
 
-static void run(pm_render_job *job, const pm_scene *s, const pm_render_settings *rs, pm_pool *pool)
-{
-    memset(job, 0, sizeof *job);
-    job->scene = s;
-    job->settings = *rs;
-    job->pool = pool;
-    pm_error err;
-    memset(&err, 0, sizeof err);
-    if (pm_render_run(job, &err) != PM_OK) fail_msg("render: %s: %s", err.field, err.message);
-    assert_int_equal(job->stats.nan_samples, 0);
-}
-
 /* RMSE of the caustic layer (layer 3, channel 0: the scene is grey) and its mean ratio. */
 static double caustic_rmse(const pm_film *f, const double *exact, double *mean_ratio)
 {
@@ -148,7 +117,7 @@ static double render_error(const pm_scene *s, const char *integrator, int progre
     rs.spp = spp;
     rs.seed = seed;
     pm_render_job job;
-    run(&job, s, &rs, g_pool2);
+    rf_render(&job, s, &rs, g_pool2);
     assert_int_equal(job.film.nlayers, 5);
     double e = caustic_rmse(&job.film, exact, ratio);
     if (progressive == PM_PROGRESSIVE_ON) {
@@ -209,8 +178,8 @@ static void test_deterministic_threads(void **state)
     rs.photons.progressive = PM_PROGRESSIVE_ON;
     rs.spp = 3;
     pm_render_job a, b;
-    run(&a, s, &rs, g_pool1);
-    run(&b, s, &rs, g_pool2);
+    rf_render(&a, s, &rs, g_pool1);
+    rf_render(&b, s, &rs, g_pool2);
     size_t n = (size_t)RES * RES * 3;
     for (int l = 0; l < 5; l++) assert_memory_equal(a.film.layers[l], b.film.layers[l], n * sizeof(float));
     /* a region (a farm's band) is the same pixels as the whole image's */
@@ -218,7 +187,7 @@ static void test_deterministic_threads(void **state)
     pm_render_settings rr = rs;
     rr.region_y0 = 8;
     rr.region_y1 = 20;
-    run(&r, s, &rr, g_pool2);
+    rf_render(&r, s, &rr, g_pool2);
     assert_int_equal(r.film.height, 12);
     for (int l = 0; l < 5; l++)
         assert_memory_equal(r.film.layers[l], a.film.layers[l] + (size_t)8 * RES * 3, (size_t)12 * RES * 3 * sizeof(float));
@@ -226,7 +195,7 @@ static void test_deterministic_threads(void **state)
     /* a different seed is a different image */
     pm_render_job c;
     rs.seed = 99;
-    run(&c, s, &rs, g_pool2);
+    rf_render(&c, s, &rs, g_pool2);
     assert_memory_not_equal(a.film.layers[3], c.film.layers[3], n * sizeof(float));
     pm_film_free(&a.film);
     pm_film_free(&b.film);
@@ -277,7 +246,7 @@ static void test_mode_decision(void **state)
     base_settings(&rs, "photonmap");
     rs.stop.target_error = 0.5f;
     rs.stop.max_spp = 64;
-    run(&job, s, &rs, g_pool2);
+    rf_render(&job, s, &rs, g_pool2);
     assert_string_equal(job.stats.stop_reason, "target_error");
     assert_true(job.stats.passes >= 2 && job.stats.passes < 64);
     assert_null(job.maps);
@@ -295,5 +264,5 @@ int main(void)
     };
     const char *filter = getenv("PM_TEST_FILTER");
     if (filter) cmocka_set_test_filter(filter);
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, rf_setup, rf_teardown);
 }

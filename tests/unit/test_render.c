@@ -33,32 +33,7 @@
 #include "pm_sampling.h"
 #include "pm_scene.h"
 #include "test_scenes.h"
-
-static pm_pool *g_pool1, *g_pool2;
-
-static int setup(void **state)
-{
-    g_pool1 = pm_pool_new(1);
-    g_pool2 = pm_pool_new(2);
-    return g_pool1 && g_pool2 ? 0 : -1;
-}
-static int teardown(void **state)
-{
-    pm_pool_free(g_pool1);
-    pm_pool_free(g_pool2);
-    return 0;
-}
-
-static pm_scene *build(pm_scene_desc *d)
-{
-    pm_scene *s = NULL;
-    pm_error err;
-    memset(&err, 0, sizeof err);
-    pm_status st = pm_scene_build(d, &s, &err);
-    if (st != PM_OK) fail_msg("pm_scene_build: %s (%s)", err.message, err.field);
-    pm_scene_desc_free(d);
-    return s;
-}
+#include "render_fixture.h"
 
 typedef struct {
     const char *integrator;
@@ -70,22 +45,16 @@ typedef struct {
 
 static void render(const pm_scene *s, const render_opts *o, pm_render_job *job)
 {
-    memset(job, 0, sizeof *job);
-    job->scene = s;
-    pm_render_settings_default(&job->settings);
-    snprintf(job->settings.integrator, sizeof job->settings.integrator, "%s", o->integrator);
-    job->settings.spp = o->spp;
-    job->settings.seed = o->seed;
-    if (o->max_depth) job->settings.max_depth = o->max_depth;
-    if (o->rr_depth) job->settings.rr_depth = o->rr_depth;
-    if (o->shadow_rays) job->settings.shadow_rays = o->shadow_rays;
-    if (o->tile) job->settings.tile_size = o->tile;
-    job->pool = o->pool ? o->pool : g_pool2;
-    pm_error err;
-    memset(&err, 0, sizeof err);
-    pm_status st = pm_render_run(job, &err);
-    if (st != PM_OK) fail_msg("pm_render_run(%s): %s (%s)", o->integrator, err.message, err.field);
-    if (job->stats.nan_samples != 0) fail_msg("%s: %llu NaN/Inf samples", o->integrator, (unsigned long long)job->stats.nan_samples);
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    snprintf(rs.integrator, sizeof rs.integrator, "%s", o->integrator);
+    rs.spp = o->spp;
+    rs.seed = o->seed;
+    if (o->max_depth) rs.max_depth = o->max_depth;
+    if (o->rr_depth) rs.rr_depth = o->rr_depth;
+    if (o->shadow_rays) rs.shadow_rays = o->shadow_rays;
+    if (o->tile) rs.tile_size = o->tile;
+    rf_render(job, s, &rs, o->pool ? o->pool : g_pool2);
 }
 
 static double image_mean(const pm_film *f, int layer)
@@ -115,7 +84,7 @@ static void furnace_sphere(float rho)
     ts_add_sphere(&d, f3(0, 0, 0), r, m);
     ts_add_point_light(&d, f3(0, 0, 0), f3s(I));
     ts_set_camera(&d, f3(0.3f, -0.2f, 0.5f), f3(1.0f, 0.3f, -0.4f), f3(0, 1, 0), 70.0f, 24, 24);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
 
     pm_render_job job;
     render_opts dop = {"direct", 1, 1, 4, 0, 1, 0, NULL};
@@ -158,7 +127,7 @@ static void furnace_box(float rho)
     ts_add_quad(&d, f3(-1, -1, -1), f3(0, 2, 0), f3(0, 0, 2), m); /* x = -1, +x */
     ts_add_quad(&d, f3(1, -1, -1), f3(0, 0, 2), f3(0, 2, 0), m);  /* x = +1, -x */
     ts_set_camera(&d, f3(0.2f, 0.1f, 0.6f), f3(-0.5f, -0.2f, -1.0f), f3(0, 1, 0), 80.0f, 24, 24);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
 
     pm_render_job job;
     render_opts dop = {"direct", 16, 1, 4, 0, 1, 0, NULL};
@@ -278,7 +247,7 @@ static void test_direct_point_light_floor(void **state)
     pm_scene_desc d = floor_scene(48, 48);
     floor_light L = {0, {0.3, 2.0, -0.2}, 10.0, 0, 0, 0, 0, 0, 0};
     ts_add_point_light(&d, f3(0.3f, 2.0f, -0.2f), f3s(10.0f));
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     pm_render_job job;
     render_opts o = {"direct", 64, 1, 4, 0, 1, 0, NULL};
     render(s, &o, &job);
@@ -297,7 +266,7 @@ static void test_direct_area_light_floor(void **state)
     floor_light L = {1, {0, 0, 0}, 0, -0.1, 0.3, -0.5, -0.2, 1.5, 5.0};
     /* Facing down: e1 × e2 = x̂ × ẑ = -ŷ. */
     ts_add_area_light(&d, f3(-0.1f, 1.5f, -0.5f), f3(0.4f, 0, 0), f3(0, 0, 0.3f), f3s(5.0f));
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     pm_render_job job;
     render_opts o = {"direct", 64, 1, 4, 0, 4, 0, NULL};
     render(s, &o, &job);
@@ -313,7 +282,7 @@ static void test_determinism_threads_tiles(void **state)
     const char *integrators[] = {"direct", "path"};
     pm_scene_desc d;
     ts_cornell_box(&d, 1.0f, f3s(0.0f), 32, 32, 10.0f, true);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     for (int k = 0; k < 2; k++) {
         pm_render_job a, b, c;
         render_opts oa = {integrators[k], 4, 42, 8, 3, 2, 32, g_pool1};
@@ -379,7 +348,7 @@ static void test_pass_loop(void **state)
 {
     pm_scene_desc d;
     ts_cornell_box(&d, 1.0f, f3s(0.0f), 24, 20, 10.0f, true);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     pm_render_settings rs;
     pm_render_settings_default(&rs);
     snprintf(rs.integrator, sizeof rs.integrator, "path");
@@ -465,7 +434,7 @@ static void render_cornell(float scale, float3 offset, const char *integrator, p
 {
     pm_scene_desc d;
     ts_cornell_box(&d, scale, offset, 32, 32, 10.0f, true);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     render_opts o = {integrator, 16, 5, 16, 3, 1, 0, NULL};
     render(s, &o, job); /* fails on any NaN/Inf sample */
     pm_scene_free(s);
@@ -516,7 +485,7 @@ static void test_path_convergence(void **state)
     /* Diffuse spheres: the glass sphere's caustics are rare fireflies that a 4-64 spp image
      * mostly misses, which would make the error against the reference noise-dominated. */
     ts_cornell_box(&d, 1.0f, f3s(0.0f), 16, 16, 10.0f, false);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     pm_render_job ref;
     render_opts o = {"path", 2048, 999, 16, 3, 1, 0, NULL};
     render(s, &o, &ref);
@@ -610,7 +579,7 @@ static void self_intersection(float3 offset, const char *what)
         else ts_add_cylinder(&d, q->c, f3_madd(q->c, q->a, q->h), q->r, 1, m);
     }
     ts_set_camera(&d, f3_add(offset, f3(0, 0, 300)), offset, f3(0, 1, 0), 40.0f, 8, 8);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     assert_int_equal(pm_scene_nshapes(s), 1 + NANA);
 
     int hits = 0, spawned = 0, self_hits[4] = {0, 0, 0, 0}, tested[4] = {0, 0, 0, 0};
@@ -771,7 +740,7 @@ static void test_render_hooks(void **state)
 {
     pm_scene_desc d;
     ts_cornell_box(&d, 1.0f, f3s(0.0f), 24, 24, 10.0f, true);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     pm_render_job job;
     pm_progress pg;
     hook_log h;
@@ -820,5 +789,5 @@ int main(void)
         cmocka_unit_test(test_no_self_intersection),
         cmocka_unit_test(test_render_hooks),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, rf_setup, rf_teardown);
 }
