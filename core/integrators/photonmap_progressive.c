@@ -16,7 +16,10 @@
  * The k-th photon only defines r0 and is never counted, so in pass 0 this is the (k-1)/(π r²)
  * estimate, unbiased for a uniform density; the bias (∝ the local curvature of the irradiance
  * times the squared radius) falls as s_i² ~ i^(α-1) and the variance of the average as
- * i^(-α): the error keeps falling instead of flattening at the bias of one map. Box kernel. */
+ * i^(-α): the error keeps falling instead of flattening at the bias of one map. Box kernel.
+ * The passes are whole-image passes (pm_image_passes) that the driver's one pass loop runs:
+ * stop criteria, progress, cancellation and the curve are there; the estimate, the cost of the
+ * next pass under a budget and the final counts come from here. */
 #include <stdlib.h>
 #include <string.h>
 
