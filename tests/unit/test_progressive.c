@@ -254,6 +254,74 @@ static void test_mode_decision(void **state)
     pm_scene_free(s);
 }
 
+/* The passes run in the driver's one pass loop: with a progress and a pass hook, render.spp
+ * passes are planned and counted, each appends one curve point with its error estimate, the
+ * samples are the pixels times the passes; a cancel from the hook after pass 2 ends the render
+ * there with PM_ERR_CANCELLED. */
+typedef struct {
+    pm_progress *pg;
+    int calls, cancel_after;
+    double est[8];
+} pass_log;
+
+static void on_pass(void *ctx, const pm_render_job *job)
+{
+    pass_log *h = ctx;
+    if (h->calls < 8) h->est[h->calls] = atomic_load(&h->pg->est_error);
+    h->calls++;
+    if (h->calls != atomic_load(&h->pg->passes_done)) fail_msg("pass hook %d sees %d passes done", h->calls, atomic_load(&h->pg->passes_done));
+    if (h->cancel_after && h->calls == h->cancel_after) atomic_store(&h->pg->cancel, 1);
+}
+
+static pm_status hooked(const pm_scene *s, int cancel_after, pm_progress *pg, pass_log *h, pm_render_job *job)
+{
+    memset(job, 0, sizeof *job);
+    memset(pg, 0, sizeof *pg);
+    memset(h, 0, sizeof *h);
+    h->pg = pg;
+    h->cancel_after = cancel_after;
+    job->scene = s;
+    base_settings(&job->settings, "photonmap");
+    job->settings.photons.progressive = PM_PROGRESSIVE_ON;
+    job->settings.spp = 4;
+    job->pool = g_pool2;
+    job->progress = pg;
+    job->on_pass = on_pass;
+    job->on_pass_ctx = h;
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    return pm_render_run(job, &err);
+}
+
+static void test_shared_pass_loop(void **state)
+{
+    pm_scene *s = mirror_scene();
+    pm_render_job job;
+    pm_progress pg;
+    pass_log h;
+    assert_int_equal(hooked(s, 0, &pg, &h, &job), PM_OK);
+    assert_int_equal(h.calls, 4);
+    assert_int_equal(job.stats.passes, 4);
+    assert_int_equal(job.stats.spp_done, 4);
+    assert_string_equal(job.stats.stop_reason, "spp");
+    assert_int_equal(job.stats.ncurve, 4);
+    assert_int_equal(job.stats.samples, (uint64_t)RES * RES * 4);
+    assert_int_equal(atomic_load(&pg.passes_total), 4);
+    assert_int_equal(atomic_load(&pg.passes_done), 4);
+    assert_int_equal(atomic_load(&pg.tiles_done), atomic_load(&pg.tiles_total));
+    /* no estimate after one pass (one half is empty), one after each later pass */
+    assert_true(h.est[0] < 0.0);
+    for (int i = 1; i < 4; i++) assert_true(h.est[i] > 0.0);
+    assert_true(job.stats.est_relmse > 0.0);
+    assert_true(has_decision(&job.stats, "progressive: 4 passes"));
+    pm_film_free(&job.film);
+    assert_int_equal(hooked(s, 2, &pg, &h, &job), PM_ERR_CANCELLED);
+    assert_int_equal(h.calls, 2);
+    assert_int_equal(job.stats.passes, 2);
+    pm_film_free(&job.film);
+    pm_scene_free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -261,6 +329,7 @@ int main(void)
         cmocka_unit_test(test_deterministic_threads),
         cmocka_unit_test(test_mode_decision),
         cmocka_unit_test(test_consistent_against_analytic),
+        cmocka_unit_test(test_shared_pass_loop),
     };
     const char *filter = getenv("PM_TEST_FILTER");
     if (filter) cmocka_set_test_filter(filter);
