@@ -175,13 +175,11 @@ static rgb gather_ray(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, const
         if (!hit.mat) return acc;
         pm_shade sh;
         pm_shade_init(&sh, &hit, f3_neg(d));
-        rgb ld = f3s(0.0f);
         if (pm_pm_passes_glossy(hit.mat)) /* glossy: light sampled, then on by the BSDF (photonmap.c) */
-            ld = f3_mul(beta, pm_estimate_direct(rc, tc, s, &hit, &sh, 1, false));
+            acc = f3_add(acc, f3_mul(beta, pm_estimate_direct(rc, tc, s, &hit, &sh, 1, false)));
         else if (pm_material_gathers(hit.mat))
             return f3_add(acc, f3_mul(beta, prog_estimate(c, &c->scratch[tc->index], c->maps->global, c->k_global,
                                                           c->maps->global_radius, &hit, &sh)));
-        acc = f3_add(acc, ld);
         pm_bsdf_sample bs;
         float u1 = pm_next1(s);
         pm_float2 u2 = pm_next2(s);
@@ -189,9 +187,8 @@ static rgb gather_ray(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, const
         beta = f3_mul(beta, bs.weight);
         if (f3_is_zero(beta)) return acc;
         if (!pm_russian_roulette(rs, depth + 1, s, &beta)) return acc;
-        float3 w = pm_frame_to_world(&sh.frame, bs.wi);
-        o = pm_scene_spawn(scene, &hit, w);
-        d = w;
+        d = pm_frame_to_world(&sh.frame, bs.wi);
+        o = pm_scene_spawn(scene, &hit, d);
     }
     return acc;
 }
