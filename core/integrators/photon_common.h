@@ -16,6 +16,8 @@ typedef struct {
     pm_irr_cache *ic;              /* photonmap's irradiance cache, or NULL */
     pm_ic_settings ics;
     bool glossy;                   /* photonmap: some shape is glossy without a diffuse lobe (metal) */
+    /* photonmap: diffuse final-gather hits, and those passed (too close: photonmap.c) */
+    _Atomic uint64_t fg_hits, fg_close;
 } pm_pm_data;
 
 /* A surface final gathering passes instead of reading the global map there: a glossy lobe and

@@ -26,7 +26,21 @@
  * no map term covers: the caustic map holds L S+ D only), then g's BSDF sampled to the next
  * gathering hit, which takes the estimate (or is glossy again). Emission seen after g through
  * delta scattering only (L S+ G x1, which light sampling at g cannot find) is counted;
- * emission seen straight from g is g's light sample. */
+ * emission seen straight from g is g's light sample.
+ *
+ * A diffuse hit y nearer the ray's last diffuse vertex than the lookup radius r (path length
+ * through glossy or delta vertices between) is passed the same way, up to PM_FG_CLOSE_DEPTH
+ * times per gather ray (Jensen, "Realistic Image Synthesis Using Photon Mapping", 2001, 7.3:
+ * the map's estimate is used only where its blur is small seen from the gathering point).
+ * Near y the disc of radius r the estimate averages over spans an angle of 2 atan(r / t) >
+ * 90 degrees seen from x1, so its blur is not averaged away by the gather; and there the disc
+ * is what it reads wrong — a mesh thinner than the disc beside the floor it lights (the
+ * bench's bunny and blob under their 0.65 m radius: the photons lie on the part of the disc
+ * that has surface, the estimate divides by more; floor's indirect -2.7%) or a wall's foot
+ * (the photons beside it, on the floor, are cut off by the region or counted with the wall's
+ * normal test). The criterion t < r is the geometry's, relative to the radius; no constant
+ * of a scene. Light is sampled at y, its BSDF sampled on, and the next hit takes the estimate. */
+#define PM_FG_CLOSE_DEPTH 2
 typedef enum {
     GATHER_ALL,          /* the whole gather ray */
     GATHER_SMOOTH,       /* all but the light sampled at a glossy first hit (irradiance cache records) */
@@ -40,8 +54,11 @@ typedef struct {
     gather_part part;
     rgb l;
     int k;          /* the chain's current vertex */
-    bool glossy;    /* light was sampled at a glossy vertex and the chain went on from it */
+    bool glossy;    /* light was sampled at a passed vertex (glossy, or diffuse and close) and the chain went on */
     int passed;     /* vertices passed through without gathering (delta) since that vertex */
+    float len;      /* path length since the last diffuse vertex (the gather ray's origin or a passed one) */
+    int close;      /* diffuse hits passed for being close */
+    int hits;       /* diffuse hits (close or not) */
 } gather_acc;
 
 /* A material the photon-map estimate is not used at (see above): a glossy lobe, no diffuse. */
@@ -51,6 +68,7 @@ static void gather_surface(void *ctx, const pm_hit *hit, int k)
 {
     gather_acc *g = ctx;
     g->k = k;
+    g->len += hit->t;
     if (k == 1 && g->dist) *g->dist = hit->t;
     if (g->glossy && hit->light < 0 && hit->mat && !pm_material_gathers(hit->mat)) g->passed++;
 }
@@ -81,6 +99,16 @@ static pm_chain_next gather_at(void *ctx, pm_sampler *s, const pm_hit *hit, cons
         g->passed = 0;
         return PM_CHAIN_ANY;
     }
+    g->hits++;
+    if (g->close < PM_FG_CLOSE_DEPTH && g->len < pd->maps->global_radius && !(pm_material_flags(hit->mat) & PM_BSDF_SPECULAR)) {
+        /* too close for the map's estimate (see above): light sampled here, on by the BSDF */
+        g->l = f3_add(g->l, f3_mul(beta, pm_estimate_direct(rc, g->tc, s, hit, sh, 1, false)));
+        g->glossy = true;
+        g->passed = 0;
+        g->close++;
+        g->len = 0.0f;
+        return PM_CHAIN_ANY;
+    }
     g->glossy = false;
     if (pd->maps->irradiance && rs->fg_precomputed && !(pm_material_flags(hit->mat) & PM_BSDF_GLOSSY)) {
         rgb l;
@@ -100,10 +128,15 @@ static pm_chain_next gather_at(void *ctx, pm_sampler *s, const pm_hit *hit, cons
 static rgb gather_ray(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *from, float3 wi, float *dist,
                       gather_part part)
 {
-    gather_acc g = {rc, tc, dist, part, f3s(0.0f), 0, false, 0};
+    gather_acc g = {rc, tc, dist, part, f3s(0.0f), 0, false, 0, 0.0f, 0, 0};
     pm_chain c = {part == GATHER_GLOSSY_FIRST ? 1 : rc->settings->max_depth, rc->settings, tc, false, &g,
                   part == GATHER_GLOSSY_FIRST ? NULL : gather_emitted, gather_surface, gather_at};
     pm_chain_trace(&c, rc->scene, s, pm_scene_spawn(rc->scene, from, wi), wi);
+    if (g.hits) {
+        pm_pm_data *pd = rc->data;
+        atomic_fetch_add_explicit(&pd->fg_hits, (uint64_t)g.hits, memory_order_relaxed);
+        if (g.close) atomic_fetch_add_explicit(&pd->fg_close, (uint64_t)g.close, memory_order_relaxed);
+    }
     return g.l;
 }
 
@@ -297,8 +330,20 @@ static void li(const pm_render_ctx *rc, pm_thread_ctx *tc, pm_sampler *s, float3
     pm_chain_trace(&c, rc->scene, s, o, d);
 }
 
+static void cleanup(pm_render_ctx *rc)
+{
+    pm_pm_data *d = rc->data;
+    uint64_t hits = d ? atomic_load(&d->fg_hits) : 0, close = d ? atomic_load(&d->fg_close) : 0;
+    if (hits > 0)
+        pm_stats_decide(&rc->job->stats, "final gathering: %.2f%% of %llu diffuse gather hits (%llu) were nearer than the "
+                        "lookup radius %.3g: passed by one more bounce (at most %d), not read from the map",
+                        100.0 * (double)close / (double)hits, (unsigned long long)hits, (unsigned long long)close,
+                        (double)d->maps->global_radius, PM_FG_CLOSE_DEPTH);
+    pm_pm_cleanup(rc);
+}
+
 const pm_integrator_type pm_integrator_photonmap = {
-    .name = "photonmap", .prepare = prepare, .li = li, .cleanup = pm_pm_cleanup,
+    .name = "photonmap", .prepare = prepare, .li = li, .cleanup = cleanup,
     .doc = "photon mapping: direct by shadow rays, caustic map, final gathering on the global map",
     .layers = pm_component_layers, .kind = PM_INTEGRATOR_PER_SAMPLE, .uses_photon_maps = true,
 };
