@@ -1,0 +1,123 @@
+/* test_close_gather.c — photonmap's final gathering beside geometry thinner than the lookup
+ * disc (issue 16: the floor bench scene's indirect layer read -2.7%, the floor lit by the
+ * bunny and blob), against brute force: a diffuse floor with diffuse rods (radius 0.12) and
+ * spheres (radius 0.25) standing and lying on it, narrower than the automatic lookup disc
+ * (radius 0.47), under a point light, rendered by `photonmap` and by `path` (unbiased, 1024
+ * spp) on the same tiny image. The only indirect light is the floor lit by the rods and
+ * spheres and they by the floor (L D D E and longer), so it is exactly what a final-gather
+ * ray near the rods finds: a hit nearer than the lookup radius on a surface smaller than the
+ * disc, where the global map's estimate (photons on the part of the disc that has surface,
+ * divided by more) reads low. photonmap's indirect layer (irradiance cache off: every pixel
+ * gathers) must have path's energy within 8% and its beauty within 1.2%. Before such hits
+ * were passed by one more bounce (photonmap.c, PM_FG_CLOSE_DEPTH): indirect 0.794, beauty
+ * 0.978; after 0.937 and 0.994. What is left (-6%) is the same bias at gather hits on the rods
+ * from farther than the radius, which the distance criterion leaves to the map. (With the
+ * irradiance cache on this scene reads 0.61 before and after: a separate problem, left.) */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "photon/pm_photon_map.h"
+#include "pm_render.h"
+#include "test_scenes.h"
+
+enum { W = 32, H = 32 };
+
+static pm_scene *thin_scene(void)
+{
+    pm_scene_desc d;
+    memset(&d, 0, sizeof d);
+    int floor_m = ts_add_lambert(&d, "floor", 0.6f, 0.6f, 0.6f);
+    int white = ts_add_lambert(&d, "white", 0.85f, 0.85f, 0.85f);
+    ts_add_quad(&d, f3(-4, 0, -4), f3(0, 0, 8), f3(8, 0, 0), floor_m);
+    /* rods lying on the floor and standing at an angle, and spheres, all narrower than the
+     * lookup disc (radius ~0.46) and near the floor they light */
+    for (int i = 0; i < 3; i++) {
+        float x = -1.0f + 0.9f * (float)i;
+        ts_add_cylinder(&d, f3(x, 0.12f, -0.6f), f3(x + 0.2f, 0.12f + 0.6f * (float)(i % 2), 0.9f), 0.12f, 1, white);
+    }
+    for (int i = 0; i < 2; i++) ts_add_sphere(&d, f3(-0.55f + 0.9f * (float)i, 0.25f, -0.9f), 0.25f, white);
+    ts_add_point_light(&d, f3(0.3f, 1.8f, -0.4f), f3s(4.0f));
+    ts_set_camera(&d, f3(0.0f, 1.4f, -2.6f), f3(0.0f, 0.1f, 0.0f), f3(0, 1, 0), 45.0f, W, H);
+    pm_scene *s = NULL;
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    if (pm_scene_build(&d, &s, &err) != PM_OK) fail_msg("pm_scene_build: %s (%s)", err.message, err.field);
+    pm_scene_desc_free(&d);
+    return s;
+}
+
+static void render(pm_scene *s, pm_pool *pool, const char *integrator, int spp, int ic, pm_render_job *job)
+{
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    snprintf(rs.integrator, sizeof rs.integrator, "%s", integrator);
+    rs.spp = spp;
+    rs.seed = 7;
+    rs.photons.global = 40000;
+    rs.fg_rays = 32;
+    rs.ic.enabled = ic;
+    memset(job, 0, sizeof *job);
+    job->scene = s;
+    job->settings = rs;
+    job->pool = pool;
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    if (pm_render_run(job, &err) != PM_OK) fail_msg("render %s: %s: %s", integrator, err.field, err.message);
+}
+
+/* Mean of a layer over pixels and channels. */
+static double layer_mean(const pm_film *f, int layer)
+{
+    double s = 0.0;
+    for (size_t i = 0; i < (size_t)W * H * 3; i++) s += f->layers[layer][i];
+    return s / (3.0 * W * H);
+}
+
+static void check(int ic)
+{
+    pm_scene *s = thin_scene();
+    pm_pool *pool = pm_pool_new(2);
+    assert_non_null(pool);
+    pm_render_job ref;
+    render(s, pool, "path", 1024, 0, &ref);
+    assert_int_equal(ref.film.nlayers, 5);
+    double ref_b = layer_mean(&ref.film, 0), ref_i = layer_mean(&ref.film, 4);
+    print_message("path beauty %.5g, indirect %.5g (%.1f%% of beauty)\n", ref_b, ref_i, 100.0 * ref_i / ref_b);
+    assert_true(ref_i > 0.05 * ref_b); /* the case is about indirect light */
+    pm_render_job pm;
+    render(s, pool, "photonmap", 16, ic, &pm);
+    double b = layer_mean(&pm.film, 0), i = layer_mean(&pm.film, 4);
+    double rb = b / ref_b, ri = i / ref_i;
+    print_message("  photonmap (cache %d): beauty ratio %.4f, indirect ratio %.4f (global radius %.3g)\n", ic, rb, ri,
+                  pm.stats.global_radius);
+    assert_true(pm.stats.global_radius > 2.0f * 0.1f); /* the disc is wider than the rods and spheres */
+    assert_true(fabs(ri - 1.0) < 0.08);
+    assert_true(fabs(rb - 1.0) < 0.012);
+    pm_film_free(&pm.film);
+    pm_photon_maps_free(pm.maps);
+    pm_film_free(&ref.film);
+    pm_pool_free(pool);
+    pm_scene_free(s);
+}
+
+static void test_cache_off(void **state)
+{
+    (void)state;
+    check(0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_cache_off),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
