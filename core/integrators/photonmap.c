@@ -28,18 +28,22 @@
  * delta scattering only (L S+ G x1, which light sampling at g cannot find) is counted;
  * emission seen straight from g is g's light sample.
  *
- * A diffuse hit y nearer the ray's last diffuse vertex than the lookup radius r (path length
- * through glossy or delta vertices between) is passed the same way, up to PM_FG_CLOSE_DEPTH
- * times per gather ray (Jensen, "Realistic Image Synthesis Using Photon Mapping", 2001, 7.3:
- * the map's estimate is used only where its blur is small seen from the gathering point).
- * Near y the disc of radius r the estimate averages over spans an angle of 2 atan(r / t) >
- * 90 degrees seen from x1, so its blur is not averaged away by the gather; and there the disc
- * is what it reads wrong — a mesh thinner than the disc beside the floor it lights (the
- * bench's bunny and blob under their 0.65 m radius: the photons lie on the part of the disc
- * that has surface, the estimate divides by more; floor's indirect -2.7%) or a wall's foot
- * (the photons beside it, on the floor, are cut off by the region or counted with the wall's
- * normal test). The criterion t < r is the geometry's, relative to the radius; no constant
- * of a scene. Light is sampled at y, its BSDF sampled on, and the next hit takes the estimate. */
+ * A diffuse hit y nearer the ray's last diffuse vertex x than twice the lookup radius r (path
+ * length through glossy or delta vertices between) is passed the same way, up to
+ * PM_FG_CLOSE_DEPTH times per gather ray (Jensen, "Realistic Image Synthesis Using Photon
+ * Mapping", 2001: the map's estimate is used in final gathering only where its blur is not
+ * seen; near x, one more bounce is traced instead). t < 2 r is where the discs of radius r
+ * the estimates at x and y read overlap (or, through a mirror, would): the geometry around y
+ * is x's own — the foot of a wall x stands beside, a mesh thinner than the disc next to the
+ * floor it lights (the bench's bunny and blob under their 0.65 m radius: photons only on the
+ * part of the disc that has surface; floor's indirect -2.7%) — and what the estimate gets
+ * wrong there (surface ending inside the disc, the region cut by x's own surface) is exactly
+ * where the gather concentrates its rays (near hits span large solid angles), so it does not
+ * average out. Beyond 2 r the two neighbourhoods are disjoint. The test is the geometry's,
+ * relative to the radius, no constant of a scene; passing is path tracing, so a hit passed
+ * needlessly costs rays, never bias. Light is sampled at y, its BSDF sampled on, and the next
+ * hit takes the estimate (or is passed again). */
+#define PM_FG_PASS_RADII 2.0f
 #define PM_FG_CLOSE_DEPTH 2
 typedef enum {
     GATHER_ALL,          /* the whole gather ray */
@@ -100,7 +104,8 @@ static pm_chain_next gather_at(void *ctx, pm_sampler *s, const pm_hit *hit, cons
         return PM_CHAIN_ANY;
     }
     g->hits++;
-    if (g->close < PM_FG_CLOSE_DEPTH && g->len < pd->maps->global_radius && !(pm_material_flags(hit->mat) & PM_BSDF_SPECULAR)) {
+    if (g->close < PM_FG_CLOSE_DEPTH && g->len < PM_FG_PASS_RADII * pd->maps->global_radius &&
+        !(pm_material_flags(hit->mat) & PM_BSDF_SPECULAR)) {
         /* too close for the map's estimate (see above): light sampled here, on by the BSDF */
         g->l = f3_add(g->l, f3_mul(beta, pm_estimate_direct(rc, g->tc, s, hit, sh, 1, false)));
         g->glossy = true;
@@ -335,10 +340,10 @@ static void cleanup(pm_render_ctx *rc)
     pm_pm_data *d = rc->data;
     uint64_t hits = d ? atomic_load(&d->fg_hits) : 0, close = d ? atomic_load(&d->fg_close) : 0;
     if (hits > 0)
-        pm_stats_decide(&rc->job->stats, "final gathering: %.2f%% of %llu diffuse gather hits (%llu) were nearer than the "
-                        "lookup radius %.3g: passed by one more bounce (at most %d), not read from the map",
+        pm_stats_decide(&rc->job->stats, "final gathering: %.2f%% of %llu diffuse gather hits (%llu) were nearer than twice "
+                        "the lookup radius (%.3g): passed by one more bounce (at most %d per ray), not read from the map",
                         100.0 * (double)close / (double)hits, (unsigned long long)hits, (unsigned long long)close,
-                        (double)d->maps->global_radius, PM_FG_CLOSE_DEPTH);
+                        (double)(PM_FG_PASS_RADII * d->maps->global_radius), PM_FG_CLOSE_DEPTH);
     pm_pm_cleanup(rc);
 }
 

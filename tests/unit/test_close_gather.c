@@ -8,11 +8,11 @@
  * ray near the rods finds: a hit nearer than the lookup radius on a surface smaller than the
  * disc, where the global map's estimate (photons on the part of the disc that has surface,
  * divided by more) reads low. photonmap's indirect layer (irradiance cache off: every pixel
- * gathers) must have path's energy within 8% and its beauty within 1.2%. Before such hits
- * were passed by one more bounce (photonmap.c, PM_FG_CLOSE_DEPTH): indirect 0.794, beauty
- * 0.978; after 0.937 and 0.994. What is left (-6%) is the same bias at gather hits on the rods
- * from farther than the radius, which the distance criterion leaves to the map. (With the
- * irradiance cache on this scene reads 0.61 before and after: a separate problem, left.) */
+ * gathers) must have path's energy within 5% and its beauty within 1%. Before such hits were
+ * passed by one more bounce (photonmap.c, PM_FG_PASS_RADII): indirect 0.794, beauty 0.978;
+ * passing hits nearer than r: 0.937 and 0.994; nearer than 2 r (as now): 0.968 and 0.997.
+ * (With the irradiance cache on, this 32x32 image reads 0.61 before and after — a separate
+ * problem of the cache at a tiny image, left.) */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -99,8 +99,8 @@ static void check(int ic)
     print_message("  photonmap (cache %d): beauty ratio %.4f, indirect ratio %.4f (global radius %.3g)\n", ic, rb, ri,
                   pm.stats.global_radius);
     assert_true(pm.stats.global_radius > 2.0f * 0.1f); /* the disc is wider than the rods and spheres */
-    assert_true(fabs(ri - 1.0) < 0.08);
-    assert_true(fabs(rb - 1.0) < 0.012);
+    assert_true(fabs(ri - 1.0) < 0.05);
+    assert_true(fabs(rb - 1.0) < 0.01);
     pm_film_free(&pm.film);
     pm_photon_maps_free(pm.maps);
     pm_film_free(&ref.film);
