@@ -131,6 +131,9 @@ static void choose(const char *rel, pm_pool *pool, float budget, int spp, int w,
     snprintf(out->work, sizeof out->work, "%s", wk);
     if (sscanf(wk, "auto: pilot work %lf rays of a cap of %lf", &out->spent, &out->cap) != 2) fail_msg("unparsable: %s", wk);
     print_message("%.40s (budget %g): %s\n    %s\n", rel, budget, d, wk);
+    if (getenv("AUTO_VERBOSE")) /* every decision of the pilot */
+        for (int i = 0; i < job.stats.ndecisions; i++)
+            if (strncmp(job.stats.decisions[i], "auto: ", 6) == 0) print_message("      %s\n", job.stats.decisions[i]);
     /* the choice names an integrator that renders, never auto itself */
     assert_true(strcmp(out->integrator, "path") == 0 || strcmp(out->integrator, "photonmap") == 0 ||
                 strcmp(out->integrator, "sppm") == 0);

@@ -1,0 +1,104 @@
+/* auto_internal.h — internal to the `auto` integrator (not a public header): the pilot's
+ * types and constants shared by auto.c (the stages and the choice), auto_pilot.c (one pilot
+ * render and the statistics of pilot images) and auto_predict.c (the photon candidates:
+ * their pilots and their predicted error at the job). */
+#ifndef PM_AUTO_INTERNAL_H
+#define PM_AUTO_INTERNAL_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "pm_render.h"
+
+enum { AUTO_NL = 5, AUTO_BIAS_BLOCK = 2 /* pixels a side of the blocks bias is measured on */ };
+/* Rays per second a budget is worth: what path tracing gets on the shared 2-core build machine
+ * under its usual load (2.7e5..4.9e5 rays/s on the real bench scenes at load ~19; ~4e6 idle),
+ * so that the pilot stays a small share of the wall time even under load (on an idle machine
+ * it is a smaller one), and photon methods' fixed costs are not under-rated. */
+#define AUTO_RAYS_PER_S 4.0e5
+/* Photon-map builds and look-ups are not rays: the photonmap pilot's wall time per counted ray
+ * was 1.7x (floor) to 3.5x (gap) path's; its work (and the job's, predicted) is counted so. */
+#define AUTO_PM_OVERHEAD 2.5
+/* Progressive photonmap looks up 16 nearest (not 100) at each of 4 gather rays, and traces
+ * its maps without a kd-tree of irradiance records: counted at this factor. */
+#define AUTO_PROG_OVERHEAD 2.0
+/* a photon method must predict below path by this many sigma of the predictions' uncertainty */
+#define AUTO_Z 2.0
+
+typedef struct {
+    float *img[AUTO_NL]; /* beauty and the component layers of the window (NULL: not rendered) */
+    double work;         /* counted work: rays + photon_rays per emitted photon */
+    double rays, photons;
+    double wall;         /* seconds it took: reported, never used for the choice */
+} auto_img;
+
+typedef struct {
+    int x0, y0, x1, y1;
+    size_t n; /* floats in one layer of the window */
+} auto_window;
+
+typedef struct {
+    int photon_div;       /* photonmap: maps this many times smaller */
+    uint64_t sppm_pp;     /* sppm: photons per pass */
+    uint64_t max_emitted; /* photonmap: bound on the emitted photons (the cost cap; per pass if progressive) */
+    int fg_rays;          /* photonmap: final-gather rays of the pilot */
+    double photon_rays;   /* work of one emitted photon */
+    bool progressive;     /* photonmap: its progressive mode (new maps each pass), spp = passes */
+    uint64_t prog_global, prog_caustic; /* progressive: stored photons per pass of the pilot */
+} auto_opts;
+
+/* One candidate's prediction at the job. */
+typedef struct {
+    bool ran;
+    const char *skip;   /* why it has no prediction */
+    double noise, bias; /* relative, at the job */
+    double pred;        /* sqrt(noise² + bias²) */
+    double pred_hi;     /* Z-sigma upper bound of pred (path: pred_lo, its lower bound) */
+    double unc;         /* 1-sigma relative uncertainty of pred (pilot statistics + model) */
+    double spp_at;      /* samples (passes) the job reaches */
+    double work;        /* pilot work it took */
+    double wall;        /* pilot wall seconds (reported only) */
+} auto_cand;
+
+/* What stages 0-2 found, shared by the photon candidates. */
+typedef struct {
+    const pm_render_job *job;
+    pm_render_stats *stt;
+    auto_window win;
+    int ww, wh;
+    double npx_full, npx_pilot;
+    double budget, work_budget; /* seconds (0: none) and its nominal counted work */
+    double cap, spent;          /* pilot cap and work spent so far */
+    const float *pa, *pb;       /* path pair's beauty */
+    double m2, pd2;             /* squared mean; mean squared difference of the path pair */
+    double photon_rays, sppm_photon_rays, global_share; /* photon prices; stored global per emitted */
+    uint64_t seed_a, seed_b;
+} auto_ctx;
+
+pm_status auto_pilot(const pm_render_job *job, const auto_window *win, const char *name, int spp, uint64_t seed,
+                     const auto_opts *o, auto_img *out, pm_error *err);
+void auto_img_free(auto_img *p);
+double auto_mean(const float *a, size_t n);
+/* mean((a-b)²) over the window (a, b may be NULL: 0); *rel_se (may be NULL): the relative
+ * standard error of that mean, from the spread over pixels (channels summed) */
+double auto_msd(const float *a, const float *b, size_t n, double *rel_se);
+typedef struct {
+    double sys; /* squared relative bias, point estimate (may be < 0) */
+    double sd;  /* its 1-sigma standard error */
+    double hi;  /* 2-sigma upper bound that trusts no reference-noise estimate */
+} auto_bias;
+void auto_bias_vs(const float *a, const float *b, const float *pa, const float *pb, int w, int h, int bs, double m2,
+                  auto_bias *out);
+/* The centred sw x sh part of the path window: the path pair there (malloc'd) and its squared
+ * mean. */
+pm_status auto_sub_window(const auto_ctx *c, int sw, int sh, auto_window *sub, float **pa_s, float **pb_s, double *ms2,
+                          pm_error *err);
+
+/* The candidates (auto_predict.c): each runs its pilot pair within the cap left, adds its
+ * work to c->spent and fills *out (or out->skip). */
+pm_status auto_cand_sppm(auto_ctx *c, auto_cand *out, pm_error *err);
+pm_status auto_cand_photonmap(auto_ctx *c, auto_cand *out, pm_error *err);
+pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err);
+
+#endif

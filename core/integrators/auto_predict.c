@@ -1,0 +1,283 @@
+/* auto_predict.c — the `auto` integrator's photon candidates: for sppm, photonmap with one set
+ * of maps, and progressive photonmap (new maps each pass, photonmap_progressive.c; what
+ * photonmap runs as under a budget) a pilot pair on (part of) the path window, bounded in
+ * counted work before it runs, and the predicted relative error at the job with its
+ * uncertainty. auto.c runs the stages before them and makes the choice.
+ *
+ * Bias against path's unbiased pilot mean (auto_bias_vs): a point estimate sys of the squared
+ * bias and a 2-sigma bound sys_hi. The consistent methods (sppm, progressive photonmap) are
+ * charged with max(sys, 0) scaled to the job as if bias grew only linearly with the radius
+ * (boundary bias and light leaking through walls do; r² would be optimistic), and the
+ * pilot's inability to resolve it, (sys_hi − sys)/2 scaled the same, goes into the
+ * prediction's uncertainty, so a candidate whose bias the pilot cannot see has to win by
+ * more. photonmap with one set of maps (no budget) does not converge: it is charged with the
+ * bound and must bound it below AUTO_PM_BIAS_MAX. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "auto_internal.h"
+#include "photon_common.h"
+
+enum { SPPM_PASSES = 2, PROG_PASSES = 2, PM_MIN_SIDE = 24, PROG_MIN_SIDE = 16, PM_FG_RAYS = 16 };
+#define PHOTON_DIV 8         /* photonmap pilot maps are this much smaller than the job's */
+#define SPPM_DIV 4           /* sppm pilot photons per pass: this much fewer (at least) */
+#define SPPM_MIN_PP 256      /* ... but not fewer than this (its automatic radius holds ~20 of them) */
+#define PROG_MIN_GLOBAL 1024 /* progressive pilot: stored global photons per pass, at least */
+#define PROG_MIN_CAUSTIC 256
+#define PROG_PASS_SHARE 0.05 /* progressive job: a pass's photons fit this share of the budget (resolve.c) */
+#define PROG_JOB_MIN_GLOBAL 5000 /* ... halved down to no fewer than resolve.c's BUDGET_MIN_GLOBAL */
+#define PROG_JOB_MIN_CAUSTIC 2000
+#define AUTO_PM_BIAS_MAX 0.02 /* photonmap with one set of maps: rel. bias bounded below this */
+/* Model uncertainty (relative, 1 sigma) of extrapolating a 2-pass pilot with fewer photons
+ * to the job: the noise laws hold only roughly at few passes, and counted work prices photon
+ * methods' look-ups by a constant factor. */
+#define MODEL_UNC 0.15
+
+/* The squared bias charged at the job and its 1-sigma spread, from the pilot's estimate and
+ * the job's scale factor of bias² (k2). */
+static void charge_bias(const auto_bias *b, double k2, double *b2, double *sd_b2)
+{
+    *b2 = fmax(b->sys, 0.0) * k2;
+    *sd_b2 = b->sd * k2;
+}
+
+/* pred, its relative uncertainty and its AUTO_Z-sigma upper bound from noise² (relative
+ * standard error u of its estimate) and bias² (with its spread), and the model term. */
+static void combine(auto_cand *o, double n2, double u, double b2, double sd_b2)
+{
+    o->noise = sqrt(n2), o->bias = sqrt(b2);
+    double p2 = n2 + b2;
+    o->pred = sqrt(p2);
+    double sd_p2 = sqrt(n2 * u * n2 * u + sd_b2 * sd_b2);
+    double r = p2 > 0.0 ? 0.5 * sd_p2 / p2 : 1.0;
+    o->unc = sqrt(r * r + MODEL_UNC * MODEL_UNC);
+    o->pred_hi = sqrt(p2 + AUTO_Z * sd_p2) * (1.0 + AUTO_Z * MODEL_UNC);
+}
+
+pm_status auto_cand_sppm(auto_ctx *c, auto_cand *out, pm_error *err)
+{
+    const pm_render_settings *rs = &c->job->settings;
+    memset(out, 0, sizeof *out);
+    uint64_t pp = rs->sppm.photons_per_pass;
+    uint64_t spp_pp = pp / SPPM_DIV > SPPM_MIN_PP ? pp / SPPM_DIV : (pp < SPPM_MIN_PP ? pp : SPPM_MIN_PP);
+    /* its eye pass stops at the first diffuse hit: a few rays a pixel (3, as bound) */
+    double cam = 2.0 * SPPM_PASSES * c->npx_pilot * 3.0 * 1.25, left = 0.5 * (c->cap - c->spent);
+    while (spp_pp > SPPM_MIN_PP && cam + 2.0 * SPPM_PASSES * c->sppm_photon_rays * (double)spp_pp > left) spp_pp /= 2;
+    if (cam + 2.0 * SPPM_PASSES * c->sppm_photon_rays * (double)spp_pp > left) {
+        out->skip = "over the pilot cap";
+        return PM_OK;
+    }
+    auto_opts po = {0};
+    po.sppm_pp = spp_pp;
+    po.photon_rays = c->sppm_photon_rays;
+    auto_img sa = {0}, sb = {0};
+    size_t n = c->win.n;
+    pm_status st;
+    if ((st = auto_pilot(c->job, &c->win, "sppm", SPPM_PASSES, c->seed_a, &po, &sa, err)) != PM_OK ||
+        (st = auto_pilot(c->job, &c->win, "sppm", SPPM_PASSES, c->seed_b, &po, &sb, err)) != PM_OK) {
+        auto_img_free(&sa), auto_img_free(&sb);
+        return st;
+    }
+    out->work = sa.work + sb.work, out->wall = sa.wall + sb.wall;
+    c->spent += out->work;
+    out->ran = true;
+    double u;
+    double sd2 = auto_msd(sa.img[0], sb.img[0], n, &u);
+    double rel = 0.5 * sd2 / c->m2;
+    /* a given initial radius holds div times fewer photons in the pilot than in the job */
+    double div = (double)pp / (double)spp_pp;
+    if (rs->sppm.initial_radius > 0.0f) rel /= div;
+    auto_bias bs;
+    auto_bias_vs(sa.img[0], sb.img[0], c->pa, c->pb, c->ww, c->wh, AUTO_BIAS_BLOCK, c->m2, &bs);
+    double cam_px = 0.5 * (sa.rays + sb.rays) / ((double)SPPM_PASSES * c->npx_pilot);
+    double per_pass = c->sppm_photon_rays * (double)pp + cam_px * c->npx_full;
+    double N = c->budget > 0.0 ? fmax(1.0, c->work_budget / per_pass) : (double)rs->spp;
+    out->spp_at = N;
+    double alpha = (double)rs->sppm.alpha, grow = N / (double)SPPM_PASSES;
+    /* radii shrink (R² ~ passes^(α−1)): the variance falls like passes^−α, not 1/passes
+     * (Knaus & Zwicker 2011), and the bias (linear in R) like passes^((α−1)/2); the job's
+     * radius is sqrt(div) smaller. At few passes it is still the bias of the initial radius. */
+    double n2 = rel * pow(grow, -alpha);
+    double b2, sd_b2;
+    charge_bias(&bs, pow(fmax(grow, 1.0), alpha - 1.0) / div, &b2, &sd_b2);
+    combine(out, n2, u, b2, sd_b2);
+    pm_stats_decide(c->stt, "auto: sppm pilot, %d passes of %llu photons: rel. noise² %.3g (±%.0f%%), squared rel. bias %.3g, "
+                    "±%.3g; at the job %.0f passes, bias %.3g", SPPM_PASSES, (unsigned long long)spp_pp, rel,
+                    100.0 * u, bs.sys, bs.sd, N, out->bias);
+    auto_img_free(&sa), auto_img_free(&sb);
+    return PM_OK;
+}
+
+/* The window for a photonmap pilot pair: the path window or its centred half, quarter ...
+ * (not below min_side) so that per_px_bound rays a pixel (each of two seeds) and the
+ * pair's fixed photon work fit the cap left
+ * at the overhead factor; false if none does. */
+static bool pm_window(const auto_ctx *c, double per_px_bound, double fixed, double overhead, int min_side, int *sw, int *sh)
+{
+    *sw = c->ww, *sh = c->wh;
+    while (*sw > min_side && overhead * (2.0 * *sw * *sh * per_px_bound + fixed) > c->cap - c->spent)
+        *sw /= 2, *sh = *sh / 2 > 1 ? *sh / 2 : 1;
+    return overhead * (2.0 * *sw * *sh * per_px_bound + fixed) <= c->cap - c->spent;
+}
+
+pm_status auto_cand_photonmap(auto_ctx *c, auto_cand *out, pm_error *err)
+{
+    const pm_render_settings *rs = &c->job->settings;
+    memset(out, 0, sizeof *out);
+    int fg = rs->fg_rays > 0 ? rs->fg_rays : 1, fgp = fg < PM_FG_RAYS ? fg : PM_FG_RAYS;
+    double per_px_bound = (4.0 + (double)fgp * (2.0 + rs->shadow_rays)) * 1.25;
+    int sw, sh;
+    (void)pm_window(c, per_px_bound, 2.0 * c->photon_rays * 4096.0, AUTO_PM_OVERHEAD, PM_MIN_SIDE, &sw, &sh);
+    double cam_pm = 2.0 * sw * sh * per_px_bound;
+    double emit_max = ((c->cap - c->spent) / AUTO_PM_OVERHEAD - cam_pm) / (2.0 * c->photon_rays);
+    if (emit_max < 4096.0) {
+        out->skip = "over the pilot cap";
+        return PM_OK;
+    }
+    auto_window sub;
+    float *pa_s = NULL, *pb_s = NULL;
+    double ms2;
+    pm_status st = auto_sub_window(c, sw, sh, &sub, &pa_s, &pb_s, &ms2, err);
+    if (st != PM_OK) return st;
+    size_t ns = sub.n;
+    auto_opts po = {0};
+    po.photon_div = PHOTON_DIV;
+    po.max_emitted = (uint64_t)emit_max;
+    po.fg_rays = fgp;
+    po.photon_rays = c->photon_rays;
+    auto_img ma = {0}, mb = {0};
+    if ((st = auto_pilot(c->job, &sub, "photonmap", 1, c->seed_a, &po, &ma, err)) != PM_OK ||
+        (st = auto_pilot(c->job, &sub, "photonmap", 1, c->seed_b, &po, &mb, err)) != PM_OK)
+        goto out;
+    out->work = AUTO_PM_OVERHEAD * (ma.work + mb.work), out->wall = ma.wall + mb.wall;
+    c->spent += out->work;
+    out->ran = true;
+    double u;
+    double d2 = auto_msd(ma.img[0], mb.img[0], ns, &u);
+    /* gather noise (most of one pass's) falls like 1/fg_rays: the job gathers fg/fgp more */
+    double rel = 0.5 * d2 / ms2 * (double)fgp / (double)fg;
+    auto_bias bs;
+    auto_bias_vs(ma.img[0], mb.img[0], pa_s, pb_s, sw, sh, AUTO_BIAS_BLOCK, ms2, &bs);
+    double sys = bs.sys, sys_hi = bs.hi;
+    double photons = 0.5 * (ma.photons + mb.photons);
+    /* the job: its full map first, then per sample its gather (at fg rays, not fgp) */
+    double fixed = AUTO_PM_OVERHEAD * c->photon_rays * photons * PHOTON_DIV;
+    double per = AUTO_PM_OVERHEAD * 0.5 * (ma.rays + mb.rays) / ((double)sw * sh) * (double)fg / (double)fgp;
+    out->spp_at = c->budget > 0.0 ? fmax(1.0, (c->work_budget - fixed) / (per * c->npx_full)) : (double)rs->spp;
+    /* one set of maps: the bias does not fall with samples; charged with its bound */
+    double b_hi2 = fmax(sys_hi, 0.0) / PHOTON_DIV;
+    combine(out, rel / out->spp_at, u, b_hi2, 0.0);
+    if (out->bias > AUTO_PM_BIAS_MAX) out->skip = "its bias bound is not below 2%";
+    pm_stats_decide(c->stt, "auto: photonmap pilot on %dx%d, %.0f photons a map: squared rel. bias %.3g, 2-sigma bound %.3g%s", sw,
+                    sh, photons, sys, sys_hi, sys_hi > 4.0 * fmax(sys, 0.0) ? " (not resolved: charged with the bound)" : "");
+out:
+    auto_img_free(&ma), auto_img_free(&mb);
+    free(pa_s), free(pb_s);
+    return st;
+}
+
+/* The job's per-pass stored photons: the automatic counts of photonmap_progressive.c, halved
+ * (as resolve.c halves them in time) until a pass's photons fit PROG_PASS_SHARE of the budget,
+ * here in counted work. */
+static void prog_job_counts(const auto_ctx *c, uint64_t *g, uint64_t *cs)
+{
+    const pm_render_settings *rs = &c->job->settings;
+    int W, H;
+    pm_scene_image_size(c->job->scene, &W, &H);
+    uint64_t fg, fc;
+    pm_pm_progressive_auto_photons(W, H, &fg, &fc);
+    bool auto_g = rs->photons_auto && !(rs->photons_given & PM_GIVEN_GLOBAL);
+    bool auto_c = rs->photons_auto && !(rs->photons_given & PM_GIVEN_CAUSTIC);
+    *g = auto_g ? fg : rs->photons.global;
+    *cs = auto_c ? fc : rs->photons.caustic;
+    if (c->budget <= 0.0) return;
+    double share = PROG_PASS_SHARE * AUTO_RAYS_PER_S * c->budget, gs = c->global_share > 0.0 ? c->global_share : 1.0;
+    for (;;) {
+        double cost = AUTO_PROG_OVERHEAD * c->photon_rays * ((double)*g + (double)*cs) / gs;
+        bool hg = auto_g && *g / 2 >= PROG_JOB_MIN_GLOBAL, hc = auto_c && *cs / 2 >= PROG_JOB_MIN_CAUSTIC;
+        if (cost <= share || (!hg && !hc)) break;
+        if (hg) *g /= 2;
+        if (hc) *cs /= 2;
+    }
+}
+
+pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
+{
+    const pm_render_settings *rs = &c->job->settings;
+    const pm_photon_settings *ps = &rs->photons;
+    memset(out, 0, sizeof *out);
+    uint64_t jg, jc;
+    prog_job_counts(c, &jg, &jc);
+    bool dlt = false, nond = false, tr = false, blk = false;
+    pm_photon_needs pn = pm_pm_scene_needs(c->job->scene, ps, &nond, &dlt, &tr, &blk);
+    if (!pn.caustic) jc = 0;
+    if (!pn.global) jg = 0;
+    int gr = ps->progressive_gather_rays > 0 ? ps->progressive_gather_rays : 4;
+    double per_px_bound = (3.0 + rs->shadow_rays + (double)gr * 2.0) * 1.25 * PROG_PASSES;
+    /* the pilot's per-pass maps: the job's divided by a power of two until the pair fits */
+    uint64_t pg = jg, pc = jc;
+    int sw = c->ww, sh = c->wh;
+    double gs = c->global_share > 0.0 ? c->global_share : 1.0;
+    for (;;) {
+        double fixed = 2.0 * PROG_PASSES * c->photon_rays * (double)pg / gs; /* both seeds */
+        if (pm_window(c, per_px_bound, fixed, AUTO_PROG_OVERHEAD, PROG_MIN_SIDE, &sw, &sh)) break;
+        if (pg / 2 < PROG_MIN_GLOBAL && (pc == 0 || pc / 2 < PROG_MIN_CAUSTIC)) {
+            out->skip = "over the pilot cap";
+            return PM_OK;
+        }
+        if (pg / 2 >= PROG_MIN_GLOBAL) pg /= 2;
+        if (pc / 2 >= PROG_MIN_CAUSTIC) pc /= 2;
+    }
+    auto_window sub;
+    float *pa_s = NULL, *pb_s = NULL;
+    double ms2;
+    pm_status st = auto_sub_window(c, sw, sh, &sub, &pa_s, &pb_s, &ms2, err);
+    if (st != PM_OK) return st;
+    size_t ns = sub.n;
+    auto_opts po = {0};
+    po.progressive = true;
+    po.prog_global = pg ? pg : 1, po.prog_caustic = pc;
+    po.photon_rays = c->photon_rays;
+    /* emitted photons bounded so the pair's photons stay within the cap left (x PROG_PASSES) */
+    double left = (c->cap - c->spent) / AUTO_PROG_OVERHEAD - 2.0 * sw * sh * per_px_bound;
+    po.max_emitted = (uint64_t)fmax(1.0, left / (2.0 * PROG_PASSES * c->photon_rays));
+    auto_img a = {0}, b = {0};
+    if ((st = auto_pilot(c->job, &sub, "photonmap", PROG_PASSES, c->seed_a, &po, &a, err)) != PM_OK ||
+        (st = auto_pilot(c->job, &sub, "photonmap", PROG_PASSES, c->seed_b, &po, &b, err)) != PM_OK)
+        goto out;
+    out->work = AUTO_PROG_OVERHEAD * (a.work + b.work), out->wall = a.wall + b.wall;
+    c->spent += out->work;
+    out->ran = true;
+    double u;
+    double d2 = auto_msd(a.img[0], b.img[0], ns, &u);
+    double rel = 0.5 * d2 / ms2;
+    auto_bias bs;
+    auto_bias_vs(a.img[0], b.img[0], pa_s, pb_s, sw, sh, AUTO_BIAS_BLOCK, ms2, &bs);
+    /* the job per pass: its photons (the pilot's emitted per stored, at the job's counts) and
+     * its camera paths over the whole image */
+    double emit_pass = 0.5 * (a.photons + b.photons) / PROG_PASSES;
+    double div = (double)(jg + jc) / (double)(pg + pc);
+    double cam_px = 0.5 * (a.rays + b.rays) / ((double)PROG_PASSES * sw * sh);
+    double per_pass = AUTO_PROG_OVERHEAD * (c->photon_rays * emit_pass * div + cam_px * c->npx_full);
+    double N = c->budget > 0.0 ? fmax(1.0, c->work_budget / per_pass) : (double)rs->spp;
+    out->spp_at = N;
+    double alpha = (double)ps->progressive_alpha, grow = N / (double)PROG_PASSES;
+    /* variance ~ passes^−α (the shrinking radii, Knaus & Zwicker 2011; the gather's own noise
+     * falls faster), bias linear in the radius: r² ∝ 1/photons a pass (the pilot's maps are
+     * div times smaller) times the shrink s_N² / s_P² */
+    double n2 = rel * pow(fmax(grow, 1.0), -alpha);
+    double shrink = pm_pm_progressive_scale2((int)fmin(N, 1e6) - 1, alpha) / pm_pm_progressive_scale2(PROG_PASSES - 1, alpha);
+    double b2, sd_b2;
+    charge_bias(&bs, fmin(shrink, 1.0) / div, &b2, &sd_b2);
+    combine(out, n2, u, b2, sd_b2);
+    pm_stats_decide(c->stt, "auto: progressive photonmap pilot on %dx%d, %d passes of %llu global + %llu caustic photons: rel. noise² %.3g "
+                    "(±%.0f%%), squared rel. bias %.3g ±%.3g; the job %llu + %llu a pass, %.0f passes, bias %.3g", sw, sh,
+                    PROG_PASSES, (unsigned long long)pg, (unsigned long long)pc, rel, 100.0 * u, bs.sys, bs.sd,
+                    (unsigned long long)jg, (unsigned long long)jc, N, out->bias);
+out:
+    auto_img_free(&a), auto_img_free(&b);
+    free(pa_s), free(pb_s);
+    return st;
+}
