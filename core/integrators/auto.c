@@ -53,7 +53,11 @@ enum { PILOT_SIDE = 48, MIN_SIDE = 8, PATH_SPP = 4, NCAND = 3 };
 #define PILOT_CAP_ABS 4.0e5     /* without a budget: at most about a nominal second */
 #define RPS_BOUND 32.0          /* rays per path sample assumed before the probe measures it */
 #define PROBE_PHOTONS 1024.0    /* photon probe: stored hits per emitted photon */
-#define SPPM_DEPOSIT 2.0        /* sppm: a photon's deposit into the visible points, in rays */
+/* sppm: a photon's deposit into the visible points' grid, in rays. Back-to-back 5-s runs at
+ * 128x128 (docs/BENCHMARKS.md, auto section) gave sppm as many counted rays per second as path
+ * on floor and 1.8x as many on glass with photons priced at 1 + hits rays: deposits cost
+ * about nothing next to the rays (2.0 here made sppm 3-4x too expensive). */
+#define SPPM_DEPOSIT 0.0
 #define DIRECT_DOMINANT 0.7     /* stage 2's rule-out: direct share of light and of noise */
 
 static const char *const cand_name[NCAND] = {"path", "sppm", "photonmap"};
@@ -120,8 +124,8 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
     if (budget <= 0.0) c.cap = fmin(c.cap, PILOT_SHARE * rps * npx_full * (double)rs->spp);
 
     /* 1b. photon probe: PROBE_PHOTONS photons of the scene's own trace; stored (diffuse)
-     * hits per emitted photon price a photon in both photon methods: one ray per segment, and
-     * for sppm a deposit into the visible points' grid (SPPM_DEPOSIT rays) at each */
+     * hits per emitted photon price a photon in both photon methods: one ray per segment (and
+     * for sppm a deposit into the visible points' grid, SPPM_DEPOSIT rays, at each) */
     double hits = 1.0;
     c.global_share = 1.0;
     if (PROBE_PHOTONS * (1.0 + PROBE_HITS_BOUND) <= 0.2 * (c.cap - c.spent)) {

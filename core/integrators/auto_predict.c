@@ -4,14 +4,16 @@
  * counted work before it runs, and the predicted relative error at the job with its
  * uncertainty. auto.c runs the stages before them and makes the choice.
  *
- * Bias against path's unbiased pilot mean (auto_bias_vs): a point estimate sys of the squared
- * bias and a 2-sigma bound sys_hi. The consistent methods (sppm, progressive photonmap) are
- * charged with max(sys, 0) scaled to the job as if bias grew only linearly with the radius
- * (boundary bias and light leaking through walls do; r² would be optimistic), and the
- * pilot's inability to resolve it, (sys_hi − sys)/2 scaled the same, goes into the
- * prediction's uncertainty, so a candidate whose bias the pilot cannot see has to win by
- * more. photonmap with one set of maps (no budget) does not converge: it is charged with the
- * bound and must bound it below AUTO_PM_BIAS_MAX. */
+ * Bias against path's unbiased pilot mean (auto_bias_vs, on 2x2-pixel blocks): a point
+ * estimate sys of the squared bias, its standard error sd and a 2-sigma bound hi. The
+ * consistent methods (sppm, progressive photonmap) are charged with max(sys, 0) scaled to the
+ * job as if bias grew only linearly with the radius (boundary bias and light leaking through
+ * walls do; r² would be optimistic) and shrinking with the passes; sd, scaled the same, goes
+ * into the prediction's uncertainty, so a candidate whose bias the pilot cannot resolve has
+ * to win by more (auto.c compares upper bounds with path's lower bound). At the few passes
+ * of a short budget the radius has hardly shrunk: the bias charged is then the initial
+ * radius's. photonmap with one set of maps (no budget) does not converge: it is charged with
+ * the bound and must bound it below AUTO_PM_BIAS_MAX. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -24,7 +26,7 @@ enum { SPPM_PASSES = 2, PROG_PASSES = 2, PM_MIN_SIDE = 24, PROG_MIN_SIDE = 16, P
 #define PHOTON_DIV 8         /* photonmap pilot maps are this much smaller than the job's */
 #define SPPM_DIV 4           /* sppm pilot photons per pass: this much fewer (at least) */
 #define SPPM_MIN_PP 256      /* ... but not fewer than this (its automatic radius holds ~20 of them) */
-#define PROG_MIN_GLOBAL 1024 /* progressive pilot: stored global photons per pass, at least */
+#define PROG_MIN_GLOBAL 512  /* progressive pilot: stored global photons per pass, at least (k = 16 of them) */
 #define PROG_MIN_CAUSTIC 256
 #define PROG_PASS_SHARE 0.05 /* progressive job: a pass's photons fit this share of the budget (resolve.c) */
 #define PROG_JOB_MIN_GLOBAL 5000 /* ... halved down to no fewer than resolve.c's BUDGET_MIN_GLOBAL */
@@ -63,7 +65,8 @@ pm_status auto_cand_sppm(auto_ctx *c, auto_cand *out, pm_error *err)
     uint64_t pp = rs->sppm.photons_per_pass;
     uint64_t spp_pp = pp / SPPM_DIV > SPPM_MIN_PP ? pp / SPPM_DIV : (pp < SPPM_MIN_PP ? pp : SPPM_MIN_PP);
     /* its eye pass stops at the first diffuse hit: a few rays a pixel (3, as bound) */
-    double cam = 2.0 * SPPM_PASSES * c->npx_pilot * 3.0 * 1.25, left = 0.5 * (c->cap - c->spent);
+    /* sppm may use 40% of the cap left, photonmap the rest */
+    double cam = 2.0 * SPPM_PASSES * c->npx_pilot * 3.0 * 1.25, left = 0.4 * (c->cap - c->spent);
     while (spp_pp > SPPM_MIN_PP && cam + 2.0 * SPPM_PASSES * c->sppm_photon_rays * (double)spp_pp > left) spp_pp /= 2;
     if (cam + 2.0 * SPPM_PASSES * c->sppm_photon_rays * (double)spp_pp > left) {
         out->skip = "over the pilot cap";

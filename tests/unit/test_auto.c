@@ -1,11 +1,16 @@
-/* test_auto.c — the `auto` integrator (core/integrators/auto.c), the default when a job names
+/* test_auto.c — the `auto` integrator (core/integrators/auto*.c), the default when a job names
  * none. Choices where the answer follows from the scene's structure:
+ *  - a diffuse plane under a point light: all its light is direct (a plane cannot light
+ *    itself), which path's next-event estimation samples exactly; path, with or without a
+ *    budget;
  *  - an open diffuse scene under a big light (no specular surface; almost all light and noise
  *    direct, which photon maps do not replace) gets path, with the photon pilots ruled out;
  *  - a closed room lit only through a door gap (bench-real/gap: the light is invisible from
  *    the room, so path tracing's next-event estimation never finds it from the room) gets a
  *    photon method; so does a caustic scene (cornell-refraction);
  *  - lights with no power: path, no pilot;
+ *  - under a budget photonmap is modelled as it will run, progressive (its prediction is in
+ *    the decision as "photonmap (progressive)"), without one with one set of maps;
  * and the pilot's counted work stays under its cap (5% of the budget's nominal work, or of the
  * path job's work without a budget, at most 4e5 rays); a job too small for a pilot gets path at
  * zero cost; the choice and the numbers behind it do not depend on the thread count. Only
@@ -48,6 +53,15 @@ static const char OPEN_SCENE[] =
     "  {\"type\": \"sphere\", \"center\": [0, 0.5, 0], \"radius\": 0.5, \"material\": \"grey\"}],"
     " \"lights\": [{\"type\": \"area\", \"shape\": {\"type\": \"quad\", \"origin\": [-3, 2, -3], \"edge1\": [6, 0, 0], \"edge2\": [0, 0, 6]},"
     "  \"radiance\": [3, 3, 3]}],"
+    " \"render\": {\"spp\": 16, \"seed\": 1}}";
+
+/* A 20 x 20 diffuse plane under a point light 3 units above it, seen from above. */
+static const char PLANE_POINT_SCENE[] =
+    "{\"camera\": {\"position\": [0, 6, -6], \"look_at\": [0, 0, 0], \"up\": [0, 1, 0], \"fov_y_deg\": 40},"
+    " \"image\": {\"width\": 96, \"height\": 96},"
+    " \"materials\": {\"white\": {\"type\": \"lambert\", \"albedo\": [0.8, 0.8, 0.8]}},"
+    " \"shapes\": [{\"type\": \"quad\", \"origin\": [-10, 0, -10], \"edge1\": [0, 0, 20], \"edge2\": [20, 0, 0], \"material\": \"white\"}],"
+    " \"lights\": [{\"type\": \"point\", \"position\": [0, 3, 0], \"intensity\": [50, 50, 50]}],"
     " \"render\": {\"spp\": 16, \"seed\": 1}}";
 
 static pm_scene *parse(const char *text, const char *dir, pm_render_settings *rs)
@@ -151,6 +165,32 @@ static void test_open_diffuse_big_light_picks_path(void **state)
     assert_non_null(strstr(c.chose, "direct light dominates"));
 }
 
+static void test_plane_point_light_picks_path(void **state)
+{
+    static const float budgets[] = {5.0f, 20.0f, 0.0f};
+    for (int i = 0; i < 3; i++) {
+        choice c;
+        choose(PLANE_POINT_SCENE, g_pool2, budgets[i], 0, 0, &c);
+        assert_string_equal(c.integrator, "path");
+        assert_true(c.spent <= c.cap);
+    }
+}
+
+/* Under a budget the photonmap candidate is progressive photonmap (what photonmap runs as
+ * there) and gets a prediction, not a bias rule's veto; without one it has one set of maps. */
+static void test_progressive_is_modelled_under_budget(void **state)
+{
+    choice c;
+    choose("scenes/bench-real/gap.json", g_pool2, 20.0f, 0, 0, &c);
+    const char *p = strstr(c.chose, "photonmap (progressive) ");
+    assert_non_null(p);
+    double pred = -1.0;
+    if (sscanf(p, "photonmap (progressive) %lf", &pred) != 1) fail_msg("no progressive prediction: %s", c.chose);
+    assert_true(pred > 0.0 && pred < 1e3);
+    choose("scenes/bench-real/gap.json", g_pool2, 0.0f, 64, 0, &c);
+    assert_null(strstr(c.chose, "photonmap (progressive)"));
+}
+
 static void test_gap_picks_photon_method(void **state)
 {
     choice c;
@@ -185,6 +225,16 @@ static void test_black_lights_path(void **state)
  * work and at most 4e5 rays; a 16x16 1-spp job is too small for any pilot. */
 static void test_pilot_cost_under_cap(void **state)
 {
+    /* every photon candidate's pilot on scenes with and without specular surfaces */
+    static const char *const scenes[] = {"scenes/cornell-specular.json", "scenes/bench-real/glass.json", "scenes/bench-real/floor.json"};
+    for (int s = 0; s < 3; s++)
+        for (int i = 0; i < 2; i++) {
+            static const float bb[] = {5.0f, 20.0f};
+            choice c;
+            choose(scenes[s], g_pool2, bb[i], 0, 0, &c);
+            assert_float_equal(c.cap, 0.05 * 4e5 * bb[i], 1.0);
+            assert_true(c.spent > 0.0 && c.spent <= c.cap);
+        }
     static const float budgets[] = {5.0f, 20.0f};
     for (int i = 0; i < 2; i++) {
         choice c;
@@ -220,7 +270,9 @@ static void test_choice_independent_of_threads(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_plane_point_light_picks_path),
         cmocka_unit_test(test_open_diffuse_big_light_picks_path),
+        cmocka_unit_test(test_progressive_is_modelled_under_budget),
         cmocka_unit_test(test_gap_picks_photon_method),
         cmocka_unit_test(test_caustic_picks_photon_method),
         cmocka_unit_test(test_black_lights_path),
