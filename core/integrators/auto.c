@@ -53,11 +53,12 @@ enum { PILOT_SIDE = 48, MIN_SIDE = 8, PATH_SPP = 4, NCAND = 3 };
 #define PILOT_CAP_ABS 4.0e5     /* without a budget: at most about a nominal second */
 #define RPS_BOUND 32.0          /* rays per path sample assumed before the probe measures it */
 #define PROBE_PHOTONS 1024.0    /* photon probe: stored hits per emitted photon */
-/* sppm: a photon's deposit into the visible points' grid, in rays. Back-to-back 5-s runs at
- * 128x128 (docs/BENCHMARKS.md, auto section) gave sppm as many counted rays per second as path
- * on floor and 1.8x as many on glass with photons priced at 1 + hits rays: deposits cost
- * about nothing next to the rays (2.0 here made sppm 3-4x too expensive). */
-#define SPPM_DEPOSIT 0.0
+/* sppm: a photon's deposit into the visible points' grid, in rays. Calibrated on the 20-s
+ * back-to-back runs of tests/bench/auto_compare.sh (docs/BENCHMARKS.md, auto section): the
+ * passes sppm reached against path's samples, each against its prediction, put it at 1.1
+ * (gap, glass) to 2.4 (cornell-empty) with photons at 1 + hits rays; 5-s runs, where scene
+ * loading takes half the budget, said less and are not used. */
+#define SPPM_DEPOSIT 1.5
 #define DIRECT_DOMINANT 0.7     /* stage 2's rule-out: direct share of light and of noise */
 
 static const char *const cand_name[NCAND] = {"path", "sppm", "photonmap"};

@@ -20,9 +20,11 @@ enum { AUTO_NL = 5, AUTO_BIAS_BLOCK = 2 /* pixels a side of the blocks bias is m
 /* Photon-map builds and look-ups are not rays: the photonmap pilot's wall time per counted ray
  * was 1.7x (floor) to 3.5x (gap) path's; its work (and the job's, predicted) is counted so. */
 #define AUTO_PM_OVERHEAD 2.5
-/* Progressive photonmap looks up 16 nearest (not 100) at each of 4 gather rays, and traces
- * its maps without a kd-tree of irradiance records: counted at this factor. */
-#define AUTO_PROG_OVERHEAD 2.0
+/* Progressive photonmap: a kd-tree build every pass and a 16-nearest look-up at each of 4
+ * gather rays. Its passes against path's samples on the 20-s runs of auto_compare.sh
+ * (docs/BENCHMARKS.md), each against its prediction, put its counted work at 1.0x (floor) to
+ * 2.3x (window) of 2.0 per ray, 1.7x on average: counted at this factor. */
+#define AUTO_PROG_OVERHEAD 3.4
 /* a photon method must predict below path by this many sigma of the predictions' uncertainty */
 #define AUTO_Z 2.0
 
