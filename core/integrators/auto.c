@@ -275,7 +275,7 @@ static pm_status prepare(pm_render_ctx *rc, pm_error *err)
 
 const pm_integrator_type pm_integrator_auto = {
     .name = "auto", .prepare = prepare, .li = li,
-    .doc = "the default: picks path, photonmap or sppm from the scene and a short pilot (lowest predicted error in the budget)",
+    .doc = "the default: picks path, photonmap (progressive under a budget) or sppm from the scene and a short pilot (a photon method only when its predicted error is clearly below path's)",
     /* every choice has them (sizes the film and the daemon's memory estimate) */
     .layers = pm_component_layers, .kind = PM_INTEGRATOR_PER_SAMPLE,
 };
