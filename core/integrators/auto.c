@@ -200,6 +200,19 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
      * noise, and a small pilot more often misses them than over-counts them): the bound is
      * multiplicative, not 1 − Z·u (which would reach 0 on the noisiest scenes) */
     cd[C_PATH].pred_hi = cd[C_PATH].pred / sqrt(1.0 + AUTO_Z * u_path);
+    /* ... and a noise estimate that one half of the window does not reproduce is no bound: rare
+     * bright paths (caustics through glass) caught in a few pixels make path look several times
+     * worse than its job will be, so the lower bound is also at most the quieter half's */
+    if (c.wh >= 2) {
+        size_t half = (size_t)(c.wh / 2) * (size_t)c.ww * 3;
+        double q0 = auto_msd(pa.img[0], pb.img[0], half, NULL), q1 = auto_msd(pa.img[0] + (n - half), pb.img[0] + (n - half), half, NULL);
+        double quiet = sqrt(0.5 * fmin(q0, q1) / c.m2 * psp / cd[C_PATH].spp_at);
+        if (quiet < cd[C_PATH].pred_hi) {
+            pm_stats_decide(stt, "auto: path's lower bound %.3g from the quieter half of its pilot window (the other half's noise is %.1fx)",
+                            quiet, fmin(q0, q1) > 0.0 ? fmax(q0, q1) / fmin(q0, q1) : 0.0);
+            cd[C_PATH].pred_hi = quiet;
+        }
+    }
     cd[C_PATH].work = pa.work + pb.work;
 
     if (!delta && dir_share >= DIRECT_DOMINANT && dir_noise >= DIRECT_DOMINANT) {
