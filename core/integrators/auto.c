@@ -32,7 +32,8 @@
  * with a 1-sigma relative uncertainty (the standard errors of the pilot's noise and bias
  * estimates, and a model term for extrapolating a two-pass pilot). path's prediction is the
  * most certain (exactly 1/√samples from its own noise). A photon candidate replaces path only
- * when its AUTO_Z-sigma upper bound is below path's AUTO_Z-sigma lower bound — on a scene
+ * when its AUTO_Z-sigma upper bound is below path's AUTO_Z-sigma lower bound (at most the
+ * quieter half of path's pilot window's prediction) — on a scene
  * nobody tuned for, a wrong photon method costs more than a missed small gain — and among
  * those the lowest prediction wins (ties: sppm, then photonmap). */
 #include <math.h>
