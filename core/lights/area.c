@@ -45,17 +45,10 @@ static rgb le(const pm_light *l, float3 q, float3 nq, float3 w)
 static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_float2 u2, pm_light_le_sample *out)
 {
     out->p = pm_sample_rectangle(prm_of(l)->origin, prm_of(l)->edge1, prm_of(l)->edge2, u1);
-    out->n = l->normal;
-    pm_frame f = pm_frame_from_normal(l->normal);
-    float3 local = pm_sample_cosine_hemisphere(u2);
-    if (local.z <= 0.0f) return false;
-    out->dir = pm_frame_to_world(&f, local);
-    /* Le cos / (1/A · cos/π) = Le · A · π */
-    out->weight = f3_scale(prm_of(l)->radiance, l->area * PM_PI);
-    return true;
+    return pm_light_emit_cosine(out, l->normal, u2, prm_of(l)->radiance, l->area);
 }
 
-static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(prm_of(l)->radiance, l->area * PM_PI); }
+static rgb power(const pm_light *l, const pm_scene *s) { return pm_light_diffuse_power(prm_of(l)->radiance, l->area); }
 
 static void shape(const void *params, pm_shape_desc *d)
 {

@@ -130,16 +130,10 @@ static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_flo
     float3 q, n;
     if (!sample_point(l, u1, &q, &n)) return false;
     out->p = q;
-    out->n = n;
-    pm_frame f = pm_frame_from_normal(n);
-    float3 local = pm_sample_cosine_hemisphere(u2);
-    if (local.z <= 0.0f) return false;
-    out->dir = pm_frame_to_world(&f, local);
-    out->weight = f3_scale(l->emission, l->area * PM_PI); /* Le cos / (1/A · cos/π) */
-    return true;
+    return pm_light_emit_cosine(out, n, u2, l->emission, l->area);
 }
 
-static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(l->emission, l->area * PM_PI); }
+static rgb power(const pm_light *l, const pm_scene *s) { return pm_light_diffuse_power(l->emission, l->area); }
 
 /* Not described (no name): the build makes one for every shape whose material emits. */
 const pm_light_ops pm_emissive_light_ops = {

@@ -1,7 +1,8 @@
 /* light_util.h — helpers shared by the light types in this folder: the declaration of a light's
  * own parameter struct (PM_LIGHT_PARAMS), uniform sampling of a cone of directions given
  * 1 - cos θmax (kept in that form so tiny cones keep their solid angle), the sphere light's
- * point sampling and the spot light's smooth falloff. Private to core/lights/. */
+ * point sampling, the cosine emission of shape lights and the spot light's smooth falloff.
+ * Private to core/lights/. */
 #ifndef PM_LIGHT_UTIL_H
 #define PM_LIGHT_UTIL_H
 
@@ -29,6 +30,22 @@ static inline float3 pm_light_sample_cone(const pm_frame *f, double omc, pm_floa
     float3 local = f3((float)(sin_t * cos(phi)), (float)(sin_t * sin(phi)), (float)cos_t);
     return f3_norm(pm_frame_to_world(f, local));
 }
+
+/* A shape light's emission from point out->p with normal n: a cosine-distributed direction
+ * around n and the weight Le cos / (1/A · cos/π) = Le · A · π; false for a degenerate sample. */
+static inline bool pm_light_emit_cosine(pm_light_le_sample *out, float3 n, pm_float2 u, rgb radiance, float area)
+{
+    out->n = n;
+    pm_frame f = pm_frame_from_normal(n);
+    float3 local = pm_sample_cosine_hemisphere(u);
+    if (local.z <= 0.0f) return false;
+    out->dir = pm_frame_to_world(&f, local);
+    out->weight = f3_scale(radiance, area * PM_PI);
+    return true;
+}
+
+/* The power of a surface emitting radiance Le uniformly on one side: Le · A · π. */
+static inline rgb pm_light_diffuse_power(rgb radiance, float area) { return f3_scale(radiance, area * PM_PI); }
 
 /* 1 - cos θ of the cone a sphere (centre c, radius r) subtends from p; false if p is inside. */
 static inline bool pm_light_sphere_cone(float3 p, float3 c, float r, double *omc, float3 *axis)

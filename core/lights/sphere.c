@@ -80,16 +80,10 @@ static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_flo
 {
     float3 n = pm_sample_uniform_sphere(u1);
     out->p = f3_madd(prm_of(l)->center, n, prm_of(l)->radius);
-    out->n = n;
-    pm_frame f = pm_frame_from_normal(n);
-    float3 local = pm_sample_cosine_hemisphere(u2);
-    if (local.z <= 0.0f) return false;
-    out->dir = pm_frame_to_world(&f, local);
-    out->weight = f3_scale(prm_of(l)->radiance, l->area * PM_PI);
-    return true;
+    return pm_light_emit_cosine(out, n, u2, prm_of(l)->radiance, l->area);
 }
 
-static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(prm_of(l)->radiance, l->area * PM_PI); }
+static rgb power(const pm_light *l, const pm_scene *s) { return pm_light_diffuse_power(prm_of(l)->radiance, l->area); }
 
 static void shape(const void *params, pm_shape_desc *d)
 {
