@@ -66,8 +66,15 @@ void pm_pm_progressive_auto_photons(int width, int height, uint64_t *global, uin
 /* The decision on how the caustic map's photons were emitted (aimed at the specular shapes
  * or not) and how many it stores per emitted photon against the unaimed stream. */
 void pm_pm_note_aim(pm_render_stats *st, const struct pm_photon_maps *m, const pm_photon_settings *ps);
+/* Final gathering passes a diffuse hit nearer its ray's last diffuse vertex than
+ * PM_FG_PASS_RADII lookup radii (light sampled there, one more bounce), at most
+ * PM_FG_CLOSE_DEPTH times per gather ray: photonmap.c says why. */
+#define PM_FG_PASS_RADII 2.0f
+#define PM_FG_CLOSE_DEPTH 2
 /* The k nearest photons that set a progressive global estimate's first radius. */
 int pm_pm_progressive_k(const pm_photon_settings *ps);
+/* Final-gather rays per pixel and pass: photons.progressive_gather_rays, or the automatic 4. */
+int pm_pm_progressive_gather_rays(const pm_photon_settings *ps);
 /* The squared radius scale of 0-based pass i for alpha (s_0^2 = 1). */
 double pm_pm_progressive_scale2(int pass, double alpha);
 

@@ -43,8 +43,7 @@
  * relative to the radius, no constant of a scene; passing is path tracing, so a hit passed
  * needlessly costs rays, never bias. Light is sampled at y, its BSDF sampled on, and the next
  * hit takes the estimate (or is passed again). */
-#define PM_FG_PASS_RADII 2.0f
-#define PM_FG_CLOSE_DEPTH 2
+/* PM_FG_PASS_RADII, PM_FG_CLOSE_DEPTH: photon_common.h (progressive photonmap passes the same). */
 typedef enum {
     GATHER_ALL,          /* the whole gather ray */
     GATHER_SMOOTH,       /* all but the light sampled at a glossy first hit (irradiance cache records) */

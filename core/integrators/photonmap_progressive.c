@@ -28,73 +28,6 @@
 #include "pm_sampling.h"
 #include "photon_common.h"
 
-/* Automatic per-pass photon counts: two stored global photons per pixel (5e4..1e6), one caustic
- * per two pixels (1e4..5e5). Measured on the bench-real scenes at 128x128 (docs/BENCHMARKS.md):
- * a pass's cost is mostly its gather lookups, and denser maps make those cheaper (the k nearest
- * are closer) and less biased on meshes, so tracing 4x more than 2e4 photons per pass cost
- * ~10% more per pass; fewer than 2e4 left the floor's indirect light 6% dark. */
-void pm_pm_progressive_auto_photons(int width, int height, uint64_t *global, uint64_t *caustic)
-{
-    double px = (double)width * (double)height;
-    if (global) *global = (uint64_t)fmin(1e6, fmax(5e4, 2.0 * px));
-    if (caustic) *caustic = (uint64_t)fmin(5e5, fmax(1e4, 0.5 * px));
-}
-
-/* Automatic final-gather rays per pixel and pass, and k of the global estimates' first radius.
- * Measured at 128x128 on bench-real floor and gap, 4 passes each (RMSE² x CPU seconds, lower is
- * better): k 32 / 2 rays 3.6e-4 and 0.11, k 16 / 4 rays 1.8e-4 and 0.074, k 16 / 8 rays 1.9e-4
- * and 0.065 — a pass's photons and camera paths cost as much as a few gather rays, and more
- * passes shrink the radii sooner, so 4. */
-enum { AUTO_GATHER_RAYS = 4 };
-/* Lookups cost about k, and the radius shrinks over the passes anyway: fewer than photonmap's 100. */
-enum { AUTO_ESTIMATE = 16 };
-
-int pm_pm_progressive_k(const pm_photon_settings *ps)
-{
-    return ps->progressive_estimate > 0 ? ps->progressive_estimate : AUTO_ESTIMATE;
-}
-
-bool pm_pm_progressive_decide(pm_render_job *job)
-{
-    pm_render_settings *rs = &job->settings;
-    pm_photon_settings *ps = &rs->photons;
-    pm_render_stats *st = &job->stats;
-    bool photonmap = strcmp(rs->integrator, "photonmap") == 0;
-    bool budget = rs->stop.max_seconds > 0.0f || rs->stop.target_error > 0.0f;
-    int mode = ps->progressive;
-    if (mode == PM_PROGRESSIVE_ON && !photonmap) {
-        pm_stats_decide(st, "photons.progressive on ignored: only photonmap has a progressive mode (sppm is progressive)");
-        mode = PM_PROGRESSIVE_OFF;
-    } else if (mode == PM_PROGRESSIVE_AUTO) {
-        mode = photonmap && budget ? PM_PROGRESSIVE_ON : PM_PROGRESSIVE_OFF;
-        if (photonmap)
-            pm_stats_decide(st, "progressive photon mapping %s (photons.progressive auto: %s)", mode == PM_PROGRESSIVE_ON ? "on" : "off",
-                            mode == PM_PROGRESSIVE_ON ? (rs->stop.max_seconds > 0.0f ? "a time budget" : "a target error")
-                                                      : "no time budget or target error: one set of cacheable maps");
-    } else if (photonmap && mode == PM_PROGRESSIVE_ON) {
-        pm_stats_decide(st, "progressive photon mapping on (photons.progressive on)");
-    }
-    ps->progressive = mode;
-    if (mode == PM_PROGRESSIVE_ON)
-        pm_stats_decide(st, "progressive: new maps every pass, radii shrinking with alpha %.3g (Knaus & Zwicker 2011); "
-                        "per-pass maps are not cached", ps->progressive_alpha);
-    return mode == PM_PROGRESSIVE_ON;
-}
-
-bool pm_render_uses_cached_maps(const pm_render_settings *rs)
-{
-    return pm_integrator_uses_photon_maps(rs->integrator) && rs->photons.progressive != PM_PROGRESSIVE_ON;
-}
-
-extern const pm_integrator_type pm_integrator_photonmap_progressive;
-
-const pm_integrator_type *pm_integrator_variant(const pm_integrator_type *it, const pm_render_settings *rs)
-{
-    if (it && strcmp(it->name, "photonmap") == 0 && rs->photons.progressive == PM_PROGRESSIVE_ON)
-        return &pm_integrator_photonmap_progressive;
-    return it;
-}
-
 /* Squared radius scale of pass i: s_0² = 1, s_(i+1)² = s_i² (i + 1 + α) / (i + 2). */
 double pm_pm_progressive_scale2(int pass, double alpha)
 {
@@ -159,8 +92,10 @@ static rgb prog_estimate(const prog_ctx *c, pm_knn_scratch *ks, const pm_photon_
     return f3_scale(sum, 1.0f / (PM_PI * rr2));
 }
 
-/* One final-gather ray: radiance from the global map at the first non-specular hit; glossy
- * surfaces (pm_pm_passes_glossy) are passed, their light sampled. */
+/* One final-gather ray: radiance from the global map at the first non-specular hit. As in
+ * photonmap.c, glossy surfaces (pm_pm_passes_glossy) and diffuse hits nearer the last diffuse
+ * vertex than PM_FG_PASS_RADII of this pass's radius are passed: their light sampled, then on by
+ * the BSDF; emission reached from a passed vertex through delta scattering is counted. */
 static rgb gather_ray(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, const pm_hit *from, float3 wi)
 {
     const pm_render_ctx *rc = c->rc;
@@ -168,18 +103,28 @@ static rgb gather_ray(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, const
     const pm_render_settings *rs = rc->settings;
     float3 o = pm_scene_spawn(scene, from, wi), d = wi;
     rgb beta = f3s(1.0f), acc = f3s(0.0f);
+    float len = 0.0f, reach = PM_FG_PASS_RADII * sqrtf(c->s2) * c->maps->global_radius;
+    int close = 0, delta = -1; /* delta: delta scatterings since a passed vertex (-1: none passed) */
     for (int depth = 0; depth < rs->max_depth; depth++) {
         pm_hit hit;
         tc->rays.bounce_rays++;
         if (!pm_scene_intersect(scene, o, d, INFINITY, &hit)) return acc;
+        if (delta > 0) acc = f3_add(acc, f3_mul(beta, pm_hit_emission(scene, &hit, d)));
         if (!hit.mat) return acc;
+        len += hit.t;
         pm_shade sh;
         pm_shade_init(&sh, &hit, f3_neg(d));
-        if (pm_pm_passes_glossy(hit.mat)) /* glossy: light sampled, then on by the BSDF (photonmap.c) */
+        bool near = close < PM_FG_CLOSE_DEPTH && len < reach && !(pm_material_flags(hit.mat) & PM_BSDF_SPECULAR);
+        if (pm_pm_passes_glossy(hit.mat) || (pm_material_gathers(hit.mat) && near)) {
             acc = f3_add(acc, f3_mul(beta, pm_estimate_direct(rc, tc, s, &hit, &sh, 1, false)));
-        else if (pm_material_gathers(hit.mat))
+            delta = 0;
+            if (!pm_pm_passes_glossy(hit.mat)) close++, len = 0.0f;
+        } else if (pm_material_gathers(hit.mat)) {
             return f3_add(acc, f3_mul(beta, prog_estimate(c, &c->scratch[tc->index], c->maps->global, c->k_global,
                                                           c->maps->global_radius, &hit, &sh)));
+        } else if (delta >= 0) {
+            delta++;
+        }
         pm_bsdf_sample bs;
         float u1 = pm_next1(s);
         pm_float2 u2 = pm_next2(s);
@@ -398,7 +343,7 @@ static pm_status begin(pm_render_ctx *rc, pm_film *film, pm_error *err)
     c->rc = rc;
     c->film = film;
     c->needs = needs;
-    c->gather_rays = ps->progressive_gather_rays > 0 ? ps->progressive_gather_rays : AUTO_GATHER_RAYS;
+    c->gather_rays = pm_pm_progressive_gather_rays(ps);
     c->k_global = pm_pm_progressive_k(ps);
     int nthreads = pm_pool_size(rc->pool);
     c->scratch = pm_alloc_lines((size_t)nthreads, sizeof *c->scratch);
