@@ -130,7 +130,8 @@ pm_status auto_cand_photonmap(auto_ctx *c, auto_cand *out, pm_error *err)
     const pm_render_settings *rs = &c->job->settings;
     memset(out, 0, sizeof *out);
     int fg = rs->fg_rays > 0 ? rs->fg_rays : 1, fgp = fg < PM_FG_RAYS ? fg : PM_FG_RAYS;
-    double per_px_bound = (4.0 + (double)fgp * (2.0 + rs->shadow_rays)) * 1.25;
+    /* a gather ray: its ray and estimate, plus a light sample and a bounce per passed near hit */
+    double per_px_bound = (4.0 + (double)fgp * (2.0 + rs->shadow_rays + 2.0 * PM_FG_CLOSE_DEPTH)) * 1.25;
     int sw, sh;
     (void)pm_window(c, per_px_bound, 2.0 * c->photon_rays * 4096.0, AUTO_PM_OVERHEAD, PM_MIN_SIDE, &sw, &sh);
     double cam_pm = 2.0 * sw * sh * per_px_bound;
@@ -218,7 +219,7 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     if (!pn.caustic) jc = 0;
     if (!pn.global) jg = 0;
     int gr = ps->progressive_gather_rays > 0 ? ps->progressive_gather_rays : 4;
-    double per_px_bound = (3.0 + rs->shadow_rays + (double)gr * 2.0) * 1.25 * PROG_PASSES;
+    double per_px_bound = (3.0 + rs->shadow_rays + (double)gr * (2.0 + 2.0 * PM_FG_CLOSE_DEPTH)) * 1.25 * PROG_PASSES;
     /* the pilot's per-pass maps: the job's divided by a power of two until the pair fits */
     uint64_t pg = jg, pc = jc;
     int sw = c->ww, sh = c->wh;
