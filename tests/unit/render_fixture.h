@@ -2,11 +2,14 @@
  * test_photonmap.c, test_progressive.c, test_auto.c): a 1-thread and a 2-thread pool for the
  * whole group (rf_setup / rf_teardown as cmocka's group fixtures), building a scene from a
  * description (released on the way), and rendering it into a job's film with given settings,
- * failing the test on an error or a NaN/Inf sample. Header-only like test_scenes.h; include it
+ * failing the test on an error or a NaN/Inf sample; and the fixed settings and layer mean of
+ * the tests that hold photonmap against path on a small scene (test_glossy_gather.c,
+ * test_close_gather.c). Header-only like test_scenes.h; include it
  * after <cmocka.h>. The caller frees the film (pm_film_free) and the scene (pm_scene_free). */
 #ifndef PM_RENDER_FIXTURE_H
 #define PM_RENDER_FIXTURE_H
 
+#include <stdio.h>
 #include <string.h>
 
 #include "pm_render.h"
@@ -54,6 +57,31 @@ static inline void rf_render(pm_render_job *job, const pm_scene *s, const pm_ren
     if (pm_render_run(job, &err) != PM_OK) fail_msg("pm_render_run(%s): %s (%s)", rs->integrator, err.message, err.field);
     if (job->stats.nan_samples != 0)
         fail_msg("%s: %llu NaN/Inf samples", rs->integrator, (unsigned long long)job->stats.nan_samples);
+}
+
+/* Renders s with `integrator` at spp into job with the settings the photonmap-against-path
+ * tests share: seed 7, 40000 global photons, 32 final-gather rays, the irradiance cache on/off. */
+static inline void rf_render_against_path(pm_scene *s, pm_pool *pool, const char *integrator, int spp, int ic,
+                                          pm_render_job *job)
+{
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    snprintf(rs.integrator, sizeof rs.integrator, "%s", integrator);
+    rs.spp = spp;
+    rs.seed = 7;
+    rs.photons.global = 40000;
+    rs.fg_rays = 32;
+    rs.ic.enabled = ic;
+    rf_render(job, s, &rs, pool);
+}
+
+/* Mean of a film layer over its pixels and channels. */
+static inline double rf_layer_mean(const pm_film *f, int layer)
+{
+    double sum = 0.0;
+    size_t n = (size_t)f->width * (size_t)f->height * 3;
+    for (size_t i = 0; i < n; i++) sum += f->layers[layer][i];
+    return sum / (double)n;
 }
 
 #endif

@@ -26,6 +26,7 @@
 
 #include "photon/pm_photon_map.h"
 #include "pm_render.h"
+#include "render_fixture.h"
 #include "test_scenes.h"
 
 enum { W = 32, H = 32 };
@@ -46,39 +47,7 @@ static pm_scene *thin_scene(void)
     for (int i = 0; i < 2; i++) ts_add_sphere(&d, f3(-0.55f + 0.9f * (float)i, 0.25f, -0.9f), 0.25f, white);
     ts_add_point_light(&d, f3(0.3f, 1.8f, -0.4f), f3s(4.0f));
     ts_set_camera(&d, f3(0.0f, 1.4f, -2.6f), f3(0.0f, 0.1f, 0.0f), f3(0, 1, 0), 45.0f, W, H);
-    pm_scene *s = NULL;
-    pm_error err;
-    memset(&err, 0, sizeof err);
-    if (pm_scene_build(&d, &s, &err) != PM_OK) fail_msg("pm_scene_build: %s (%s)", err.message, err.field);
-    pm_scene_desc_free(&d);
-    return s;
-}
-
-static void render(pm_scene *s, pm_pool *pool, const char *integrator, int spp, int ic, pm_render_job *job)
-{
-    pm_render_settings rs;
-    pm_render_settings_default(&rs);
-    snprintf(rs.integrator, sizeof rs.integrator, "%s", integrator);
-    rs.spp = spp;
-    rs.seed = 7;
-    rs.photons.global = 40000;
-    rs.fg_rays = 32;
-    rs.ic.enabled = ic;
-    memset(job, 0, sizeof *job);
-    job->scene = s;
-    job->settings = rs;
-    job->pool = pool;
-    pm_error err;
-    memset(&err, 0, sizeof err);
-    if (pm_render_run(job, &err) != PM_OK) fail_msg("render %s: %s: %s", integrator, err.field, err.message);
-}
-
-/* Mean of a layer over pixels and channels. */
-static double layer_mean(const pm_film *f, int layer)
-{
-    double s = 0.0;
-    for (size_t i = 0; i < (size_t)W * H * 3; i++) s += f->layers[layer][i];
-    return s / (3.0 * W * H);
+    return rf_build(&d);
 }
 
 static void check(int ic)
@@ -87,14 +56,14 @@ static void check(int ic)
     pm_pool *pool = pm_pool_new(2);
     assert_non_null(pool);
     pm_render_job ref;
-    render(s, pool, "path", 1024, 0, &ref);
+    rf_render_against_path(s, pool, "path", 1024, 0, &ref);
     assert_int_equal(ref.film.nlayers, 5);
-    double ref_b = layer_mean(&ref.film, 0), ref_i = layer_mean(&ref.film, 4);
+    double ref_b = rf_layer_mean(&ref.film, 0), ref_i = rf_layer_mean(&ref.film, 4);
     print_message("path beauty %.5g, indirect %.5g (%.1f%% of beauty)\n", ref_b, ref_i, 100.0 * ref_i / ref_b);
     assert_true(ref_i > 0.05 * ref_b); /* the case is about indirect light */
     pm_render_job pm;
-    render(s, pool, "photonmap", 16, ic, &pm);
-    double b = layer_mean(&pm.film, 0), i = layer_mean(&pm.film, 4);
+    rf_render_against_path(s, pool, "photonmap", 16, ic, &pm);
+    double b = rf_layer_mean(&pm.film, 0), i = rf_layer_mean(&pm.film, 4);
     double rb = b / ref_b, ri = i / ref_i;
     print_message("  photonmap (cache %d): beauty ratio %.4f, indirect ratio %.4f (global radius %.3g)\n", ic, rb, ri,
                   pm.stats.global_radius);
