@@ -61,6 +61,7 @@ enum { PILOT_SIDE = 48, MIN_SIDE = 8, PATH_SPP = 4, NCAND = 3 };
  * loading takes half the budget, said less and are not used. */
 #define SPPM_DEPOSIT 1.5
 #define DIRECT_DOMINANT 0.7     /* stage 2's rule-out: direct share of light and of noise */
+#define RIM_SHARE 0.1           /* the emitter-rim probe: at most this share of the cap */
 
 static const char *const cand_name[NCAND] = {"path", "sppm", "photonmap"};
 enum { C_PATH = 0, C_SPPM = 1, C_PM = 2 };
@@ -77,7 +78,7 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
     int64_t t0 = pm_now_ns();
     auto_ctx c;
     memset(&c, 0, sizeof c);
-    c.job = job, c.stt = stt, c.npx_full = npx_full, c.budget = budget;
+    c.job = job, c.stt = stt, c.npx_full = npx_full, c.budget = budget, c.W = W, c.H = H;
     c.work_budget = AUTO_RAYS_PER_S * budget * (1.0 - PM_BUDGET_PREP_SHARE);
     c.cap = budget > 0.0 ? PILOT_SHARE * AUTO_RAYS_PER_S * budget : PILOT_CAP_ABS;
     c.seed_a = rs->seed, c.seed_b = rs->seed ^ 0x9e3779b97f4a7c15ULL;
@@ -197,23 +198,6 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
     cd[C_PATH].spp_at = budget > 0.0 ? fmax(1.0, c.work_budget / (per_px * npx_full)) : (double)rs->spp;
     cd[C_PATH].noise = cd[C_PATH].pred = sqrt(path_rel * psp / cd[C_PATH].spp_at);
     cd[C_PATH].unc = 0.5 * u_path;
-    /* path: its lower bound. A mean of squared differences is skewed (rare large ones are real
-     * noise, and a small pilot more often misses them than over-counts them): the bound is
-     * multiplicative, not 1 − Z·u (which would reach 0 on the noisiest scenes) */
-    cd[C_PATH].pred_hi = cd[C_PATH].pred / sqrt(1.0 + AUTO_Z * u_path);
-    /* ... and a noise estimate that one half of the window does not reproduce is no bound: rare
-     * bright paths (caustics through glass) caught in a few pixels make path look several times
-     * worse than its job will be, so the lower bound is also at most the quieter half's */
-    if (c.wh >= 2) {
-        size_t half = (size_t)(c.wh / 2) * (size_t)c.ww * 3;
-        double q0 = auto_msd(pa.img[0], pb.img[0], half, NULL), q1 = auto_msd(pa.img[0] + (n - half), pb.img[0] + (n - half), half, NULL);
-        double quiet = sqrt(0.5 * fmin(q0, q1) / c.m2 * psp / cd[C_PATH].spp_at);
-        if (quiet < cd[C_PATH].pred_hi) {
-            pm_stats_decide(stt, "auto: path's lower bound %.3g from the quieter half of its pilot window (the other half's noise is %.1fx)",
-                            quiet, fmin(q0, q1) > 0.0 ? fmax(q0, q1) / fmin(q0, q1) : 0.0);
-            cd[C_PATH].pred_hi = quiet;
-        }
-    }
     cd[C_PATH].work = pa.work + pb.work;
 
     if (!delta && dir_share >= DIRECT_DOMINANT && dir_noise >= DIRECT_DOMINANT) {
@@ -221,6 +205,45 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
         snprintf(why, sizeof why, "no specular surface, direct light dominates (%.0f%% of light, %.0f%% of path's noise; photon maps "
                  "only replace the rest); path's rel. error %.3g", 100.0 * dir_share, 100.0 * dir_noise, cd[C_PATH].pred);
         goto chosen;
+    }
+
+    /* 2b. the rim of emitters seen directly, over the whole image (auto_rim.c): its noise falls
+     * only with camera samples, which the methods get in different numbers, and the centred
+     * window rarely sees it. A step of a quarter of the window's mean counts as a rim. */
+    {
+        double share = fmin(RIM_SHARE * c.cap, 0.5 * (c.cap - c.spent));
+        if ((st = auto_rim_probe(job, 0.25 * sqrt(c.m2), share, &c.rim, err)) != PM_OK) goto fail;
+        c.spent += c.rim.work;
+        if (c.rim.ran)
+            pm_stats_decide(stt, "auto: emitter rim probe (grid %d px): %zu candidate pixels, %zu rim pixels measured, %.0f rays; its rel. "
+                            "noise² at 1 sample %.3g (path's sampler), %.3g (a pass's)", c.rim.grid, c.rim.candidates, c.rim.n, c.rim.work,
+                            auto_rim_mse(&c.rim, AUTO_RIM_PATH, 0, 0, W, H, 1.0) / c.m2, auto_rim_mse(&c.rim, AUTO_RIM_PASS, 0, 0, W, H, 1.0) / c.m2);
+        else
+            pm_stats_decide(stt, "auto: emitter rim probe not run (its grid does not fit %.0f rays)", share);
+    }
+    /* path: noise and rim at its samples */
+    double law_path = (double)psp / cd[C_PATH].spp_at, rim_path = 0.0;
+    double n2_path = auto_rim_adjust(&c, AUTO_RIM_PATH, win->x0, win->y0, win->x1, win->y1, c.m2, path_rel, psp, law_path,
+                                     cd[C_PATH].spp_at, &rim_path);
+    double seen_path = c.rim.ran ? auto_rim_mse(&c.rim, AUTO_RIM_PATH, win->x0, win->y0, win->x1, win->y1, psp) / c.m2 : 0.0;
+    cd[C_PATH].noise = cd[C_PATH].pred = sqrt(n2_path);
+    /* path: its lower bound. A mean of squared differences is skewed (rare large ones are real
+     * noise, and a small pilot more often misses them than over-counts them): the bound is
+     * multiplicative, not 1 − Z·u (which would reach 0 on the noisiest scenes); the rim term is
+     * counted, not sampled, and is added as it is */
+    cd[C_PATH].pred_hi = sqrt((n2_path - rim_path) / (1.0 + AUTO_Z * u_path) + rim_path);
+    /* ... and a noise estimate that one half of the window does not reproduce is no bound: rare
+     * bright paths (caustics through glass) caught in a few pixels make path look several times
+     * worse than its job will be, so the lower bound is also at most the quieter half's */
+    if (c.wh >= 2) {
+        size_t half = (size_t)(c.wh / 2) * (size_t)c.ww * 3;
+        double q0 = auto_msd(pa.img[0], pb.img[0], half, NULL), q1 = auto_msd(pa.img[0] + (n - half), pb.img[0] + (n - half), half, NULL);
+        double quiet = sqrt(fmax(0.5 * fmin(q0, q1) / c.m2 - seen_path, 0.0) * law_path + rim_path);
+        if (quiet < cd[C_PATH].pred_hi) {
+            pm_stats_decide(stt, "auto: path's lower bound %.3g from the quieter half of its pilot window (the other half's noise is %.1fx)",
+                            quiet, fmin(q0, q1) > 0.0 ? fmax(q0, q1) / fmin(q0, q1) : 0.0);
+            cd[C_PATH].pred_hi = quiet;
+        }
     }
 
     /* 3. the photon candidates, within the cap left */
@@ -270,6 +293,7 @@ chosen:
     snprintf(rs->integrator, sizeof rs->integrator, "%s", pick);
 fail:
     auto_img_free(&pa), auto_img_free(&pb), auto_img_free(&probe);
+    auto_rim_free(&c.rim);
     return st;
 }
 

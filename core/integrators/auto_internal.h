@@ -63,6 +63,23 @@ typedef struct {
     double wall;        /* pilot wall seconds (reported only) */
 } auto_cand;
 
+/* The emitter-rim probe (auto_rim.c): pixels that see an emitter (or the environment) over
+ * part of their area, and the squared error of their first-hit emission at N = 1, 2, 4, 8
+ * camera samples with path's sampler (kind 0) and the per-pass one (kind 1). */
+enum { AUTO_RIM_LEVELS = 4, AUTO_RIM_PATH = 0, AUTO_RIM_PASS = 1 };
+typedef struct {
+    int x, y;
+    float w; /* pixels it stands for (thinning) */
+    float e2[2][AUTO_RIM_LEVELS];
+} auto_rim_px;
+typedef struct {
+    bool ran;
+    int grid;          /* stage A's grid step, pixels */
+    size_t candidates; /* pixels stage B looked at (before thinning) */
+    auto_rim_px *px;
+    size_t n;
+    double work;       /* rays */
+} auto_rim;
 /* What stages 0-2 found, shared by the photon candidates. */
 typedef struct {
     const pm_render_job *job;
@@ -76,7 +93,15 @@ typedef struct {
     double m2, pd2;             /* squared mean; mean squared difference of the path pair */
     double photon_rays, sppm_photon_rays, global_share; /* photon prices; stored global per emitted */
     uint64_t seed_a, seed_b;
+    auto_rim rim;               /* the emitter-rim probe (rim.ran false: not run) */
+    int W, H;
 } auto_ctx;
+/* A candidate's relative noise² at the job with the rim of visible emitters: the pilot's rel.
+ * noise² rel over region (x0,y0)-(x1,y1) (squared mean ms2) at n_pilot camera samples,
+ * extrapolated by law, less the rim part the pilot saw there, plus the whole image's rim at the
+ * job's n_job samples (kind: AUTO_RIM_PATH or AUTO_RIM_PASS); *rim2 receives that rim term. */
+double auto_rim_adjust(const auto_ctx *c, int kind, int x0, int y0, int x1, int y1, double ms2, double rel, double n_pilot,
+                       double law, double n_job, double *rim2);
 
 pm_status auto_pilot(const pm_render_job *job, const auto_window *win, const char *name, int spp, uint64_t seed,
                      const auto_opts *o, auto_img *out, pm_error *err);
@@ -96,6 +121,12 @@ void auto_bias_vs(const float *a, const float *b, const float *pa, const float *
  * mean. */
 pm_status auto_sub_window(const auto_ctx *c, int sw, int sh, auto_window *sub, float **pa_s, float **pb_s, double *ms2,
                           pm_error *err);
+
+/* thresh: a luminance step that counts as a rim; share: the rays it may cast */
+pm_status auto_rim_probe(const pm_render_job *job, double thresh, double share, auto_rim *r, pm_error *err);
+void auto_rim_free(auto_rim *r);
+/* the rim's mean squared error (per channel) over the region's pixels at N camera samples */
+double auto_rim_mse(const auto_rim *r, int kind, int x0, int y0, int x1, int y1, double N);
 
 /* The candidates (auto_predict.c): each runs its pilot pair within the cap left, adds its
  * work to c->spent and fills *out (or out->skip). */

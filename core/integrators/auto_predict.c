@@ -102,13 +102,15 @@ pm_status auto_cand_sppm(auto_ctx *c, auto_cand *out, pm_error *err)
     /* radii shrink (R² ~ passes^(α−1)): the variance falls like passes^−α, not 1/passes
      * (Knaus & Zwicker 2011), and the bias (linear in R) like passes^((α−1)/2); the job's
      * radius is sqrt(div) smaller. At few passes it is still the bias of the initial radius. */
-    double n2 = rel * pow(grow, -alpha);
+    double rim2;
+    double n2 = auto_rim_adjust(c, AUTO_RIM_PASS, c->win.x0, c->win.y0, c->win.x1, c->win.y1, c->m2, rel, SPPM_PASSES,
+                                pow(grow, -alpha), N, &rim2);
     double b2, sd_b2;
     charge_bias(&bs, pow(fmax(grow, 1.0), alpha - 1.0) / div, &b2, &sd_b2);
     combine(out, n2, u, b2, sd_b2);
     pm_stats_decide(c->stt, "auto: sppm pilot, %d passes of %llu photons: rel. noise² %.3g (±%.0f%%), squared rel. bias %.3g, "
-                    "±%.3g; at the job %.0f passes, bias %.3g", SPPM_PASSES, (unsigned long long)spp_pp, rel,
-                    100.0 * u, bs.sys, bs.sd, N, out->bias);
+                    "±%.3g; at the job %.0f passes, bias %.3g, emitter rim %.3g", SPPM_PASSES, (unsigned long long)spp_pp, rel,
+                    100.0 * u, bs.sys, bs.sd, N, out->bias, sqrt(rim2));
     auto_img_free(&sa), auto_img_free(&sb);
     return PM_OK;
 }
@@ -172,7 +174,9 @@ pm_status auto_cand_photonmap(auto_ctx *c, auto_cand *out, pm_error *err)
     out->spp_at = c->budget > 0.0 ? fmax(1.0, (c->work_budget - fixed) / (per * c->npx_full)) : (double)rs->spp;
     /* one set of maps: the bias does not fall with samples; charged with its bound */
     double b_hi2 = fmax(sys_hi, 0.0) / PHOTON_DIV;
-    combine(out, rel / out->spp_at, u, b_hi2, 0.0);
+    double rim2;
+    combine(out, auto_rim_adjust(c, AUTO_RIM_PATH, sub.x0, sub.y0, sub.x1, sub.y1, ms2, rel, 1.0, 1.0 / out->spp_at, out->spp_at, &rim2),
+            u, b_hi2, 0.0);
     if (out->bias > AUTO_PM_BIAS_MAX) out->skip = "its bias bound is not below 2%";
     pm_stats_decide(c->stt, "auto: photonmap pilot on %dx%d, %.0f photons a map: squared rel. bias %.3g, 2-sigma bound %.3g%s", sw,
                     sh, photons, sys, sys_hi, sys_hi > 4.0 * fmax(sys, 0.0) ? " (not resolved: charged with the bound)" : "");
@@ -271,15 +275,17 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     /* variance ~ passes^−α (the shrinking radii, Knaus & Zwicker 2011; the gather's own noise
      * falls faster), bias linear in the radius: r² ∝ 1/photons a pass (the pilot's maps are
      * div times smaller) times the shrink s_N² / s_P² */
-    double n2 = rel * pow(fmax(grow, 1.0), -alpha);
+    double rim2;
+    double n2 = auto_rim_adjust(c, AUTO_RIM_PASS, sub.x0, sub.y0, sub.x1, sub.y1, ms2, rel, PROG_PASSES, pow(fmax(grow, 1.0), -alpha), N,
+                                &rim2);
     double shrink = pm_pm_progressive_scale2((int)fmin(N, 1e6) - 1, alpha) / pm_pm_progressive_scale2(PROG_PASSES - 1, alpha);
     double b2, sd_b2;
     charge_bias(&bs, fmin(shrink, 1.0) / div, &b2, &sd_b2);
     combine(out, n2, u, b2, sd_b2);
     pm_stats_decide(c->stt, "auto: progressive photonmap pilot on %dx%d, %d passes of %llu global + %llu caustic photons: rel. noise² %.3g "
-                    "(±%.0f%%), squared rel. bias %.3g ±%.3g; the job %llu + %llu a pass, %.0f passes, bias %.3g", sw, sh,
+                    "(±%.0f%%), squared rel. bias %.3g ±%.3g; the job %llu + %llu a pass, %.0f passes, bias %.3g, emitter rim %.3g", sw, sh,
                     PROG_PASSES, (unsigned long long)pg, (unsigned long long)pc, rel, 100.0 * u, bs.sys, bs.sd,
-                    (unsigned long long)jg, (unsigned long long)jc, N, out->bias);
+                    (unsigned long long)jg, (unsigned long long)jc, N, out->bias, sqrt(rim2));
 out:
     auto_img_free(&a), auto_img_free(&b);
     free(pa_s), free(pb_s);
