@@ -3,6 +3,10 @@
  *  - a diffuse plane under a point light: all its light is direct (a plane cannot light
  *    itself), which path's next-event estimation samples exactly; path, with or without a
  *    budget;
+ *  - a diffuse Cornell box with its light in view: the light's rim (anti-aliasing noise that
+ *    only camera samples reduce, outside the centred pilot window) makes path the better
+ *    choice over the whole image; the rim probe finds it, and finds none where no light is
+ *    in view (gap);
  *  - an open diffuse scene under a big light (no specular surface; almost all light and noise
  *    direct, which photon maps do not replace) gets path, with the photon pilots ruled out;
  *  - a closed room lit only through a door gap (bench-real/gap: the light is invisible from
@@ -88,6 +92,7 @@ typedef struct {
     char chose[200];  /* the "auto: chose" decision */
     char work[200];   /* the "auto: pilot work" decision */
     double spent, cap;
+    long rim_cand, rim_px; /* the emitter-rim probe's candidate and rim pixels (-1: no probe) */
 } choice;
 
 /* Resolve the scene's job (a file, or inline text if rel starts with '{') with the default
@@ -129,6 +134,10 @@ static void choose(const char *rel, pm_pool *pool, float budget, int spp, int w,
     snprintf(out->chose, sizeof out->chose, "%s", d);
     snprintf(out->work, sizeof out->work, "%s", wk);
     if (sscanf(wk, "auto: pilot work %lf rays of a cap of %lf", &out->spent, &out->cap) != 2) fail_msg("unparsable: %s", wk);
+    const char *rim = decision(&job, "auto: emitter rim probe (grid ");
+    out->rim_cand = out->rim_px = -1;
+    if (rim && sscanf(rim, "auto: emitter rim probe (grid %*d px): %ld candidate pixels, %ld rim pixels", &out->rim_cand, &out->rim_px) != 2)
+        fail_msg("unparsable: %s", rim);
     print_message("%.40s (budget %g): %s\n    %s\n", rel, budget, d, wk);
     if (getenv("AUTO_VERBOSE")) /* every decision of the pilot */
         for (int i = 0; i < job.stats.ndecisions; i++)
@@ -185,10 +194,12 @@ static void test_gap_picks_photon_method(void **state)
     assert_non_null(strstr(c.chose, "predicted rel. error"));
 }
 
+/* At 20 s: at 5 s (4 nominal path samples against 2 sppm passes) the anti-aliasing noise of
+ * the visible light's rim, which only camera samples reduce, is most of both methods' error. */
 static void test_caustic_picks_photon_method(void **state)
 {
     choice c;
-    choose("scenes/cornell-refraction.json", g_pool2, 5.0f, 0, 0, &c);
+    choose("scenes/cornell-refraction.json", g_pool2, 20.0f, 0, 0, &c);
     if (strcmp(c.integrator, "photonmap") != 0 && strcmp(c.integrator, "sppm") != 0) fail_msg("chose %s: %s", c.integrator, c.chose);
 }
 
@@ -206,13 +217,40 @@ static void test_black_lights_path(void **state)
     assert_true(c.spent == 0.0);
 }
 
+/* A diffuse Cornell box whose ceiling light is in the frame, outside the centred pilot window:
+ * on the window sppm is the quieter method (its 2 or 9 passes against path's 4 or 16 samples,
+ * measured at fixed work: 0.69x path's RMSE without the light's pixels), but the light's rim
+ * pixels have anti-aliasing noise that falls only with camera samples (stratified: faster than
+ * 1/N), and with them the whole image's RMSE is 1.54x path's (docs/BENCHMARKS.md, auto). The
+ * rim probe must find the rim, predict sppm above path, and choose path; the old model, which
+ * saw only the window, chose sppm at both budgets. The gap scene's light is not in view: no rim. */
+static void test_visible_light_rim_counts(void **state)
+{
+    static const float budgets[] = {5.0f, 20.0f};
+    for (int i = 0; i < 2; i++) {
+        choice c;
+        choose("scenes/cornell-diffuse.json", g_pool2, budgets[i], 0, 0, &c);
+        assert_string_equal(c.integrator, "path");
+        const char *p = strstr(c.chose, ": path "), *q = strstr(c.chose, ", sppm ");
+        double pp = 0.0, ps = 0.0;
+        if (!p || !q || sscanf(p, ": path %lf", &pp) != 1 || sscanf(q, ", sppm %lf", &ps) != 1) fail_msg("no predictions: %s", c.chose);
+        assert_true(ps > pp);
+        assert_true(c.rim_px > 0);
+    }
+    choice g;
+    choose("scenes/bench-real/gap.json", g_pool2, 5.0f, 0, 0, &g);
+    assert_int_equal(g.rim_px, 0);
+    assert_true(g.rim_cand == 0);
+}
+
 /* The cap: 5% of the budget at the nominal 4e5 rays/s; without a budget 5% of the path job's
  * work and at most 4e5 rays; a 16x16 1-spp job is too small for any pilot. */
 static void test_pilot_cost_under_cap(void **state)
 {
     /* every photon candidate's pilot on scenes with and without specular surfaces */
-    static const char *const scenes[] = {"scenes/cornell-specular.json", "scenes/bench-real/glass.json", "scenes/bench-real/floor.json"};
-    for (int s = 0; s < 3; s++)
+    static const char *const scenes[] = {"scenes/cornell-specular.json", "scenes/bench-real/glass.json", "scenes/bench-real/floor.json",
+                                         "scenes/cornell-diffuse.json"};
+    for (int s = 0; s < 4; s++)
         for (int i = 0; i < 2; i++) {
             static const float bb[] = {5.0f, 20.0f};
             choice c;
@@ -260,6 +298,7 @@ int main(void)
         cmocka_unit_test(test_progressive_is_modelled_under_budget),
         cmocka_unit_test(test_gap_picks_photon_method),
         cmocka_unit_test(test_caustic_picks_photon_method),
+        cmocka_unit_test(test_visible_light_rim_counts),
         cmocka_unit_test(test_black_lights_path),
         cmocka_unit_test(test_pilot_cost_under_cap),
         cmocka_unit_test(test_choice_independent_of_threads),
