@@ -58,6 +58,26 @@ static void combine(auto_cand *o, double n2, double u, double b2, double sd_b2)
     o->pred_hi = sqrt(p2 + AUTO_Z * sd_p2) * (1.0 + AUTO_Z * MODEL_UNC);
 }
 
+/* The noise law of a consistent photon method from its 2-pass pilot pair (a, b): the share f
+ * of its noise in the direct and specular layers (light sampled at the visible point each pass,
+ * falling like 1/passes) and the rest (photon density estimates, falling like passes^−α with the
+ * shrinking radii): the factor from the pilot's passes to grow times more. Counting all of it
+ * at passes^−α was 1.4x pessimistic on window (sppm 19 passes: 0.116 measured, 0.158 predicted). */
+static double consistent_law(const auto_img *a, const auto_img *b, size_t n, double grow, double alpha, double *f_dir)
+{
+    double v_dir = 0.0, v_all = 0.0;
+    for (int l = 1; l < AUTO_NL; l++) {
+        if (!a->img[l] || !b->img[l]) continue;
+        double v = auto_msd(a->img[l], b->img[l], n, NULL);
+        v_all += v;
+        if (l == PM_LAYER_DIRECT || l == PM_LAYER_SPECULAR) v_dir += v;
+    }
+    double f = v_all > 0.0 ? v_dir / v_all : 0.0;
+    *f_dir = f;
+    grow = fmax(grow, 1.0);
+    return f / grow + (1.0 - f) * pow(grow, -alpha);
+}
+
 pm_status auto_cand_sppm(auto_ctx *c, auto_cand *out, pm_error *err)
 {
     const pm_render_settings *rs = &c->job->settings;
@@ -99,18 +119,18 @@ pm_status auto_cand_sppm(auto_ctx *c, auto_cand *out, pm_error *err)
     double N = c->budget > 0.0 ? fmax(1.0, c->work_budget / per_pass) : (double)rs->spp;
     out->spp_at = N;
     double alpha = (double)rs->sppm.alpha, grow = N / (double)SPPM_PASSES;
-    /* radii shrink (R² ~ passes^(α−1)): the variance falls like passes^−α, not 1/passes
-     * (Knaus & Zwicker 2011), and the bias (linear in R) like passes^((α−1)/2); the job's
+    /* radii shrink (R² ~ passes^(α−1)): the density estimates' variance falls like passes^−α,
+     * not 1/passes (Knaus & Zwicker 2011; the direct light's like 1/passes), and the bias (linear in R) like passes^((α−1)/2); the job's
      * radius is sqrt(div) smaller. At few passes it is still the bias of the initial radius. */
-    double rim2;
-    double n2 = auto_rim_adjust(c, AUTO_RIM_PASS, c->win.x0, c->win.y0, c->win.x1, c->win.y1, c->m2, rel, SPPM_PASSES,
-                                pow(grow, -alpha), N, &rim2);
+    double rim2, f_dir;
+    double law = consistent_law(&sa, &sb, n, grow, alpha, &f_dir);
+    double n2 = auto_rim_adjust(c, AUTO_RIM_PASS, c->win.x0, c->win.y0, c->win.x1, c->win.y1, c->m2, rel, SPPM_PASSES, law, N, &rim2);
     double b2, sd_b2;
     charge_bias(&bs, pow(fmax(grow, 1.0), alpha - 1.0) / div, &b2, &sd_b2);
     combine(out, n2, u, b2, sd_b2);
     pm_stats_decide(c->stt, "auto: sppm pilot, %d passes of %llu photons: rel. noise² %.3g (±%.0f%%), squared rel. bias %.3g, "
-                    "±%.3g; at the job %.0f passes, bias %.3g, emitter rim %.3g", SPPM_PASSES, (unsigned long long)spp_pp, rel,
-                    100.0 * u, bs.sys, bs.sd, N, out->bias, sqrt(rim2));
+                    "±%.3g; %.0f%% of it direct; at the job %.0f passes, bias %.3g, emitter rim %.3g", SPPM_PASSES, (unsigned long long)spp_pp, rel,
+                    100.0 * u, bs.sys, bs.sd, 100.0 * f_dir, N, out->bias, sqrt(rim2));
     auto_img_free(&sa), auto_img_free(&sb);
     return PM_OK;
 }
@@ -275,16 +295,16 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     /* variance ~ passes^−α (the shrinking radii, Knaus & Zwicker 2011; the gather's own noise
      * falls faster), bias linear in the radius: r² ∝ 1/photons a pass (the pilot's maps are
      * div times smaller) times the shrink s_N² / s_P² */
-    double rim2;
-    double n2 = auto_rim_adjust(c, AUTO_RIM_PASS, sub.x0, sub.y0, sub.x1, sub.y1, ms2, rel, PROG_PASSES, pow(fmax(grow, 1.0), -alpha), N,
-                                &rim2);
+    double rim2, f_dir;
+    double law = consistent_law(&a, &b, ns, grow, alpha, &f_dir);
+    double n2 = auto_rim_adjust(c, AUTO_RIM_PASS, sub.x0, sub.y0, sub.x1, sub.y1, ms2, rel, PROG_PASSES, law, N, &rim2);
     double shrink = pm_pm_progressive_scale2((int)fmin(N, 1e6) - 1, alpha) / pm_pm_progressive_scale2(PROG_PASSES - 1, alpha);
     double b2, sd_b2;
     charge_bias(&bs, fmin(shrink, 1.0) / div, &b2, &sd_b2);
     combine(out, n2, u, b2, sd_b2);
     pm_stats_decide(c->stt, "auto: progressive photonmap pilot on %dx%d, %d passes of %llu global + %llu caustic photons: rel. noise² %.3g "
-                    "(±%.0f%%), squared rel. bias %.3g ±%.3g; the job %llu + %llu a pass, %.0f passes, bias %.3g, emitter rim %.3g", sw, sh,
-                    PROG_PASSES, (unsigned long long)pg, (unsigned long long)pc, rel, 100.0 * u, bs.sys, bs.sd,
+                    "(±%.0f%%, %.0f%% direct), squared rel. bias %.3g ±%.3g; the job %llu + %llu a pass, %.0f passes, bias %.3g, emitter rim %.3g", sw, sh,
+                    PROG_PASSES, (unsigned long long)pg, (unsigned long long)pc, rel, 100.0 * u, 100.0 * f_dir, bs.sys, bs.sd,
                     (unsigned long long)jg, (unsigned long long)jc, N, out->bias, sqrt(rim2));
 out:
     auto_img_free(&a), auto_img_free(&b);
