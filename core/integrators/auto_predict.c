@@ -128,23 +128,29 @@ pm_status auto_cand_sppm(auto_ctx *c, auto_cand *out, pm_error *err)
     double b2, sd_b2;
     charge_bias(&bs, pow(fmax(grow, 1.0), alpha - 1.0) / div, &b2, &sd_b2);
     combine(out, n2, u, b2, sd_b2);
-    pm_stats_decide(c->stt, "auto: sppm pilot, %d passes of %llu photons: rel. noise² %.3g (±%.0f%%), squared rel. bias %.3g, "
-                    "±%.3g; %.0f%% of it direct; at the job %.0f passes, bias %.3g, emitter rim %.3g", SPPM_PASSES, (unsigned long long)spp_pp, rel,
-                    100.0 * u, bs.sys, bs.sd, 100.0 * f_dir, N, out->bias, sqrt(rim2));
+    pm_stats_decide(c->stt, "auto: sppm pilot, %d passes of %llu photons: rel. noise² %.3g (±%.0f%%, %.0f%% direct), squared rel. bias "
+                    "%.3g ±%.3g", SPPM_PASSES, (unsigned long long)spp_pp, rel, 100.0 * u, 100.0 * f_dir, bs.sys, bs.sd);
+    pm_stats_decide(c->stt, "auto: sppm at the job: %.0f passes, bias %.3g, emitter rim %.3g", N, out->bias, sqrt(rim2));
     auto_img_free(&sa), auto_img_free(&sb);
     return PM_OK;
 }
 
-/* The window for a photonmap pilot pair: the path window or its centred half, quarter ...
- * (not below min_side) so that per_px_bound rays a pixel (each of two seeds) and the
- * pair's fixed photon work fit the cap left
- * at the overhead factor; false if none does. */
-static bool pm_window(const auto_ctx *c, double per_px_bound, double fixed, double overhead, int min_side, int *sw, int *sh)
+/* The photonmap and progressive pilots' fit (one rule for both): the largest window — the path
+ * window or its centred half, quarter ... (not below min_side) — whose camera paths (per_px_bound
+ * rays a pixel, each of two seeds) and the least photon work the pilot can do with (fixed_min,
+ * both seeds) fit the cap left at the overhead factor; *photon_work receives the work (before the
+ * overhead) the pair's photons may then take. A larger window with fewer photons a pass is the
+ * better trade: the estimate holds as many photons at a larger radius (its bias is scaled back
+ * to the job's), while noise and bias against path's pilot are measured on 4x the pixels.
+ * False if not even min_side fits. */
+static bool pilot_fit(const auto_ctx *c, double per_px_bound, double fixed_min, double overhead, int min_side, int *sw, int *sh,
+                      double *photon_work)
 {
+    double left = (c->cap - c->spent) / overhead;
     *sw = c->ww, *sh = c->wh;
-    while (*sw > min_side && overhead * (2.0 * *sw * *sh * per_px_bound + fixed) > c->cap - c->spent)
-        *sw /= 2, *sh = *sh / 2 > 1 ? *sh / 2 : 1;
-    return overhead * (2.0 * *sw * *sh * per_px_bound + fixed) <= c->cap - c->spent;
+    while (*sw > min_side && 2.0 * *sw * *sh * per_px_bound + fixed_min > left) *sw /= 2, *sh = *sh / 2 > 1 ? *sh / 2 : 1;
+    *photon_work = left - 2.0 * *sw * *sh * per_px_bound;
+    return *photon_work >= fixed_min;
 }
 
 pm_status auto_cand_photonmap(auto_ctx *c, auto_cand *out, pm_error *err)
@@ -155,13 +161,12 @@ pm_status auto_cand_photonmap(auto_ctx *c, auto_cand *out, pm_error *err)
     /* a gather ray: its ray and estimate, plus a light sample and a bounce per passed near hit */
     double per_px_bound = (4.0 + (double)fgp * (2.0 + rs->shadow_rays + 2.0 * PM_FG_CLOSE_DEPTH)) * 1.25;
     int sw, sh;
-    (void)pm_window(c, per_px_bound, 2.0 * c->photon_rays * 4096.0, AUTO_PM_OVERHEAD, PM_MIN_SIDE, &sw, &sh);
-    double cam_pm = 2.0 * sw * sh * per_px_bound;
-    double emit_max = ((c->cap - c->spent) / AUTO_PM_OVERHEAD - cam_pm) / (2.0 * c->photon_rays);
-    if (emit_max < 4096.0) {
+    double pw;
+    if (!pilot_fit(c, per_px_bound, 2.0 * c->photon_rays * 4096.0, AUTO_PM_OVERHEAD, PM_MIN_SIDE, &sw, &sh, &pw)) {
         out->skip = "over the pilot cap";
         return PM_OK;
     }
+    double emit_max = pw / (2.0 * c->photon_rays);
     auto_window sub;
     float *pa_s = NULL, *pb_s = NULL;
     double ms2;
@@ -244,17 +249,21 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     if (!pn.global) jg = 0;
     int gr = ps->progressive_gather_rays > 0 ? ps->progressive_gather_rays : 4;
     double per_px_bound = (3.0 + rs->shadow_rays + (double)gr * (2.0 + 2.0 * PM_FG_CLOSE_DEPTH)) * 1.25 * PROG_PASSES;
-    /* the pilot's per-pass maps: the job's divided by a power of two until the pair fits */
-    uint64_t pg = jg, pc = jc;
-    int sw = c->ww, sh = c->wh;
+    /* the pilot's per-pass maps: the job's divided by a power of two, at the largest window
+     * that fits with the least of them, then as many as fit there */
     double gs = c->global_share > 0.0 ? c->global_share : 1.0;
-    for (;;) {
-        double fixed = 2.0 * PROG_PASSES * c->photon_rays * (double)pg / gs; /* both seeds */
-        if (pm_window(c, per_px_bound, fixed, AUTO_PROG_OVERHEAD, PROG_MIN_SIDE, &sw, &sh)) break;
-        if (pg / 2 < PROG_MIN_GLOBAL && (pc == 0 || pc / 2 < PROG_MIN_CAUSTIC)) {
-            out->skip = "over the pilot cap";
-            return PM_OK;
-        }
+    uint64_t pg_min = jg, pc_min = jc;
+    while (pg_min / 2 >= PROG_MIN_GLOBAL) pg_min /= 2;
+    while (pc_min / 2 >= PROG_MIN_CAUSTIC) pc_min /= 2;
+    int sw, sh;
+    double pw;
+    if (!pilot_fit(c, per_px_bound, 2.0 * PROG_PASSES * c->photon_rays * (double)pg_min / gs, AUTO_PROG_OVERHEAD, PROG_MIN_SIDE, &sw,
+                   &sh, &pw)) {
+        out->skip = "over the pilot cap";
+        return PM_OK;
+    }
+    uint64_t pg = jg, pc = jc;
+    while (2.0 * PROG_PASSES * c->photon_rays * (double)pg / gs > pw && (pg / 2 >= PROG_MIN_GLOBAL || pc / 2 >= PROG_MIN_CAUSTIC)) {
         if (pg / 2 >= PROG_MIN_GLOBAL) pg /= 2;
         if (pc / 2 >= PROG_MIN_CAUSTIC) pc /= 2;
     }
@@ -269,8 +278,7 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     po.prog_global = pg ? pg : 1, po.prog_caustic = pc;
     po.photon_rays = c->photon_rays;
     /* emitted photons bounded so the pair's photons stay within the cap left (x PROG_PASSES) */
-    double left = (c->cap - c->spent) / AUTO_PROG_OVERHEAD - 2.0 * sw * sh * per_px_bound;
-    po.max_emitted = (uint64_t)fmax(1.0, left / (2.0 * PROG_PASSES * c->photon_rays));
+    po.max_emitted = (uint64_t)fmax(1.0, pw / (2.0 * PROG_PASSES * c->photon_rays));
     auto_img a = {0}, b = {0};
     if ((st = auto_pilot(c->job, &sub, "photonmap", PROG_PASSES, c->seed_a, &po, &a, err)) != PM_OK ||
         (st = auto_pilot(c->job, &sub, "photonmap", PROG_PASSES, c->seed_b, &po, &b, err)) != PM_OK)
@@ -302,10 +310,11 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     double b2, sd_b2;
     charge_bias(&bs, fmin(shrink, 1.0) / div, &b2, &sd_b2);
     combine(out, n2, u, b2, sd_b2);
-    pm_stats_decide(c->stt, "auto: progressive photonmap pilot on %dx%d, %d passes of %llu global + %llu caustic photons: rel. noise² %.3g "
-                    "(±%.0f%%, %.0f%% direct), squared rel. bias %.3g ±%.3g; the job %llu + %llu a pass, %.0f passes, bias %.3g, emitter rim %.3g", sw, sh,
-                    PROG_PASSES, (unsigned long long)pg, (unsigned long long)pc, rel, 100.0 * u, 100.0 * f_dir, bs.sys, bs.sd,
-                    (unsigned long long)jg, (unsigned long long)jc, N, out->bias, sqrt(rim2));
+    pm_stats_decide(c->stt, "auto: progressive photonmap pilot on %dx%d, %d passes of %llu + %llu photons, %.1f camera rays a pixel a "
+                    "pass: rel. noise² %.3g (±%.0f%%, %.0f%% direct), squared rel. bias %.3g ±%.3g", sw, sh, PROG_PASSES,
+                    (unsigned long long)pg, (unsigned long long)pc, cam_px, rel, 100.0 * u, 100.0 * f_dir, bs.sys, bs.sd);
+    pm_stats_decide(c->stt, "auto: progressive photonmap at the job: %llu global + %llu caustic photons a pass, %.0f passes, bias %.3g, "
+                    "emitter rim %.3g", (unsigned long long)jg, (unsigned long long)jc, N, out->bias, sqrt(rim2));
 out:
     auto_img_free(&a), auto_img_free(&b);
     free(pa_s), free(pb_s);
