@@ -28,6 +28,8 @@ enum { SPPM_PASSES = 2, PROG_PASSES = 2, PM_MIN_SIDE = 24, PROG_MIN_SIDE = 16, P
 #define SPPM_MIN_PP 256      /* ... but not fewer than this (its automatic radius holds ~20 of them) */
 #define PROG_MIN_GLOBAL 512  /* progressive pilot: stored global photons per pass, at least (k = 16 of them) */
 #define PROG_MIN_CAUSTIC 256
+#define PROBE_SIDE 8         /* progressive photonmap's cost probe: its window side */
+#define PROG_COST_MARGIN 1.5 /* ... and the margin on its measured camera rays a pixel */
 #define PROG_PASS_SHARE 0.05 /* progressive job: a pass's photons fit this share of the budget (resolve.c) */
 #define PROG_JOB_MIN_GLOBAL 5000 /* ... halved down to no fewer than resolve.c's BUDGET_MIN_GLOBAL */
 #define PROG_JOB_MIN_CAUSTIC 2000
@@ -257,8 +259,42 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     while (pc_min / 2 >= PROG_MIN_CAUSTIC) pc_min /= 2;
     int sw, sh;
     double pw;
-    if (!pilot_fit(c, per_px_bound, 2.0 * PROG_PASSES * c->photon_rays * (double)pg_min / gs, AUTO_PROG_OVERHEAD, PROG_MIN_SIDE, &sw,
-                   &sh, &pw)) {
+    /* The bound (every gather ray passing PM_FG_CLOSE_DEPTH near hits) is 3-6x what a camera
+     * path costs on the bench scenes (6-11.5 rays a pass against 35) and squeezed the pilot to
+     * 12x12, where its bias against path's pilot could not be resolved (gap: ±156%). If the
+     * bound does not fit the path window, one pass on a PROBE_SIDE window with the least photons
+     * measures the cost, and the pair is sized at PROG_COST_MARGIN times that (as path's pilot
+     * is sized from the probe's measured rays a sample). */
+    double fixed_min = 2.0 * PROG_PASSES * c->photon_rays * (double)pg_min / gs;
+    if (AUTO_PROG_OVERHEAD * (2.0 * c->ww * c->wh * per_px_bound + fixed_min) > c->cap - c->spent && c->ww > PROBE_SIDE &&
+        c->wh > PROBE_SIDE) {
+        double probe_bound = AUTO_PROG_OVERHEAD * ((double)PROBE_SIDE * PROBE_SIDE * per_px_bound / PROG_PASSES + fixed_min / 4.0);
+        if (probe_bound <= 0.2 * (c->cap - c->spent)) {
+            auto_window pw_win;
+            float *qa = NULL, *qb = NULL;
+            double qm2;
+            pm_status qs = auto_sub_window(c, PROBE_SIDE, PROBE_SIDE, &pw_win, &qa, &qb, &qm2, err);
+            free(qa), free(qb);
+            if (qs != PM_OK) return qs;
+            auto_opts qo = {0};
+            qo.progressive = true;
+            qo.prog_global = pg_min ? pg_min : 1, qo.prog_caustic = pc_min;
+            qo.photon_rays = c->photon_rays;
+            qo.max_emitted = (uint64_t)fmax(1.0, fixed_min / (4.0 * c->photon_rays));
+            auto_img q = {0};
+            if ((qs = auto_pilot(c->job, &pw_win, "photonmap", 1, c->seed_a ^ 0x2545f4914f6cdd1dULL, &qo, &q, err)) != PM_OK) return qs;
+            double w = AUTO_PROG_OVERHEAD * q.work;
+            c->spent += w, out->work += w, out->wall += q.wall;
+            double meas = q.rays / ((double)PROBE_SIDE * PROBE_SIDE) * PROG_PASSES * PROG_COST_MARGIN;
+            auto_img_free(&q);
+            if (meas < per_px_bound) {
+                pm_stats_decide(c->stt, "auto: progressive photonmap cost probe: %.1f camera rays a pixel a pass (bound %.0f); the pilot is "
+                                "sized at %.1fx that", meas / (PROG_PASSES * PROG_COST_MARGIN), per_px_bound / PROG_PASSES, PROG_COST_MARGIN);
+                per_px_bound = meas;
+            }
+        }
+    }
+    if (!pilot_fit(c, per_px_bound, fixed_min, AUTO_PROG_OVERHEAD, PROG_MIN_SIDE, &sw, &sh, &pw)) {
         out->skip = "over the pilot cap";
         return PM_OK;
     }
@@ -283,8 +319,8 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     if ((st = auto_pilot(c->job, &sub, "photonmap", PROG_PASSES, c->seed_a, &po, &a, err)) != PM_OK ||
         (st = auto_pilot(c->job, &sub, "photonmap", PROG_PASSES, c->seed_b, &po, &b, err)) != PM_OK)
         goto out;
-    out->work = AUTO_PROG_OVERHEAD * (a.work + b.work), out->wall = a.wall + b.wall;
-    c->spent += out->work;
+    out->work += AUTO_PROG_OVERHEAD * (a.work + b.work), out->wall += a.wall + b.wall;
+    c->spent += AUTO_PROG_OVERHEAD * (a.work + b.work);
     out->ran = true;
     double u;
     double d2 = auto_msd(a.img[0], b.img[0], ns, &u);
