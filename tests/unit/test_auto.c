@@ -31,6 +31,7 @@
 
 #include "pm_proto.h"
 #include "pm_render.h"
+#include "integrators/auto_internal.h"
 #include "render_fixture.h"
 
 /* An open diffuse scene: a dark 40 x 40 floor and a box under a 6 x 6 light 2 units up. */
@@ -243,6 +244,63 @@ static void test_visible_light_rim_counts(void **state)
     assert_true(g.rim_cand == 0);
 }
 
+/* The rim probe against its closed form: a light of radiance 4 fills the view right of an edge
+ * through the middle of pixel column 33 (64x64, nothing else in view). Every pixel of that column
+ * is half covered: one sample sees 4 or 0, so its squared error against the pixel's value 2 is
+ * exactly 4 per channel, and the image's rim MSE at 1 sample is 64 * 4 / 64² = 1/16, with both
+ * samplers. Two samples of an aligned (0,2)-sequence block fall one in each half of the pixel:
+ * no error left but the leave-out reference's (the per-pass sampler at 2, path's, which
+ * interleaves two streams, at 4; at 2 its samples are independent: half). No other pixel is
+ * part of the rim; the probe casts only the rays it counts, within its share. */
+static void test_rim_probe_half_covered_column(void **state)
+{
+    /* film x = 33.5 is world x = -5 tan(22.5°) (2·33.5/64 − 1) on the plane z = 0 */
+    const double edge = -5.0 * 0.41421356237 * (67.0 / 64.0 - 1.0);
+    char text[2048];
+    snprintf(text, sizeof text,
+             "{\"camera\": {\"position\": [0, 0, -5], \"look_at\": [0, 0, 0], \"up\": [0, 1, 0], \"fov_y_deg\": 45},"
+             " \"image\": {\"width\": 64, \"height\": 64},"
+             " \"materials\": {\"grey\": {\"type\": \"lambert\", \"albedo\": [0.5, 0.5, 0.5]}},"
+             " \"shapes\": [{\"type\": \"sphere\", \"center\": [0, 0, -50], \"radius\": 0.1, \"material\": \"grey\"}],"
+             " \"lights\": [{\"type\": \"area\", \"shape\": {\"type\": \"quad\", \"origin\": [-100, -100, 0], \"edge1\": [0, 200, 0],"
+             " \"edge2\": [%.9g, 0, 0]}, \"radiance\": [4, 4, 4]}],"
+             " \"render\": {\"spp\": 16, \"seed\": 1}}",
+             100.0 + edge);
+    pm_render_job job;
+    memset(&job, 0, sizeof job);
+    job.scene = parse(text, ".", &job.settings);
+    job.pool = g_pool1;
+    pm_error err = {0};
+    auto_rim r;
+    if (auto_rim_probe(&job, 1.0, 1e5, &r, &err) != PM_OK) fail_msg("rim probe: %s", err.message);
+    assert_true(r.ran);
+    assert_int_equal((int)r.n, 64);
+    for (size_t i = 0; i < r.n; i++) assert_int_equal(r.px[i].x, 33);
+    assert_true(r.work > 0.0 && r.work <= 1e5);
+    for (int kind = 0; kind < 2; kind++) {
+        double m1 = auto_rim_mse(&r, kind, 0, 0, 64, 64, 1.0), m2 = auto_rim_mse(&r, kind, 0, 0, 64, 64, 2.0),
+               m4 = auto_rim_mse(&r, kind, 0, 0, 64, 64, 4.0);
+        print_message("rim kind %d: MSE at 1 sample %.5g (1/16 = 0.0625), at 2 %.3g, at 4 %.3g\n", kind, m1, m2, m4);
+        /* the leave-out reference (the pixel's other samples, of the same stratified streams, so
+         * anti-correlated with the one left out) adds a little: at most 10% */
+        assert_true(m1 > 0.0625 * 0.99 && m1 < 0.0625 * 1.10);
+        if (kind == AUTO_RIM_PATH) {
+            /* path's sampler interleaves two streams: its 2 samples are independent (half the
+             * error), its 4 are 2 + 2 stratified */
+            assert_true(m2 > 0.4 * m1 && m2 < 0.7 * m1);
+            assert_true(m4 < 0.1 * m1);
+        } else {
+            assert_true(m2 < 0.1 * m1);
+        }
+        assert_true(auto_rim_mse(&r, kind, 34, 0, 64, 64, 1.0) == 0.0);
+        /* the column's own MSE, over a region of it alone: 4 */
+        double col = auto_rim_mse(&r, kind, 33, 0, 34, 64, 1.0);
+        assert_true(col > 4.0 * 0.99 && col < 4.0 * 1.10);
+    }
+    auto_rim_free(&r);
+    pm_scene_free((pm_scene *)job.scene);
+}
+
 /* The cap: 5% of the budget at the nominal 4e5 rays/s; without a budget 5% of the path job's
  * work and at most 4e5 rays; a 16x16 1-spp job is too small for any pilot. */
 static void test_pilot_cost_under_cap(void **state)
@@ -299,6 +357,7 @@ int main(void)
         cmocka_unit_test(test_gap_picks_photon_method),
         cmocka_unit_test(test_caustic_picks_photon_method),
         cmocka_unit_test(test_visible_light_rim_counts),
+        cmocka_unit_test(test_rim_probe_half_covered_column),
         cmocka_unit_test(test_black_lights_path),
         cmocka_unit_test(test_pilot_cost_under_cap),
         cmocka_unit_test(test_choice_independent_of_threads),
