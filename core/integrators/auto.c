@@ -5,7 +5,7 @@
  * names the method that actually renders, and the daemon keys and caches photon maps only when
  * photonmap with one set of maps was chosen). This file owns the stages and the choice;
  * auto_pilot.c one pilot render and the statistics of pilot images; auto_predict.c the photon
- * candidates' pilots and predictions.
+ * candidates' pilots and predictions; auto_rim.c the emitter-rim probe.
  *
  * Cost. Everything is measured in counted work, never in wall time, so that the choice (and so
  * the pixels) does not depend on machine load or thread count: rays cast (primary, shadow,
@@ -24,6 +24,9 @@
  *     of that estimate), its layers. If the scene has no specular surface (no caustic paths)
  *     and the direct layer holds most of the light and of path's noise, photon maps could only
  *     smooth the small indirect part: path, and the photon pilots are skipped.
+ *  2b. the rim of emitters in view (auto_rim.c), over the whole image: anti-aliasing noise that
+ *     falls only with camera samples (path's spp, the photon methods' passes) and that the
+ *     centred window rarely sees; every prediction adds the image's rim at its own sample count.
  *  3. the photon candidates (auto_predict.c): sppm; photonmap as it will run — progressive
  *     (photons.progressive on, or auto under a budget: consistent, its error keeps falling) or
  *     with one set of maps (biased: must bound its bias below 2%).

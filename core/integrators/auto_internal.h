@@ -1,7 +1,7 @@
 /* auto_internal.h — internal to the `auto` integrator (not a public header): the pilot's
  * types and constants shared by auto.c (the stages and the choice), auto_pilot.c (one pilot
- * render and the statistics of pilot images) and auto_predict.c (the photon candidates:
- * their pilots and their predicted error at the job). */
+ * render and the statistics of pilot images), auto_predict.c (the photon candidates: their
+ * pilots and their predicted error at the job) and auto_rim.c (the emitter-rim probe). */
 #ifndef PM_AUTO_INTERNAL_H
 #define PM_AUTO_INTERNAL_H
 
