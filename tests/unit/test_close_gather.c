@@ -55,24 +55,9 @@ static void check(int ic)
     pm_scene *s = thin_scene();
     pm_pool *pool = pm_pool_new(2);
     assert_non_null(pool);
-    pm_render_job ref;
-    rf_render_against_path(s, pool, "path", 1024, 0, &ref);
-    assert_int_equal(ref.film.nlayers, 5);
-    double ref_b = rf_layer_mean(&ref.film, 0), ref_i = rf_layer_mean(&ref.film, 4);
-    print_message("path beauty %.5g, indirect %.5g (%.1f%% of beauty)\n", ref_b, ref_i, 100.0 * ref_i / ref_b);
-    assert_true(ref_i > 0.05 * ref_b); /* the case is about indirect light */
-    pm_render_job pm;
-    rf_render_against_path(s, pool, "photonmap", 16, ic, &pm);
-    double b = rf_layer_mean(&pm.film, 0), i = rf_layer_mean(&pm.film, 4);
-    double rb = b / ref_b, ri = i / ref_i;
-    print_message("  photonmap (cache %d): beauty ratio %.4f, indirect ratio %.4f (global radius %.3g)\n", ic, rb, ri,
-                  pm.stats.global_radius);
-    assert_true(pm.stats.global_radius > 2.0f * 0.1f); /* the disc is wider than the rods and spheres */
-    assert_true(fabs(ri - 1.0) < 0.05);
-    assert_true(fabs(rb - 1.0) < 0.01);
-    pm_film_free(&pm.film);
-    pm_photon_maps_free(pm.maps);
-    pm_film_free(&ref.film);
+    rf_means ref = rf_path_reference(s, pool, 0.05); /* the case is about indirect light */
+    float radius = rf_photonmap_against_path(s, pool, ic, ref, 0.05, 0.01);
+    assert_true(radius > 2.0f * 0.1f); /* the disc is wider than the rods and spheres */
     pm_pool_free(pool);
     pm_scene_free(s);
 }

@@ -38,24 +38,13 @@
 #include "pm_proto.h"
 #include "pm_render.h"
 #include "pm_sampling.h"
+#include "render_fixture.h"
 #include "test_scenes.h"
 
 #define NSAMPLES 1000000
 #define NCHI2_TESTS 3
 static int g_chi2_run;
 static double alpha(void) { return ts_sidak(0.01, NCHI2_TESTS); }
-
-static pm_pool *g_pool;
-static int setup(void **state)
-{
-    g_pool = pm_pool_new(2);
-    return g_pool ? 0 : -1;
-}
-static int teardown(void **state)
-{
-    pm_pool_free(g_pool);
-    return 0;
-}
 
 static pm_float2 hash_u2(uint64_t seed, uint64_t i)
 {
@@ -71,16 +60,6 @@ static void expect_fit(const char *what, const double *obs, const double *expct,
     g_chi2_run++;
     printf("  %-34s chi2 = %9.2f  dof = %4d  p = %.4f\n", what, chi2, dof, p);
     if (!(p >= alpha())) fail_msg("%s: chi-square rejects (chi2 %.2f, dof %d, p %.3g < %.3g)", what, chi2, dof, p, alpha());
-}
-
-static pm_scene *build(pm_scene_desc *d)
-{
-    pm_scene *s = NULL;
-    pm_error err;
-    memset(&err, 0, sizeof err);
-    if (pm_scene_build(d, &s, &err) != PM_OK) fail_msg("pm_scene_build: %s (%s)", err.message, err.field);
-    pm_scene_desc_free(d);
-    return s;
 }
 
 /* ---- environments built in C ---- */
@@ -216,7 +195,7 @@ static void test_env_sampling_chi2(void **state)
     pm_scene_desc d;
     memset(&d, 0, sizeof d);
     add_env_image(&d, W, H, sky_texel, f3s(0.0f));
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     const pm_light *l = pm_scene_light(s, 0);
     assert_int_equal(pm_light_get_type(l), PM_LIGHT_ENVIRONMENT);
     assert_false(pm_light_is_delta(l));
@@ -274,7 +253,7 @@ static void test_env_sampling_chi2(void **state)
     /* Uniform: uniform over the sphere (bins of equal solid angle in cos θ × φ). */
     memset(&d, 0, sizeof d);
     add_env_uniform(&d, 2.0f);
-    s = build(&d);
+    s = rf_build(&d);
     l = pm_scene_light(s, 0);
     enum { UZ = 20, UP = 40 };
     double uo[UZ * UP] = {0}, ue[UZ * UP];
@@ -301,7 +280,7 @@ static void test_env_rotation_consistent(void **state)
     pm_scene_desc d;
     memset(&d, 0, sizeof d);
     add_env_image(&d, 32, 16, sky_texel, f3(30.0f, 60.0f, -15.0f));
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     const pm_light *l = pm_scene_light(s, 0);
     int n = 100000, bad = 0;
     for (int i = 0; i < n; i++) {
@@ -331,7 +310,7 @@ static void test_env_convention(void **state)
         pm_scene_desc d;
         memset(&d, 0, sizeof d);
         add_env_image(&d, 8, 4, marker_texel, f3(0.0f, rot ? 90.0f : 0.0f, 0.0f));
-        pm_scene *s = build(&d);
+        pm_scene *s = rf_build(&d);
         assert_true(pm_escaped_radiance(s, up).y == 5.0f);       /* the top row is +Y */
         assert_true(f3_is_zero(pm_escaped_radiance(s, down)));  /* the bottom row -Y */
         /* Ry(90°) maps +X to -Z: (x, y, z) -> (z, y, -x). */
@@ -408,14 +387,14 @@ static void test_env_power_accounting(void **state)
     ts_add_sphere(&d, f3(1.0f, 2.0f, 3.0f), 2.0f, m);
     add_env_uniform(&d, 1.5f);
     ts_set_camera(&d, f3(1, 2, -10), f3(1, 2, 3), f3(0, 1, 0), 30.0f, 8, 8);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     float R = 2.0f * sqrtf(3.0f); /* half the diagonal of the box [-1,3]x[0,4]x[1,5] */
     check_power(s, 0, f3s(1.5f * 4.0f * PM_PI), f3(1, 2, 3), R);
     pm_scene_free(s);
 
     memset(&d, 0, sizeof d);
     add_env_image(&d, 32, 16, sky_texel, f3(10.0f, 20.0f, 30.0f));
-    s = build(&d); /* no geometry: the unit sphere at the origin */
+    s = rf_build(&d); /* no geometry: the unit sphere at the origin */
     check_power(s, 0, image_integral(32, 16, sky_texel), f3s(0.0f), 1.0f);
     pm_scene_free(s);
 }
@@ -433,7 +412,7 @@ static void test_env_photon_flux(void **state)
         ts_set_camera(&d, f3(0, 1, -10), f3(0, 1, 0), f3(0, 1, 0), 30.0f, 8, 8);
         if (img) add_env_image(&d, 32, 16, sky_texel, f3s(0.0f));
         else add_env_uniform(&d, 1.0f);
-        pm_scene *s = build(&d);
+        pm_scene *s = rf_build(&d);
         pm_render_settings rs;
         pm_render_settings_default(&rs);
         rs.photons.global = 200000;
@@ -441,7 +420,7 @@ static void test_env_photon_flux(void **state)
         pm_photon_needs needs = {true, false, false};
         struct pm_photon_maps *maps = NULL;
         pm_error err;
-        assert_int_equal(pm_photon_maps_build(s, &rs.photons, 5, needs, g_pool, NULL, &maps, &err), PM_OK);
+        assert_int_equal(pm_photon_maps_build(s, &rs.photons, 5, needs, g_pool2, NULL, &maps, &err), PM_OK);
         const pm_photon *ph = pm_photon_map_photons(maps->global);
         double direct = 0.0;
         for (size_t i = 0; i < pm_photon_map_count(maps->global); i++)
@@ -457,26 +436,6 @@ static void test_env_photon_flux(void **state)
 }
 
 /* ---- furnace ---- */
-
-static double mean_beauty(const pm_film *f)
-{
-    double s = 0.0;
-    size_t n = (size_t)f->width * f->height * 3;
-    for (size_t i = 0; i < n; i++) s += f->layers[0][i];
-    return s / (double)n;
-}
-
-static void render(pm_render_job *job, const pm_scene *s, const pm_render_settings *rs)
-{
-    memset(job, 0, sizeof *job);
-    job->scene = s;
-    job->settings = *rs;
-    job->pool = g_pool;
-    pm_error err;
-    memset(&err, 0, sizeof err);
-    if (pm_render_run(job, &err) != PM_OK) fail_msg("render: %s: %s", err.field, err.message);
-    assert_int_equal(job->stats.nan_samples, 0);
-}
 
 static bool has_decision(const pm_render_stats *st, const char *needle)
 {
@@ -494,7 +453,7 @@ static pm_scene *furnace_scene(float rho)
     ts_add_sphere(&d, f3s(0.0f), 1.0f, m);
     add_env_uniform(&d, 1.0f);
     ts_set_camera(&d, f3(0, 0, -3), f3(0, 0, 0), f3(0, 1, 0), 20.0f, 16, 16);
-    return build(&d);
+    return rf_build(&d);
 }
 
 static void furnace(const char *integrator, float rho, double tol)
@@ -510,8 +469,8 @@ static void furnace(const char *integrator, float rho, double tol)
     rs.photons.estimate = 200;
     rs.sppm.photons_per_pass = 2000;
     pm_render_job job;
-    render(&job, s, &rs);
-    double got = mean_beauty(&job.film);
+    rf_render(&job, s, &rs, g_pool2);
+    double got = rf_layer_mean(&job.film, 0);
     print_message("furnace %-16s rho %.1f: %.5f (exact %.5f, %+.3f%%)\n", integrator, rho, got, rho,
                   100.0 * (got / rho - 1.0));
     if (!(fabs(got / rho - 1.0) < tol)) fail_msg("%s: radiance %.5f, expected %.5f", integrator, got, rho);
@@ -548,7 +507,7 @@ static void sky_agreement(bool glossy)
     ts_add_sphere(&d, f3s(0.0f), 1.0f, m);
     add_env_image(&d, 32, 16, sky_texel, f3(0.0f, 40.0f, 0.0f));
     ts_set_camera(&d, f3(0, 0.5f, -3), f3(0, 0, 0), f3(0, 1, 0), 20.0f, 16, 16);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     const char *integrators[] = {"direct", "path", "photonmap", "sppm"};
     double ref = 0.0;
     for (int i = 0; i < 4; i++) {
@@ -561,8 +520,8 @@ static void sky_agreement(bool glossy)
         rs.photons.global = 20000;
         rs.sppm.photons_per_pass = 500;
         pm_render_job job;
-        render(&job, s, &rs);
-        double got = mean_beauty(&job.film);
+        rf_render(&job, s, &rs, g_pool2);
+        double got = rf_layer_mean(&job.film, 0);
         if (i == 0) ref = got;
         print_message("image sky, %s sphere: %-10s %.5f (%+.3f%% from direct)\n", glossy ? "glossy" : "diffuse",
                       integrators[i], got, 100.0 * (got / ref - 1.0));
@@ -598,7 +557,7 @@ static pm_scene *room(bool open, bool glass)
     ts_add_point_light(&d, f3(0, 0.5f, 0), f3s(1.0f));
     add_env_uniform(&d, 1.0f);
     ts_set_camera(&d, f3(0, 0, 0.8f), f3(0, 0, -1), f3(0, 1, 0), 60.0f, 8, 8);
-    return build(&d);
+    return rf_build(&d);
 }
 
 static void test_closed_room(void **state)
@@ -621,7 +580,7 @@ static void test_closed_room(void **state)
             rs.photons.global = 2000;
             rs.sppm.photons_per_pass = 500;
             pm_render_job job;
-            render(&job, s, &rs);
+            rf_render(&job, s, &rs, g_pool2);
             if (has_decision(&job.stats, "environment light cannot reach the inside") != closed)
                 fail_msg("%s, %s room: decision %s", integrators[i], open ? "open" : glass ? "glass" : "closed",
                          closed ? "missing" : "wrongly made");
@@ -724,5 +683,5 @@ int main(void)
         cmocka_unit_test(test_env_file_hash_and_errors),
         cmocka_unit_test(test_chi2_count),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, rf_setup, rf_teardown);
 }

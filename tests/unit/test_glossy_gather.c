@@ -54,29 +54,13 @@ static void check_scene(float roughness)
     pm_scene *s = metal_scene(roughness);
     pm_pool *pool = pm_pool_new(2);
     assert_non_null(pool);
-    pm_render_job ref;
-    rf_render_against_path(s, pool, "path", 1024, 0, &ref);
-    assert_int_equal(ref.film.nlayers, 5);
-    double ref_b = rf_layer_mean(&ref.film, 0), ref_i = rf_layer_mean(&ref.film, 4);
-    print_message("roughness %.2f: path beauty %.5g, indirect %.5g (%.1f%% of beauty)\n", roughness, ref_b, ref_i,
-                  100.0 * ref_i / ref_b);
-    assert_true(ref_i > 0.1 * ref_b); /* the case is about indirect light */
-    for (int ic = 0; ic <= 1; ic++) {
-        pm_render_job pm;
-        rf_render_against_path(s, pool, "photonmap", 16, ic, &pm);
-        double b = rf_layer_mean(&pm.film, 0), i = rf_layer_mean(&pm.film, 4);
-        double rb = b / ref_b, ri = i / ref_i;
-        print_message("  photonmap (cache %d): beauty ratio %.4f, indirect ratio %.4f (global radius %.3g)\n", ic, rb, ri, pm.stats.global_radius);
-        /* path's reference is within 0.1% (seeds 1-3 agree to that); photonmap's indirect
-         * with seeds 1-3 read 0.97-1.03 (light sampled at glossy gather hits is noisy), and
-         * at 4x the photons and spp 1.005-1.017 (the floor's own blur at the lookup radius).
-         * Before glossy surfaces were passed: indirect 0.83-0.84, beauty 0.966-0.973. */
-        assert_true(fabs(ri - 1.0) < 0.05);
-        assert_true(fabs(rb - 1.0) < 0.015);
-        pm_film_free(&pm.film);
-        pm_photon_maps_free(pm.maps);
-    }
-    pm_film_free(&ref.film);
+    print_message("roughness %.2f:\n", roughness);
+    rf_means ref = rf_path_reference(s, pool, 0.1); /* the case is about indirect light */
+    /* path's reference is within 0.1% (seeds 1-3 agree to that); photonmap's indirect
+     * with seeds 1-3 read 0.97-1.03 (light sampled at glossy gather hits is noisy), and
+     * at 4x the photons and spp 1.005-1.017 (the floor's own blur at the lookup radius).
+     * Before glossy surfaces were passed: indirect 0.83-0.84, beauty 0.966-0.973. */
+    for (int ic = 0; ic <= 1; ic++) rf_photonmap_against_path(s, pool, ic, ref, 0.05, 0.015);
     pm_pool_free(pool);
     pm_scene_free(s);
 }

@@ -32,22 +32,13 @@
 #include "pm_rng.h"
 #include "pm_sampling.h"
 #include "pm_scene.h"
+#include "render_fixture.h"
 #include "test_scenes.h"
 
 #ifndef N_SAMPLES
 #define N_SAMPLES 400000
 #endif
 enum { N = N_SAMPLES };
-
-static pm_scene *build(pm_scene_desc *d)
-{
-    pm_scene *s = NULL;
-    pm_error err;
-    memset(&err, 0, sizeof err);
-    if (pm_scene_build(d, &s, &err) != PM_OK) fail_msg("pm_scene_build: %s (%s)", err.message, err.field);
-    pm_scene_desc_free(d);
-    return s;
-}
 
 /* Does the ray o + t d (t > 0) hit the sphere (c, r)? */
 static bool hits_sphere(float3 o, float3 d, float3 c, float r)
@@ -167,7 +158,7 @@ static void test_area_and_sphere(void **state)
     pm_light_set3(sl, "center", f3(1.2f, 0.0f, 0.0f));
     pm_light_setf(sl, "radius", 0.3f);
     pm_light_set3(sl, "radiance", f3s(5.0f));
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     check_light(s, 0, f3(0, -0.5f, 0), 0.4f, f3_scale(f3(2, 3, 4), 0.5f * PM_PI));
     check_light(s, 1, f3(0, -0.5f, 0), 0.4f, f3s(5.0f * 4.0f * PM_PI * 0.09f * PM_PI));
     check_surface(s, 0, f3(0.1f, -0.5f, 0.2f));
@@ -193,7 +184,7 @@ static void test_delta_lights(void **state)
     pm_light_desc *dl = ts_add_light(&d, "directional");
     pm_light_set3(dl, "direction", f3(0.3f, -1.0f, 0.2f));
     pm_light_set3(dl, "irradiance", f3s(1.5f));
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     for (int i = 0; i < 3; i++) {
         assert_true(pm_light_is_delta(pm_scene_light(s, i)));
         assert_false(pm_light_projection(pm_scene_light(s, i), NULL));
@@ -231,7 +222,7 @@ static void test_projection_maps(void **state)
     pm_light_set3(sp, "intensity", f3s(3.0f));
     pm_light_setf(sp, "inner_deg", 10.0f);
     pm_light_setf(sp, "outer_deg", 45.0f);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     float R = sqrtf(3.0f) * rho, dist = f3_len(pos); /* the bounding sphere of the sphere's box */
     double sin2 = (double)R * R / ((double)dist * dist), omc = sin2 / (1.0 + sqrt(1.0 - sin2));
     float frac;
@@ -285,7 +276,7 @@ static void test_emissive_shapes(void **state)
     ts_add_disk(&d, f3(0, -1.5f, 0), f3(0, 1, 0), 0.4f, m);
     ts_add_cylinder(&d, f3(0, 0.2f, 2.0f), f3(0, 0.8f, 2.2f), 0.2f, 1, m);
     ts_add_sphere(&d, f3(0, 0, -3.0f), 0.3f, plain); /* does not emit: not a light */
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     assert_int_equal(pm_scene_nlights(s), 5);
     float3 c = f3(0, -0.3f, 0.3f);
     float rho = 0.35f;
@@ -452,7 +443,7 @@ static void test_registry_cases(void **state)
         for (int j = 0; j < 5 && c->p[j].name; j++)
             if (pm_light_set(l, c->p[j].name, c->p[j].v, c->p[j].n) != 0)
                 fail_msg("light_cases[%zu] (%s): no parameter \"%s\" of %d values", i, c->type, c->p[j].name, c->p[j].n);
-        pm_scene *s = build(&d);
+        pm_scene *s = rf_build(&d);
         double power = c->power_fn ? c->power_fn() : c->power;
         int li = pm_scene_nlights(s) - 1;
         check_light(s, li, c->c, c->rho, f3s((float)power));

@@ -29,32 +29,8 @@
 #include "../../core/photon/pm_photon_trace.h"
 #include "pm_light.h"
 #include "pm_render.h"
+#include "render_fixture.h"
 #include "test_scenes.h"
-
-static pm_pool *g_pool1, *g_pool2;
-
-static int setup(void **state)
-{
-    g_pool1 = pm_pool_new(1);
-    g_pool2 = pm_pool_new(2);
-    return g_pool1 && g_pool2 ? 0 : -1;
-}
-static int teardown(void **state)
-{
-    pm_pool_free(g_pool1);
-    pm_pool_free(g_pool2);
-    return 0;
-}
-
-static pm_scene *build(pm_scene_desc *d)
-{
-    pm_scene *s = NULL;
-    pm_error err;
-    memset(&err, 0, sizeof err);
-    if (pm_scene_build(d, &s, &err) != PM_OK) fail_msg("pm_scene_build: %s (%s)", err.message, err.field);
-    pm_scene_desc_free(d);
-    return s;
-}
 
 /* The caustic map of n stored photons, aimed or not; its total power (mean of RGB) and the
  * variance of that total: each emitted path leaves at most one caustic photon in these scenes
@@ -139,7 +115,7 @@ static void test_mirror_sphere_analytic(void **state)
     ts_mat_rgb(&d.materials[mir], "reflectance", 0.8f, 0.8f, 0.8f);
     ts_add_sphere(&d, f3(0, 0, -4), 1.0f, mir);
     ts_add_point_light(&d, f3s(0.0f), f3s(100.0f));
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     double sin2 = 1.0 / 16.0, omega = 2.0 * M_PI * (1.0 - sqrt(1.0 - sin2));
     check_analytic("mirror sphere, point light", s, 0.8 * 100.0 * omega);
     pm_scene_free(s);
@@ -154,7 +130,7 @@ static void test_glass_sphere_analytic(void **state)
     ts_mat_float(&d.materials[glass], "ior", 1.5f);
     ts_add_sphere(&d, f3(1, 2, -5), 1.5f, glass);
     ts_add_point_light(&d, f3s(0.0f), f3s(50.0f));
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     double dist2 = 1.0 + 4.0 + 25.0, sin2 = 2.25 / dist2, omega = 2.0 * M_PI * (1.0 - sqrt(1.0 - sin2));
     check_analytic("glass sphere, point light", s, 50.0 * omega);
     pm_scene_free(s);
@@ -196,7 +172,7 @@ static void test_area_light_equal(void **state)
     pm_scene_desc d;
     specular_objects(&d);
     ts_add_area_light(&d, f3(-3, 6, -3), f3(6, 0, 0), f3(0, 0, 6), f3s(5.0f)); /* emits -y */
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     check_equal("area light (one-sided, large)", s, 20000, 5.0);
     pm_scene_free(s);
 }
@@ -209,7 +185,7 @@ static void test_sphere_light_equal(void **state)
     pm_light_set3(l, "center", f3(2, 5, 1));
     pm_light_setf(l, "radius", 0.7f);
     pm_light_set3(l, "radiance", f3s(20.0f));
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     check_equal("sphere light", s, 20000, 5.0);
     pm_scene_free(s);
 }
@@ -225,7 +201,7 @@ static void test_spot_light_equal(void **state)
     pm_light_set3(l, "intensity", f3s(200.0f));
     pm_light_setf(l, "inner_deg", 5.0f);
     pm_light_setf(l, "outer_deg", 20.0f);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     /* the spot's cone is already narrow: aiming gains less */
     check_equal("spot light (falloff across the objects)", s, 20000, 1.15);
     pm_scene_free(s);
@@ -238,7 +214,7 @@ static void test_directional_light_equal(void **state)
     pm_light_desc *l = ts_add_light(&d, "directional");
     pm_light_set3(l, "direction", f3_norm(f3(0.3f, -1, 0.2f)));
     pm_light_set3(l, "irradiance", f3s(3.0f));
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     check_equal("directional light (discs)", s, 20000, 50.0);
     pm_scene_free(s);
 }
@@ -248,7 +224,7 @@ static void test_aimed_deterministic(void **state)
     pm_scene_desc d;
     specular_objects(&d);
     ts_add_point_light(&d, f3(0, 5, 0), f3s(30.0f));
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     struct pm_photon_maps *m1 = NULL, *m2 = NULL;
     caustic_total a1 = caustic_map(s, true, 10000, g_pool1, &m1);
     caustic_total a2 = caustic_map(s, true, 10000, g_pool2, &m2);
@@ -337,7 +313,7 @@ static void test_seen_point_light(void **state)
     pm_scene_desc d;
     seen_scene(&d);
     ts_add_point_light(&d, f3(5, 30, 5), f3s(1000.0f));
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     check_seen("point light", s);
     pm_scene_free(s);
 }
@@ -347,7 +323,7 @@ static void test_seen_area_light(void **state)
     pm_scene_desc d;
     seen_scene(&d);
     ts_add_area_light(&d, f3(-20, 40, -20), f3(40, 0, 0), f3(0, 0, 40), f3s(2.0f));
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     check_seen("area light", s);
     pm_scene_free(s);
 }
@@ -359,7 +335,7 @@ static void test_seen_directional_light(void **state)
     pm_light_desc *l = ts_add_light(&d, "directional");
     pm_light_set3(l, "direction", f3_norm(f3(0.2f, -1, 0.3f)));
     pm_light_set3(l, "irradiance", f3s(3.0f));
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     check_seen("directional light", s);
     pm_scene_free(s);
 }
@@ -374,7 +350,7 @@ static void test_seen_spot_and_sphere_lights(void **state)
     pm_light_set3(l, "intensity", f3s(800.0f));
     pm_light_setf(l, "inner_deg", 30.0f);
     pm_light_setf(l, "outer_deg", 60.0f);
-    pm_scene *s = build(&d);
+    pm_scene *s = rf_build(&d);
     check_seen("spot light", s);
     pm_scene_free(s);
     seen_scene(&d);
@@ -382,7 +358,7 @@ static void test_seen_spot_and_sphere_lights(void **state)
     pm_light_set3(l, "center", f3(-10, 25, 10));
     pm_light_setf(l, "radius", 3.0f);
     pm_light_set3(l, "radiance", f3s(5.0f));
-    s = build(&d);
+    s = rf_build(&d);
     check_seen("sphere light", s);
     pm_scene_free(s);
 }
@@ -397,5 +373,5 @@ int main(void)
         cmocka_unit_test(test_seen_point_light),       cmocka_unit_test(test_seen_area_light),
         cmocka_unit_test(test_seen_directional_light), cmocka_unit_test(test_seen_spot_and_sphere_lights),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, rf_setup, rf_teardown);
 }
