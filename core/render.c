@@ -200,10 +200,12 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
         job->stats.rays.shadow_skipped += threads[t].rays.shadow_skipped;
     }
     job->stats.total_s = secs_since(t_start);
-    pm_render_set_meta(job);
     st = PM_OK;
 done:
     if (it->cleanup) it->cleanup(&rc);
+    /* The metadata after the integrator's cleanup: the decisions it makes there from counters
+     * summed over the whole render (photonmap's near gather hits) reach the file too. */
+    if (st == PM_OK) pm_render_set_meta(job);
     free(threads);
     free(nan_counts);
     free(neg_counts);

@@ -339,10 +339,11 @@ static void cleanup(pm_render_ctx *rc)
     pm_pm_data *d = rc->data;
     uint64_t hits = d ? atomic_load(&d->fg_hits) : 0, close = d ? atomic_load(&d->fg_close) : 0;
     if (hits > 0)
-        pm_stats_decide(&rc->job->stats, "final gathering: %.2f%% of %llu diffuse gather hits (%llu) were nearer than twice "
-                        "the lookup radius (%.3g): passed by one more bounce (at most %d per ray), not read from the map",
-                        100.0 * (double)close / (double)hits, (unsigned long long)hits, (unsigned long long)close,
-                        (double)(PM_FG_PASS_RADII * d->maps->global_radius), PM_FG_CLOSE_DEPTH);
+        /* at most 159 characters with a 10-digit count (a decision's room) */
+        pm_stats_decide(&rc->job->stats, "final gathering: %.2f%% of %llu diffuse gather hits within %.3g (%gx the lookup "
+                        "radius) passed by a bounce (at most %d a ray), not read from the map",
+                        100.0 * (double)close / (double)hits, (unsigned long long)hits,
+                        (double)(PM_FG_PASS_RADII * d->maps->global_radius), (double)PM_FG_PASS_RADII, PM_FG_CLOSE_DEPTH);
     pm_pm_cleanup(rc);
 }
 

@@ -451,6 +451,12 @@ static void test_scene_analysis(void **state)
     rf_render(&job, s, &rs, g_pool2);
     assert_true(has_decision(&job.stats, "skipped caustic map"));
     assert_true(has_decision(&job.stats, "no refraction"));
+    /* The film's metadata (the EXR header) carries every decision, also those the integrator
+     * notes at the end from the render's counters (the near gather hits' share). */
+    assert_true(has_decision(&job.stats, "diffuse gather hits within"));
+    const char *meta = pm_film_get_meta(&job.film, "decisions");
+    assert_non_null(meta);
+    for (int i = 0; i < job.stats.ndecisions; i++) assert_non_null(strstr(meta, job.stats.decisions[i]));
     assert_non_null(job.maps);
     assert_null(job.maps->caustic);
     pm_film_free(&job.film);
