@@ -178,7 +178,7 @@ void pm_pm_note_aim(pm_render_stats *st, const struct pm_photon_maps *m, const p
                         m->aim_fraction);
         pm_stats_decide(st, "caustic map: %.3g photons stored per emitted one%s, %llu emitted for it", per, cmp,
                         (unsigned long long)m->emitted_caustic);
-    } else if (m->emitted_caustic && m->aim_spheres == 0 && m->aim_shapes == 0 && m->emitted_unaimed) {
+    } else if (m->emitted_caustic && m->emitted_unaimed && (!ps->caustic_aim || (m->aim_spheres == 0 && m->aim_shapes == 0))) {
         pm_stats_decide(st, "caustic photons not aimed (%s): the caustic map stores %.3g per emitted photon",
                         ps->caustic_aim ? "no specular shape to aim at" : "photons.caustic_aim off",
                         (double)nc / (double)m->emitted_caustic);
