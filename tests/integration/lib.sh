@@ -2,7 +2,7 @@
 # and binaries, a private temporary directory removed on exit, the ok/bad/skip counters and
 # the last line run-integration.sh reads, bounded command runs, JSON field access (python3, no
 # jq), and one photond on a free loopback port (start, stop, requests, job waits). Daemons it
-# started are killed on exit.
+# started are killed on exit. exr_meta reads an EXR's metadata.
 #
 #   . "$(dirname "$0")/lib.sh"
 #   lib_init NAME [TOOL...]   # cd to the tree; TMP=/tmp/NAME.XXXXXX; requires the TOOLs
@@ -92,6 +92,19 @@ try:
     d=json.load(open(sys.argv[1])); v=eval(sys.argv[2])
     print(json.dumps(v) if isinstance(v,(dict,list,bool)) or v is None else v)
 except Exception: print("")' "$1" "$2"; }
+
+# exr_meta FILE KEY: the string attribute KEY (photond writes the film's metadata as
+# "photond:KEY") of an EXR's first header, read from the file format itself (OpenEXR's header:
+# name NUL type NUL int32 size value..., ended by an empty name); status 1 if it is not there.
+exr_meta() { python3 -c 'import struct,sys
+b=open(sys.argv[1],"rb").read()
+if b[:4]!=b"\x76\x2f\x31\x01": sys.exit(1)
+i=8
+while i<len(b) and b[i]!=0:
+    j=b.index(0,i); k=b.index(0,j+1); n=struct.unpack("<i",b[k+1:k+5])[0]
+    if b[i:j].decode()==sys.argv[2] and b[j+1:k]==b"string": print(b[k+5:k+5+n].decode()); sys.exit(0)
+    i=k+5+n
+sys.exit(1)' "$1" "$2" 2>/dev/null; }
 
 free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1]); s.close()'; }
 
