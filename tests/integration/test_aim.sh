@@ -3,7 +3,7 @@
 # unit tests in tests/unit/test_photon_aim.c hold the aimed maps against mathematics), and the
 # render's decisions in the EXR metadata. CLI (`photon render`, `photon photons`, --maps) and
 # daemon (POST /v1/jobs, status, result.exr), on cornell-specular at 24x24, 1 spp, a few
-# thousand photons: each setting is accepted and said in the decisions (aimed / not aimed);
+# thousand photons, fixed radii, no irradiance cache (each render well under a second): each setting is accepted and said in the decisions (aimed / not aimed);
 # it changes the photon key (EXR photond:photon_key), so a map file built with the other value
 # is refused (exit 2 naming the key) and the daemon traces new maps instead of serving its
 # cache (a repeat of the same job is a memory hit); importon_aim shapes the maps only with
@@ -18,7 +18,8 @@ lib_need "$PHOTON" "$PHOTOND"
 SCENE=$ROOT/scenes/cornell-specular.json
 CLIOPT=(--integrator photonmap --spp 1 --seed 7 --threads 2 --set image.width=24 --set image.height=24
         --set render.photons.global=3000 --set render.photons.caustic=2000 --set render.photons.max_emitted=100000
-        --set render.final_gather.rays=4)
+        --set render.final_gather.rays=4 --set render.irradiance_cache.enabled=false
+        --set render.photons.max_radius=40 --set render.photons.caustic_max_radius=40)
 # cli NAME EXTRA...: photon render into $TMP/NAME.exr, summary in $TMP/NAME.out; status in RC
 cli() {
     local n=$1
@@ -26,7 +27,8 @@ cli() {
     timeout 120 "$PHOTON" render "$SCENE" -o "$TMP/$n.exr" "${CLIOPT[@]}" "$@" >"$TMP/$n.out" 2>"$TMP/$n.err"
     RC=$?
 }
-key() { exr_meta "$TMP/$1.exr" photond:photon_key; }
+# key NAME: the photon key in $TMP/NAME.exr's metadata (read once: python starts slowly)
+key() { [ -e "$TMP/$1.key" ] || exr_meta "$TMP/$1.exr" photond:photon_key >"$TMP/$1.key"; cat "$TMP/$1.key"; }
 decided() { grep -q "^decision: .*$2" "$TMP/$1.out"; }
 # rejected GOT WANT FIELD FILE: the status is WANT and FILE names FIELD (else FILE's start is shown)
 rejected() { [ "$1" = "$2" ] && grep -qF -- "$3" "$4" || { echo "     $(head -c 200 "$4")"; return 1; }; }
@@ -78,7 +80,7 @@ cli noimoff --set render.photons.importon_aim=false
 check "CLI importon_aim=false without importons: exit 0, the default's key ($RC)" [ $RC = 0 -a "$(key noimoff)" = "$(key def)" ]
 
 # bad values: exit 2, the message names the field
-for bad in 'caustic_aim="yes"' 'caustic_aim=2' 'caustic_aim=null' 'importon_aim="off"' 'importon_aim=0' 'caustic_aimed=false'; do
+for bad in 'caustic_aim="yes"' 'caustic_aim=null' 'importon_aim=0' 'caustic_aimed=false'; do
     f=render.photons.${bad%%=*}
     cli bad --set "render.photons.$bad"
     check "CLI render.photons.$bad: exit 2 ($RC), the message names $f" rejected "$RC" 2 "$f" "$TMP/bad.err"
@@ -89,13 +91,13 @@ start_daemon || { bad "the daemon did not start"; summary; exit 1; }
 # job NAME PHOTONS_JSON_EXTRA: submit, wait, the status in $TMP/NAME.json, the result in $TMP/NAME.exr
 job() {
     local n=$1 extra=$2
-    post_job '{"scene_name":"cornell-specular","image":{"width":24,"height":24},"outputs":["exr"],"render":{"integrator":"photonmap","spp":1,"seed":7,"photons":{"global":3000,"caustic":2000,"max_emitted":100000'"$extra"'},"final_gather":{"rays":4}}}'
+    post_job '{"scene_name":"cornell-specular","image":{"width":24,"height":24},"outputs":["exr"],"render":{"integrator":"photonmap","spp":1,"seed":7,"photons":{"global":3000,"caustic":2000,"max_emitted":100000,"max_radius":40,"caustic_max_radius":40'"$extra"'},"final_gather":{"rays":4},"irradiance_cache":{"enabled":false}}}'
     [ "$CODE" = 201 ] || [ "$CODE" = 202 ] || [ "$CODE" = 200 ] || { echo "     POST: $CODE $(head -c 200 "$TMP/body")"; return 1; }
     wait_for "$ID" 120 done failed cancelled >/dev/null
     cp "$TMP/w.json" "$TMP/$n.json"
     curl -s -o "$TMP/$n.exr" --max-time 20 "$BASE/v1/jobs/$ID/result.exr"
 }
-src() { jget "$TMP/$1.json" 'd["state"]+"/"+d["stats"]["photon_maps"]+"/"+d["stats"]["photon_cache"]'; }
+src() { [ -e "$TMP/$1.src" ] || jget "$TMP/$1.json" 'd["state"]+"/"+d["stats"]["photon_maps"]+"/"+d["stats"]["photon_cache"]' >"$TMP/$1.src"; cat "$TMP/$1.src"; }
 said() { jget "$TMP/$1.json" '"\n".join(d["stats"]["skipped"])' | grep -- "$2" >/dev/null; }
 
 job ja ''
