@@ -9,6 +9,7 @@
 #include <stdint.h>
 
 #include "pm_error.h"
+#include "pm_limits.h"
 
 enum { PM_MAX_LAYERS = 8, PM_LAYER_NAME_LEN = 32 };
 
@@ -21,7 +22,7 @@ typedef struct {
     /* metadata written into output files: key/value strings */
     int nmeta;
     char meta_keys[32][64];
-    char meta_values[32][2048]; /* room for the render's decisions (render_meta.c) */
+    char meta_values[32][PM_META_VALUE_BYTES]; /* room for the render's decisions (render_meta.c) */
 } pm_film;
 
 pm_status pm_film_init(pm_film *f, int full_w, int full_h, int x0, int y0, int w, int h,

@@ -35,6 +35,9 @@
 #define PM_LIGHT_PARAM_BYTES 384
 
 /* Textures per scene and pixels per image texture (stored as float RGB: 16 Mpixel = 192 MB). */
+/* One metadata value of a film (EXR header attribute): room for all of a render's decisions
+ * (PM_MAX_DECISIONS of 160 characters and their separators, render_meta.c). */
+#define PM_META_VALUE_BYTES 4096
 #define PM_MAX_TEXTURES 256
 #define PM_MAX_TEXTURE_PIXELS (16LL * 1024 * 1024)
 

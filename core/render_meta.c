@@ -5,6 +5,9 @@
 
 #include "render_internal.h"
 
+_Static_assert(PM_MAX_DECISIONS * (sizeof ((pm_render_stats *)0)->decisions[0] + 2) <= PM_META_VALUE_BYTES,
+               "the decisions metadata holds every decision");
+
 void pm_render_set_meta(pm_render_job *job)
 {
     const pm_render_settings *rs = &job->settings;
@@ -26,9 +29,9 @@ void pm_render_set_meta(pm_render_job *job)
                          (unsigned long long)st->photons_global, (unsigned long long)st->photons_caustic);
     int skipped = pm_scene_skipped_primitives(job->scene);
     if (skipped) pm_film_set_meta(f, "skipped_primitives", "%d", skipped);
-    char buf[2048] = "";
+    char buf[PM_META_VALUE_BYTES] = "";
     size_t used = 0;
-    for (int i = 0; i < st->ndecisions && used < sizeof buf - 200; i++)
+    for (int i = 0; i < st->ndecisions && used + sizeof st->decisions[0] + 2 < sizeof buf; i++)
         used += (size_t)snprintf(buf + used, sizeof buf - used, "%s%s", i ? "; " : "", st->decisions[i]);
     if (used) pm_film_set_meta(f, "decisions", "%s", buf);
 }
