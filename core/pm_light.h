@@ -57,6 +57,28 @@ bool pm_light_projection(const pm_light *l, float *fraction);
 /* Sample an emitted ray: u1 for the position, u2 for the direction. */
 bool pm_light_sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_float2 u2, pm_light_le_sample *out);
 
+/* ---- emission densities and aimed emission (core/lights/ per type; core/photon/photon_aim.c) ----
+ * How a light's emission can be aimed: NONE (photons only as sample_le draws them, e.g. the
+ * environment; the default of a light type that says nothing); DIRECTION (an origin as
+ * sample_le draws it, then any direction: point, spot, area, sphere, emissive); POSITION (one
+ * direction, the origin any point of an emission plane: directional). */
+typedef enum { PM_LIGHT_AIM_NONE, PM_LIGHT_AIM_DIRECTION, PM_LIGHT_AIM_POSITION } pm_light_aim;
+pm_light_aim pm_light_aim_kind(const pm_light *l);
+/* The density with which pm_light_sample_le produced smp: of smp->dir in solid angle given
+ * smp->p and smp->n (DIRECTION; for NONE lights the marginal density of the direction), or of
+ * smp->p per unit area of the emission plane (POSITION); 0 where the light never emits.
+ * Negative when the light type has no such operation. smp->weight is not read. */
+double pm_light_pdf_le(const pm_light *l, const pm_light_le_sample *smp);
+/* Aimed emission, for DIRECTION and POSITION lights (false for NONE). le_origin: the origin
+ * as sample_le draws it from u1 (p, n; for POSITION the emission plane: a point p of it and the
+ * direction dir). le_toward: what a photon from o toward direction x (DIRECTION) or from point
+ * x of the plane (POSITION) carries, as flux·k: its weight is flux · (float)(k / pdf) for the
+ * density pdf x was drawn with (k: e.g. cos·A of a shape light, 1 for point-like ones); false
+ * when the light emits nothing there. For every sample s of sample_le,
+ * s.weight = le_toward(le_origin, s.dir or s.p) / pm_light_pdf_le(s). */
+bool pm_light_le_origin(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_light_le_sample *o);
+bool pm_light_le_toward(const pm_light *l, const pm_light_le_sample *o, float3 x, rgb *flux, double *k);
+
 /* The environment light (core/lights/environment.c): its index, or -1 when the scene has none. */
 int pm_scene_env_light(const pm_scene *s);
 /* True when the scene analysis found that the environment cannot reach the camera's

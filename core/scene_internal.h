@@ -93,6 +93,17 @@ struct pm_light_ops {
     void (*shape)(const void *prm, pm_shape_desc *d);
     /* Optional: a point of the light the scene's bounds must contain (point, spot: open scenes). */
     bool (*bounds_point)(const void *prm, float3 *p);
+    /* Emission densities and aimed emission (core/photon/photon_aim.c: caustic photons aimed at
+     * the specular shapes, global photons at what the camera sees; pm_light.h tells the contract).
+     * pdf_le: the density with which sample_le produced a sample (of its direction in solid angle
+     * given its origin, or, for PM_LIGHT_AIM_POSITION, of its origin on the emission plane);
+     * every light has one (tests/unit/test_light_emit_pdf.c checks it against a histogram).
+     * aim (PM_LIGHT_AIM_NONE by default: photons are emitted as sample_le draws them) with
+     * le_origin and le_toward for lights that can aim. */
+    double (*pdf_le)(const pm_light *l, const pm_light_le_sample *smp);
+    pm_light_aim aim;
+    bool (*le_origin)(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_light_le_sample *o);
+    bool (*le_toward)(const pm_light *l, const pm_light_le_sample *o, float3 x, rgb *flux, double *k);
 };
 
 /* The registered type (core/lights/lights.def), or NULL. */

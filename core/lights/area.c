@@ -80,4 +80,5 @@ const pm_light_ops pm_area_light_ops = {
     .doc = "a one-sided rectangular area light (visible to camera rays)",
     .sample_li = sample_li, .pdf_li = pdf_li, .le = le, .sample_le = sample_le, .power = power,
     .prepare = prepare, .shape = shape,
+    PM_LIGHT_SHAPE_AIM,
 };

@@ -1,7 +1,8 @@
 /* directional.c — the distant light: irradiance E from one direction. A delta light; shadow
  * rays go to a point past the whole scene. Photons start on a disc perpendicular to the
  * direction, covering the geometry's bounding sphere and placed outside it (prepare),
- * so the emitted power is E times the disc's area. */
+ * so the emitted power is E times the disc's area. Aimed emission (pdf_le, le_origin, le_toward):
+ * any point of the emission plane, with E. */
 #include "light_util.h"
 
 /* The parameters (its table below). */
@@ -36,6 +37,31 @@ static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_flo
     return true;
 }
 
+/* The density of sample_le's origin per unit area of the emission plane: uniform on the disc
+ * (a little slack for rounding at its rim). */
+static double pdf_le(const pm_light *l, const pm_light_le_sample *smp)
+{
+    float3 off = f3_sub(smp->p, l->disc_center);
+    bool on_disc = f3_len2(off) <= l->disc_radius * l->disc_radius * 1.0001f;
+    return on_disc ? 1.0 / (M_PI * (double)l->disc_radius * l->disc_radius) : 0.0;
+}
+
+/* Aimed emission (PM_LIGHT_AIM_POSITION): the emission plane (through the disc's centre, normal
+ * the direction), from any point of it with the irradiance. */
+static bool le_origin(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_light_le_sample *o)
+{
+    o->p = l->disc_center;
+    o->n = f3s(0.0f);
+    o->dir = prm_of(l)->direction;
+    return true;
+}
+static bool le_toward(const pm_light *l, const pm_light_le_sample *o, float3 x, rgb *flux, double *k)
+{
+    *flux = prm_of(l)->irradiance;
+    *k = 1.0;
+    return true;
+}
+
 static rgb power(const pm_light *l, const pm_scene *s)
 {
     return f3_scale(prm_of(l)->irradiance, PM_PI * l->disc_radius * l->disc_radius);
@@ -64,4 +90,5 @@ const pm_light_ops pm_directional_light_ops = {
     .name = "directional", .params = params, .params_size = sizeof(directional_params), .delta = true,
     .doc = "a distant light: parallel rays from one direction",
     .sample_li = sample_li, .sample_le = sample_le, .power = power, .prepare = prepare,
+    .pdf_le = pdf_le, .aim = PM_LIGHT_AIM_POSITION, .le_origin = le_origin, .le_toward = le_toward,
 };

@@ -138,4 +138,5 @@ static rgb power(const pm_light *l, const pm_scene *s) { return pm_light_diffuse
 /* Not described (no name): the build makes one for every shape whose material emits. */
 const pm_light_ops pm_emissive_light_ops = {
     .sample_li = sample_li, .pdf_li = pdf_li, .le = le, .sample_le = sample_le, .power = power,
+    PM_LIGHT_SHAPE_AIM,
 };

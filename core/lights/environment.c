@@ -212,6 +212,13 @@ static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_flo
     return f3_is_finite(out->weight);
 }
 
+/* The density of sample_le's direction (the sky is at -dir): pdf_dir, whatever the origin. */
+static double pdf_le(const pm_light *l, const pm_light_le_sample *smp)
+{
+    const env_data *e = l->priv;
+    return e && !e->blocked ? (double)pdf_dir(e, f3_neg(smp->dir)) : 0.0;
+}
+
 static rgb power(const pm_light *l, const pm_scene *s)
 {
     const env_data *e = l->priv;
@@ -301,7 +308,7 @@ const pm_light_ops pm_environment_light_ops = {
     .delta = false, .infinite = true,
     .doc = "light from infinitely far away in every direction: uniform radiance or a lat-long image",
     .sample_li = sample_li, .pdf_li = pdf_li, .le = le, .sample_le = sample_le, .power = power,
-    .prepare = prepare, .release = release,
+    .prepare = prepare, .release = release, .pdf_le = pdf_le, /* not aimed (PM_LIGHT_AIM_NONE) */
 };
 
 /* ---- public ---- */

@@ -44,6 +44,38 @@ static inline bool pm_light_emit_cosine(pm_light_le_sample *out, float3 n, pm_fl
     return true;
 }
 
+/* Aimed emission of shape lights (area, sphere, emissive; pm_light_ops.le_origin/le_toward/
+ * pdf_le): the origin as sample_le draws it (uniform by area), the cosine density of its
+ * direction, and Le·cos toward d with k = cos·A (the weight Le·cos / (1/A · pdf)). */
+static inline bool pm_light_shape_le_origin(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_light_le_sample *o)
+{
+    const pm_float2 mid = {0.5f, 0.5f};
+    return l->area > 0.0f && l->ops->sample_le(l, s, u1, mid, o);
+}
+static inline double pm_light_cosine_pdf_le(const pm_light *l, const pm_light_le_sample *smp)
+{
+    double c = f3_dot(smp->dir, smp->n);
+    return c > 0.0 ? c / M_PI : 0.0;
+}
+static inline bool pm_light_shape_le_toward(const pm_light *l, const pm_light_le_sample *o, float3 d, rgb *flux, double *k)
+{
+    float cos_l = f3_dot(d, o->n);
+    if (cos_l <= 0.0f) return false;
+    *flux = l->ops->le(l, o->p, o->n, d);
+    *k = (double)cos_l * l->area;
+    return true;
+}
+#define PM_LIGHT_SHAPE_AIM                                                                                    \
+    .pdf_le = pm_light_cosine_pdf_le, .aim = PM_LIGHT_AIM_DIRECTION, .le_origin = pm_light_shape_le_origin, \
+    .le_toward = pm_light_shape_le_toward
+
+/* Density of a direction d uniform in the cone around axis with 1 - cos θmax = omc. */
+static inline double pm_light_cone_pdf(float3 axis, double omc, float3 d)
+{
+    float3 e = f3_sub(d, axis);
+    return 0.5 * (double)f3_len2(e) <= omc ? 1.0 / (2.0 * M_PI * omc) : 0.0;
+}
+
 /* The power of a surface emitting radiance Le uniformly on one side: Le · A · π. */
 static inline rgb pm_light_diffuse_power(rgb radiance, float area) { return f3_scale(radiance, area * PM_PI); }
 

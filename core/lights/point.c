@@ -2,7 +2,8 @@
  * Emission is uniform on the sphere of directions, or, when the light is outside the scene's
  * bounding sphere (a projection map, set by prepare), uniform in the cone that sphere
  * subtends, each photon carrying I times the cone's solid angle: no photon is wasted on
- * directions that cannot hit anything, and the emitted power stays exact. */
+ * directions that cannot hit anything, and the emitted power stays exact. Aimed emission
+ * (pdf_le, le_origin, le_toward): any direction from the position, with the intensity. */
 #include "light_util.h"
 
 /* The parameters (its table below). */
@@ -43,6 +44,30 @@ static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_flo
     return true;
 }
 
+/* The density of sample_le's direction: uniform in the projection cone, else on the sphere. */
+static double pdf_le(const pm_light *l, const pm_light_le_sample *smp)
+{
+    return l->proj ? pm_light_cone_pdf(l->proj_frame.n, l->proj_omc, smp->dir) : 1.0 / (4.0 * M_PI);
+}
+
+/* Aimed emission: from the position toward any direction x with the intensity there. */
+static bool le_origin(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_light_le_sample *o)
+{
+    o->p = prm_of(l)->position;
+    o->n = f3s(0.0f);
+    o->dir = f3s(0.0f);
+    return true;
+}
+static bool le_toward(const pm_light *l, const pm_light_le_sample *o, float3 x, rgb *flux, double *k)
+{
+    /* The intensity toward x: the irradiance at unit distance along it. */
+    pm_light_li_sample li;
+    if (!sample_li(l, f3_add(o->p, x), (pm_float2){0.5f, 0.5f}, &li)) return false;
+    *flux = li.li;
+    *k = 1.0;
+    return true;
+}
+
 static rgb power(const pm_light *l, const pm_scene *s) { return f3_scale(prm_of(l)->intensity, 4.0f * PM_PI); }
 
 static pm_status prepare(pm_light *l, const pm_scene *s, int index, pm_error *err)
@@ -66,5 +91,6 @@ const pm_light_ops pm_point_light_ops = {
     .name = "point", .params = params, .params_size = sizeof(point_params), .delta = true,
     .doc = "an isotropic point light",
     .sample_li = sample_li, .sample_le = sample_le, .power = power, .prepare = prepare,
-    .bounds_point = bounds_point,
+    .bounds_point = bounds_point, .pdf_le = pdf_le, .aim = PM_LIGHT_AIM_DIRECTION, .le_origin = le_origin,
+    .le_toward = le_toward,
 };

@@ -104,4 +104,5 @@ const pm_light_ops pm_sphere_light_ops = {
     .doc = "a spherical area light",
     .sample_li = sample_li, .pdf_li = pdf_li, .le = le, .sample_le = sample_le, .power = power,
     .shape = shape,
+    PM_LIGHT_SHAPE_AIM,
 };

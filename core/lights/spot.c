@@ -2,7 +2,8 @@
  * outside the outer cone, and a smoothstep in cos θ between (as pbrt does). A delta light.
  * Emission samples directions uniformly in the outer cone, or in the cone subtending the scene's
  * bounding sphere when that is narrower (projection map, see prepare); the falloff
- * is the photon's weight. */
+ * is the photon's weight. Aimed emission (pdf_le, le_origin, le_toward): any direction from the
+ * position, with the intensity and falloff there. */
 #include "light_util.h"
 
 /* The parameters (its table below). */
@@ -49,6 +50,31 @@ static bool sample_le(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_flo
     return true;
 }
 
+/* The density of sample_le's direction: uniform in the projection cone, else in the outer cone
+ * (1 - cos θ as prepare recorded it). */
+static double pdf_le(const pm_light *l, const pm_light_le_sample *smp)
+{
+    return l->proj ? pm_light_cone_pdf(l->proj_frame.n, l->proj_omc, smp->dir)
+                   : pm_light_cone_pdf(l->frame.n, l->proj_full_omc, smp->dir);
+}
+
+/* Aimed emission: from the position toward any direction x with the intensity (falloff) there. */
+static bool le_origin(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_light_le_sample *o)
+{
+    o->p = prm_of(l)->position;
+    o->n = f3s(0.0f);
+    o->dir = f3s(0.0f);
+    return true;
+}
+static bool le_toward(const pm_light *l, const pm_light_le_sample *o, float3 x, rgb *flux, double *k)
+{
+    pm_light_li_sample li; /* the irradiance at unit distance along x: the intensity there */
+    if (!sample_li(l, f3_add(o->p, x), (pm_float2){0.5f, 0.5f}, &li)) return false;
+    *flux = li.li;
+    *k = 1.0;
+    return true;
+}
+
 /* ∫ falloff dω = 2π [(1 - cos_inner) + (cos_inner - cos_outer)/2]: the smoothstep averages 1/2. */
 static rgb power(const pm_light *l, const pm_scene *s)
 {
@@ -87,5 +113,6 @@ const pm_light_ops pm_spot_light_ops = {
     .name = "spot", .params = params, .params_size = sizeof(spot_params), .delta = true,
     .doc = "a spot light: a point light limited to a cone with a smooth edge",
     .sample_li = sample_li, .sample_le = sample_le, .power = power, .prepare = prepare,
-    .bounds_point = bounds_point,
+    .bounds_point = bounds_point, .pdf_le = pdf_le, .aim = PM_LIGHT_AIM_DIRECTION, .le_origin = le_origin,
+    .le_toward = le_toward,
 };

@@ -7,7 +7,9 @@
  * inside that union: sampling only there, with each photon's power divided by the density it
  * was actually emitted with (the mixture of the cones or discs), keeps the caustic map an
  * unbiased estimate while no photon is spent on directions that cannot make a caustic.
- * Environment lights emit as usual (their photons still count as aimed emissions). */
+ * What a light can do is its own (pm_light_aim_kind, pm_light_le_origin, pm_light_le_toward,
+ * pm_light_pdf_le: core/lights/); lights that cannot aim (the environment) emit as usual
+ * (their photons still count as aimed emissions). */
 #include <math.h>
 #include <string.h>
 
@@ -160,58 +162,35 @@ static bool sample_discs(const pm_aim *a, float3 o, float3 d, float uc, pm_float
     return dens > 0.0;
 }
 
+/* The light's aimed emission through its own operations (pm_light.h, core/lights/): an origin,
+ * then a direction in the cones (DIRECTION) or a point of the discs on the emission plane
+ * (POSITION), weight flux·k / pdf. Lights that cannot aim (NONE: the environment, a light type
+ * without the operations) emit as usual; their photons still count as aimed emissions. */
 bool pm_aim_sample_le(const pm_aim *a, const pm_light *l, const pm_scene *s, float uc, pm_float2 u1, pm_float2 u2,
                       pm_light_le_sample *out)
 {
-    const pm_float2 mid = {0.5f, 0.5f};
-    switch (l->type) {
-    case PM_LIGHT_ENVIRONMENT: return pm_light_sample_le(l, s, u1, u2, out);
-    case PM_LIGHT_DIRECTIONAL: {
-        /* E and the direction from the light's own queries: sample_li gives -direction and E;
-         * sample_le at the disc's middle gives a point of the emission plane. */
-        pm_light_le_sample c;
-        pm_light_li_sample li;
-        if (!pm_light_sample_le(l, s, mid, mid, &c)) return false;
-        if (!pm_light_sample_li(l, c.p, mid, &li)) return false;
-        double pdf;
+    pm_light_aim kind = pm_light_aim_kind(l);
+    if (kind == PM_LIGHT_AIM_NONE) return pm_light_sample_le(l, s, u1, u2, out);
+    pm_light_le_sample c;
+    if (!pm_light_le_origin(l, s, u1, &c)) return false;
+    double pdf, k;
+    rgb flux;
+    if (kind == PM_LIGHT_AIM_POSITION) {
         if (!sample_discs(a, c.p, c.dir, uc, u1, &out->p, &pdf)) return false;
+        if (!pm_light_le_toward(l, &c, out->p, &flux, &k)) return false;
         out->n = f3s(0.0f);
         out->dir = c.dir;
-        out->weight = f3_scale(li.li, (float)(1.0 / pdf));
+        out->weight = f3_scale(flux, (float)(k / pdf));
         return true;
     }
-    case PM_LIGHT_POINT:
-    case PM_LIGHT_SPOT: {
-        pm_light_le_sample c;
-        if (!pm_light_sample_le(l, s, u1, mid, &c)) return false;
-        double pdf;
-        float3 d;
-        if (!sample_cones(a, c.p, f3s(0.0f), uc, u2, &d, &pdf)) return false;
-        /* The intensity toward d: the light's irradiance at unit distance along d. */
-        pm_light_li_sample li;
-        if (!pm_light_sample_li(l, f3_add(c.p, d), mid, &li)) return false;
-        out->p = c.p;
-        out->n = c.n;
-        out->dir = d;
-        out->weight = f3_scale(li.li, (float)(1.0 / pdf));
-        return !f3_is_zero(out->weight);
-    }
-    default: { /* area, sphere, emissive: a uniform point by area (pdf 1/A), aimed direction */
-        pm_light_le_sample c;
-        if (!(l->area > 0.0f) || !pm_light_sample_le(l, s, u1, mid, &c)) return false;
-        double pdf;
-        float3 d;
-        if (!sample_cones(a, c.p, c.n, uc, u2, &d, &pdf)) return false;
-        float cos_l = f3_dot(d, c.n);
-        if (cos_l <= 0.0f) return false;
-        rgb le = pm_light_le(l, c.p, c.n, d);
-        out->p = c.p;
-        out->n = c.n;
-        out->dir = d;
-        out->weight = f3_scale(le, (float)((double)cos_l * l->area / pdf));
-        return !f3_is_zero(out->weight);
-    }
-    }
+    float3 d;
+    if (!sample_cones(a, c.p, c.n, uc, u2, &d, &pdf)) return false;
+    if (!pm_light_le_toward(l, &c, d, &flux, &k)) return false;
+    out->p = c.p;
+    out->n = c.n;
+    out->dir = d;
+    out->weight = f3_scale(flux, (float)(k / pdf));
+    return !f3_is_zero(out->weight);
 }
 
 /* ---- global photons toward what the camera sees (with importons) ----
@@ -220,35 +199,6 @@ bool pm_aim_sample_le(const pm_aim *a, const pm_light *l, const pm_scene *s, flo
  * emitted Le·cos / (pdf_pos · (alpha · p_own + (1 - alpha) · p_aim)) at the direction (or,
  * for directional lights, the point) it took, so every direction the light emits into keeps
  * a positive density and the global map stays unbiased. */
-
-/* The light's own direction density at d from q (n: the emitter's normal or zero), as its
- * sample_le draws it (core/lights/): cosine for shape lights, uniform in the projection cone or
- * the whole sphere for point lights, in the projection or outer cone for spots. */
-static double own_pdf_dir(const pm_light *l, float3 n, float3 d)
-{
-    switch (l->type) {
-    case PM_LIGHT_POINT:
-    case PM_LIGHT_SPOT: {
-        double omc;
-        const pm_frame *f;
-        if (l->proj) {
-            omc = l->proj_omc;
-            f = &l->proj_frame;
-        } else if (l->type == PM_LIGHT_POINT) {
-            return 1.0 / (4.0 * M_PI);
-        } else { /* the spot's outer cone (1 - cos θ, as its prepare hook recorded it) */
-            omc = l->proj_full_omc;
-            f = &l->frame;
-        }
-        float3 e = f3_sub(d, f->n);
-        return 0.5 * (double)f3_len2(e) <= omc ? 1.0 / (2.0 * M_PI * omc) : 0.0;
-    }
-    default: {
-        double c = f3_dot(d, n);
-        return c > 0.0 ? c / M_PI : 0.0;
-    }
-    }
-}
 
 /* The aimed density at d from q: the mixture of the cones (0 outside every cone). */
 static double cones_pdf(const pm_aim *a, float3 q, float3 n, float3 d)
@@ -294,24 +244,23 @@ static double discs_pdf(const pm_aim *a, float3 o, float3 d, float3 p)
 bool pm_aim_mix_sample_le(const pm_aim *a, float alpha, const pm_light *l, const pm_scene *s, float usel, float uc,
                           pm_float2 u1, pm_float2 u2, pm_light_le_sample *out)
 {
-    if (l->type == PM_LIGHT_ENVIRONMENT || a->n == 0) return pm_light_sample_le(l, s, u1, u2, out);
+    pm_light_aim kind = pm_light_aim_kind(l);
+    if (kind == PM_LIGHT_AIM_NONE || a->n == 0) return pm_light_sample_le(l, s, u1, u2, out);
     bool own = usel < alpha;
-    if (l->type == PM_LIGHT_DIRECTIONAL) {
-        /* Own: uniform on the light's disc (radius disc_radius around disc_center). */
-        double own_dens = 1.0 / (M_PI * (double)l->disc_radius * l->disc_radius);
-        pm_light_le_sample c;
+    if (kind == PM_LIGHT_AIM_POSITION) {
+        /* p_own: the light's density of the origin on its emission plane (o: a point of it). */
+        pm_light_le_sample c, o;
+        if (!pm_light_le_origin(l, s, u1, &o)) return false;
         if (own) {
             if (!pm_light_sample_le(l, s, u1, u2, &c)) return false;
         } else if (!pm_aim_sample_le(a, l, s, uc, u1, u2, &c)) {
             return false;
         }
-        float3 off = f3_sub(c.p, l->disc_center);
-        bool on_disc = f3_len2(off) <= l->disc_radius * l->disc_radius * 1.0001f;
-        double p_own = on_disc ? own_dens : 0.0, p_aim = discs_pdf(a, l->disc_center, c.dir, c.p);
+        double p_own = pm_light_pdf_le(l, &c), p_aim = discs_pdf(a, o.p, c.dir, c.p);
         double mix = alpha * p_own + (1.0 - alpha) * p_aim;
         if (!(mix > 0.0)) return false;
-        /* E from the sample: own weight = E / own_dens, aimed weight = E / p_aim. */
-        rgb E = own ? f3_scale(c.weight, (float)own_dens) : f3_scale(c.weight, (float)p_aim);
+        /* The flux density from the sample: own weight = it / p_own, aimed weight = it / p_aim. */
+        rgb E = f3_scale(c.weight, (float)(own ? p_own : p_aim));
         *out = c;
         out->weight = f3_scale(E, (float)(1.0 / mix));
         return true;
@@ -319,7 +268,7 @@ bool pm_aim_mix_sample_le(const pm_aim *a, float alpha, const pm_light *l, const
     pm_light_le_sample c;
     if (own) {
         if (!pm_light_sample_le(l, s, u1, u2, &c)) return false;
-        double p_own = own_pdf_dir(l, c.n, c.dir);
+        double p_own = pm_light_pdf_le(l, &c);
         if (!(p_own > 0.0)) return false;
         double mix = alpha * p_own + (1.0 - alpha) * cones_pdf(a, c.p, c.n, c.dir);
         *out = c;
@@ -329,7 +278,7 @@ bool pm_aim_mix_sample_le(const pm_aim *a, float alpha, const pm_light *l, const
     if (!pm_aim_sample_le(a, l, s, uc, u1, u2, &c)) return false;
     double p_aim = cones_pdf(a, c.p, c.n, c.dir);
     if (!(p_aim > 0.0)) return false;
-    double mix = alpha * own_pdf_dir(l, c.n, c.dir) + (1.0 - alpha) * p_aim;
+    double mix = alpha * pm_light_pdf_le(l, &c) + (1.0 - alpha) * p_aim;
     *out = c;
     out->weight = f3_scale(c.weight, (float)(p_aim / mix));
     return true;
