@@ -32,6 +32,7 @@ typedef struct {
     int max_depth;            /* safety bound on photon path length */
     uint64_t max_emitted;     /* safety bound on emitted photons */
     int irradiance_stride;    /* precomputed irradiance at every k-th global photon (0: off) */
+    int sparse_support;       /* precomputed records with fewer than k photons: divide by the surface found around them */
     int shadow;               /* build shadow photons (Jensen & Christensen 1995) */
     uint64_t importons;       /* visual importance: importon paths traced from the camera (0: off) */
     int importon_depth;       /* non-specular bounces an importon path is followed */

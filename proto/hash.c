@@ -185,6 +185,8 @@ static int shapes_maps(const pm_param *p, const pm_render_settings *rs)
         return irradiance || ps->max_radius <= 0.0f || ps->importons > 0;
     if (!strcmp(n, "photons.caustic_estimate")) return ps->caustic_max_radius <= 0.0f;
     if (!strcmp(n, "photons.envelope") || !strcmp(n, "photons.filter") || !strcmp(n, "photons.cone_k")) return irradiance;
+    /* only when on, so keys of maps built without it stay as they were */
+    if (!strcmp(n, "photons.sparse_support")) return irradiance && ps->sparse_support;
     return 1;
 }
 

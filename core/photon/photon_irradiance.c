@@ -1,7 +1,8 @@
 /* photon_irradiance.c — precomputed irradiance (Christensen 1999): the irradiance at every
  * stride-th global photon, computed in parallel from the finished global map, stored as a map
  * of records whose power is E (W/m²) and whose direction is the surface normal, which final
- * gathering reads in one lookup on diffuse surfaces. */
+ * gathering reads in one lookup on diffuse surfaces (photons.sparse_support: records whose
+ * lookup finds fewer than k photons divide by the surface found around them). */
 #include <stdlib.h>
 
 #include "photon_trace_internal.h"
@@ -33,6 +34,17 @@ static void irradiance_chunk(void *ctx, int64_t item, int thread_index)
         rgb e = pm_photon_irradiance_region(c->global, x, r->n, c->ps->estimate, c->radius,
                                             c->ps->envelope | PM_ESTIMATE_K_MINUS_1, c->ps->filter, c->ps->cone_k, &reg,
                                             &c->scratch[thread_index]);
+        /* Fewer than k photons within the radius: the disc's area is wrong where the surface does
+         * not fill it (a mesh smaller than the disc: the env bench scene's meshes read 4-16% of
+         * their radiance, issue 16). photons.sparse_support: measure the surface that exists
+         * around x (pm_region_of_scene with support) and divide by its area. */
+        if (c->ps->sparse_support && c->scratch[thread_index].count < c->ps->estimate) {
+            pm_region sup;
+            pm_region_of_scene(&sup, c->scene, x, r->n, c->radius, true);
+            e = pm_photon_irradiance_region(c->global, x, r->n, c->ps->estimate, c->radius,
+                                            c->ps->envelope | PM_ESTIMATE_K_MINUS_1, c->ps->filter, c->ps->cone_k, &sup,
+                                            &c->scratch[thread_index]);
+        }
         c->out[j] = pm_photon_make(x, e, r->n, 0);
         pm_photon_set_normal(&c->out[j], r->n);
     }
