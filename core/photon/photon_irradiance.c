@@ -37,13 +37,18 @@ static void irradiance_chunk(void *ctx, int64_t item, int thread_index)
         /* Fewer than k photons within the radius: the disc's area is wrong where the surface does
          * not fill it (a mesh smaller than the disc: the env bench scene's meshes read 4-16% of
          * their radiance, issue 16). photons.sparse_support: measure the surface that exists
-         * around x (pm_region_of_scene with support) and divide by its area. */
+         * around x (pm_region_of_scene with support) and divide by its area; and leave the
+         * record's own photon out (the record sits on a photon, so the m photons found are that
+         * one plus the others, which alone are the density there: m - 1 of m; the open quad of
+         * tests/unit/test_sparse_records.c read +3.2% with it counted, +0.3% without). */
         if (c->ps->sparse_support && c->scratch[thread_index].count < c->ps->estimate) {
             pm_region sup;
             pm_region_of_scene(&sup, c->scene, x, r->n, c->radius, true);
             e = pm_photon_irradiance_region(c->global, x, r->n, c->ps->estimate, c->radius,
                                             c->ps->envelope | PM_ESTIMATE_K_MINUS_1, c->ps->filter, c->ps->cone_k, &sup,
                                             &c->scratch[thread_index]);
+            int m = c->scratch[thread_index].count;
+            if (m > 1) e = f3_scale(e, (float)(m - 1) / (float)m);
         }
         c->out[j] = pm_photon_make(x, e, r->n, 0);
         pm_photon_set_normal(&c->out[j], r->n);

@@ -8,7 +8,7 @@
  *     radiance); with photons.sparse_support such records measure the surface that exists around them (pm_region_of_scene
  *     with support) and divide by its area;
  *   - a large open quad with the same sparse photons: its discs are filled (the surface goes on),
- *     the records stay at πL.
+ *     the records stay at πL — with the record's own photon left out (counted, it read +3.2%).
  * Each is the mean over ~1000 records of one map (its photon noise ~2%). */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -91,14 +91,14 @@ static void test_small_sphere(void **state)
     double off = records_mean(true, 2000, 0.3f, false, &n);
     print_message("sphere r 0.2, photons.sparse_support off: E = %.4f (%+.1f%%)\n", off, 100.0 * (off / M_PI - 1.0));
     double e = records_mean(true, 2000, 0.3f, true, &n);
-    expect_pi("sphere r 0.2, lookup radius 0.3", e, n, 0.08);
+    expect_pi("sphere r 0.2, lookup radius 0.3", e, n, 0.05);
 }
 
 static void test_open_quad(void **state)
 {
     size_t n;
     double e = records_mean(false, 4000, 0.3f, true, &n);
-    expect_pi("open quad 4 x 4, lookup radius 0.3", e, n, 0.05);
+    expect_pi("open quad 4 x 4, lookup radius 0.3", e, n, 0.02);
 }
 
 int main(void)
