@@ -27,6 +27,8 @@
 #include "pm_light.h"
 #include "pm_sampling.h"
 #include "photon_common.h"
+#include "photon/pm_photon_shrunk.h"
+#include "photon/pm_region_scene.h"
 
 /* Squared radius scale of pass i: s_0² = 1, s_(i+1)² = s_i² (i + 1 + α) / (i + 2). */
 double pm_pm_progressive_scale2(int pass, double alpha)
@@ -58,8 +60,22 @@ typedef struct {
     const pm_shade *sh;
 } brdf_ctx;
 
-/* The shrunk-radius estimate described at the top: reflected radiance toward wo. */
-static rgb prog_estimate(const prog_ctx *c, pm_knn_scratch *ks, const pm_photon_map *map, int k, float max_radius,
+static rgb brdf(void *ctx, float3 wi_world)
+{
+    const brdf_ctx *b = ctx;
+    float3 wi = pm_frame_to_local(&b->sh->frame, wi_world);
+    return b->mat->type->eval(b->mat->params, &b->sh->sctx, b->sh->wo_local, wi);
+}
+
+/* The shrunk-radius estimate described at the top (pm_photon_shrunk.h): reflected radiance
+ * toward wo. The global map's estimate at a gather hit counts only the photons within the
+ * region on this side of what stands on the surface around the hit and divides by that
+ * region's area, as photonmap's gather estimate does (pm_pm_estimate_gather: PM_REGION_SECTORS
+ * + 1 rays cut the disc at walls); the plain disc overstated the area beside every wall and
+ * read low in every pass, which shrinking the radius removes only as fast as r itself falls
+ * (i^((alpha - 1) / 2)): measured on bench-real window -1.8% and gap -3% indirect at 16 passes,
+ * -0.1% and -1.6% with the region. The caustic map keeps the plain disc (as in photonmap). */
+static rgb prog_estimate(const prog_ctx *c, pm_thread_ctx *tc, const pm_photon_map *map, int k, float max_radius,
                          const pm_hit *hit, const pm_shade *sh)
 {
     const pm_photon_settings *ps = &c->rc->settings->photons;
@@ -67,29 +83,16 @@ static rgb prog_estimate(const prog_ctx *c, pm_knn_scratch *ks, const pm_photon_
     float3 wo = pm_frame_to_world(&sh->frame, sh->wo_local);
     if (f3_dot(wo, n) < 0.0f) n = f3_neg(n); /* gather on the side the viewer is on */
     int envelope = ps->envelope == PM_ENVELOPE_DISC ? PM_ENVELOPE_DISC : PM_ENVELOPE_SPHERE;
-    float r2;
-    int found = pm_photon_map_knn_surface(map, hit->p, n, k, max_radius, envelope, ks, &r2);
-    if (found == 0 || !(r2 > 0.0f) || isinf(r2)) return f3s(0.0f);
-    float rr2 = c->s2 * r2, inv = 1.0f / rr2;
-    const pm_photon *ph = pm_photon_map_photons(map);
-    float3 x = hit->p;
-    rgb sum = f3s(0.0f);
-    for (int i = 1; i <= found; i++) {
-        /* strictly inside: the k-th photon (at r0 exactly) only defines the radius */
-        if (!(ks->heap[i].d2 < rr2)) continue;
-        const pm_photon *p = &ph[ks->heap[i].index];
-        if (envelope == PM_ENVELOPE_DISC) { /* the lens of the shrunk disc (pm_photon_map.h) */
-            float dx = p->pos[0] - x.x, dy = p->pos[1] - x.y, dz = p->pos[2] - x.z;
-            float h = dx * n.x + dy * n.y + dz * n.z;
-            float u2 = pm_clampf((dx * dx + dy * dy + dz * dz - h * h) * inv, 0.0f, 1.0f);
-            float lim = PM_DISC_SLACK + PM_DISC_CURVATURE * u2;
-            if (h * h * inv > lim * lim) continue;
-        }
-        float3 wi = pm_frame_to_local(&sh->frame, pm_photon_dir(p));
-        rgb f = hit->mat->type->eval(hit->mat->params, &sh->sctx, sh->wo_local, wi);
-        sum = f3_add(sum, f3_mul(f, pm_photon_power(p)));
+    pm_region reg;
+    const pm_region *rg = NULL;
+    if (map == c->maps->global) {
+        float3 ng = f3_dot(hit->ng, wo) >= 0.0f ? hit->ng : f3_neg(hit->ng);
+        pm_region_of_scene(&reg, c->rc->scene, hit->p, ng, max_radius, false);
+        tc->rays.visibility_rays += PM_REGION_SECTORS + 1;
+        rg = &reg;
     }
-    return f3_scale(sum, 1.0f / (PM_PI * rr2));
+    brdf_ctx b = {hit->mat, sh};
+    return pm_photon_estimate_shrunk(map, hit->p, n, k, max_radius, c->s2, envelope, rg, brdf, &b, &c->scratch[tc->index]);
 }
 
 /* One final-gather ray: radiance from the global map at the first non-specular hit. As in
@@ -120,7 +123,7 @@ static rgb gather_ray(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, const
             delta = 0;
             if (!pm_pm_passes_glossy(hit.mat)) close++, len = 0.0f;
         } else if (pm_material_gathers(hit.mat)) {
-            return f3_add(acc, f3_mul(beta, prog_estimate(c, &c->scratch[tc->index], c->maps->global, c->k_global,
+            return f3_add(acc, f3_mul(beta, prog_estimate(c, tc, c->maps->global, c->k_global,
                                                           c->maps->global_radius, &hit, &sh)));
         } else if (delta >= 0) {
             delta++;
@@ -160,7 +163,7 @@ static void li(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, float3 o, fl
             rgb ld = pm_estimate_direct(rc, tc, s, &hit, &sh, rs->shadow_rays, false);
             rgb lc = f3s(0.0f), lg = f3s(0.0f);
             if (c->use_caustic)
-                lc = prog_estimate(c, &c->scratch[tc->index], c->maps->caustic, rs->photons.caustic_estimate,
+                lc = prog_estimate(c, tc, c->maps->caustic, rs->photons.caustic_estimate,
                                    c->maps->caustic_radius, &hit, &sh);
             if (c->use_global) {
                 pm_sampler gs = pm_sampler_child(s, PM_DOMAIN_GATHER, 0);

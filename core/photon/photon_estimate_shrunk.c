@@ -1,0 +1,37 @@
+/* photon_estimate_shrunk.c — progressive photon mapping's shrunk-radius estimate within a
+ * lookup region (pm_photon_shrunk.h). */
+#include "pm_photon_shrunk.h"
+
+#include "pm_render.h"
+
+rgb pm_photon_estimate_shrunk(const pm_photon_map *map, float3 x, float3 n, int k, float max_radius, float s2,
+                              int envelope, const pm_region *reg, pm_brdf_fn f, void *ctx, pm_knn_scratch *ks)
+{
+    if (envelope != PM_ENVELOPE_DISC) envelope = PM_ENVELOPE_SPHERE;
+    if (reg && !reg->bounded) reg = NULL; /* nothing cut: the plain disc */
+    float r2;
+    int found = pm_photon_map_knn_region(map, x, n, k, max_radius, envelope, reg, ks, &r2);
+    if (found == 0 || !(r2 > 0.0f) || isinf(r2)) return f3s(0.0f);
+    float rr2 = s2 * r2, inv = 1.0f / rr2;
+    const pm_photon *ph = pm_photon_map_photons(map);
+    rgb sum = f3s(0.0f);
+    for (int i = 1; i <= found; i++) {
+        /* strictly inside: the k-th photon (at r0 exactly) only defines the radius */
+        if (!(ks->heap[i].d2 < rr2)) continue;
+        const pm_photon *p = &ph[ks->heap[i].index];
+        if (envelope == PM_ENVELOPE_DISC) { /* the lens of the shrunk disc (pm_photon_map.h) */
+            float dx = p->pos[0] - x.x, dy = p->pos[1] - x.y, dz = p->pos[2] - x.z;
+            float h = dx * n.x + dy * n.y + dz * n.z;
+            float u2 = pm_clampf((dx * dx + dy * dy + dz * dz - h * h) * inv, 0.0f, 1.0f);
+            float lim = PM_DISC_SLACK + PM_DISC_CURVATURE * u2;
+            if (h * h * inv > lim * lim) continue;
+        }
+        rgb c = pm_photon_power(p);
+        if (f) c = f3_mul(c, f(ctx, pm_photon_dir(p)));
+        sum = f3_add(sum, c);
+    }
+    /* the area the photons were counted in: the region's within s r0 (pm_photon_region.h) */
+    float area = reg ? pm_region_area(reg, rr2) : PM_PI * rr2;
+    if (!(area > 0.0f)) return f3s(0.0f);
+    return f3_scale(sum, 1.0f / area);
+}

@@ -1,0 +1,26 @@
+/* pm_photon_shrunk.h — the shrunk-radius estimate of progressive photon mapping (Knaus & Zwicker
+ * 2011) from one pass's photon map, within the region of surface around the query that what
+ * stands on it leaves (pm_photon_region.h), so that a uniform density reads exact beside a wall
+ * in every pass (issue 16: progressive photonmap's indirect light read dark on real scenes). */
+#ifndef PM_PHOTON_SHRUNK_H
+#define PM_PHOTON_SHRUNK_H
+
+#include "pm_photon_map.h"
+#include "pm_photon_region.h"
+
+/* Reflected radiance at x (unit normal n on the viewer's side) from map: the k nearest photons
+ * inside reg (NULL: the whole disc) within max_radius define the base radius r0 (the k-th only
+ * defines it; fewer than k: r0 = max_radius); of those, the photons strictly within s r0
+ * (s2 = s^2 in (0, 1]) are summed with f (the BSDF toward the viewer for a photon's world
+ * direction) and their power, and divided by the area of reg within s r0 (pi s^2 r0^2 without
+ * a region), A(s r0). For a uniform density rho over the region this is exact in expectation
+ * for any s: given r0, the k - 1 nearer photons are uniform over the region within r0, so
+ * (k - 1) A(s r0) / A(r0) of them fall within s r0 on average, and E[(k - 1) / A(r0)] = rho (the
+ * area A(r) maps the photons to a 1-D Poisson process); with fewer than k the count within
+ * s max_radius is Poisson with mean rho A(s max_radius). Without the region the disc's area
+ * overstates A next to a wall and the estimate reads low there, in every pass (half, on the
+ * wall's foot). envelope: PM_ENVELOPE_SPHERE or PM_ENVELOPE_DISC (its lens). */
+rgb pm_photon_estimate_shrunk(const pm_photon_map *map, float3 x, float3 n, int k, float max_radius, float s2,
+                              int envelope, const pm_region *reg, pm_brdf_fn f, void *ctx, pm_knn_scratch *ks);
+
+#endif
