@@ -6,8 +6,19 @@
  *      streams per pass), stored at their non-specular hits after the first one, in a photon
  *      map built for this pass only (memory stays bounded);
  *   3. gather: each visible point sums f·Φ of the photons within its radius R (tree order, so
- *      the sum is deterministic), then the pixel's statistics shrink the radius:
+ *      the sum is deterministic) inside the region of its surface there (pm_photon_region.h:
+ *      the disc cut by PM_REGION_SECTORS tangent-plane rays at what stands on the surface and
+ *      where the surface ends), scaled by π R² / A(R) for the region's area A(R), so that
+ *      τ/(π R²) below divides this pass's flux by the area it was gathered over; then the
+ *      pixel's statistics shrink the radius:
  *      N' = N + αM, R'² = R²·N'/(N + M), τ' = (τ + Φ)·R'²/R².
+ *      Without the region, a visible point beside a wall or on a strip narrower than 2R (a door
+ *      jamb) divided by the whole disc and read low by up to half, a bias that falls only as
+ *      fast as R (issue 16, 16 passes, seed 1, indirect against the references: bench-real
+ *      gap -4.5%, floor -3.6%, window -1.0%; cut at walls only -3.4%, window -0.2%; cut at
+ *      walls and where the surface ends +0.7%, -0.2%, +1.2%, the window's change at its
+ *      jambs and sill, the rest the run's noise). The region costs 17 rays per pixel and pass
+ *      (up to PM_REGION_SECTORS (1 + PM_REGION_BISECT) more where the surface ends).
  * The pixel's radiance after k passes is Ld/k + τ/(π R² k). Caustic photons (paths L S+ D)
  * feed the caustic layer, the others the indirect layer; what is seen through specular
  * surfaces goes to the specular layer, as in the other integrators. render.spp is the number
@@ -21,10 +32,13 @@
 #include "pm_light.h"
 #include "pm_sampling.h"
 #include "pm_integrator.h"
+#include "photon/pm_photon_region.h"
+#include "photon/pm_region_scene.h"
 
 typedef struct {
     /* this pass's visible point */
     float3 p, n, wo;     /* wo: world direction toward the eye */
+    float3 ng;           /* geometric normal on the side of wo */
     const pm_material *mat;
     pm_shade sh;
     rgb beta;
@@ -72,6 +86,7 @@ static pm_chain_next eye_visible(void *ctx, pm_sampler *s, const pm_hit *hit, co
     sp->p = hit->p;
     sp->n = sh->frame.n;
     sp->wo = wo;
+    sp->ng = f3_dot(hit->ng, wo) >= 0.0f ? hit->ng : f3_neg(hit->ng);
     sp->mat = hit->mat;
     sp->sh = *sh;
     sp->beta = beta;
@@ -107,6 +122,7 @@ static void eye_row(void *ctx, int64_t row, int thread_index)
 
 typedef struct {
     const sppm_pixel *sp;
+    const pm_region *reg;
     rgb phi_c, phi_i;
     double m;
 } gather_acc;
@@ -117,6 +133,7 @@ static void visit_photon(void *ctx, const pm_photon *p, uint32_t index, float d2
     float3 wi = pm_photon_dir(p);
     if (f3_dot(wi, g->sp->n) <= 0.0f) return; /* arrived from behind */
     if (!pm_photon_on_surface(p, g->sp->p, g->sp->n)) return; /* another surface (e.g. a thin wall's far side) */
+    if (g->reg && !pm_region_contains(g->reg, p->pos[0] - g->sp->p.x, p->pos[1] - g->sp->p.y, p->pos[2] - g->sp->p.z)) return;
     float3 wl = pm_frame_to_local(&g->sp->sh.frame, wi);
     rgb f = g->sp->mat->type->eval(g->sp->mat->params, &g->sp->sh.sctx, g->sp->sh.wo_local, wl);
     rgb c = f3_mul(f, pm_photon_power(p));
@@ -134,8 +151,20 @@ static void gather_row(void *ctx, int64_t row, int thread_index)
         size_t i = (size_t)y * f->width + x;
         sppm_pixel *sp = &c->px[i];
         if (sp->valid && c->map) {
-            gather_acc g = {sp, f3s(0), f3s(0), 0.0};
-            pm_photon_map_range(c->map, sp->p, sqrtf(sp->r2), visit_photon, &g);
+            /* the region of surface around the visible point within R (see the top) */
+            pm_region reg;
+            float R = sqrtf(sp->r2), wreg = 1.0f;
+            gather_acc g = {sp, NULL, f3s(0), f3s(0), 0.0};
+            pm_region_of_scene(&reg, c->rc->scene, sp->p, sp->ng, R, true);
+            c->rc->threads[thread_index].rays.visibility_rays += PM_REGION_SECTORS + 1;
+            if (reg.bounded) {
+                g.reg = &reg;
+                float a = pm_region_area(&reg, sp->r2);
+                wreg = a > 0.0f ? PM_PI * sp->r2 / a : 0.0f;
+            }
+            pm_photon_map_range(c->map, sp->p, R, visit_photon, &g);
+            g.phi_c = f3_scale(g.phi_c, wreg);
+            g.phi_i = f3_scale(g.phi_i, wreg);
             if (g.m > 0.0) {
                 double n_new = sp->n_photons + c->alpha * g.m;
                 float ratio = (float)(n_new / (sp->n_photons + g.m));
