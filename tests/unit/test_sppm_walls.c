@@ -1,0 +1,76 @@
+/* test_sppm_walls.c — sppm's visible points beside walls (issue 16: sppm read dark on the
+ * real-geometry rooms, gap -4.5% indirect), against brute force: a closed diffuse corridor
+ * (1 x 1 x 4, every wall and the floor meeting at right angles) lit by a point light, seen
+ * from inside, rendered by `sppm` and by `path` (unbiased) on the same tiny image. With a
+ * gather radius of 0.15 (a sixth of the corridor's width), a visible point within R of a
+ * corner once divided its photons by the whole disc, half of which lies in the wall: sppm's
+ * indirect layer must have path's energy within 2% and its beauty within 1% (the region,
+ * pm_photon_region.h, cuts the disc at the walls). Measured: before the region indirect 0.961,
+ * beauty 0.973; with it 0.9985 and 0.999. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "pm_render.h"
+#include "render_fixture.h"
+#include "test_scenes.h"
+
+enum { W = 24, H = 24 };
+
+static pm_scene *corridor(void)
+{
+    pm_scene_desc d;
+    memset(&d, 0, sizeof d);
+    int m = ts_add_lambert(&d, "white", 0.7f, 0.7f, 0.7f);
+    ts_add_quad(&d, f3(0, 0, 0), f3(0, 0, 4), f3(1, 0, 0), m); /* floor */
+    ts_add_quad(&d, f3(0, 1, 0), f3(1, 0, 0), f3(0, 0, 4), m); /* ceiling */
+    ts_add_quad(&d, f3(0, 0, 0), f3(0, 1, 0), f3(0, 0, 4), m); /* x = 0 */
+    ts_add_quad(&d, f3(1, 0, 0), f3(0, 0, 4), f3(0, 1, 0), m); /* x = 1 */
+    ts_add_quad(&d, f3(0, 0, 0), f3(1, 0, 0), f3(0, 1, 0), m); /* z = 0 */
+    ts_add_quad(&d, f3(0, 0, 4), f3(0, 1, 0), f3(1, 0, 0), m); /* z = 4 */
+    ts_add_point_light(&d, f3(0.5f, 0.8f, 0.6f), f3s(2.0f));
+    ts_set_camera(&d, f3(0.5f, 0.5f, 0.05f), f3(0.5f, 0.4f, 4.0f), f3(0, 1, 0), 70.0f, W, H);
+    return rf_build(&d);
+}
+
+static void test_corridor_against_path(void **state)
+{
+    (void)state;
+    pm_scene *s = corridor();
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    rs.seed = 7;
+    snprintf(rs.integrator, sizeof rs.integrator, "path");
+    rs.spp = 512;
+    pm_render_job ref, sp;
+    rf_render(&ref, s, &rs, g_pool2);
+    double ref_b = rf_layer_mean(&ref.film, 0), ref_i = rf_layer_mean(&ref.film, 4);
+    snprintf(rs.integrator, sizeof rs.integrator, "sppm");
+    rs.spp = 32;
+    rs.sppm.photons_per_pass = 20000;
+    rs.sppm.initial_radius = 0.15f;
+    rf_render(&sp, s, &rs, g_pool2);
+    double rb = rf_layer_mean(&sp.film, 0) / ref_b, ri = rf_layer_mean(&sp.film, 4) / ref_i;
+    print_message("path beauty %.5g, indirect %.5g; sppm beauty ratio %.4f, indirect ratio %.4f\n", ref_b, ref_i, rb, ri);
+    assert_true(ref_i > 0.2 * ref_b); /* the case is about indirect light */
+    assert_true(fabs(ri - 1.0) < 0.02);
+    assert_true(fabs(rb - 1.0) < 0.01);
+    pm_film_free(&sp.film);
+    pm_film_free(&ref.film);
+    pm_scene_free(s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_corridor_against_path),
+    };
+    return cmocka_run_group_tests(tests, rf_setup, rf_teardown);
+}
