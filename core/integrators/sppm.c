@@ -18,7 +18,11 @@
  *      gap -4.5%, floor -3.6%, window -1.0%; cut at walls only -3.4%, window -0.2%; cut at
  *      walls and where the surface ends +0.7%, -0.2%, +1.2%, the window's change at its
  *      jambs and sill, the rest the run's noise). The region costs 17 rays per pixel and pass
- *      (up to PM_REGION_SECTORS (1 + PM_REGION_BISECT) more where the surface ends).
+ *      (up to PM_REGION_SECTORS (1 + PM_REGION_BISECT) more where the surface ends). A visible
+ *      point on a glossy surface without a diffuse lobe (metal) keeps the whole disc: there the
+ *      region's smaller area, fewer photons each weighted more, times a narrow lobe raised the
+ *      error (bench-real metal, 8 passes: indirect -3.1% -> -0.7% but RMSE 0.057 -> 0.095;
+ *      without the region on metal 0.057, -3.0%).
  * The pixel's radiance after k passes is Ld/k + τ/(π R² k). Caustic photons (paths L S+ D)
  * feed the caustic layer, the others the indirect layer; what is seen through specular
  * surfaces goes to the specular layer, as in the other integrators. render.spp is the number
@@ -151,13 +155,18 @@ static void gather_row(void *ctx, int64_t row, int thread_index)
         size_t i = (size_t)y * f->width + x;
         sppm_pixel *sp = &c->px[i];
         if (sp->valid && c->map) {
-            /* the region of surface around the visible point within R (see the top) */
+            /* the region of surface around the visible point within R (see the top; not on
+             * glossy-only surfaces) */
             pm_region reg;
             float R = sqrtf(sp->r2), wreg = 1.0f;
             gather_acc g = {sp, NULL, f3s(0), f3s(0), 0.0};
-            pm_region_of_scene(&reg, c->rc->scene, sp->p, sp->ng, R, true);
-            c->rc->threads[thread_index].rays.visibility_rays += PM_REGION_SECTORS + 1;
-            if (reg.bounded) {
+            unsigned fl = pm_material_flags(sp->mat);
+            bool glossy_only = (fl & PM_BSDF_GLOSSY) && !(fl & PM_BSDF_DIFFUSE);
+            if (!glossy_only) {
+                pm_region_of_scene(&reg, c->rc->scene, sp->p, sp->ng, R, true);
+                c->rc->threads[thread_index].rays.visibility_rays += PM_REGION_SECTORS + 1;
+            }
+            if (!glossy_only && reg.bounded) {
                 g.reg = &reg;
                 float a = pm_region_area(&reg, sp->r2);
                 wreg = a > 0.0f ? PM_PI * sp->r2 / a : 0.0f;
