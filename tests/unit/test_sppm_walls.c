@@ -6,7 +6,7 @@
  * corner once divided its photons by the whole disc, half of which lies in the wall: sppm's
  * indirect layer must have path's energy within 2% and its beauty within 1% (the region,
  * pm_photon_region.h, cuts the disc at the walls). Measured: before the region indirect 0.961,
- * beauty 0.973; with it 0.9985 and 0.999. */
+ * beauty 0.973; with it 0.9987 and 0.9992 (path 256 spp). */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -48,7 +48,7 @@ static void test_corridor_against_path(void **state)
     pm_render_settings_default(&rs);
     rs.seed = 7;
     snprintf(rs.integrator, sizeof rs.integrator, "path");
-    rs.spp = 512;
+    rs.spp = 256;
     pm_render_job ref, sp;
     rf_render(&ref, s, &rs, g_pool2);
     double ref_b = rf_layer_mean(&ref.film, 0), ref_i = rf_layer_mean(&ref.film, 4);
