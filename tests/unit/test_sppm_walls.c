@@ -1,4 +1,4 @@
-/* test_sppm_walls.c — sppm's visible points beside walls (issue 16: sppm read dark on the
+/* test_sppm_walls.c — sppm's visible points and progressive photonmap's gather lookups beside walls (issue 16: sppm read dark on the
  * real-geometry rooms, gap -4.5% indirect), against brute force: a closed diffuse corridor
  * (1 x 1 x 4, every wall and the floor meeting at right angles) lit by a point light, seen
  * from inside, rendered by `sppm` and by `path` (unbiased) on the same tiny image. With a
@@ -67,10 +67,42 @@ static void test_corridor_against_path(void **state)
     pm_scene_free(s);
 }
 
+/* Progressive photonmap in the same corridor: its per-pass global lookups at gather hits
+ * beside the walls (photons.progressive on, 8 passes of 20000 photons, automatic radius 0.1)
+ * must give path's indirect energy within 1.2% and beauty within 0.8%. Measured: with the
+ * plain disc 0.981 and 0.987; with the region (pm_photon_shrunk.h) 0.995 and 0.997. */
+static void test_progressive_corridor_against_path(void **state)
+{
+    (void)state;
+    pm_scene *s = corridor();
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    rs.seed = 7;
+    snprintf(rs.integrator, sizeof rs.integrator, "path");
+    rs.spp = 256;
+    pm_render_job ref, pm;
+    rf_render(&ref, s, &rs, g_pool2);
+    double ref_b = rf_layer_mean(&ref.film, 0), ref_i = rf_layer_mean(&ref.film, 4);
+    snprintf(rs.integrator, sizeof rs.integrator, "photonmap");
+    rs.spp = 8;
+    rs.photons.progressive = PM_PROGRESSIVE_ON;
+    rs.photons.global = 20000;
+    rf_render(&pm, s, &rs, g_pool2);
+    double rb = rf_layer_mean(&pm.film, 0) / ref_b, ri = rf_layer_mean(&pm.film, 4) / ref_i;
+    print_message("progressive photonmap: beauty ratio %.4f, indirect ratio %.4f (global radius %.3g)\n", rb, ri,
+                  pm.stats.global_radius);
+    assert_true(fabs(ri - 1.0) < 0.012);
+    assert_true(fabs(rb - 1.0) < 0.008);
+    pm_film_free(&pm.film);
+    pm_film_free(&ref.film);
+    pm_scene_free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_corridor_against_path),
+        cmocka_unit_test(test_progressive_corridor_against_path),
     };
     return cmocka_run_group_tests(tests, rf_setup, rf_teardown);
 }
