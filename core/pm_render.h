@@ -78,6 +78,7 @@ typedef struct {
         uint64_t photons_per_pass; /* photons emitted per SPPM pass */
         float alpha;               /* radius reduction (Hachisuka & Jensen 2009) */
         float initial_radius;      /* < 0: chosen from the scene */
+        int no_region;             /* internal (no parameter): visible points gather in the whole disc (auto's pilot) */
     } sppm;
     struct {
         int enabled;      /* per-pixel adaptive sampling */

@@ -80,6 +80,10 @@ pm_status auto_pilot(const pm_render_job *job, const auto_window *win, const cha
                                          : ps->caustic_max_radius * k;
     } else if (strcmp(name, "sppm") == 0) {
         rs->sppm.photons_per_pass = o->sppm_pp;
+        /* without the visible points' regions (their rays would not fit the pilot's cap): the
+         * pilot reads sppm's bias beside walls as it was without them (pessimistic), and its
+         * cost per pass is charged with the regions' bound (auto_predict.c) */
+        rs->sppm.no_region = 1;
     }
     st = pm_render_run(&sj, err);
     if (sj.maps) pm_photon_maps_free(sj.maps);

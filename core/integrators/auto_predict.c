@@ -21,6 +21,7 @@
 
 #include "auto_internal.h"
 #include "photon_common.h"
+#include "photon/pm_photon_region.h"
 
 enum { SPPM_PASSES = 2, PROG_PASSES = 2, PM_MIN_SIDE = 24, PROG_MIN_SIDE = 16, PM_FG_RAYS = 16 };
 #define PHOTON_DIV 8         /* photonmap pilot maps are this much smaller than the job's */
@@ -95,7 +96,11 @@ pm_status auto_cand_sppm(auto_ctx *c, auto_cand *out, pm_error *err)
     auto_bias bs;
     auto_bias_vs(sa.img[0], sb.img[0], c->pa, c->pb, c->ww, c->wh, AUTO_BIAS_BLOCK, c->m2, &bs);
     double cam_px = 0.5 * (sa.rays + sb.rays) / ((double)SPPM_PASSES * c->npx_pilot);
-    double per_pass = c->sppm_photon_rays * (double)pp + cam_px * c->npx_full;
+    /* the job's visible points also cast their regions' rays, which the pilot leaves out
+     * (auto_pilot.c): at most one up, PM_REGION_SECTORS tangent rays, each with a support probe
+     * and PM_REGION_BISECT bisection steps where the surface ends (sppm.c) */
+    const double region = 1.0 + PM_REGION_SECTORS * (2.0 + PM_REGION_BISECT);
+    double per_pass = c->sppm_photon_rays * (double)pp + (cam_px + region) * c->npx_full;
     double N = c->budget > 0.0 ? fmax(1.0, c->work_budget / per_pass) : (double)rs->spp;
     out->spp_at = N;
     double alpha = (double)rs->sppm.alpha, grow = N / (double)SPPM_PASSES;
@@ -219,7 +224,10 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     if (!pn.caustic) jc = 0;
     if (!pn.global) jg = 0;
     int gr = ps->progressive_gather_rays > 0 ? ps->progressive_gather_rays : 4;
-    double per_px_bound = (3.0 + rs->shadow_rays + (double)gr * (2.0 + 2.0 * PM_FG_CLOSE_DEPTH)) * 1.25 * PROG_PASSES;
+    /* a gather ray: its rays, a light sample and a bounce per passed near hit, and its global
+     * lookup's region (PM_REGION_SECTORS + 1 rays, photonmap_progressive.c) */
+    double per_px_bound = (3.0 + rs->shadow_rays + (double)gr * (2.0 + 2.0 * PM_FG_CLOSE_DEPTH + PM_REGION_SECTORS + 1.0)) * 1.25 *
+                          PROG_PASSES;
     /* the pilot's per-pass maps: the job's divided by a power of two until the pair fits */
     uint64_t pg = jg, pc = jc;
     int sw = c->ww, sh = c->wh;
