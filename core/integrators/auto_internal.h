@@ -25,6 +25,12 @@ enum { AUTO_NL = 5, AUTO_BIAS_BLOCK = 2 /* pixels a side of the blocks bias is m
  * (docs/BENCHMARKS.md), each against its prediction, put its counted work at 1.0x (floor) to
  * 2.3x (window) of 2.0 per ray, 1.7x on average: counted at this factor. */
 #define AUTO_PROG_OVERHEAD 3.4
+/* A lookup region's ray (pm_photon_region.h: PM_REGION_SECTORS + 1 occlusion rays no longer
+ * than the lookup radius, counted as visibility rays) costs this share of a path ray: measured
+ * as the render time they add (progressive photonmap and sppm at 8 passes on cornell-diffuse
+ * and bench-real gap/window at 128x128, before and after the regions: 8.5e6 region rays/s
+ * against 2.2e6 path rays/s in the same minutes, load 3; docs/BENCHMARKS.md, auto). */
+#define AUTO_REGION_RAY 0.26
 /* a photon method must predict below path by this many sigma of the predictions' uncertainty */
 #define AUTO_Z 2.0
 
@@ -32,6 +38,7 @@ typedef struct {
     float *img[AUTO_NL]; /* beauty and the component layers of the window (NULL: not rendered) */
     double work;         /* counted work: rays + photon_rays per emitted photon */
     double rays, photons;
+    double short_rays;   /* of rays: the lookup regions' occlusion rays (AUTO_REGION_RAY) */
     double wall;         /* seconds it took: reported, never used for the choice */
 } auto_img;
 
@@ -48,6 +55,7 @@ typedef struct {
     double photon_rays;   /* work of one emitted photon */
     bool progressive;     /* photonmap: its progressive mode (new maps each pass), spp = passes */
     uint64_t prog_global, prog_caustic; /* progressive: stored photons per pass of the pilot */
+    bool sppm_region;     /* sppm: keep the visible points' regions (the region probe) */
 } auto_opts;
 
 /* One candidate's prediction at the job. */

@@ -80,6 +80,10 @@ pm_status auto_pilot(const pm_render_job *job, const auto_window *win, const cha
                                          : ps->caustic_max_radius * k;
     } else if (strcmp(name, "sppm") == 0) {
         rs->sppm.photons_per_pass = o->sppm_pp;
+        /* without the visible points' regions (their rays would not fit the pilot's cap): the
+         * pilot reads sppm's bias beside walls as it was without them (pessimistic), and its
+         * cost per pass is charged with the regions' bound (auto_predict.c) */
+        rs->sppm.no_region = !o->sppm_region;
     }
     st = pm_render_run(&sj, err);
     if (sj.maps) pm_photon_maps_free(sj.maps);
@@ -94,7 +98,8 @@ pm_status auto_pilot(const pm_render_job *job, const auto_window *win, const cha
     const pm_ray_counts *r = &sj.stats.rays;
     out->rays = (double)(r->primary_rays + r->shadow_rays + r->bounce_rays + r->visibility_rays);
     out->photons = (double)sj.stats.photons_emitted;
-    out->work = out->rays + o->photon_rays * out->photons;
+    out->short_rays = (double)r->visibility_rays;
+    out->work = out->rays - (1.0 - AUTO_REGION_RAY) * out->short_rays + o->photon_rays * out->photons;
     pm_film_free(&sj.film);
     if (st != PM_OK) auto_img_free(out);
     out->wall = (double)(pm_now_ns() - t0) * 1e-9;

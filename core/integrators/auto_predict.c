@@ -21,6 +21,7 @@
 
 #include "auto_internal.h"
 #include "photon_common.h"
+#include "photon/pm_photon_region.h"
 
 enum { SPPM_PASSES = 2, PROG_PASSES = 2, PM_MIN_SIDE = 24, PROG_MIN_SIDE = 16, PM_FG_RAYS = 16 };
 #define PHOTON_DIV 8         /* photonmap pilot maps are this much smaller than the job's */
@@ -80,6 +81,47 @@ static double consistent_law(const auto_img *a, const auto_img *b, size_t n, dou
     return f / grow + (1.0 - f) * pow(grow, -alpha);
 }
 
+/* The job's visible points cast their regions' rays (sppm.c), which the pilot pair leaves out
+ * (auto_pilot.c: they would not fit its cap). Their bound is one ray up and PM_REGION_SECTORS
+ * tangent rays, each with a support probe and PM_REGION_BISECT bisection steps where the
+ * surface ends; only strips and mesh edges need the bisections. So one pass on a PROBE_SIDE
+ * window is rendered with and without them (the same seed: the same visible points and
+ * photons), and the difference of their rays a pixel, times PROG_COST_MARGIN, is charged to
+ * every pass of the job; the bound when the probe does not fit what is left of the cap. */
+static pm_status sppm_region_probe(auto_ctx *c, uint64_t pp, auto_cand *out, double *region, pm_error *err)
+{
+    const double bound = AUTO_REGION_RAY * (1.0 + PM_REGION_SECTORS * (2.0 + PM_REGION_BISECT));
+    const double npx = (double)PROBE_SIDE * PROBE_SIDE;
+    *region = bound;
+    double need = 2.0 * (npx * (3.0 * 1.25 + 0.5 * bound) + c->sppm_photon_rays * (double)pp);
+    if (c->ww < PROBE_SIDE || c->wh < PROBE_SIDE || need > 0.2 * (c->cap - c->spent)) return PM_OK;
+    auto_window win;
+    float *qa = NULL, *qb = NULL;
+    double qm2;
+    pm_status st = auto_sub_window(c, PROBE_SIDE, PROBE_SIDE, &win, &qa, &qb, &qm2, err);
+    free(qa), free(qb);
+    if (st != PM_OK) return st;
+    auto_opts qo = {0};
+    qo.sppm_pp = pp;
+    qo.photon_rays = c->sppm_photon_rays;
+    auto_img q0 = {0}, q1 = {0};
+    const uint64_t seed = c->seed_a ^ 0x9e3779b97f4a7c15ULL;
+    if ((st = auto_pilot(c->job, &win, "sppm", 1, seed, &qo, &q0, err)) == PM_OK) {
+        qo.sppm_region = true;
+        st = auto_pilot(c->job, &win, "sppm", 1, seed, &qo, &q1, err);
+    }
+    if (st == PM_OK) {
+        double w = q0.work + q1.work;
+        c->spent += w, out->work += w, out->wall += q0.wall + q1.wall;
+        double meas = fmax(0.0, (q1.rays - q0.rays) / npx) * AUTO_REGION_RAY * PROG_COST_MARGIN;
+        if (meas < bound) *region = meas;
+        pm_stats_decide(c->stt, "auto: sppm region probe on %dx%d: %.1f region rays a pixel a pass (bound %.0f), charged as %.1f path rays",
+                        PROBE_SIDE, PROBE_SIDE, meas / (AUTO_REGION_RAY * PROG_COST_MARGIN), bound / AUTO_REGION_RAY, *region);
+    }
+    auto_img_free(&q0), auto_img_free(&q1);
+    return st;
+}
+
 pm_status auto_cand_sppm(auto_ctx *c, auto_cand *out, pm_error *err)
 {
     const pm_render_settings *rs = &c->job->settings;
@@ -117,7 +159,12 @@ pm_status auto_cand_sppm(auto_ctx *c, auto_cand *out, pm_error *err)
     auto_bias bs;
     auto_bias_vs(sa.img[0], sb.img[0], c->pa, c->pb, c->ww, c->wh, AUTO_BIAS_BLOCK, c->m2, &bs);
     double cam_px = 0.5 * (sa.rays + sb.rays) / ((double)SPPM_PASSES * c->npx_pilot);
-    double per_pass = c->sppm_photon_rays * (double)pp + cam_px * c->npx_full;
+    double region;
+    if ((st = sppm_region_probe(c, spp_pp < SPPM_MIN_PP ? spp_pp : SPPM_MIN_PP, out, &region, err)) != PM_OK) {
+        auto_img_free(&sa), auto_img_free(&sb);
+        return st;
+    }
+    double per_pass = c->sppm_photon_rays * (double)pp + (cam_px + region) * c->npx_full;
     double N = c->budget > 0.0 ? fmax(1.0, c->work_budget / per_pass) : (double)rs->spp;
     out->spp_at = N;
     double alpha = (double)rs->sppm.alpha, grow = N / (double)SPPM_PASSES;
@@ -238,6 +285,14 @@ static void prog_job_counts(const auto_ctx *c, uint64_t *g, uint64_t *cs)
     }
 }
 
+/* Progressive photonmap's camera-side rays of a pilot in path-ray units before
+ * AUTO_PROG_OVERHEAD (which prices its kd-tree builds and look-ups): the lookup regions'
+ * short rays at AUTO_REGION_RAY each, not at the overhead. */
+static double prog_cam_rays(const auto_img *a)
+{
+    return a->rays - a->short_rays * (1.0 - AUTO_REGION_RAY / AUTO_PROG_OVERHEAD);
+}
+
 pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
 {
     const pm_render_settings *rs = &c->job->settings;
@@ -250,7 +305,11 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     if (!pn.caustic) jc = 0;
     if (!pn.global) jg = 0;
     int gr = ps->progressive_gather_rays > 0 ? ps->progressive_gather_rays : 4;
-    double per_px_bound = (3.0 + rs->shadow_rays + (double)gr * (2.0 + 2.0 * PM_FG_CLOSE_DEPTH)) * 1.25 * PROG_PASSES;
+    /* a gather ray: its rays, a light sample and a bounce per passed near hit, and its global
+     * lookup's region (PM_REGION_SECTORS + 1 rays, photonmap_progressive.c) */
+    double per_px_bound = (3.0 + rs->shadow_rays +
+                           (double)gr * (2.0 + 2.0 * PM_FG_CLOSE_DEPTH + (PM_REGION_SECTORS + 1.0) * AUTO_REGION_RAY / AUTO_PROG_OVERHEAD)) *
+                          1.25 * PROG_PASSES;
     /* the pilot's per-pass maps: the job's divided by a power of two, at the largest window
      * that fits with the least of them, then as many as fit there */
     double gs = c->global_share > 0.0 ? c->global_share : 1.0;
@@ -285,7 +344,7 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
             if ((qs = auto_pilot(c->job, &pw_win, "photonmap", 1, c->seed_a ^ 0x2545f4914f6cdd1dULL, &qo, &q, err)) != PM_OK) return qs;
             double w = AUTO_PROG_OVERHEAD * q.work;
             c->spent += w, out->work += w, out->wall += q.wall;
-            double meas = q.rays / ((double)PROBE_SIDE * PROBE_SIDE) * PROG_PASSES * PROG_COST_MARGIN;
+            double meas = prog_cam_rays(&q) / ((double)PROBE_SIDE * PROBE_SIDE) * PROG_PASSES * PROG_COST_MARGIN;
             auto_img_free(&q);
             if (meas < per_px_bound) {
                 pm_stats_decide(c->stt, "auto: progressive photonmap cost probe: %.1f camera rays a pixel a pass (bound %.0f); the pilot is "
@@ -331,7 +390,7 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
      * its camera paths over the whole image */
     double emit_pass = 0.5 * (a.photons + b.photons) / PROG_PASSES;
     double div = (double)(jg + jc) / (double)(pg + pc);
-    double cam_px = 0.5 * (a.rays + b.rays) / ((double)PROG_PASSES * sw * sh);
+    double cam_px = 0.5 * (prog_cam_rays(&a) + prog_cam_rays(&b)) / ((double)PROG_PASSES * sw * sh);
     double per_pass = AUTO_PROG_OVERHEAD * (c->photon_rays * emit_pass * div + cam_px * c->npx_full);
     double N = c->budget > 0.0 ? fmax(1.0, c->work_budget / per_pass) : (double)rs->spp;
     out->spp_at = N;
