@@ -52,4 +52,8 @@
 #define PM_MAX_BUNDLE_RATIO 50
 #define PM_BUNDLE_RATIO_FREE (16LL * 1024 * 1024)
 
+/* Camera samples per pixel and pass that progressive photonmap spends on emission seen
+ * through delta chains (core/integrators/eye_split.c). */
+#define PM_MAX_EYE_SPLIT 64
+
 #endif

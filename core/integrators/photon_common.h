@@ -78,4 +78,36 @@ int pm_pm_progressive_gather_rays(const pm_photon_settings *ps);
 /* The squared radius scale of 0-based pass i for alpha (s_0^2 = 1). */
 double pm_pm_progressive_scale2(int pass, double alpha);
 
+/* The camera samples a progressive pass spends per pixel on emission seen through delta
+ * chains (eye_split.c says why and how N is chosen). Per pixel across passes: sums of the
+ * emission samples and of the per-pass estimates without emission, the chains' rays, and
+ * whether any sample met a delta vertex or emission (the pixels split from the next pass). */
+typedef struct {
+    size_t npx;
+    double *sd, *sd2, *se, *se2; /* per pixel: Σ, Σ² of the rest (per pass) and of emission (per sample) */
+    uint32_t *nd, *ne;           /* their counts */
+    uint64_t *crays;             /* rays of the chains counted in ne */
+    uint8_t *flag;               /* split from the next pass on */
+    int n;                       /* this pass's samples per split pixel (1: none) */
+    double *em[5], *emodd;       /* per pixel and layer: Σ emission over all samples (emodd: beauty, odd passes) */
+    uint32_t *nem, *nemodd;      /* samples in em, emodd */
+} pm_eye_split;
+pm_status pm_eye_split_init(pm_eye_split *es, size_t npx, pm_error *err);
+void pm_eye_split_free(pm_eye_split *es);
+/* Camera samples for pixel px this pass: n if it is split, else 1. */
+int pm_eye_split_count(const pm_eye_split *es, size_t px);
+/* One camera sample's emission (through its chain of chain_rays rays; chain: it met a delta vertex). */
+void pm_eye_split_sample(pm_eye_split *es, size_t px, rgb emitted, int chain_rays, bool chain);
+/* The pixel's per-pass estimate without emission. */
+void pm_eye_split_pass(pm_eye_split *es, size_t px, rgb rest);
+/* A pass's n samples of pixel px: the sums of their emission per layer (odd: an odd pass). */
+void pm_eye_split_emit(pm_eye_split *es, size_t px, const rgb *sum, int n, bool odd);
+/* The pixel's mean emission over all its samples (layer 0..4, channel 0..2)... */
+double pm_eye_split_mean(const pm_eye_split *es, size_t px, int layer, int ch);
+/* ... and its beauty over the even and the odd passes' samples. */
+void pm_eye_split_halves(const pm_eye_split *es, size_t px, int ch, double *even, double *odd);
+/* After a pass: the next pass's n from a pass's rays (without the extra chains); the sums of
+ * the variances and the chain rays behind it are returned when the pointers are not NULL. */
+int pm_eye_split_decide(pm_eye_split *es, double pass_rays, double *var_rest, double *var_emit, double *chain_rays);
+
 #endif

@@ -51,6 +51,9 @@ typedef struct {
     pm_photon_needs needs;             /* the maps each pass traces */
     int nscratch;                      /* scratch initialised */
     double last_photons_s;             /* the last pass's photon tracing */
+    pm_eye_split split;                /* extra chain samples for emission through delta chains (eye_split.c) */
+    _Atomic uint64_t extra_rays;       /* this pass's rays in those extra chains */
+    int max_split;                     /* the largest split reported */
 } prog_ctx;
 
 typedef struct {
@@ -139,24 +142,29 @@ static rgb gather_ray(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, const
 }
 
 /* One camera sample, split into out[0..4] (beauty, direct, specular, caustic, indirect), as
- * photonmap's li. */
-static void li(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out)
+ * photonmap's li; the emission the camera path reaches (seen directly or through delta
+ * scattering) goes to emit[0..4] instead. Without full, only the chain is traced (no light
+ * sampling, lookups or gathering): its emission. Returns the chain's rays; *chain: it met a
+ * delta vertex. */
+static int li(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out, rgb *emit, bool full,
+              bool *chain)
 {
     const pm_render_ctx *rc = c->rc;
     const pm_scene *scene = rc->scene;
     const pm_render_settings *rs = rc->settings;
     rgb beta = f3s(1.0f);
     bool through_specular = false;
+    *chain = false;
     for (int k = 1; k <= rs->max_depth + 1; k++) {
         pm_hit hit;
         int elayer = through_specular ? PM_LAYER_SPECULAR : PM_LAYER_DIRECT;
-        if (!pm_camera_vertex(rc, tc, k, o, d, beta, elayer, &hit, out)) return;
-        if (!hit.mat || k > rs->max_depth) return;
+        if (!pm_camera_vertex(rc, tc, k, o, d, beta, elayer, &hit, emit)) return k;
+        if (!hit.mat || k > rs->max_depth) return k;
         pm_shade sh;
         pm_shade_init(&sh, &hit, f3_neg(d));
         unsigned flags = pm_material_flags(hit.mat);
         bool gathers = pm_material_gathers(hit.mat);
-        if (gathers) {
+        if (gathers && full) {
             rgb ld = pm_estimate_direct(rc, tc, s, &hit, &sh, rs->shadow_rays, false);
             rgb lc = f3s(0.0f), lg = f3s(0.0f);
             if (c->use_caustic)
@@ -192,20 +200,36 @@ static void li(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, float3 o, fl
                 out[PM_LAYER_INDIRECT] = f3_add(out[PM_LAYER_INDIRECT], lg);
             }
         }
-        if (gathers && !(flags & PM_BSDF_SPECULAR)) return;
+        if (gathers && !(flags & PM_BSDF_SPECULAR)) return k;
         pm_bsdf_sample bs;
         float u1 = pm_next1(s);
         pm_float2 u2 = pm_next2(s);
-        if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) return;
-        if (gathers && !(bs.lobe & PM_BSDF_SPECULAR)) return;
+        if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) return k;
+        if (gathers && !(bs.lobe & PM_BSDF_SPECULAR)) return k;
         beta = f3_mul(beta, bs.weight);
-        if (f3_is_zero(beta)) return;
-        if (!pm_russian_roulette(rs, k, s, &beta)) return;
+        if (f3_is_zero(beta)) return k;
+        if (!pm_russian_roulette(rs, k, s, &beta)) return k;
         through_specular = true;
+        *chain = true;
         float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
         o = pm_scene_spawn(scene, &hit, wi);
         d = wi;
     }
+    return rs->max_depth + 1;
+}
+
+/* A camera sample at (fx, fy) from sampler s: the ray, then li. */
+static int camera_sample(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, int fx, int fy, rgb *out, rgb *emit, bool full,
+                         bool *chain)
+{
+    const pm_render_ctx *rc = c->rc;
+    bool lens = rc->camera->aperture > 0.0f;
+    pm_float2 pf = pm_next2(s);
+    pm_float2 pl = lens ? pm_next2(s) : (pm_float2){0.5f, 0.5f};
+    float3 o, d;
+    pm_camera_ray(rc->camera, (float)fx + pf.u, (float)fy + pf.v, pl, &o, &d);
+    for (int l = 0; l < 5; l++) out[l] = emit[l] = f3s(0.0f);
+    return li(c, tc, s, o, d, out, emit, full, chain);
 }
 
 static void pass_row(void *ctx, int64_t row, int thread_index)
@@ -216,28 +240,50 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
     pm_thread_ctx *tc = &rc->threads[thread_index];
     pm_film *f = c->film;
     int y = (int)row;
-    bool lens = rc->camera->aperture > 0.0f;
     /* A pass after the first stops at the budget's deadline: a row keeps the passes it has
      * (each pixel is the average of its own passes, still consistent). */
     if (c->deadline_ns && pm_now_ns() > c->deadline_ns) return;
     for (int x = 0; x < f->width; x++) {
         int fx = f->x0 + x, fy = f->y0 + y; /* full-image pixel: streams do not depend on the region */
         uint64_t pixel = (uint64_t)fy * (uint64_t)f->full_width + (uint64_t)fx;
+        size_t px = (size_t)y * f->width + x, off = px * 3;
         pm_sampler s = pm_sampler_make(rs->seed, PM_DOMAIN_PIXEL, pixel, (uint32_t)c->pass);
-        pm_float2 pf = pm_next2(&s);
-        pm_float2 pl = lens ? pm_next2(&s) : (pm_float2){0.5f, 0.5f};
-        float3 o, d;
-        pm_camera_ray(rc->camera, (float)fx + pf.u, (float)fy + pf.v, pl, &o, &d);
-        rgb out[5];
-        for (int l = 0; l < 5; l++) out[l] = f3s(0.0f);
-        li(c, tc, &s, o, d, out);
+        rgb out[5], emit[5], esum[5];
+        bool chain;
+        /* Sample 0 is the full one; a split pixel (eye_split.c) takes n - 1 more chains, and
+         * the emission is the mean of the n. The count comes from earlier passes only. */
+        int n = pm_eye_split_count(&c->split, px);
+        int rays = camera_sample(c, tc, &s, fx, fy, out, emit, true, &chain);
+        pm_eye_split_pass(&c->split, px, out[0]);
+        pm_eye_split_sample(&c->split, px, emit[0], rays, chain);
+        for (int l = 0; l < 5; l++) esum[l] = emit[l];
+        if (n > 1) {
+            uint64_t extra = 0;
+            pm_sampler es = pm_sampler_make(pm_hash3(rs->seed, PM_DOMAIN_PASS, (uint64_t)c->pass), PM_DOMAIN_PIXEL, pixel, 0);
+            rgb dummy[5];
+            for (int j = 1; j < n; j++) {
+                es.index = (uint32_t)j;
+                es.dim = 0;
+                rays = camera_sample(c, tc, &es, fx, fy, dummy, emit, false, &chain);
+                extra += (uint64_t)rays;
+                pm_eye_split_sample(&c->split, px, emit[0], rays, chain);
+                for (int l = 0; l < 5; l++) esum[l] = f3_add(esum[l], emit[l]);
+            }
+            atomic_fetch_add_explicit(&c->extra_rays, extra, memory_order_relaxed);
+        }
         bool bad = false;
         for (int l = 0; l < 5; l++)
-            if (!f3_is_finite(out[l]) || out[l].x < 0.0f || out[l].y < 0.0f || out[l].z < 0.0f) bad = true;
-        size_t px = (size_t)y * f->width + x, off = px * 3;
+            if (!f3_is_finite(out[l]) || out[l].x < 0.0f || out[l].y < 0.0f || out[l].z < 0.0f || !f3_is_finite(esum[l]) ||
+                esum[l].x < 0.0f || esum[l].y < 0.0f || esum[l].z < 0.0f)
+                bad = true;
         c->n[px]++;
         if (c->pass & 1) c->nodd[px]++;
-        if (bad) continue; /* a discarded sample counts as zero */
+        if (bad) { /* a discarded sample counts as zero */
+            rgb zero[5] = {{0}};
+            pm_eye_split_emit(&c->split, px, zero, n, c->pass & 1);
+            continue;
+        }
+        pm_eye_split_emit(&c->split, px, esum, n, c->pass & 1);
         for (int l = 0; l < 5; l++) {
             c->sum[l][off] += out[l].x;
             c->sum[l][off + 1] += out[l].y;
@@ -251,7 +297,8 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
     }
 }
 
-/* The film holds each pixel's average of its passes so far. */
+/* The film holds each pixel's average of its passes so far without emission, plus the mean
+ * emission of all its camera samples (eye_split.c). */
 static void store_film(const prog_ctx *c)
 {
     pm_film *f = c->film;
@@ -260,8 +307,9 @@ static void store_film(const prog_ctx *c)
         size_t i = px * 3;
         double inv = c->n[px] ? 1.0 / c->n[px] : 0.0;
         for (int l = 0; l < 5 && l < f->nlayers; l++)
-            pm_film_store3(&f->layers[l][i], (float)(c->sum[l][i] * inv), (float)(c->sum[l][i + 1] * inv),
-                           (float)(c->sum[l][i + 2] * inv));
+            pm_film_store3(&f->layers[l][i], (float)(c->sum[l][i] * inv + pm_eye_split_mean(&c->split, px, l, 0)),
+                           (float)(c->sum[l][i + 1] * inv + pm_eye_split_mean(&c->split, px, l, 1)),
+                           (float)(c->sum[l][i + 2] * inv + pm_eye_split_mean(&c->split, px, l, 2)));
         float np = (float)c->n[px];
         for (int l = 5; l < f->nlayers; l++) pm_film_store3(&f->layers[l][i], np, np, np); /* "spp": passes */
     }
@@ -279,8 +327,9 @@ static bool estimate_error(const prog_ctx *c, double *rmse, double *relmse)
         uint32_t n = c->n[px], nodd = c->nodd[px], neven = n - nodd;
         if (nodd == 0 || neven == 0) continue;
         for (int ch = 0; ch < 3; ch++) {
-            double all = c->sum[0][px * 3 + ch], odd = c->odd[px * 3 + ch];
-            double A = (all - odd) / neven, B = odd / nodd, m = all / n;
+            double all = c->sum[0][px * 3 + ch], odd = c->odd[px * 3 + ch], eeven, eodd;
+            pm_eye_split_halves(&c->split, px, ch, &eeven, &eodd);
+            double A = (all - odd) / neven + eeven, B = odd / nodd + eodd, m = all / n + pm_eye_split_mean(&c->split, px, 0, ch);
             double e2 = 0.25 * (A - B) * (A - B);
             se += e2;
             re += e2 / (m * m + 0.01);
@@ -308,6 +357,17 @@ static pm_status prepare(pm_render_ctx *rc, pm_error *err)
     return PM_OK;
 }
 
+/* Rays traced so far by all the pool's threads (before and after a pass: the pass's). */
+static uint64_t total_rays(const pm_render_ctx *rc)
+{
+    uint64_t t = 0;
+    for (int i = 0; i < pm_pool_size(rc->pool); i++) {
+        const pm_ray_counts *r = &rc->threads[i].rays;
+        t += r->primary_rays + r->shadow_rays + r->bounce_rays + r->visibility_rays;
+    }
+    return t;
+}
+
 static double secs_since(int64_t t0) { return (double)(pm_now_ns() - t0) * 1e-9; }
 
 static void cleanup(pm_render_ctx *rc)
@@ -316,6 +376,7 @@ static void cleanup(pm_render_ctx *rc)
     if (!c) return;
     for (int i = 0; i < c->nscratch; i++) pm_knn_scratch_release(&c->scratch[i]);
     free(c->scratch);
+    pm_eye_split_free(&c->split);
     for (int l = 0; l < 5; l++) free(c->sum[l]);
     free(c->odd);
     free(c->n);
@@ -354,6 +415,8 @@ static pm_status begin(pm_render_ctx *rc, pm_film *film, pm_error *err)
     bool oom = !c->scratch || !c->odd || !c->n || !c->nodd;
     for (int l = 0; l < 5; l++) oom = oom || !c->sum[l];
     if (oom) return pm_error_set(err, PM_ERR_NOMEM, "render", "out of memory for %zu pixels", npx);
+    pm_status sst = pm_eye_split_init(&c->split, npx, err);
+    if (sst != PM_OK) return sst;
     int kmax = c->k_global > ps->caustic_estimate ? c->k_global : ps->caustic_estimate;
     for (pm_status st; c->nscratch < nthreads; c->nscratch++)
         if ((st = pm_knn_scratch_init(&c->scratch[c->nscratch], kmax, err)) != PM_OK) return st;
@@ -398,7 +461,19 @@ static pm_status pass(pm_render_ctx *rc, pm_film *film, int pass, int64_t deadli
     c->deadline_ns = deadline_ns;
     c->use_global = maps && maps->global && pm_photon_map_count(maps->global) > 0;
     c->use_caustic = maps && maps->caustic && pm_photon_map_count(maps->caustic) > 0;
+    uint64_t rays0 = total_rays(rc);
+    atomic_store(&c->extra_rays, 0);
+    int split_n = c->split.n;
     pm_pool_run(rc->pool, film->height, pass_row, c, cancel);
+    double pass_rays = (double)(total_rays(rc) - rays0 - atomic_load(&c->extra_rays));
+    double va, vb, cr;
+    int next = pm_eye_split_decide(&c->split, pass_rays, &va, &vb, &cr);
+    if (next != split_n && next > c->max_split) {
+        c->max_split = next;
+        /* n chains per pixel whose camera paths met a delta surface or a light (eye_split.c) */
+        pm_stats_decide(rst, "progressive: pass %d on, %d eye chains for emission (var %.3g/chain, rest %.3g; rays %.3g/chain "
+                        "set, %.3g/pass)", pass + 2, next, vb, va, cr, pass_rays);
+    }
     pm_photon_maps_free(maps);
     c->maps = NULL;
     if (cancel && atomic_load(cancel)) return PM_OK; /* the loop stops; the driver reports it */
