@@ -6,28 +6,37 @@
  * no diffuse vertex. Per camera sample, photonmap has the same variance there as path (bench
  * glass: 99.5% of the squared error in 1% of the pixels, all in the specular layer), but a pass
  * costs many path samples (final gathering, lookups, new maps). The chain alone (the camera
- * path up to its first diffuse vertex, no estimates) costs a few rays, so a pass takes N chain
- * samples of such pixels: sample 0 is the full one, the others trace the chain only. Emission
- * does not depend on the maps, so a pixel's emission is the mean of all its samples over all
- * passes (the first passes, unsplit, weigh one sample each, not a pass each), and the image is
- * the passes' mean without emission plus that (unbiased: the samples are i.i.d. and the pixels
- * that take more are chosen from earlier passes only).
+ * path up to its first diffuse vertex, no estimates) costs a few rays. So every pass takes, per
+ * pixel, its full sample (sample 0) and N >= 1 chains; the image's emission is the mean over
+ * all passes of the chains' emission (they do not depend on the maps, so they pool: a firefly
+ * seen early weighs one chain, not a whole pass), the rest the mean of the passes' sample 0.
+ * Sample 0's emission is left out of the image: it is the pilot whose statistics choose N, so
+ * the chains counted are independent of how many were taken (a pooled mean whose count
+ * depended on its own samples would be biased low: a pixel that saw a firefly would dilute it).
  *
- * N is the one minimising (A + B/N) (C + (N-1) c): A the variance of the per-pass estimates
- * without emission (all pixels), B the variance of one emission sample (summed over the split
- * pixels), C a pass's rays, c the rays of one chain in every split pixel —
- * N* = sqrt(B (C - c) / (A c)), from the earlier passes' samples (pixel by pixel across passes,
- * summed in pixel order, so the same for any thread count). Rays leave out the lookups' and
- * photon tracing's cost, which only makes N smaller than the optimum. */
+ * N minimises (A + B/N) (C + N c): A the variance of a per-pass estimate without emission, B
+ * that of one emission sample, C the rays of a full sample, c those of a chain
+ * — N* = sqrt(B C / (A c)) (Neyman's allocation), from sample 0 of the earlier passes only (at
+ * least two). The sums are pooled over the image (A, C) and over the pixels whose sample 0 met
+ * a delta vertex or a light (B, c; those take N chains): per pixel, one sample 0 per pass sees
+ * a rare firefly too seldom to find the pixels that need chains (bench glass: 31 of ~2000).
+ * Pixel sums in pixel order: the same for any thread count; a region (a farm band) pools its
+ * own pixels, so its N, and its noise, may differ from the whole image's.
+ * Rays leave out the lookups' and photon tracing's cost, which only makes N smaller than the
+ * optimum. */
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "photon_common.h"
 #include "pm_limits.h"
 
 pm_status pm_eye_split_init(pm_eye_split *es, size_t npx, pm_error *err)
 {
-    *es = (pm_eye_split){.npx = npx, .n = 1};
+    *es = (pm_eye_split){.npx = npx};
+    es->frays = calloc(npx, sizeof *es->frays);
+    es->nx = malloc(npx * sizeof *es->nx);
+    if (es->nx) memset(es->nx, 1, npx * sizeof *es->nx);
     es->sd = calloc(npx, sizeof *es->sd);
     es->sd2 = calloc(npx, sizeof *es->sd2);
     es->se = calloc(npx, sizeof *es->se);
@@ -42,7 +51,7 @@ pm_status pm_eye_split_init(pm_eye_split *es, size_t npx, pm_error *err)
     es->nem = calloc(npx, sizeof *es->nem);
     es->nemodd = calloc(npx, sizeof *es->nemodd);
     if (oom || !es->emodd || !es->nem || !es->nemodd || !es->sd || !es->sd2 || !es->se || !es->se2 || !es->nd || !es->ne ||
-        !es->crays || !es->flag)
+        !es->crays || !es->flag || !es->frays || !es->nx)
         return pm_error_set(err, PM_ERR_NOMEM, "render", "out of memory for %zu pixels", npx);
     return PM_OK;
 }
@@ -57,6 +66,8 @@ void pm_eye_split_free(pm_eye_split *es)
     free(es->ne);
     free(es->crays);
     free(es->flag);
+    free(es->frays);
+    free(es->nx);
     for (int l = 0; l < 5; l++) free(es->em[l]);
     free(es->emodd);
     free(es->nem);
@@ -64,7 +75,7 @@ void pm_eye_split_free(pm_eye_split *es)
     *es = (pm_eye_split){0};
 }
 
-int pm_eye_split_count(const pm_eye_split *es, size_t px) { return es->flag && es->flag[px] ? es->n : 1; }
+int pm_eye_split_count(const pm_eye_split *es, size_t px) { return es->nx ? es->nx[px] : 1; }
 
 static double mean3(rgb v) { return ((double)v.x + (double)v.y + (double)v.z) / 3.0; }
 
@@ -78,8 +89,9 @@ void pm_eye_split_sample(pm_eye_split *es, size_t px, rgb emitted, int chain_ray
     if (chain || e != 0.0) es->flag[px] = 1;
 }
 
-void pm_eye_split_pass(pm_eye_split *es, size_t px, rgb rest)
+void pm_eye_split_pass(pm_eye_split *es, size_t px, rgb rest, uint64_t rays)
 {
+    es->frays[px] += rays;
     double d = mean3(rest);
     es->sd[px] += d;
     es->sd2[px] += d * d;
@@ -124,25 +136,28 @@ static double pixel_var(double s, double s2, uint32_t n)
     return v > 0.0 ? v : 0.0;
 }
 
-int pm_eye_split_decide(pm_eye_split *es, double pass_rays, double *var_rest, double *var_emit, double *chain_rays)
+int pm_eye_split_decide(pm_eye_split *es, int *nsplit, double *mean_n)
 {
-    double A = 0.0, B = 0.0, c = 0.0;
+    /* pooled: A over all pixels, B and c over those whose sample 0 met a delta vertex or a light */
+    double A = 0.0, B = 0.0, C = 0.0, c = 0.0;
     bool enough = false;
+    int flagged = 0;
     for (size_t px = 0; px < es->npx; px++) {
-        A += pixel_var(es->sd[px], es->sd2[px], es->nd[px]);
         if (es->nd[px] >= 2) enough = true;
+        A += pixel_var(es->sd[px], es->sd2[px], es->nd[px]);
+        if (es->nd[px]) C += (double)es->frays[px] / es->nd[px];
         if (!es->flag[px] || es->ne[px] == 0) continue;
+        flagged++;
         B += pixel_var(es->se[px], es->se2[px], es->ne[px]);
         c += (double)es->crays[px] / es->ne[px];
     }
-    if (var_rest) *var_rest = A;
-    if (var_emit) *var_emit = B;
-    if (chain_rays) *chain_rays = c;
     int n = 1;
-    if (enough && B > 0.0 && c > 0.0 && pass_rays > c) {
-        double nstar = A > 0.0 ? sqrt(B * (pass_rays - c) / (A * c)) : (double)PM_MAX_EYE_SPLIT;
+    if (enough && B > 0.0 && c > 0.0 && C > 0.0) {
+        double nstar = A > 0.0 ? sqrt(B * C / (A * c)) : (double)PM_MAX_EYE_SPLIT;
         n = nstar >= PM_MAX_EYE_SPLIT ? PM_MAX_EYE_SPLIT : nstar < 1.0 ? 1 : (int)lround(nstar);
     }
-    es->n = n;
+    for (size_t px = 0; px < es->npx; px++) es->nx[px] = (uint8_t)(es->flag[px] ? n : 1);
+    if (nsplit) *nsplit = n > 1 ? flagged : 0;
+    if (mean_n) *mean_n = n;
     return n;
 }

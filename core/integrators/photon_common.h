@@ -86,9 +86,9 @@ typedef struct {
     size_t npx;
     double *sd, *sd2, *se, *se2; /* per pixel: Σ, Σ² of the rest (per pass) and of emission (per sample) */
     uint32_t *nd, *ne;           /* their counts */
-    uint64_t *crays;             /* rays of the chains counted in ne */
-    uint8_t *flag;               /* split from the next pass on */
-    int n;                       /* this pass's samples per split pixel (1: none) */
+    uint64_t *crays, *frays;     /* rays of the chains counted in ne, of the full samples counted in nd */
+    uint8_t *flag;               /* met a delta vertex or emission: may be split */
+    uint8_t *nx;                 /* this pass's camera samples per pixel (1: not split) */
     double *em[5], *emodd;       /* per pixel and layer: Σ emission over all samples (emodd: beauty, odd passes) */
     uint32_t *nem, *nemodd;      /* samples in em, emodd */
 } pm_eye_split;
@@ -98,16 +98,16 @@ void pm_eye_split_free(pm_eye_split *es);
 int pm_eye_split_count(const pm_eye_split *es, size_t px);
 /* One camera sample's emission (through its chain of chain_rays rays; chain: it met a delta vertex). */
 void pm_eye_split_sample(pm_eye_split *es, size_t px, rgb emitted, int chain_rays, bool chain);
-/* The pixel's per-pass estimate without emission. */
-void pm_eye_split_pass(pm_eye_split *es, size_t px, rgb rest);
+/* The pixel's per-pass estimate without emission, and the rays its full sample took. */
+void pm_eye_split_pass(pm_eye_split *es, size_t px, rgb rest, uint64_t rays);
 /* A pass's n samples of pixel px: the sums of their emission per layer (odd: an odd pass). */
 void pm_eye_split_emit(pm_eye_split *es, size_t px, const rgb *sum, int n, bool odd);
 /* The pixel's mean emission over all its samples (layer 0..4, channel 0..2)... */
 double pm_eye_split_mean(const pm_eye_split *es, size_t px, int layer, int ch);
 /* ... and its beauty over the even and the odd passes' samples. */
 void pm_eye_split_halves(const pm_eye_split *es, size_t px, int ch, double *even, double *odd);
-/* After a pass: the next pass's n from a pass's rays (without the extra chains); the sums of
- * the variances and the chain rays behind it are returned when the pointers are not NULL. */
-int pm_eye_split_decide(pm_eye_split *es, double pass_rays, double *var_rest, double *var_emit, double *chain_rays);
+/* After a pass: the pixels' n for the next pass from the samples so far (eye_split.c); returns
+ * the largest, *nsplit the pixels with n > 1 and *mean_n their mean n (pointers may be NULL). */
+int pm_eye_split_decide(pm_eye_split *es, int *nsplit, double *mean_n);
 
 #endif

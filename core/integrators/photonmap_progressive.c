@@ -52,8 +52,8 @@ typedef struct {
     int nscratch;                      /* scratch initialised */
     double last_photons_s;             /* the last pass's photon tracing */
     pm_eye_split split;                /* extra chain samples for emission through delta chains (eye_split.c) */
-    _Atomic uint64_t extra_rays;       /* this pass's rays in those extra chains */
-    int max_split;                     /* the largest split reported */
+    int split_pixels, split_top;       /* the most pixels split after a pass, the largest n */
+    double split_mean;                 /* the last mean n of the split pixels */
 } prog_ctx;
 
 typedef struct {
@@ -218,6 +218,13 @@ static int li(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, float3 o, flo
     return rs->max_depth + 1;
 }
 
+/* Rays a thread has traced so far (around a sample: the sample's). */
+static uint64_t thread_rays(const pm_thread_ctx *tc)
+{
+    const pm_ray_counts *r = &tc->rays;
+    return r->primary_rays + r->shadow_rays + r->bounce_rays + r->visibility_rays;
+}
+
 /* A camera sample at (fx, fy) from sampler s: the ray, then li. */
 static int camera_sample(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, int fx, int fy, rgb *out, rgb *emit, bool full,
                          bool *chain)
@@ -250,26 +257,22 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
         pm_sampler s = pm_sampler_make(rs->seed, PM_DOMAIN_PIXEL, pixel, (uint32_t)c->pass);
         rgb out[5], emit[5], esum[5];
         bool chain;
-        /* Sample 0 is the full one; a split pixel (eye_split.c) takes n - 1 more chains, and
-         * the emission is the mean of the n. The count comes from earlier passes only. */
+        /* Sample 0 is the full one; its emission only feeds the statistics that choose the
+         * pixel's n (eye_split.c). The emission in the image is that of n >= 1 more camera
+         * chains, independent of those statistics (so unbiased when pooled over passes). */
         int n = pm_eye_split_count(&c->split, px);
+        uint64_t r0 = thread_rays(tc);
         int rays = camera_sample(c, tc, &s, fx, fy, out, emit, true, &chain);
-        pm_eye_split_pass(&c->split, px, out[0]);
+        pm_eye_split_pass(&c->split, px, out[0], thread_rays(tc) - r0);
         pm_eye_split_sample(&c->split, px, emit[0], rays, chain);
-        for (int l = 0; l < 5; l++) esum[l] = emit[l];
-        if (n > 1) {
-            uint64_t extra = 0;
-            pm_sampler es = pm_sampler_make(pm_hash3(rs->seed, PM_DOMAIN_PASS, (uint64_t)c->pass), PM_DOMAIN_PIXEL, pixel, 0);
-            rgb dummy[5];
-            for (int j = 1; j < n; j++) {
-                es.index = (uint32_t)j;
-                es.dim = 0;
-                rays = camera_sample(c, tc, &es, fx, fy, dummy, emit, false, &chain);
-                extra += (uint64_t)rays;
-                pm_eye_split_sample(&c->split, px, emit[0], rays, chain);
-                for (int l = 0; l < 5; l++) esum[l] = f3_add(esum[l], emit[l]);
-            }
-            atomic_fetch_add_explicit(&c->extra_rays, extra, memory_order_relaxed);
+        for (int l = 0; l < 5; l++) esum[l] = f3s(0.0f);
+        pm_sampler es = pm_sampler_make(pm_hash3(rs->seed, PM_DOMAIN_PASS, (uint64_t)c->pass), PM_DOMAIN_PIXEL, pixel, 0);
+        rgb dummy[5];
+        for (int j = 0; j < n; j++) {
+            es.index = (uint32_t)j;
+            es.dim = 0;
+            camera_sample(c, tc, &es, fx, fy, dummy, emit, false, &chain);
+            for (int l = 0; l < 5; l++) esum[l] = f3_add(esum[l], emit[l]);
         }
         bool bad = false;
         for (int l = 0; l < 5; l++)
@@ -355,17 +358,6 @@ static pm_status prepare(pm_render_ctx *rc, pm_error *err)
     if (rc->job->maps) pm_stats_decide(st, "progressive: the given photon maps are not used (new maps every pass)");
     pm_note_light_decisions(rc);
     return PM_OK;
-}
-
-/* Rays traced so far by all the pool's threads (before and after a pass: the pass's). */
-static uint64_t total_rays(const pm_render_ctx *rc)
-{
-    uint64_t t = 0;
-    for (int i = 0; i < pm_pool_size(rc->pool); i++) {
-        const pm_ray_counts *r = &rc->threads[i].rays;
-        t += r->primary_rays + r->shadow_rays + r->bounce_rays + r->visibility_rays;
-    }
-    return t;
 }
 
 static double secs_since(int64_t t0) { return (double)(pm_now_ns() - t0) * 1e-9; }
@@ -461,19 +453,13 @@ static pm_status pass(pm_render_ctx *rc, pm_film *film, int pass, int64_t deadli
     c->deadline_ns = deadline_ns;
     c->use_global = maps && maps->global && pm_photon_map_count(maps->global) > 0;
     c->use_caustic = maps && maps->caustic && pm_photon_map_count(maps->caustic) > 0;
-    uint64_t rays0 = total_rays(rc);
-    atomic_store(&c->extra_rays, 0);
-    int split_n = c->split.n;
     pm_pool_run(rc->pool, film->height, pass_row, c, cancel);
-    double pass_rays = (double)(total_rays(rc) - rays0 - atomic_load(&c->extra_rays));
-    double va, vb, cr;
-    int next = pm_eye_split_decide(&c->split, pass_rays, &va, &vb, &cr);
-    if (next != split_n && next > c->max_split) {
-        c->max_split = next;
-        /* n chains per pixel whose camera paths met a delta surface or a light (eye_split.c) */
-        pm_stats_decide(rst, "progressive: pass %d on, %d eye chains for emission (var %.3g/chain, rest %.3g; rays %.3g/chain "
-                        "set, %.3g/pass)", pass + 2, next, vb, va, cr, pass_rays);
-    }
+    int nsplit;
+    double mean_n;
+    int top = pm_eye_split_decide(&c->split, &nsplit, &mean_n);
+    c->split_pixels = nsplit > c->split_pixels ? nsplit : c->split_pixels;
+    c->split_top = top > c->split_top ? top : c->split_top;
+    c->split_mean = nsplit ? mean_n : c->split_mean;
     pm_photon_maps_free(maps);
     c->maps = NULL;
     if (cancel && atomic_load(cancel)) return PM_OK; /* the loop stops; the driver reports it */
@@ -499,6 +485,9 @@ static void end(pm_render_ctx *rc, pm_film *film)
     if (rst->passes > 1)
         pm_stats_decide(rst, "progressive: %d passes; last radius scale %.3g of the first", rst->passes,
                         sqrt(pm_pm_progressive_scale2(rst->passes - 1, rc->settings->photons.progressive_alpha)));
+    if (c->split_pixels > 0) /* eye_split.c */
+        pm_stats_decide(rst, "progressive: up to %d pixels seeing light through delta chains took more eye chains per pass "
+                        "for it (mean %.3g, max %d)", c->split_pixels, c->split_mean, c->split_top);
     size_t npx = (size_t)film->width * film->height;
     uint64_t total = 0;
     for (size_t px = 0; px < npx; px++) total += c->n[px];
