@@ -52,6 +52,7 @@ typedef struct {
     int nscratch;                      /* scratch initialised */
     double last_photons_s;             /* the last pass's photon tracing */
     pm_eye_split split;                /* extra chain samples for emission through delta chains (eye_split.c) */
+    bool split_on;                     /* the scene has delta surfaces: emission from extra chains */
     int split_pixels, split_top;       /* the most pixels split after a pass, the largest n */
     double split_mean;                 /* the last mean n of the split pixels */
 } prog_ctx;
@@ -257,15 +258,16 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
         pm_sampler s = pm_sampler_make(rs->seed, PM_DOMAIN_PIXEL, pixel, (uint32_t)c->pass);
         rgb out[5], emit[5], esum[5];
         bool chain;
-        /* Sample 0 is the full one; its emission only feeds the statistics that choose the
-         * pixel's n (eye_split.c). The emission in the image is that of n >= 1 more camera
-         * chains, independent of those statistics (so unbiased when pooled over passes). */
-        int n = pm_eye_split_count(&c->split, px);
+        /* Sample 0 is the full one; in a scene with delta surfaces its emission only feeds the
+         * statistics that choose the pixel's n (eye_split.c), and the emission in the image is
+         * that of n >= 1 more camera chains, independent of those statistics (so unbiased when
+         * pooled over passes). Without delta surfaces, sample 0's emission, as it was. */
+        int n = c->split_on ? pm_eye_split_count(&c->split, px) : 0;
         uint64_t r0 = thread_rays(tc);
         int rays = camera_sample(c, tc, &s, fx, fy, out, emit, true, &chain);
         pm_eye_split_pass(&c->split, px, out[0], thread_rays(tc) - r0);
         pm_eye_split_sample(&c->split, px, emit[0], rays, chain);
-        for (int l = 0; l < 5; l++) esum[l] = f3s(0.0f);
+        for (int l = 0; l < 5; l++) esum[l] = n ? f3s(0.0f) : emit[l];
         pm_sampler es = pm_sampler_make(pm_hash3(rs->seed, PM_DOMAIN_PASS, (uint64_t)c->pass), PM_DOMAIN_PIXEL, pixel, 0);
         rgb dummy[5];
         for (int j = 0; j < n; j++) {
@@ -283,10 +285,10 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
         if (c->pass & 1) c->nodd[px]++;
         if (bad) { /* a discarded sample counts as zero */
             rgb zero[5] = {{0}};
-            pm_eye_split_emit(&c->split, px, zero, n, c->pass & 1);
+            pm_eye_split_emit(&c->split, px, zero, n ? n : 1, c->pass & 1);
             continue;
         }
-        pm_eye_split_emit(&c->split, px, esum, n, c->pass & 1);
+        pm_eye_split_emit(&c->split, px, esum, n ? n : 1, c->pass & 1);
         for (int l = 0; l < 5; l++) {
             c->sum[l][off] += out[l].x;
             c->sum[l][off + 1] += out[l].y;
@@ -396,6 +398,7 @@ static pm_status begin(pm_render_ctx *rc, pm_film *film, pm_error *err)
     c->rc = rc;
     c->film = film;
     c->needs = needs;
+    c->split_on = delta;
     c->gather_rays = pm_pm_progressive_gather_rays(ps);
     c->k_global = pm_pm_progressive_k(ps);
     int nthreads = pm_pool_size(rc->pool);
@@ -454,12 +457,14 @@ static pm_status pass(pm_render_ctx *rc, pm_film *film, int pass, int64_t deadli
     c->use_global = maps && maps->global && pm_photon_map_count(maps->global) > 0;
     c->use_caustic = maps && maps->caustic && pm_photon_map_count(maps->caustic) > 0;
     pm_pool_run(rc->pool, film->height, pass_row, c, cancel);
-    int nsplit;
-    double mean_n;
-    int top = pm_eye_split_decide(&c->split, &nsplit, &mean_n);
-    c->split_pixels = nsplit > c->split_pixels ? nsplit : c->split_pixels;
-    c->split_top = top > c->split_top ? top : c->split_top;
-    c->split_mean = nsplit ? mean_n : c->split_mean;
+    if (c->split_on) {
+        int nsplit;
+        double mean_n;
+        int top = pm_eye_split_decide(&c->split, &nsplit, &mean_n);
+        c->split_pixels = nsplit > c->split_pixels ? nsplit : c->split_pixels;
+        c->split_top = top > c->split_top ? top : c->split_top;
+        c->split_mean = nsplit ? mean_n : c->split_mean;
+    }
     pm_photon_maps_free(maps);
     c->maps = NULL;
     if (cancel && atomic_load(cancel)) return PM_OK; /* the loop stops; the driver reports it */

@@ -9,7 +9,8 @@
  *       the slab pixels' mean is L p (within 5 standard errors of P samples per pixel);
  *       their spread across pixels (all have the same expectation) is below a quarter of
  *       L² p (1-p) / P, what one emission sample per pass leaves (photonmap before the chains:
- *       that ratio is 1 ± 0.1), and above L² p (1-p) / (P·PM_MAX_EYE_SPLIT) / 2;
+ *       that ratio is 1 ± 0.1), and above L² p (1-p) / (P·PM_MAX_EYE_SPLIT) / 2; the same
+ *       pixels with one thread as with two;
  *   - N: the decision's Neyman allocation sqrt(B C / (A c)) on hand-made statistics, 1 before
  *     two passes, only for pixels whose pilot met a delta vertex or a light. */
 #include <setjmp.h>
@@ -90,6 +91,12 @@ static void test_slab_emission(void **state)
     assert_true(fabs(mean - LE * p) < 5.0 * se);
     assert_true(var < 0.25 * v1 / PASSES);
     assert_true(var > 0.5 * v1 / PASSES / PM_MAX_EYE_SPLIT);
+    /* the chains' counts come from pixel sums in pixel order: the same pixels with one thread */
+    pm_render_job one;
+    rf_render(&one, s, &rs, g_pool1);
+    for (int l = 0; l < 5; l++)
+        assert_memory_equal(one.film.layers[l], job.film.layers[l], (size_t)RES * RES * 3 * sizeof(float));
+    pm_film_free(&one.film);
     pm_film_free(&job.film);
     pm_scene_free(s);
 }
