@@ -7,21 +7,34 @@
  * glass: 99.5% of the squared error in 1% of the pixels, all in the specular layer), but a pass
  * costs many path samples (final gathering, lookups, new maps). The chain alone (the camera
  * path up to its first diffuse vertex, no estimates) costs a few rays. So every pass takes, per
- * pixel, its full sample (sample 0) and N >= 1 chains; the image's emission is the mean over
- * all passes of the chains' emission (they do not depend on the maps, so they pool: a firefly
- * seen early weighs one chain, not a whole pass), the rest the mean of the passes' sample 0.
- * Sample 0's emission is left out of the image: it is the pilot whose statistics choose N, so
- * the chains counted are independent of how many were taken (a pooled mean whose count
- * depended on its own samples would be biased low: a pixel that saw a firefly would dilute it).
+ * pixel, its full sample (sample 0) and N_p >= 0 chains.
  *
- * N minimises (A + B/N) (C + N c): A the variance of a per-pass estimate without emission, B
- * that of one emission sample, C the rays of a full sample, c those of a chain
- * — N* = sqrt(B C / (A c)) (Neyman's allocation), from sample 0 of the earlier passes only (at
- * least two). The sums are pooled over the image (A, C) and over the pixels whose sample 0 met
- * a delta vertex or a light (B, c; those take N chains): per pixel, one sample 0 per pass sees
- * a rare firefly too seldom to find the pixels that need chains (bench glass: 31 of ~2000).
- * Pixel sums in pixel order: the same for any thread count; a region (a farm band) pools its
- * own pixels, so its N, and its noise, may differ from the whole image's.
+ * The image's emission for a pixel is the equal-weight mean over its passes of each pass's own
+ * mean of its N_p + 1 emission samples (sample 0's and the chains'). N_p is fixed before the
+ * pass from the pixel's earlier passes only, so each pass mean is unbiased given N_p, and the
+ * equal-weight mean of unbiased pass means is unbiased however N_p came from earlier samples
+ * (a mean pooled over all samples, whose count depended on those samples, would not be: a pixel
+ * that saw a firefly would take more chains and dilute it).
+ *
+ * N_p minimises (A + B/(N+1)) (C + N c) ~ (A + B/N) (C + N c): A the variance of the pixel's
+ * per-pass estimate without emission, B that of one of its emission samples, C the rays of its
+ * full sample, c those of its chain — N* = sqrt(B C / (A c)) (Neyman's allocation). All from
+ * the pixel's own history: A, C over its passes (at least two for A), B, c over all its emission
+ * samples (chains included, at least two for B: far more than one sample 0 per pass, so a rare
+ * firefly is seen). Per pixel:
+ *   - its samples never met a delta vertex nor a light: N_p = 0 (sample 0 alone; a chain that
+ *     stops at the first diffuse vertex would see nothing);
+ *   - they met a light but no delta vertex: N_p = clamp(round(N*), 1, PM_MAX_EYE_SPLIT);
+ *   - they met a delta vertex: the same with N* at least sqrt(C/c), Neyman's allocation when
+ *     B = A — the emission through the chain as noisy as the rest — which is what one cannot
+ *     rule out before a firefly has been seen: such pixels keep taking chains (and so find
+ *     their fireflies) while their own B is still 0 or unknown. And B counts one more emission
+ *     sample at 0: a chain can always miss the light (emission >= 0), so a pixel whose samples
+ *     all saw the same light (m each, n of them) has B ~ m²/n, not 0, and with the rest exact
+ *     (A = 0, a pixel seeing only through glass) takes the most chains. No scene constants.
+ * Before any pass every pixel takes one chain (nothing is known yet; it finds the delta pixels).
+ * The state is per pixel (the pixel's own passes), so N_p, and the pixel, are the same for any
+ * thread count, tile size or region (a farm band) of the image.
  * Rays leave out the lookups' and photon tracing's cost, which only makes N smaller than the
  * optimum. */
 #include <math.h>
@@ -75,7 +88,7 @@ void pm_eye_split_free(pm_eye_split *es)
     *es = (pm_eye_split){0};
 }
 
-int pm_eye_split_count(const pm_eye_split *es, size_t px) { return es->nx ? es->nx[px] : 1; }
+int pm_eye_split_count(const pm_eye_split *es, size_t px) { return es->nx ? es->nx[px] : 0; }
 
 static double mean3(rgb v) { return ((double)v.x + (double)v.y + (double)v.z) / 3.0; }
 
@@ -86,7 +99,8 @@ void pm_eye_split_sample(pm_eye_split *es, size_t px, rgb emitted, int chain_ray
     es->se2[px] += e * e;
     es->ne[px]++;
     es->crays[px] += (uint64_t)(chain_rays > 0 ? chain_rays : 0);
-    if (chain || e != 0.0) es->flag[px] = 1;
+    if (chain) es->flag[px] |= 2;
+    if (e != 0.0) es->flag[px] |= 1;
 }
 
 void pm_eye_split_pass(pm_eye_split *es, size_t px, rgb rest, uint64_t rays)
@@ -101,17 +115,18 @@ void pm_eye_split_pass(pm_eye_split *es, size_t px, rgb rest, uint64_t rays)
 void pm_eye_split_emit(pm_eye_split *es, size_t px, const rgb *sum, int n, bool odd)
 {
     size_t i = px * 3;
+    double w = 1.0 / (n > 0 ? n : 1); /* this pass's own mean: passes weigh the same */
     for (int l = 0; l < 5; l++) {
-        es->em[l][i] += sum[l].x;
-        es->em[l][i + 1] += sum[l].y;
-        es->em[l][i + 2] += sum[l].z;
+        es->em[l][i] += sum[l].x * w;
+        es->em[l][i + 1] += sum[l].y * w;
+        es->em[l][i + 2] += sum[l].z * w;
     }
-    es->nem[px] += (uint32_t)n;
+    es->nem[px]++;
     if (odd) {
-        es->emodd[i] += sum[0].x;
-        es->emodd[i + 1] += sum[0].y;
-        es->emodd[i + 2] += sum[0].z;
-        es->nemodd[px] += (uint32_t)n;
+        es->emodd[i] += sum[0].x * w;
+        es->emodd[i + 1] += sum[0].y * w;
+        es->emodd[i + 2] += sum[0].z * w;
+        es->nemodd[px]++;
     }
 }
 
@@ -128,36 +143,47 @@ void pm_eye_split_halves(const pm_eye_split *es, size_t px, int ch, double *even
     *even = ne ? (es->em[0][i] - es->emodd[i]) / ne : 0.0;
 }
 
-/* Sum over pixels of the unbiased per-pixel variance (Σx² - (Σx)²/n)/(n-1), n >= 2. */
-static double pixel_var(double s, double s2, uint32_t n)
+/* The unbiased variance (Σx² - (Σx)²/n)/(n-1) of n >= 2 samples; -1 for fewer (unknown). */
+static double sample_var(double s, double s2, uint32_t n)
 {
-    if (n < 2) return 0.0;
+    if (n < 2) return -1.0;
     double v = (s2 - s * s / n) / (n - 1);
     return v > 0.0 ? v : 0.0;
 }
 
+/* Pixel px's chains for its next pass from its own history (the rule in the comment above). */
+static int pixel_n(const pm_eye_split *es, size_t px)
+{
+    if (!es->flag[px] || es->nd[px] == 0 || es->ne[px] == 0) return 0;
+    double C = (double)es->frays[px] / es->nd[px], c = (double)es->crays[px] / es->ne[px];
+    if (c <= 0.0) c = 1.0;
+    bool delta = es->flag[px] & 2;
+    /* through a delta chain, B counts one more sample at 0 (a chain may always miss the light) */
+    double A = sample_var(es->sd[px], es->sd2[px], es->nd[px]),
+           B = sample_var(es->se[px], es->se2[px], es->ne[px] + (delta ? 1u : 0u));
+    double nstar = 0.0;
+    if (A >= 0.0 && B > 0.0) nstar = A > 0.0 ? sqrt(B * C / (A * c)) : (double)PM_MAX_EYE_SPLIT;
+    if (delta) { /* met a delta vertex: at least the allocation for B = A */
+        double fl = sqrt(C / c);
+        if (nstar < fl) nstar = fl;
+    }
+    return nstar >= PM_MAX_EYE_SPLIT ? PM_MAX_EYE_SPLIT : nstar < 1.0 ? 1 : (int)lround(nstar);
+}
+
 int pm_eye_split_decide(pm_eye_split *es, int *nsplit, double *mean_n)
 {
-    /* pooled: A over all pixels, B and c over those whose sample 0 met a delta vertex or a light */
-    double A = 0.0, B = 0.0, C = 0.0, c = 0.0;
-    bool enough = false;
-    int flagged = 0;
+    int top = 0, split = 0;
+    double sum = 0.0;
     for (size_t px = 0; px < es->npx; px++) {
-        if (es->nd[px] >= 2) enough = true;
-        A += pixel_var(es->sd[px], es->sd2[px], es->nd[px]);
-        if (es->nd[px]) C += (double)es->frays[px] / es->nd[px];
-        if (!es->flag[px] || es->ne[px] == 0) continue;
-        flagged++;
-        B += pixel_var(es->se[px], es->se2[px], es->ne[px]);
-        c += (double)es->crays[px] / es->ne[px];
+        int n = pixel_n(es, px);
+        es->nx[px] = (uint8_t)n;
+        if (n > top) top = n;
+        if (n > 0) {
+            split++;
+            sum += n;
+        }
     }
-    int n = 1;
-    if (enough && B > 0.0 && c > 0.0 && C > 0.0) {
-        double nstar = A > 0.0 ? sqrt(B * C / (A * c)) : (double)PM_MAX_EYE_SPLIT;
-        n = nstar >= PM_MAX_EYE_SPLIT ? PM_MAX_EYE_SPLIT : nstar < 1.0 ? 1 : (int)lround(nstar);
-    }
-    for (size_t px = 0; px < es->npx; px++) es->nx[px] = (uint8_t)(es->flag[px] ? n : 1);
-    if (nsplit) *nsplit = n > 1 ? flagged : 0;
-    if (mean_n) *mean_n = n;
-    return n;
+    if (nsplit) *nsplit = split;
+    if (mean_n) *mean_n = split ? sum / split : 0.0;
+    return top;
 }

@@ -258,22 +258,24 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
         pm_sampler s = pm_sampler_make(rs->seed, PM_DOMAIN_PIXEL, pixel, (uint32_t)c->pass);
         rgb out[5], emit[5], esum[5];
         bool chain;
-        /* Sample 0 is the full one; in a scene with delta surfaces its emission only feeds the
-         * statistics that choose the pixel's n (eye_split.c), and the emission in the image is
-         * that of n >= 1 more camera chains, independent of those statistics (so unbiased when
-         * pooled over passes). Without delta surfaces, sample 0's emission, as it was. */
+        /* Sample 0 is the full one; in a scene with delta surfaces n more camera chains (n from
+         * the pixel's earlier passes, eye_split.c) add emission samples, and the pass's emission
+         * is the mean of its n + 1; the image's is the equal-weight mean of the passes' (so
+         * unbiased whatever n). Every emission sample feeds the pixel's statistics. Without
+         * delta surfaces, sample 0's emission, as it was. */
         int n = c->split_on ? pm_eye_split_count(&c->split, px) : 0;
         uint64_t r0 = thread_rays(tc);
         int rays = camera_sample(c, tc, &s, fx, fy, out, emit, true, &chain);
         pm_eye_split_pass(&c->split, px, out[0], thread_rays(tc) - r0);
-        pm_eye_split_sample(&c->split, px, emit[0], rays, chain);
-        for (int l = 0; l < 5; l++) esum[l] = n ? f3s(0.0f) : emit[l];
+        if (f3_is_finite(emit[0])) pm_eye_split_sample(&c->split, px, emit[0], rays, chain);
+        for (int l = 0; l < 5; l++) esum[l] = emit[l];
         pm_sampler es = pm_sampler_make(pm_hash3(rs->seed, PM_DOMAIN_PASS, (uint64_t)c->pass), PM_DOMAIN_PIXEL, pixel, 0);
         rgb dummy[5];
         for (int j = 0; j < n; j++) {
             es.index = (uint32_t)j;
             es.dim = 0;
-            camera_sample(c, tc, &es, fx, fy, dummy, emit, false, &chain);
+            int crays = camera_sample(c, tc, &es, fx, fy, dummy, emit, false, &chain);
+            if (f3_is_finite(emit[0])) pm_eye_split_sample(&c->split, px, emit[0], crays, chain);
             for (int l = 0; l < 5; l++) esum[l] = f3_add(esum[l], emit[l]);
         }
         bool bad = false;
@@ -285,10 +287,10 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
         if (c->pass & 1) c->nodd[px]++;
         if (bad) { /* a discarded sample counts as zero */
             rgb zero[5] = {{0}};
-            pm_eye_split_emit(&c->split, px, zero, n ? n : 1, c->pass & 1);
+            pm_eye_split_emit(&c->split, px, zero, n + 1, c->pass & 1);
             continue;
         }
-        pm_eye_split_emit(&c->split, px, esum, n ? n : 1, c->pass & 1);
+        pm_eye_split_emit(&c->split, px, esum, n + 1, c->pass & 1);
         for (int l = 0; l < 5; l++) {
             c->sum[l][off] += out[l].x;
             c->sum[l][off + 1] += out[l].y;
@@ -302,8 +304,8 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
     }
 }
 
-/* The film holds each pixel's average of its passes so far without emission, plus the mean
- * emission of all its camera samples (eye_split.c). */
+/* The film holds each pixel's average of its passes so far without emission, plus the
+ * equal-weight mean over its passes of each pass's mean emission (eye_split.c). */
 static void store_film(const prog_ctx *c)
 {
     pm_film *f = c->film;

@@ -10,9 +10,11 @@
  *       their spread across pixels (all have the same expectation) is below a quarter of
  *       L² p (1-p) / P, what one emission sample per pass leaves (photonmap before the chains:
  *       that ratio is 1 ± 0.1), and above L² p (1-p) / (P·PM_MAX_EYE_SPLIT) / 2; the same
- *       pixels with one thread as with two;
- *   - N: the decision's Neyman allocation sqrt(B C / (A c)) on hand-made statistics, 1 before
- *     two passes, only for pixels whose pilot met a delta vertex or a light. */
+ *       pixels with one thread as with two, and each band of a 2-band split (render.split)
+ *       bit for bit the whole image's rows;
+ *   - N: per pixel, Neyman's allocation sqrt(B C / (A c)) from the pixel's own hand-made
+ *     statistics, at least sqrt(C/c) for pixels that met a delta vertex, 1 for a light seen
+ *     directly, 0 for the rest; the emission the equal-weight mean of the passes' means. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -91,12 +93,29 @@ static void test_slab_emission(void **state)
     assert_true(fabs(mean - LE * p) < 5.0 * se);
     assert_true(var < 0.25 * v1 / PASSES);
     assert_true(var > 0.5 * v1 / PASSES / PM_MAX_EYE_SPLIT);
-    /* the chains' counts come from pixel sums in pixel order: the same pixels with one thread */
+    /* the chains' counts come from each pixel's own passes: the same pixels with one thread */
     pm_render_job one;
     rf_render(&one, s, &rs, g_pool1);
     for (int l = 0; l < 5; l++)
         assert_memory_equal(one.film.layers[l], job.film.layers[l], (size_t)RES * RES * 3 * sizeof(float));
     pm_film_free(&one.film);
+    /* a band split (render.split.count = 2, a farm's nodes): each band's pixels are the whole
+     * image's bit for bit (the chains' counts come from each pixel's own passes) */
+    for (int b = 0; b < 2; b++) {
+        pm_render_settings bs = rs;
+        bs.split_count = 2;
+        bs.split_index = b;
+        pm_render_job band;
+        rf_render(&band, s, &bs, g_pool2);
+        const pm_film *bf = &band.film;
+        assert_int_equal(bf->width, RES);
+        assert_true(bf->height > 0 && bf->height < RES);
+        for (int l = 0; l < 5; l++)
+            for (int y = 0; y < bf->height; y++)
+                assert_memory_equal(&bf->layers[l][(size_t)y * RES * 3], &job.film.layers[l][(size_t)(bf->y0 + y) * RES * 3],
+                                    (size_t)RES * 3 * sizeof(float));
+        pm_film_free(&band.film);
+    }
     pm_film_free(&job.film);
     pm_scene_free(s);
 }
@@ -106,10 +125,12 @@ static void test_decide(void **state)
     (void)state;
     pm_eye_split es;
     pm_error err;
-    assert_int_equal(pm_eye_split_init(&es, 3, &err), PM_OK);
+    assert_int_equal(pm_eye_split_init(&es, 4, &err), PM_OK);
+    for (int px = 0; px < 4; px++) assert_int_equal(pm_eye_split_count(&es, px), 1); /* before any pass: one chain */
     /* pixel 0: rest 1, 3 (variance 2), 10 rays; emission 0, 8 through a delta chain (variance
      * 32), 2 rays. pixel 1: rest 2, 2, 10 rays; no chain, no emission. pixel 2: rest 0, 2
-     * (variance 2), 10 rays; emission 0, 0 through a chain. */
+     * (variance 2), 10 rays; emission 0, 0 through a chain. pixel 3: rest 2, 2; emission 1, 1
+     * seen directly (no delta vertex). */
     float rest0[2] = {1, 3}, rest2[2] = {0, 2}, em0[2] = {0, 8};
     for (int pass = 0; pass < 2; pass++) {
         pm_eye_split_pass(&es, 0, f3s(rest0[pass]), 10);
@@ -118,24 +139,46 @@ static void test_decide(void **state)
         pm_eye_split_sample(&es, 1, f3s(0), 1, false);
         pm_eye_split_pass(&es, 2, f3s(rest2[pass]), 10);
         pm_eye_split_sample(&es, 2, f3s(0), 2, true);
+        pm_eye_split_pass(&es, 3, f3s(2), 10);
+        pm_eye_split_sample(&es, 3, f3s(1), 1, false);
         if (pass == 0) {
-            assert_int_equal(pm_eye_split_decide(&es, NULL, NULL), 1); /* one pass: no variance yet */
-            for (int px = 0; px < 3; px++) assert_int_equal(pm_eye_split_count(&es, px), 1);
+            /* one pass: no variances yet; the delta pixels take the floor sqrt(C/c) = sqrt(5) → 2,
+             * the pixel that saw a light directly 1, the other none */
+            assert_int_equal(pm_eye_split_decide(&es, NULL, NULL), 2);
+            assert_int_equal(pm_eye_split_count(&es, 0), 2);
+            assert_int_equal(pm_eye_split_count(&es, 1), 0);
+            assert_int_equal(pm_eye_split_count(&es, 2), 2);
+            assert_int_equal(pm_eye_split_count(&es, 3), 1);
         }
     }
-    /* A = 2 + 0 + 2, B = 32 + 0 (pixels 0 and 2), C = 30, c = 4: N = sqrt(32·30/(4·4)) = 7.75 → 8 */
+    /* per pixel: 0: A = 2, B = 64/3 (0, 8 and the extra 0 of a delta chain), C = 10, c = 2:
+     * N = sqrt(64/3·10/(2·2)) = 7.30 → 7 (floor 2.24);
+     * 1: none; 2: B = 0, the floor sqrt(10/2) → 2; 3: A = B = 0, no delta vertex: 1 */
     int nsplit;
     double mean_n;
-    assert_int_equal(pm_eye_split_decide(&es, &nsplit, &mean_n), 8);
-    assert_int_equal(nsplit, 2);
-    assert_int_equal(pm_eye_split_count(&es, 0), 8);
-    assert_int_equal(pm_eye_split_count(&es, 1), 1);
-    assert_int_equal(pm_eye_split_count(&es, 2), 8);
-    /* the emission pooled over samples: sums per layer, means, halves */
+    assert_int_equal(pm_eye_split_decide(&es, &nsplit, &mean_n), 7);
+    assert_int_equal(nsplit, 3);
+    assert_true(fabs(mean_n - 10.0 / 3.0) < 1e-12);
+    assert_int_equal(pm_eye_split_count(&es, 0), 7);
+    assert_int_equal(pm_eye_split_count(&es, 1), 0);
+    assert_int_equal(pm_eye_split_count(&es, 2), 2);
+    assert_int_equal(pm_eye_split_count(&es, 3), 1);
+    /* a pixel's statistics only: pixel 0 alone gives the same N as among the others */
+    pm_eye_split one;
+    assert_int_equal(pm_eye_split_init(&one, 1, &err), PM_OK);
+    for (int pass = 0; pass < 2; pass++) {
+        pm_eye_split_pass(&one, 0, f3s(rest0[pass]), 10);
+        pm_eye_split_sample(&one, 0, f3s(em0[pass]), 2, true);
+    }
+    assert_int_equal(pm_eye_split_decide(&one, NULL, NULL), 7);
+    pm_eye_split_free(&one);
+    /* the emission: the equal-weight mean of the passes' own means (per layer), and its halves */
     rgb e[5] = {f3s(6), f3s(0), f3s(6), f3s(0), f3s(0)};
-    pm_eye_split_emit(&es, 0, e, 3, false);
-    pm_eye_split_emit(&es, 0, e, 1, true);
-    assert_true(fabs(pm_eye_split_mean(&es, 0, 0, 0) - 3.0) < 1e-12); /* 12 over 4 samples */
+    pm_eye_split_emit(&es, 0, e, 3, false); /* pass mean 2 */
+    pm_eye_split_emit(&es, 0, e, 1, true);  /* pass mean 6 */
+    assert_true(fabs(pm_eye_split_mean(&es, 0, 0, 0) - 4.0) < 1e-12); /* (2 + 6) / 2, not 12 / 4 */
+    assert_true(fabs(pm_eye_split_mean(&es, 0, 2, 1) - 4.0) < 1e-12);
+    assert_true(fabs(pm_eye_split_mean(&es, 0, 1, 0)) < 1e-12);
     double ev, od;
     pm_eye_split_halves(&es, 0, 0, &ev, &od);
     assert_true(fabs(ev - 2.0) < 1e-12 && fabs(od - 6.0) < 1e-12);
