@@ -17,26 +17,27 @@
  * that saw a firefly would take more chains and dilute it).
  *
  * N_p minimises (A + B/(N+1)) (C + N c) ~ (A + B/N) (C + N c): A the variance of the pixel's
- * per-pass estimate without emission, B that of one of its emission samples, C the rays of its
- * full sample, c those of its chain — N* = sqrt(B C / (A c)) (Neyman's allocation). All from
- * the pixel's own history: A, C over its passes (at least two for A), B, c over all its emission
- * samples (chains included, at least two for B: far more than one sample 0 per pass, so a rare
- * firefly is seen). Per pixel:
+ * per-pass estimate without emission, B that of one of its emission samples, C the cost of its
+ * full sample, c that of its chain — N* = sqrt(B C / (A c)) (Neyman's allocation), from the
+ * pixel's own history: A, C (rays) over its passes (at least two for A), B, c (rays) over all
+ * its emission samples (chains included, at least two for B). Per pixel:
  *   - its samples never met a delta vertex nor a light: N_p = 0 (sample 0 alone; a chain that
  *     stops at the first diffuse vertex would see nothing);
  *   - they met a light but no delta vertex: N_p = clamp(round(N*), 1, PM_MAX_EYE_SPLIT);
- *   - they met a delta vertex: the same with N* at least sqrt(C/c), Neyman's allocation when
- *     B = A — the emission through the chain as noisy as the rest — which is what one cannot
- *     rule out before a firefly has been seen: such pixels keep taking chains (and so find
- *     their fireflies) while their own B is still 0 or unknown. And B counts one more emission
- *     sample at 0: a chain can always miss the light (emission >= 0), so a pixel whose samples
- *     all saw the same light (m each, n of them) has B ~ m²/n, not 0, and with the rest exact
- *     (A = 0, a pixel seeing only through glass) takes the most chains. No scene constants.
- * Before any pass every pixel takes one chain (nothing is known yet; it finds the delta pixels).
+ *   - they met a delta vertex: N_p = PM_MAX_EYE_SPLIT. There N* from the pixel's own samples
+ *     falls far short: a firefly seen rarely (or not yet) leaves B unknown or low, and C in
+ *     rays leaves out what dominates a pass (photon tracing, lookups); with the equal-weight
+ *     mean a firefly in a pass of few chains then weighs a whole pass. Measured on bench
+ *     glass, seeds 1-2, beauty RMSE: N* at least sqrt(C/c) (Neyman's for B = A) 0.43, 0.47
+ *     at 5 s (the pooled decision of before: 0.12, 0.20); 64 while no emission is seen, then
+ *     N* at least sqrt(C/c): 0.167, 0.205 at 7 passes; always 64: 0.096, 0.122 at 7 passes
+ *     (pooled: 0.107, 0.132). The cost: a
+ *     delta pixel that never sees a light (a mirror showing a wall) keeps 64 chains.
+ * The first pass has no history: there each pixel's chains follow its own sample 0 (1, or
+ * PM_MAX_EYE_SPLIT if sample 0 met a delta vertex), and that pass's emission is the mean of its
+ * chains alone (independent of sample 0, so unbiased though their count is not).
  * The state is per pixel (the pixel's own passes), so N_p, and the pixel, are the same for any
- * thread count, tile size or region (a farm band) of the image.
- * Rays leave out the lookups' and photon tracing's cost, which only makes N smaller than the
- * optimum. */
+ * thread count, tile size or region (a farm band) of the image. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -155,18 +156,12 @@ static double sample_var(double s, double s2, uint32_t n)
 static int pixel_n(const pm_eye_split *es, size_t px)
 {
     if (!es->flag[px] || es->nd[px] == 0 || es->ne[px] == 0) return 0;
+    if (es->flag[px] & 2) return PM_MAX_EYE_SPLIT; /* met a delta vertex */
     double C = (double)es->frays[px] / es->nd[px], c = (double)es->crays[px] / es->ne[px];
     if (c <= 0.0) c = 1.0;
-    bool delta = es->flag[px] & 2;
-    /* through a delta chain, B counts one more sample at 0 (a chain may always miss the light) */
-    double A = sample_var(es->sd[px], es->sd2[px], es->nd[px]),
-           B = sample_var(es->se[px], es->se2[px], es->ne[px] + (delta ? 1u : 0u));
+    double A = sample_var(es->sd[px], es->sd2[px], es->nd[px]), B = sample_var(es->se[px], es->se2[px], es->ne[px]);
     double nstar = 0.0;
     if (A >= 0.0 && B > 0.0) nstar = A > 0.0 ? sqrt(B * C / (A * c)) : (double)PM_MAX_EYE_SPLIT;
-    if (delta) { /* met a delta vertex: at least the allocation for B = A */
-        double fl = sqrt(C / c);
-        if (nstar < fl) nstar = fl;
-    }
     return nstar >= PM_MAX_EYE_SPLIT ? PM_MAX_EYE_SPLIT : nstar < 1.0 ? 1 : (int)lround(nstar);
 }
 

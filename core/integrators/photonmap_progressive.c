@@ -268,7 +268,10 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
         int rays = camera_sample(c, tc, &s, fx, fy, out, emit, true, &chain);
         pm_eye_split_pass(&c->split, px, out[0], thread_rays(tc) - r0);
         if (f3_is_finite(emit[0])) pm_eye_split_sample(&c->split, px, emit[0], rays, chain);
-        for (int l = 0; l < 5; l++) esum[l] = emit[l];
+        /* the first pass has no history: n from this sample 0, whose emission is then left out */
+        bool first = c->split_on && c->pass == 0;
+        if (first) n = chain ? PM_MAX_EYE_SPLIT : 1;
+        for (int l = 0; l < 5; l++) esum[l] = first ? f3s(0.0f) : emit[l];
         pm_sampler es = pm_sampler_make(pm_hash3(rs->seed, PM_DOMAIN_PASS, (uint64_t)c->pass), PM_DOMAIN_PIXEL, pixel, 0);
         rgb dummy[5];
         for (int j = 0; j < n; j++) {
@@ -287,10 +290,10 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
         if (c->pass & 1) c->nodd[px]++;
         if (bad) { /* a discarded sample counts as zero */
             rgb zero[5] = {{0}};
-            pm_eye_split_emit(&c->split, px, zero, n + 1, c->pass & 1);
+            pm_eye_split_emit(&c->split, px, zero, first ? n : n + 1, c->pass & 1);
             continue;
         }
-        pm_eye_split_emit(&c->split, px, esum, n + 1, c->pass & 1);
+        pm_eye_split_emit(&c->split, px, esum, first ? n : n + 1, c->pass & 1);
         for (int l = 0; l < 5; l++) {
             c->sum[l][off] += out[l].x;
             c->sum[l][off + 1] += out[l].y;

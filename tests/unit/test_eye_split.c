@@ -9,12 +9,12 @@
  *       the slab pixels' mean is L p (within 5 standard errors of P samples per pixel);
  *       their spread across pixels (all have the same expectation) is below a quarter of
  *       L² p (1-p) / P, what one emission sample per pass leaves (photonmap before the chains:
- *       that ratio is 1 ± 0.1), and above L² p (1-p) / (P·PM_MAX_EYE_SPLIT) / 2; the same
+ *       that ratio is 1 ± 0.1), and above 0 (independent pixel streams); the same
  *       pixels with one thread as with two, and each band of a 2-band split (render.split)
  *       bit for bit the whole image's rows;
- *   - N: per pixel, Neyman's allocation sqrt(B C / (A c)) from the pixel's own hand-made
- *     statistics, at least sqrt(C/c) for pixels that met a delta vertex, 1 for a light seen
- *     directly, 0 for the rest; the emission the equal-weight mean of the passes' means. */
+ *   - N: per pixel from its own hand-made statistics: the most for pixels that met a delta
+ *     vertex, Neyman's allocation sqrt(B C / (A c)) (at least 1) for a light seen directly, 0
+ *     for the rest; the emission the equal-weight mean of the passes' means. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -92,7 +92,10 @@ static void test_slab_emission(void **state)
            var, v1 / PASSES);
     assert_true(fabs(mean - LE * p) < 5.0 * se);
     assert_true(var < 0.25 * v1 / PASSES);
-    assert_true(var > 0.5 * v1 / PASSES / PM_MAX_EYE_SPLIT);
+    /* no lower bound of iid samples: a pass's chains are Owen-scrambled Sobol indices 0..n-1 of
+     * the pixel's stream, stratified in the Fresnel choices (spread far below v1/(P·64)); the
+     * pixels' streams are independent, so they still differ */
+    assert_true(var > 0.0);
     /* the chains' counts come from each pixel's own passes: the same pixels with one thread */
     pm_render_job one;
     rf_render(&one, s, &rs, g_pool1);
@@ -126,7 +129,6 @@ static void test_decide(void **state)
     pm_eye_split es;
     pm_error err;
     assert_int_equal(pm_eye_split_init(&es, 4, &err), PM_OK);
-    for (int px = 0; px < 4; px++) assert_int_equal(pm_eye_split_count(&es, px), 1); /* before any pass: one chain */
     /* pixel 0: rest 1, 3 (variance 2), 10 rays; emission 0, 8 through a delta chain (variance
      * 32), 2 rays. pixel 1: rest 2, 2, 10 rays; no chain, no emission. pixel 2: rest 0, 2
      * (variance 2), 10 rays; emission 0, 0 through a chain. pixel 3: rest 2, 2; emission 1, 1
@@ -142,35 +144,37 @@ static void test_decide(void **state)
         pm_eye_split_pass(&es, 3, f3s(2), 10);
         pm_eye_split_sample(&es, 3, f3s(1), 1, false);
         if (pass == 0) {
-            /* one pass: no variances yet; the delta pixels take the floor sqrt(C/c) = sqrt(5) → 2,
+            /* one pass: no variances yet; the delta pixels have seen no emission: the most chains,
              * the pixel that saw a light directly 1, the other none */
-            assert_int_equal(pm_eye_split_decide(&es, NULL, NULL), 2);
-            assert_int_equal(pm_eye_split_count(&es, 0), 2);
+            assert_int_equal(pm_eye_split_decide(&es, NULL, NULL), PM_MAX_EYE_SPLIT);
+            assert_int_equal(pm_eye_split_count(&es, 0), PM_MAX_EYE_SPLIT);
             assert_int_equal(pm_eye_split_count(&es, 1), 0);
-            assert_int_equal(pm_eye_split_count(&es, 2), 2);
+            assert_int_equal(pm_eye_split_count(&es, 2), PM_MAX_EYE_SPLIT);
             assert_int_equal(pm_eye_split_count(&es, 3), 1);
         }
     }
-    /* per pixel: 0: A = 2, B = 64/3 (0, 8 and the extra 0 of a delta chain), C = 10, c = 2:
-     * N = sqrt(64/3·10/(2·2)) = 7.30 → 7 (floor 2.24);
-     * 1: none; 2: B = 0, the floor sqrt(10/2) → 2; 3: A = B = 0, no delta vertex: 1 */
+    /* per pixel: 0 and 2: met a delta vertex: the most; 1: none; 3: emission seen directly,
+     * A = 0 and B = 0: 1 */
     int nsplit;
     double mean_n;
-    assert_int_equal(pm_eye_split_decide(&es, &nsplit, &mean_n), 7);
+    assert_int_equal(pm_eye_split_decide(&es, &nsplit, &mean_n), PM_MAX_EYE_SPLIT);
     assert_int_equal(nsplit, 3);
-    assert_true(fabs(mean_n - 10.0 / 3.0) < 1e-12);
-    assert_int_equal(pm_eye_split_count(&es, 0), 7);
+    assert_true(fabs(mean_n - (2.0 * PM_MAX_EYE_SPLIT + 1.0) / 3.0) < 1e-12);
+    assert_int_equal(pm_eye_split_count(&es, 0), PM_MAX_EYE_SPLIT);
     assert_int_equal(pm_eye_split_count(&es, 1), 0);
-    assert_int_equal(pm_eye_split_count(&es, 2), 2);
+    assert_int_equal(pm_eye_split_count(&es, 2), PM_MAX_EYE_SPLIT);
     assert_int_equal(pm_eye_split_count(&es, 3), 1);
-    /* a pixel's statistics only: pixel 0 alone gives the same N as among the others */
+    /* Neyman's allocation for a light seen directly: rest 0, 4 (A = 8), 20 rays; emission 0, 1,
+     * 2, 3 (B = 5/3), 1 ray each: N = sqrt(5/3·20/(8·1)) = 2.04 → 2; a pixel's own statistics
+     * only (pixel 0 of its own image as among others) */
     pm_eye_split one;
     assert_int_equal(pm_eye_split_init(&one, 1, &err), PM_OK);
     for (int pass = 0; pass < 2; pass++) {
-        pm_eye_split_pass(&one, 0, f3s(rest0[pass]), 10);
-        pm_eye_split_sample(&one, 0, f3s(em0[pass]), 2, true);
+        pm_eye_split_pass(&one, 0, f3s(4.0f * pass), 20);
+        pm_eye_split_sample(&one, 0, f3s(2.0f * pass), 1, false);
+        pm_eye_split_sample(&one, 0, f3s(2.0f * pass + 1.0f), 1, false);
     }
-    assert_int_equal(pm_eye_split_decide(&one, NULL, NULL), 7);
+    assert_int_equal(pm_eye_split_decide(&one, NULL, NULL), 2);
     pm_eye_split_free(&one);
     /* the emission: the equal-weight mean of the passes' own means (per layer), and its halves */
     rgb e[5] = {f3s(6), f3s(0), f3s(6), f3s(0), f3s(0)};
