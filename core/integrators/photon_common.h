@@ -89,25 +89,25 @@ typedef struct {
     uint64_t *crays, *frays;     /* rays of the chains counted in ne, of the full samples counted in nd */
     uint8_t *flag;               /* met a delta vertex or emission: may be split */
     uint8_t *nx;                 /* this pass's camera samples per pixel (1: not split) */
-    double *em[5], *emodd;       /* per pixel and layer: Σ emission over all samples (emodd: beauty, odd passes) */
-    uint32_t *nem, *nemodd;      /* samples in em, emodd */
+    double *em[5], *emodd;       /* per pixel and layer: Σ over passes of each pass's mean emission (emodd: beauty, odd passes) */
+    uint32_t *nem, *nemodd;      /* passes in em, emodd */
 } pm_eye_split;
 pm_status pm_eye_split_init(pm_eye_split *es, size_t npx, pm_error *err);
 void pm_eye_split_free(pm_eye_split *es);
-/* Camera samples for pixel px this pass: n if it is split, else 1. */
+/* Extra camera chains for pixel px this pass (0: sample 0 alone), from its own earlier passes. */
 int pm_eye_split_count(const pm_eye_split *es, size_t px);
 /* One camera sample's emission (through its chain of chain_rays rays; chain: it met a delta vertex). */
 void pm_eye_split_sample(pm_eye_split *es, size_t px, rgb emitted, int chain_rays, bool chain);
 /* The pixel's per-pass estimate without emission, and the rays its full sample took. */
 void pm_eye_split_pass(pm_eye_split *es, size_t px, rgb rest, uint64_t rays);
-/* A pass's n samples of pixel px: the sums of their emission per layer (odd: an odd pass). */
+/* A pass's n emission samples of pixel px: their sums per layer, kept as the pass's mean (odd: an odd pass). */
 void pm_eye_split_emit(pm_eye_split *es, size_t px, const rgb *sum, int n, bool odd);
-/* The pixel's mean emission over all its samples (layer 0..4, channel 0..2)... */
+/* The pixel's emission: the equal-weight mean of its passes' means (layer 0..4, channel 0..2)... */
 double pm_eye_split_mean(const pm_eye_split *es, size_t px, int layer, int ch);
-/* ... and its beauty over the even and the odd passes' samples. */
+/* ... and its beauty over the even and the odd passes. */
 void pm_eye_split_halves(const pm_eye_split *es, size_t px, int ch, double *even, double *odd);
-/* After a pass: the pixels' n for the next pass from the samples so far (eye_split.c); returns
- * the largest, *nsplit the pixels with n > 1 and *mean_n their mean n (pointers may be NULL). */
+/* After a pass: each pixel's n for the next pass from its own samples so far (eye_split.c);
+ * returns the largest, *nsplit the pixels with n > 0 and *mean_n their mean n (may be NULL). */
 int pm_eye_split_decide(pm_eye_split *es, int *nsplit, double *mean_n);
 
 #endif
