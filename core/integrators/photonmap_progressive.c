@@ -55,6 +55,10 @@ typedef struct {
     pm_photon_needs needs;             /* the maps each pass traces */
     int nscratch;                      /* scratch initialised */
     double last_photons_s;             /* the last pass's photon tracing */
+    pm_eye_split split;                /* extra chain samples for emission through delta chains (eye_split.c) */
+    bool split_on;                     /* the scene has delta surfaces: emission from extra chains */
+    int split_pixels, split_top;       /* the most pixels split after a pass, the largest n */
+    double split_mean;                 /* the last mean n of the split pixels */
 } prog_ctx;
 
 typedef struct {
@@ -144,24 +148,29 @@ static rgb gather_ray(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, const
 }
 
 /* One camera sample, split into out[0..4] (beauty, direct, specular, caustic, indirect), as
- * photonmap's li. */
-static void li(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out)
+ * photonmap's li; the emission the camera path reaches (seen directly or through delta
+ * scattering) goes to emit[0..4] instead. Without full, only the chain is traced (no light
+ * sampling, lookups or gathering): its emission. Returns the chain's rays; *chain: it met a
+ * delta vertex. */
+static int li(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, float3 o, float3 d, rgb *out, rgb *emit, bool full,
+              bool *chain)
 {
     const pm_render_ctx *rc = c->rc;
     const pm_scene *scene = rc->scene;
     const pm_render_settings *rs = rc->settings;
     rgb beta = f3s(1.0f);
     bool through_specular = false;
+    *chain = false;
     for (int k = 1; k <= rs->max_depth + 1; k++) {
         pm_hit hit;
         int elayer = through_specular ? PM_LAYER_SPECULAR : PM_LAYER_DIRECT;
-        if (!pm_camera_vertex(rc, tc, k, o, d, beta, elayer, &hit, out)) return;
-        if (!hit.mat || k > rs->max_depth) return;
+        if (!pm_camera_vertex(rc, tc, k, o, d, beta, elayer, &hit, emit)) return k;
+        if (!hit.mat || k > rs->max_depth) return k;
         pm_shade sh;
         pm_shade_init(&sh, &hit, f3_neg(d));
         unsigned flags = pm_material_flags(hit.mat);
         bool gathers = pm_material_gathers(hit.mat);
-        if (gathers) {
+        if (gathers && full) {
             rgb ld = pm_estimate_direct(rc, tc, s, &hit, &sh, rs->shadow_rays, false);
             rgb lc = f3s(0.0f), lg = f3s(0.0f);
             if (c->use_caustic)
@@ -197,20 +206,43 @@ static void li(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, float3 o, fl
                 out[PM_LAYER_INDIRECT] = f3_add(out[PM_LAYER_INDIRECT], lg);
             }
         }
-        if (gathers && !(flags & PM_BSDF_SPECULAR)) return;
+        if (gathers && !(flags & PM_BSDF_SPECULAR)) return k;
         pm_bsdf_sample bs;
         float u1 = pm_next1(s);
         pm_float2 u2 = pm_next2(s);
-        if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) return;
-        if (gathers && !(bs.lobe & PM_BSDF_SPECULAR)) return;
+        if (!hit.mat->type->sample(hit.mat->params, &sh.sctx, sh.wo_local, u1, u2, &bs)) return k;
+        if (gathers && !(bs.lobe & PM_BSDF_SPECULAR)) return k;
         beta = f3_mul(beta, bs.weight);
-        if (f3_is_zero(beta)) return;
-        if (!pm_russian_roulette(rs, k, s, &beta)) return;
+        if (f3_is_zero(beta)) return k;
+        if (!pm_russian_roulette(rs, k, s, &beta)) return k;
         through_specular = true;
+        *chain = true;
         float3 wi = pm_frame_to_world(&sh.frame, bs.wi);
         o = pm_scene_spawn(scene, &hit, wi);
         d = wi;
     }
+    return rs->max_depth + 1;
+}
+
+/* Rays a thread has traced so far (around a sample: the sample's). */
+static uint64_t thread_rays(const pm_thread_ctx *tc)
+{
+    const pm_ray_counts *r = &tc->rays;
+    return r->primary_rays + r->shadow_rays + r->bounce_rays + r->visibility_rays;
+}
+
+/* A camera sample at (fx, fy) from sampler s: the ray, then li. */
+static int camera_sample(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, int fx, int fy, rgb *out, rgb *emit, bool full,
+                         bool *chain)
+{
+    const pm_render_ctx *rc = c->rc;
+    bool lens = rc->camera->aperture > 0.0f;
+    pm_float2 pf = pm_next2(s);
+    pm_float2 pl = lens ? pm_next2(s) : (pm_float2){0.5f, 0.5f};
+    float3 o, d;
+    pm_camera_ray(rc->camera, (float)fx + pf.u, (float)fy + pf.v, pl, &o, &d);
+    for (int l = 0; l < 5; l++) out[l] = emit[l] = f3s(0.0f);
+    return li(c, tc, s, o, d, out, emit, full, chain);
 }
 
 static void pass_row(void *ctx, int64_t row, int thread_index)
@@ -221,28 +253,52 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
     pm_thread_ctx *tc = &rc->threads[thread_index];
     pm_film *f = c->film;
     int y = (int)row;
-    bool lens = rc->camera->aperture > 0.0f;
     /* A pass after the first stops at the budget's deadline: a row keeps the passes it has
      * (each pixel is the average of its own passes, still consistent). */
     if (c->deadline_ns && pm_now_ns() > c->deadline_ns) return;
     for (int x = 0; x < f->width; x++) {
         int fx = f->x0 + x, fy = f->y0 + y; /* full-image pixel: streams do not depend on the region */
         uint64_t pixel = (uint64_t)fy * (uint64_t)f->full_width + (uint64_t)fx;
+        size_t px = (size_t)y * f->width + x, off = px * 3;
         pm_sampler s = pm_sampler_make(rs->seed, PM_DOMAIN_PIXEL, pixel, (uint32_t)c->pass);
-        pm_float2 pf = pm_next2(&s);
-        pm_float2 pl = lens ? pm_next2(&s) : (pm_float2){0.5f, 0.5f};
-        float3 o, d;
-        pm_camera_ray(rc->camera, (float)fx + pf.u, (float)fy + pf.v, pl, &o, &d);
-        rgb out[5];
-        for (int l = 0; l < 5; l++) out[l] = f3s(0.0f);
-        li(c, tc, &s, o, d, out);
+        rgb out[5], emit[5], esum[5];
+        bool chain;
+        /* Sample 0 is the full one; in a scene with delta surfaces n more camera chains (n from
+         * the pixel's earlier passes, eye_split.c) add emission samples, and the pass's emission
+         * is the mean of its n + 1; the image's is the equal-weight mean of the passes' (so
+         * unbiased whatever n). Every emission sample feeds the pixel's statistics. Without
+         * delta surfaces, sample 0's emission, as it was. */
+        int n = c->split_on ? pm_eye_split_count(&c->split, px) : 0;
+        uint64_t r0 = thread_rays(tc);
+        int rays = camera_sample(c, tc, &s, fx, fy, out, emit, true, &chain);
+        pm_eye_split_pass(&c->split, px, out[0], thread_rays(tc) - r0);
+        if (f3_is_finite(emit[0])) pm_eye_split_sample(&c->split, px, emit[0], rays, chain);
+        /* the first pass has no history: n from this sample 0, whose emission is then left out */
+        bool first = c->split_on && c->pass == 0;
+        if (first) n = chain ? PM_MAX_EYE_SPLIT : 1;
+        for (int l = 0; l < 5; l++) esum[l] = first ? f3s(0.0f) : emit[l];
+        pm_sampler es = pm_sampler_make(pm_hash3(rs->seed, PM_DOMAIN_PASS, (uint64_t)c->pass), PM_DOMAIN_PIXEL, pixel, 0);
+        rgb dummy[5];
+        for (int j = 0; j < n; j++) {
+            es.index = (uint32_t)j;
+            es.dim = 0;
+            int crays = camera_sample(c, tc, &es, fx, fy, dummy, emit, false, &chain);
+            if (f3_is_finite(emit[0])) pm_eye_split_sample(&c->split, px, emit[0], crays, chain);
+            for (int l = 0; l < 5; l++) esum[l] = f3_add(esum[l], emit[l]);
+        }
         bool bad = false;
         for (int l = 0; l < 5; l++)
-            if (!f3_is_finite(out[l]) || out[l].x < 0.0f || out[l].y < 0.0f || out[l].z < 0.0f) bad = true;
-        size_t px = (size_t)y * f->width + x, off = px * 3;
+            if (!f3_is_finite(out[l]) || out[l].x < 0.0f || out[l].y < 0.0f || out[l].z < 0.0f || !f3_is_finite(esum[l]) ||
+                esum[l].x < 0.0f || esum[l].y < 0.0f || esum[l].z < 0.0f)
+                bad = true;
         c->n[px]++;
         if (c->pass & 1) c->nodd[px]++;
-        if (bad) continue; /* a discarded sample counts as zero */
+        if (bad) { /* a discarded sample counts as zero */
+            rgb zero[5] = {{0}};
+            pm_eye_split_emit(&c->split, px, zero, first ? n : n + 1, c->pass & 1);
+            continue;
+        }
+        pm_eye_split_emit(&c->split, px, esum, first ? n : n + 1, c->pass & 1);
         for (int l = 0; l < 5; l++) {
             c->sum[l][off] += out[l].x;
             c->sum[l][off + 1] += out[l].y;
@@ -256,7 +312,8 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
     }
 }
 
-/* The film holds each pixel's average of its passes so far. */
+/* The film holds each pixel's average of its passes so far without emission, plus the
+ * equal-weight mean over its passes of each pass's mean emission (eye_split.c). */
 static void store_film(const prog_ctx *c)
 {
     pm_film *f = c->film;
@@ -265,8 +322,9 @@ static void store_film(const prog_ctx *c)
         size_t i = px * 3;
         double inv = c->n[px] ? 1.0 / c->n[px] : 0.0;
         for (int l = 0; l < 5 && l < f->nlayers; l++)
-            pm_film_store3(&f->layers[l][i], (float)(c->sum[l][i] * inv), (float)(c->sum[l][i + 1] * inv),
-                           (float)(c->sum[l][i + 2] * inv));
+            pm_film_store3(&f->layers[l][i], (float)(c->sum[l][i] * inv + pm_eye_split_mean(&c->split, px, l, 0)),
+                           (float)(c->sum[l][i + 1] * inv + pm_eye_split_mean(&c->split, px, l, 1)),
+                           (float)(c->sum[l][i + 2] * inv + pm_eye_split_mean(&c->split, px, l, 2)));
         float np = (float)c->n[px];
         for (int l = 5; l < f->nlayers; l++) pm_film_store3(&f->layers[l][i], np, np, np); /* "spp": passes */
     }
@@ -284,8 +342,9 @@ static bool estimate_error(const prog_ctx *c, double *rmse, double *relmse)
         uint32_t n = c->n[px], nodd = c->nodd[px], neven = n - nodd;
         if (nodd == 0 || neven == 0) continue;
         for (int ch = 0; ch < 3; ch++) {
-            double all = c->sum[0][px * 3 + ch], odd = c->odd[px * 3 + ch];
-            double A = (all - odd) / neven, B = odd / nodd, m = all / n;
+            double all = c->sum[0][px * 3 + ch], odd = c->odd[px * 3 + ch], eeven, eodd;
+            pm_eye_split_halves(&c->split, px, ch, &eeven, &eodd);
+            double A = (all - odd) / neven + eeven, B = odd / nodd + eodd, m = all / n + pm_eye_split_mean(&c->split, px, 0, ch);
             double e2 = 0.25 * (A - B) * (A - B);
             se += e2;
             re += e2 / (m * m + 0.01);
@@ -321,6 +380,7 @@ static void cleanup(pm_render_ctx *rc)
     if (!c) return;
     for (int i = 0; i < c->nscratch; i++) pm_knn_scratch_release(&c->scratch[i]);
     free(c->scratch);
+    pm_eye_split_free(&c->split);
     for (int l = 0; l < 5; l++) free(c->sum[l]);
     free(c->odd);
     free(c->n);
@@ -348,6 +408,7 @@ static pm_status begin(pm_render_ctx *rc, pm_film *film, pm_error *err)
     c->rc = rc;
     c->film = film;
     c->needs = needs;
+    c->split_on = delta;
     c->gather_rays = pm_pm_progressive_gather_rays(ps);
     c->k_global = pm_pm_progressive_k(ps);
     int nthreads = pm_pool_size(rc->pool);
@@ -359,6 +420,8 @@ static pm_status begin(pm_render_ctx *rc, pm_film *film, pm_error *err)
     bool oom = !c->scratch || !c->odd || !c->n || !c->nodd;
     for (int l = 0; l < 5; l++) oom = oom || !c->sum[l];
     if (oom) return pm_error_set(err, PM_ERR_NOMEM, "render", "out of memory for %zu pixels", npx);
+    pm_status sst = pm_eye_split_init(&c->split, npx, err);
+    if (sst != PM_OK) return sst;
     int kmax = c->k_global > ps->caustic_estimate ? c->k_global : ps->caustic_estimate;
     for (pm_status st; c->nscratch < nthreads; c->nscratch++)
         if ((st = pm_knn_scratch_init(&c->scratch[c->nscratch], kmax, err)) != PM_OK) return st;
@@ -404,6 +467,14 @@ static pm_status pass(pm_render_ctx *rc, pm_film *film, int pass, int64_t deadli
     c->use_global = maps && maps->global && pm_photon_map_count(maps->global) > 0;
     c->use_caustic = maps && maps->caustic && pm_photon_map_count(maps->caustic) > 0;
     pm_pool_run(rc->pool, film->height, pass_row, c, cancel);
+    if (c->split_on) {
+        int nsplit;
+        double mean_n;
+        int top = pm_eye_split_decide(&c->split, &nsplit, &mean_n);
+        c->split_pixels = nsplit > c->split_pixels ? nsplit : c->split_pixels;
+        c->split_top = top > c->split_top ? top : c->split_top;
+        c->split_mean = nsplit ? mean_n : c->split_mean;
+    }
     pm_photon_maps_free(maps);
     c->maps = NULL;
     if (cancel && atomic_load(cancel)) return PM_OK; /* the loop stops; the driver reports it */
@@ -429,6 +500,9 @@ static void end(pm_render_ctx *rc, pm_film *film)
     if (rst->passes > 1)
         pm_stats_decide(rst, "progressive: %d passes; last radius scale %.3g of the first", rst->passes,
                         sqrt(pm_pm_progressive_scale2(rst->passes - 1, rc->settings->photons.progressive_alpha)));
+    if (c->split_pixels > 0) /* eye_split.c */
+        pm_stats_decide(rst, "progressive: up to %d pixels seeing light through delta chains took more eye chains per pass "
+                        "for it (mean %.3g, max %d)", c->split_pixels, c->split_mean, c->split_top);
     size_t npx = (size_t)film->width * film->height;
     uint64_t total = 0;
     for (size_t px = 0; px < npx; px++) total += c->n[px];
