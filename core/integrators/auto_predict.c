@@ -310,6 +310,9 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     double per_px_bound = (3.0 + rs->shadow_rays +
                            (double)gr * (2.0 + 2.0 * PM_FG_CLOSE_DEPTH + (PM_REGION_SECTORS + 1.0) * AUTO_REGION_RAY / AUTO_PROG_OVERHEAD)) *
                           1.25 * PROG_PASSES;
+    /* with delta surfaces, up to PM_MAX_EYE_SPLIT camera chains a pixel through them (eye_split.c;
+     * a few rays each): in the bound, so that the cost probe below measures them */
+    if (dlt) per_px_bound += PM_MAX_EYE_SPLIT * 4.0 * 1.25 * PROG_PASSES;
     /* the pilot's per-pass maps: the job's divided by a power of two, at the largest window
      * that fits with the least of them, then as many as fit there */
     double gs = c->global_share > 0.0 ? c->global_share : 1.0;
@@ -346,7 +349,7 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
             c->spent += w, out->work += w, out->wall += q.wall;
             double meas = prog_cam_rays(&q) / ((double)PROBE_SIDE * PROBE_SIDE) * PROG_PASSES * PROG_COST_MARGIN;
             auto_img_free(&q);
-            if (meas < per_px_bound) {
+            { /* measured, also above the bound: the pilot must fit what it will cast */
                 pm_stats_decide(c->stt, "auto: progressive photonmap cost probe: %.1f camera rays a pixel a pass (bound %.0f); the pilot is "
                                 "sized at %.1fx that", meas / (PROG_PASSES * PROG_COST_MARGIN), per_px_bound / PROG_PASSES, PROG_COST_MARGIN);
                 per_px_bound = meas;
