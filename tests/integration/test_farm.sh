@@ -28,6 +28,14 @@ SETS=(--set image.width=$W --set image.height=$H --set render.photons.global=100
 for i in 0 1 2; do "$PHOTON" render "scenes/$SCENE.json" -o "$TMP/band$i.exr" --integrator path --split $i/3 "${SETS[@]}"; done
 "$PHOTON" merge -q -o "$TMP/merged-local.exr" "$TMP"/band{2,0,1}.exr
 check "photon render --split i/3 (path) merged equals the whole render" same_exr "$TMP/merged-local.exr" "$TMP/whole-local.exr"
+# progressive photonmap in a scene with a mirror and glass: the extra camera chains of its
+# pixels that see them (core/integrators/eye_split.c) are chosen per pixel from its own passes
+P=(--integrator photonmap --set render.photons.progressive=on)
+"$PHOTON" render "scenes/$SCENE.json" -o "$TMP/whole-prog.exr" "${P[@]}" "${SETS[@]}"
+for i in 0 1 2; do "$PHOTON" render "scenes/$SCENE.json" -o "$TMP/pband$i.exr" "${P[@]}" --split $i/3 "${SETS[@]}"; done
+"$PHOTON" merge -q -o "$TMP/merged-prog.exr" "$TMP"/pband{1,2,0}.exr
+check "photon render --split i/3 (progressive photonmap, eye chains) merged equals the whole render" \
+    same_exr "$TMP/merged-prog.exr" "$TMP/whole-prog.exr"
 
 expect_merge_error() { # DESC PATTERN TILES...: exit 2 with a message matching PATTERN
     local d=$1 pat=$2 rc
