@@ -81,6 +81,16 @@ static double consistent_law(const auto_img *a, const auto_img *b, size_t n, dou
     return f / grow + (1.0 - f) * pow(grow, -alpha);
 }
 
+/* The centred PROBE_SIDE window of the cost probes (which need no path pilot images). */
+static pm_status probe_window(const auto_ctx *c, auto_window *win, pm_error *err)
+{
+    float *qa = NULL, *qb = NULL;
+    double qm2;
+    pm_status st = auto_sub_window(c, PROBE_SIDE, PROBE_SIDE, win, &qa, &qb, &qm2, err);
+    free(qa), free(qb);
+    return st;
+}
+
 /* The job's visible points cast their regions' rays (sppm.c), which the pilot pair leaves out
  * (auto_pilot.c: they would not fit its cap). Their bound is one ray up and PM_REGION_SECTORS
  * tangent rays, each with a support probe and PM_REGION_BISECT bisection steps where the
@@ -96,10 +106,7 @@ static pm_status sppm_region_probe(auto_ctx *c, uint64_t pp, auto_cand *out, dou
     double need = 2.0 * (npx * (3.0 * 1.25 + 0.5 * bound) + c->sppm_photon_rays * (double)pp);
     if (c->ww < PROBE_SIDE || c->wh < PROBE_SIDE || need > 0.2 * (c->cap - c->spent)) return PM_OK;
     auto_window win;
-    float *qa = NULL, *qb = NULL;
-    double qm2;
-    pm_status st = auto_sub_window(c, PROBE_SIDE, PROBE_SIDE, &win, &qa, &qb, &qm2, err);
-    free(qa), free(qb);
+    pm_status st = probe_window(c, &win, err);
     if (st != PM_OK) return st;
     auto_opts qo = {0};
     qo.sppm_pp = pp;
@@ -333,10 +340,7 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
         double probe_bound = AUTO_PROG_OVERHEAD * ((double)PROBE_SIDE * PROBE_SIDE * per_px_bound / PROG_PASSES + fixed_min / 4.0);
         if (probe_bound <= 0.2 * (c->cap - c->spent)) {
             auto_window pw_win;
-            float *qa = NULL, *qb = NULL;
-            double qm2;
-            pm_status qs = auto_sub_window(c, PROBE_SIDE, PROBE_SIDE, &pw_win, &qa, &qb, &qm2, err);
-            free(qa), free(qb);
+            pm_status qs = probe_window(c, &pw_win, err);
             if (qs != PM_OK) return qs;
             auto_opts qo = {0};
             qo.progressive = true;

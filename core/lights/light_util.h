@@ -69,6 +69,24 @@ static inline bool pm_light_shape_le_toward(const pm_light *l, const pm_light_le
     .pdf_le = pm_light_cosine_pdf_le, .aim = PM_LIGHT_AIM_DIRECTION, .le_origin = pm_light_shape_le_origin, \
     .le_toward = pm_light_shape_le_toward
 
+/* Aimed emission of positional lights (point, spot): from the position p toward any x, with
+ * the intensity there (sample_li's irradiance at unit distance along x) and k = 1. */
+static inline bool pm_light_point_le_origin(float3 p, pm_light_le_sample *o)
+{
+    o->p = p;
+    o->n = f3s(0.0f);
+    o->dir = f3s(0.0f);
+    return true;
+}
+static inline bool pm_light_point_le_toward(const pm_light *l, const pm_light_le_sample *o, float3 x, rgb *flux, double *k)
+{
+    pm_light_li_sample li;
+    if (!l->ops->sample_li(l, f3_add(o->p, x), (pm_float2){0.5f, 0.5f}, &li)) return false;
+    *flux = li.li;
+    *k = 1.0;
+    return true;
+}
+
 /* Density of a direction d uniform in the cone around axis with 1 - cos θmax = omc. */
 static inline double pm_light_cone_pdf(float3 axis, double omc, float3 d)
 {

@@ -61,18 +61,7 @@ static double pdf_le(const pm_light *l, const pm_light_le_sample *smp)
 /* Aimed emission: from the position toward any direction x with the intensity (falloff) there. */
 static bool le_origin(const pm_light *l, const pm_scene *s, pm_float2 u1, pm_light_le_sample *o)
 {
-    o->p = prm_of(l)->position;
-    o->n = f3s(0.0f);
-    o->dir = f3s(0.0f);
-    return true;
-}
-static bool le_toward(const pm_light *l, const pm_light_le_sample *o, float3 x, rgb *flux, double *k)
-{
-    pm_light_li_sample li; /* the irradiance at unit distance along x: the intensity there */
-    if (!sample_li(l, f3_add(o->p, x), (pm_float2){0.5f, 0.5f}, &li)) return false;
-    *flux = li.li;
-    *k = 1.0;
-    return true;
+    return pm_light_point_le_origin(prm_of(l)->position, o);
 }
 
 /* ∫ falloff dω = 2π [(1 - cos_inner) + (cos_inner - cos_outer)/2]: the smoothstep averages 1/2. */
@@ -114,5 +103,5 @@ const pm_light_ops pm_spot_light_ops = {
     .doc = "a spot light: a point light limited to a cone with a smooth edge",
     .sample_li = sample_li, .sample_le = sample_le, .power = power, .prepare = prepare,
     .bounds_point = bounds_point, .pdf_le = pdf_le, .aim = PM_LIGHT_AIM_DIRECTION, .le_origin = le_origin,
-    .le_toward = le_toward,
+    .le_toward = pm_light_point_le_toward,
 };
