@@ -594,6 +594,10 @@ def main():
                   "is only partly ours).")
         w("")
     real_section(res, relimg, w, info)
+    nr_md = os.path.join(ROOT, "tests", "bench", "notes_real.md")
+    if os.path.exists(nr_md) and not info.get("quick"):  # hand-written method studies, each with its own commands
+        body = open(nr_md).read()
+        w(body[body.index("-->") + 3:].strip() + "\n\n" if body.startswith("<!--") else body.strip() + "\n\n")
     au_md = os.path.join(ROOT, "tests", "bench", "summary_auto.md")
     if os.path.exists(au_md) and not info.get("quick"):
         w(open(au_md).read().strip() + "\n\n")  # the auto integrator against the methods (tests/bench/auto_compare.sh)
