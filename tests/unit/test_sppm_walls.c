@@ -40,18 +40,35 @@ static pm_scene *corridor(void)
     return rf_build(&d);
 }
 
+/* The corridor's path reference (256 spp, seed 7): beauty and indirect means, rendered once for
+ * both tests; rs comes back as the defaults with that seed, for the photon method to set. */
+static pm_scene *corridor_reference(pm_render_settings *rs, double *ref_b, double *ref_i)
+{
+    static double b = -1.0, i = -1.0;
+    pm_scene *s = corridor();
+    pm_render_settings_default(rs);
+    rs->seed = 7;
+    if (b < 0.0) {
+        snprintf(rs->integrator, sizeof rs->integrator, "path");
+        rs->spp = 256;
+        pm_render_job ref;
+        rf_render(&ref, s, rs, g_pool2);
+        b = rf_layer_mean(&ref.film, 0), i = rf_layer_mean(&ref.film, 4);
+        pm_film_free(&ref.film);
+        pm_render_settings_default(rs);
+        rs->seed = 7;
+    }
+    *ref_b = b, *ref_i = i;
+    return s;
+}
+
 static void test_corridor_against_path(void **state)
 {
     (void)state;
-    pm_scene *s = corridor();
     pm_render_settings rs;
-    pm_render_settings_default(&rs);
-    rs.seed = 7;
-    snprintf(rs.integrator, sizeof rs.integrator, "path");
-    rs.spp = 256;
-    pm_render_job ref, sp;
-    rf_render(&ref, s, &rs, g_pool2);
-    double ref_b = rf_layer_mean(&ref.film, 0), ref_i = rf_layer_mean(&ref.film, 4);
+    double ref_b, ref_i;
+    pm_scene *s = corridor_reference(&rs, &ref_b, &ref_i);
+    pm_render_job sp;
     snprintf(rs.integrator, sizeof rs.integrator, "sppm");
     rs.spp = 32;
     rs.sppm.photons_per_pass = 20000;
@@ -63,7 +80,6 @@ static void test_corridor_against_path(void **state)
     assert_true(fabs(ri - 1.0) < 0.02);
     assert_true(fabs(rb - 1.0) < 0.01);
     pm_film_free(&sp.film);
-    pm_film_free(&ref.film);
     pm_scene_free(s);
 }
 
@@ -74,15 +90,10 @@ static void test_corridor_against_path(void **state)
 static void test_progressive_corridor_against_path(void **state)
 {
     (void)state;
-    pm_scene *s = corridor();
     pm_render_settings rs;
-    pm_render_settings_default(&rs);
-    rs.seed = 7;
-    snprintf(rs.integrator, sizeof rs.integrator, "path");
-    rs.spp = 256;
-    pm_render_job ref, pm;
-    rf_render(&ref, s, &rs, g_pool2);
-    double ref_b = rf_layer_mean(&ref.film, 0), ref_i = rf_layer_mean(&ref.film, 4);
+    double ref_b, ref_i;
+    pm_scene *s = corridor_reference(&rs, &ref_b, &ref_i);
+    pm_render_job pm;
     snprintf(rs.integrator, sizeof rs.integrator, "photonmap");
     rs.spp = 8;
     rs.photons.progressive = PM_PROGRESSIVE_ON;
@@ -94,7 +105,6 @@ static void test_progressive_corridor_against_path(void **state)
     assert_true(fabs(ri - 1.0) < 0.012);
     assert_true(fabs(rb - 1.0) < 0.008);
     pm_film_free(&pm.film);
-    pm_film_free(&ref.film);
     pm_scene_free(s);
 }
 
