@@ -342,7 +342,9 @@ J2=$ID
 wait_for "$J2" 60 done failed cancelled >/dev/null
 for _ in $(seq 1 50); do [ -d "$DATA/jobs/$J1" ] || break; sleep 0.1; done
 check "retention (--keep-jobs 1) removed job 1" [ ! -d "$DATA/jobs/$J1" ]
-req HEAD "/v1/assets/sha256:$H_TORUS"
+# the sweep follows the job directory's removal (jobs.c: after remove_job_dir, also when a
+# reference held the job until its last pm_jobs_put), so the HEAD may see it a moment later
+for _ in $(seq 1 50); do req HEAD "/v1/assets/sha256:$H_TORUS"; [ "$CODE" = 404 ] && break; sleep 0.1; done
 check "the asset went with the last job that used it (HEAD: $CODE)" [ "$CODE" = 404 ]
 req HEAD "/v1/assets/sha256:$(sha "$TMP/blob1")"
 check "an asset no job used is swept too (grace 0; HEAD: $CODE)" [ "$CODE" = 404 ]
