@@ -17,17 +17,14 @@
 
 #include "photon/pm_photon_shrunk.h"
 #include "pm_render.h"
+#include "pm_rng.h"
 
 typedef struct {
     uint64_t s;
 } trng;
-static float trng_f(trng *r)
+static float trng_f(trng *r) /* splitmix64 on core's finaliser */
 {
-    uint64_t z = (r->s += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    z ^= z >> 31;
-    return (float)(z >> 40) * (1.0f / 16777216.0f);
+    return (float)(pm_mix64(r->s += 0x9e3779b97f4a7c15ULL) >> 40) * (1.0f / 16777216.0f);
 }
 
 /* The scene: the floor z = 0 for x < 0, the wall x = 0 (facing -x). */
