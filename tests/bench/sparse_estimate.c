@@ -30,34 +30,9 @@
 #include "../../core/photon/pm_photon_trace.h"
 #include "pm_light.h"
 #include "pm_render.h"
-#include "../unit/test_scenes.h"
+#include "../unit/sky_scene.h"
 
 enum { NQ = 400, K = 8000 };
-
-static pm_pool *g_pool;
-static int setup(void **state) { return (g_pool = pm_pool_new(2)) ? 0 : -1; }
-static int teardown(void **state)
-{
-    pm_pool_free(g_pool);
-    return 0;
-}
-
-static pm_scene *sky_scene(bool sphere)
-{
-    pm_scene_desc d;
-    memset(&d, 0, sizeof d);
-    int m = ts_add_lambert(&d, "m", 0.5f, 0.5f, 0.5f);
-    if (sphere) ts_add_sphere(&d, f3(0, 0.5f, 0), 0.2f, m);
-    else ts_add_quad(&d, f3(-2, 0, -2), f3(0, 0, 4), f3(4, 0, 0), m); /* faces +y */
-    pm_light_set3(ts_add_light(&d, "environment"), "radiance", f3s(1.0f));
-    ts_set_camera(&d, f3(0, 3, -6), f3(0, 0, 0), f3(0, 1, 0), 30.0f, 8, 8);
-    pm_scene *s = NULL;
-    pm_error err;
-    memset(&err, 0, sizeof err);
-    if (pm_scene_build(&d, &s, &err) != PM_OK) fail_msg("pm_scene_build: %s", err.message);
-    pm_scene_desc_free(&d);
-    return s;
-}
 
 static struct pm_photon_maps *build_maps(const pm_scene *s, uint64_t photons)
 {
@@ -69,7 +44,7 @@ static struct pm_photon_maps *build_maps(const pm_scene *s, uint64_t photons)
     struct pm_photon_maps *maps = NULL;
     pm_error err;
     memset(&err, 0, sizeof err);
-    if (pm_photon_maps_build(s, &rs.photons, 7, needs, g_pool, NULL, &maps, &err) != PM_OK) fail_msg("maps: %s", err.message);
+    if (pm_photon_maps_build(s, &rs.photons, 7, needs, g_pool2, NULL, &maps, &err) != PM_OK) fail_msg("maps: %s", err.message);
     return maps;
 }
 
@@ -135,5 +110,5 @@ int main(void)
         cmocka_unit_test(test_small_sphere),
         cmocka_unit_test(test_sparse_quad),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, rf_setup, rf_teardown);
 }

@@ -26,31 +26,12 @@
 #include "../../core/photon/pm_photon_trace.h"
 #include "pm_light.h"
 #include "pm_render.h"
-#include "test_scenes.h"
-
-static pm_pool *g_pool;
-static int setup(void **state) { return (g_pool = pm_pool_new(2)) ? 0 : -1; }
-static int teardown(void **state)
-{
-    pm_pool_free(g_pool);
-    return 0;
-}
+#include "sky_scene.h"
 
 /* The records' mean irradiance (channel mean) for a lone sphere or quad under a uniform sky. */
 static double records_mean(bool sphere, uint64_t photons, float radius, bool support, size_t *nrec)
 {
-    pm_scene_desc d;
-    memset(&d, 0, sizeof d);
-    int m = ts_add_lambert(&d, "m", 0.5f, 0.5f, 0.5f);
-    if (sphere) ts_add_sphere(&d, f3(0, 0.5f, 0), 0.2f, m);
-    else ts_add_quad(&d, f3(-2, 0, -2), f3(0, 0, 4), f3(4, 0, 0), m); /* faces +y */
-    pm_light_set3(ts_add_light(&d, "environment"), "radiance", f3s(1.0f));
-    ts_set_camera(&d, f3(0, 3, -6), f3(0, 0, 0), f3(0, 1, 0), 30.0f, 8, 8);
-    pm_scene *s = NULL;
-    pm_error err;
-    memset(&err, 0, sizeof err);
-    if (pm_scene_build(&d, &s, &err) != PM_OK) fail_msg("pm_scene_build: %s", err.message);
-    pm_scene_desc_free(&d);
+    pm_scene *s = sky_scene(sphere);
     pm_render_settings rs;
     pm_render_settings_default(&rs);
     rs.photons.global = photons;
@@ -60,7 +41,9 @@ static double records_mean(bool sphere, uint64_t photons, float radius, bool sup
     rs.photons.sparse_support = support;
     pm_photon_needs needs = {true, false, false};
     struct pm_photon_maps *maps = NULL;
-    if (pm_photon_maps_build(s, &rs.photons, 7, needs, g_pool, NULL, &maps, &err) != PM_OK) fail_msg("maps: %s", err.message);
+    pm_error err;
+    memset(&err, 0, sizeof err);
+    if (pm_photon_maps_build(s, &rs.photons, 7, needs, g_pool2, NULL, &maps, &err) != PM_OK) fail_msg("maps: %s", err.message);
     assert_non_null(maps->irradiance);
     assert_true(fabsf(maps->global_radius - radius) < 1e-6f * radius);
     const pm_photon *rec = pm_photon_map_photons(maps->irradiance);
@@ -107,5 +90,5 @@ int main(void)
         cmocka_unit_test(test_small_sphere),
         cmocka_unit_test(test_open_quad),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, rf_setup, rf_teardown);
 }
