@@ -9,7 +9,8 @@
  *       the slab pixels' mean is L p (within 5 standard errors of P samples per pixel);
  *       their spread across pixels (all have the same expectation) is below a quarter of
  *       L² p (1-p) / P, what one emission sample per pass leaves (photonmap before the chains:
- *       that ratio is 1 ± 0.1), and above 0 (independent pixel streams); the same
+ *       that ratio is 1 ± 0.1), and above half of what the chains' stratification must leave
+ *       (the front face's Fresnel choice rounds the number of chains it reflects, below); the same
  *       pixels with one thread as with two, and each band of a 2-band split (render.split)
  *       bit for bit the whole image's rows;
  *   - N: per pixel from its own hand-made statistics: the most for pixels that met a delta
@@ -92,10 +93,30 @@ static void test_slab_emission(void **state)
            var, v1 / PASSES);
     assert_true(fabs(mean - LE * p) < 5.0 * se);
     assert_true(var < 0.25 * v1 / PASSES);
-    /* no lower bound of iid samples: a pass's chains are Owen-scrambled Sobol indices 0..n-1 of
-     * the pixel's stream, stratified in the Fresnel choices (spread far below v1/(P·64)); the
-     * pixels' streams are independent, so they still differ */
-    assert_true(var > 0.0);
+    /* Not iid either: a pass's N = PM_MAX_EYE_SPLIT chains are the Owen-scrambled Sobol indices
+     * 0..N-1 of the pass's own stream of the pixel (pm_rng.h), stratified in every Fresnel choice
+     * (spread far below v1/(P·N)). What stratification cannot remove is the front face's
+     * rounding: the choice there is u < R on a fresh coordinate, of which the N chains put exactly
+     * one in each interval [i/N, (i+1)/N), uniform in it, so the number reflected is floor(N R)
+     * or one more, with variance {N R}(1 - {N R}) (N R = 2.56: 0.2464). Given the front face, a
+     * refracted chain reaches the light with probability (1-R)/(1-R²) = 1/(1+R) whatever the
+     * front face did (the later choices are other coordinates, scrambled independently), so by
+     * the law of total variance a pass's chain sum varies at least (1/(1+R))² {N R}(1 - {N R});
+     * sample 0 (another stream, left out of the first pass) only adds to it. The pixel is the
+     * mean of P pass means (independent streams: the pass seeds the chains' key), the first
+     * over N chains, the others over N + 1 samples:
+     *   Var >= (1/(1+R))² {N R}(1 - {N R}) (1/N² + (P-1)/(N+1)²) / P² (9.0e-6 here).
+     * R changes by 0.2% over the slab pixels (up to 14° off normal), {N R}(1-{N R}) by 0.2%; the
+     * spread over n pixels estimates that variance to ~sqrt(2/n) = 10%: half the bound leaves
+     * room for both. A spread below it: chains shared between pixels or passes, or counted
+     * more often than drawn. */
+    double nr = PM_MAX_EYE_SPLIT * R, fr = nr - floor(nr), q = 1.0 / (1.0 + R);
+    double lo = q * q * fr * (1.0 - fr) *
+                (1.0 / ((double)PM_MAX_EYE_SPLIT * PM_MAX_EYE_SPLIT) +
+                 (PASSES - 1) / ((PM_MAX_EYE_SPLIT + 1.0) * (PM_MAX_EYE_SPLIT + 1.0))) /
+                ((double)PASSES * PASSES);
+    printf("slab: spread %.3g, at least %.3g from the front face's rounding (N = %d chains)\n", var, lo, PM_MAX_EYE_SPLIT);
+    assert_true(var > 0.5 * lo);
     /* the chains' counts come from each pixel's own passes: the same pixels with one thread */
     pm_render_job one;
     rf_render(&one, s, &rs, g_pool1);
