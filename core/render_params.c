@@ -59,7 +59,9 @@ static pm_param render_params[] = {
      "within the radius divides their power, less its own photon's, by the area of the surface that exists around it "
      "(rays into the scene find where it ends) instead of the disc's, so a mesh smaller than the disc is not read dark "
      "(issue 16: the env bench scene's indirect -4.3% to -0.6%; off by default because the window scene's then reads "
-     "+3.0% against +0.8%, floor's +1.0% against -0.6%; docs/BENCHMARKS.md)"},
+     "+3.0% against +0.8%, floor's +1.0% against -0.6%; docs/BENCHMARKS.md). On, it is said in the precomputed "
+     "irradiance decision and is part of the photon key (maps built without it are not reused); with "
+     "photons.irradiance_stride 0 it does nothing"},
     {"photons.importons", PM_P_U64, PP(importons), {0, 0, 0}, 0, 1e8, 0, NULL,
      "visual importance (Peter & Pietrek 1998): trace this many importons from the camera first and "
      "store photons only near them (0 = off; the maps then depend on the camera)"},

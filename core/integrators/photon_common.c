@@ -262,8 +262,9 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
                 pm_stats_decide(st, "global photons not aimed at what is seen (photons.importon_aim off): %.3g of photon hits kept", kept);
         }
         if (d->maps->irradiance && rc->settings->fg_precomputed)
-            pm_stats_decide(st, "final gathering reads precomputed irradiance (%zu records, every %d-th photon)",
-                            pm_photon_map_count(d->maps->irradiance), ps->irradiance_stride);
+            pm_stats_decide(st, "final gathering reads precomputed irradiance (%zu records, every %d-th photon%s)",
+                            pm_photon_map_count(d->maps->irradiance), ps->irradiance_stride,
+                            ps->sparse_support ? "; sparse ones over the surface found around them: photons.sparse_support" : "");
         /* Automatic radii were resolved (and reported) before the render, except with
          * importons: those radii come from the area the importons cover. */
         if (d->use_global && ps->max_radius <= 0)
