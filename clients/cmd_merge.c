@@ -5,7 +5,8 @@
  * photond:seed and photond:photon_key metadata; the tiles do not overlap and together cover
  * every pixel. Because pixel streams are keyed by the full-image pixel index and photon maps are
  * the same on every node, the merge is bit-identical to a whole render with the same settings.
- * Owns nothing beyond the films it reads. */
+ * Reads the tiles one at a time (the first one's rules and metadata kept): it holds the full
+ * image, two tiles and every tile's window. */
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -59,30 +60,39 @@ static pm_status check_tile(const pm_film *t, const char *tp, const pm_film *ref
     return PM_OK;
 }
 
-/* No two data windows overlap, and their areas add up to the whole image (so no gaps). */
-static pm_status check_cover(pm_film *const *t, char *const *paths, int n, pm_error *err)
+/* A tile's data window (all the merge keeps of a tile once its pixels are copied). */
+typedef struct {
+    int x0, y0, w, h;
+} tile_win;
+
+static tile_win win_of(const pm_film *f) { return (tile_win){f->x0, f->y0, f->width, f->height}; }
+
+/* Tile i's window overlaps none of the tiles before it. */
+static pm_status check_overlap(const tile_win *t, char *const *paths, int i, pm_error *err)
 {
-    int W = t[0]->full_width, H = t[0]->full_height;
-    long long area = 0;
-    for (int i = 0; i < n; i++) {
-        area += (long long)t[i]->width * t[i]->height;
-        for (int j = 0; j < i; j++) {
-            int x0 = t[i]->x0 > t[j]->x0 ? t[i]->x0 : t[j]->x0, y0 = t[i]->y0 > t[j]->y0 ? t[i]->y0 : t[j]->y0;
-            int x1i = t[i]->x0 + t[i]->width, x1j = t[j]->x0 + t[j]->width;
-            int y1i = t[i]->y0 + t[i]->height, y1j = t[j]->y0 + t[j]->height;
-            int x1 = x1i < x1j ? x1i : x1j, y1 = y1i < y1j ? y1i : y1j;
-            if (x0 < x1 && y0 < y1)
-                return pm_error_set(err, PM_ERR_INVALID, "",
-                                    "merge: %s and %s overlap: both cover pixels [%d,%d) x [%d,%d) (%lld pixels)",
-                                    paths[j], paths[i], x0, x1, y0, y1, (long long)(x1 - x0) * (y1 - y0));
-        }
+    for (int j = 0; j < i; j++) {
+        int x0 = t[i].x0 > t[j].x0 ? t[i].x0 : t[j].x0, y0 = t[i].y0 > t[j].y0 ? t[i].y0 : t[j].y0;
+        int x1i = t[i].x0 + t[i].w, x1j = t[j].x0 + t[j].w;
+        int y1i = t[i].y0 + t[i].h, y1j = t[j].y0 + t[j].h;
+        int x1 = x1i < x1j ? x1i : x1j, y1 = y1i < y1j ? y1i : y1j;
+        if (x0 < x1 && y0 < y1)
+            return pm_error_set(err, PM_ERR_INVALID, "", "merge: %s and %s overlap: both cover pixels [%d,%d) x [%d,%d) (%lld pixels)",
+                                paths[j], paths[i], x0, x1, y0, y1, (long long)(x1 - x0) * (y1 - y0));
     }
+    return PM_OK;
+}
+
+/* Non-overlapping windows whose areas add up to the whole W x H image leave no gap. */
+static pm_status check_cover(const tile_win *t, int n, int W, int H, pm_error *err)
+{
+    long long area = 0;
+    for (int i = 0; i < n; i++) area += (long long)t[i].w * t[i].h;
     if (area == (long long)W * H) return PM_OK;
     /* A gap: find its first row and the bounding box of the uncovered pixels. */
     unsigned char *cov = calloc((size_t)W * H, 1);
     if (!cov) return pm_error_set(err, PM_ERR_NOMEM, "", "merge: out of memory for the coverage map");
     for (int i = 0; i < n; i++)
-        for (int y = t[i]->y0; y < t[i]->y0 + t[i]->height; y++) memset(cov + (size_t)y * W + t[i]->x0, 1, (size_t)t[i]->width);
+        for (int y = t[i].y0; y < t[i].y0 + t[i].h; y++) memset(cov + (size_t)y * W + t[i].x0, 1, (size_t)t[i].w);
     int bx0 = W, by0 = H, bx1 = -1, by1 = -1;
     for (int y = 0; y < H; y++)
         for (int x = 0; x < W; x++)
@@ -97,37 +107,32 @@ static pm_status check_cover(pm_film *const *t, char *const *paths, int n, pm_er
                         (long long)W * H - area, W, H, bx0, bx1 + 1, by0, by1 + 1);
 }
 
-/* The full film: pixels copied row by row, metadata that all tiles share, plus the sums. */
-static pm_status assemble(pm_film *const *t, int n, pm_film *out, pm_error *err)
+/* Tile f's pixels into the full film, row by row. */
+static void copy_pixels(const pm_film *f, pm_film *out)
 {
-    const pm_film *r = t[0];
-    const char *names[PM_MAX_LAYERS];
-    for (int l = 0; l < r->nlayers; l++) names[l] = r->layer_names[l];
-    pm_status st = pm_film_init(out, r->full_width, r->full_height, 0, 0, r->full_width, r->full_height, names, r->nlayers, err);
-    if (st != PM_OK) return st;
-    unsigned long long nan = 0;
-    for (int i = 0; i < n; i++) {
-        const pm_film *f = t[i];
-        for (int l = 0; l < f->nlayers; l++)
-            for (int y = 0; y < f->height; y++)
-                memcpy(out->layers[l] + ((size_t)(f->y0 + y) * out->width + f->x0) * 3, f->layers[l] + (size_t)y * f->width * 3,
-                       (size_t)f->width * 3 * sizeof(float));
-        const char *v = pm_film_get_meta(f, "nan_samples");
-        if (v) nan += strtoull(v, NULL, 10);
-    }
+    for (int l = 0; l < f->nlayers; l++)
+        for (int y = 0; y < f->height; y++)
+            memcpy(out->layers[l] + ((size_t)(f->y0 + y) * out->width + f->x0) * 3, f->layers[l] + (size_t)y * f->width * 3,
+                   (size_t)f->width * 3 * sizeof(float));
+}
+
+/* The metadata of the first tile r that every tile shares (agree[k]: tile r's key k had the
+ * same value in every tile), plus the sums. */
+static void merged_meta(const pm_film *r, const bool *agree, unsigned long long nan, int n, pm_film *out)
+{
     for (int k = 0; k < r->nmeta; k++) {
-        const char *key = r->meta_keys[k], *val = r->meta_values[k];
-        if (in_list(per_tile, key) || strcmp(key, "merged_tiles") == 0) continue;
-        bool all = true;
-        for (int i = 1; i < n && all; i++) {
-            const char *v = pm_film_get_meta(t[i], key);
-            all = v && strcmp(v, val) == 0;
-        }
-        if (all) pm_film_set_meta(out, key, "%s", val);
+        const char *key = r->meta_keys[k];
+        if (in_list(per_tile, key) || strcmp(key, "merged_tiles") == 0 || !agree[k]) continue;
+        pm_film_set_meta(out, key, "%s", r->meta_values[k]);
     }
     pm_film_set_meta(out, "nan_samples", "%llu", nan);
     pm_film_set_meta(out, "merged_tiles", "%d", n);
-    return PM_OK;
+}
+
+static unsigned long long nan_of(const pm_film *f)
+{
+    const char *v = pm_film_get_meta(f, "nan_samples");
+    return v ? strtoull(v, NULL, 10) : 0;
 }
 
 int pm_cmd_merge(int argc, char **argv)
@@ -150,37 +155,62 @@ int pm_cmd_merge(int argc, char **argv)
     int n = argc - optind;
     if (!out_path || n < 1) return usage();
     char **paths = argv + optind;
-    pm_film **tiles = calloc((size_t)n, sizeof *tiles);
-    pm_film *store = calloc((size_t)n, sizeof *store);
-    pm_film full;
+    /* One tile at a time: the first (ref, the rules and the metadata) and the one being copied
+     * stay, of the others only their windows; so the merge holds the full image and two tiles,
+     * not every tile (a film carries PM_META_VALUE_BYTES per metadata value, 130 KB: 4096 bands
+     * of a 4096 x 4096 frame held 550 MB of it besides their 1 GB of pixels). */
+    tile_win *wins = calloc((size_t)n, sizeof *wins);
+    pm_film ref, tile, full;
+    memset(&ref, 0, sizeof ref);
+    memset(&tile, 0, sizeof tile);
     memset(&full, 0, sizeof full);
+    bool agree[sizeof ref.meta_keys / sizeof ref.meta_keys[0]];
+    unsigned long long nan = 0;
     pm_error err;
     pm_error_clear(&err);
     pm_status st = PM_OK;
-    int nread = 0;
-    if (!tiles || !store) {
+    if (!wins) {
         st = pm_error_set(&err, PM_ERR_NOMEM, "", "merge: out of memory");
         goto out;
     }
-    for (; nread < n; nread++) {
-        tiles[nread] = &store[nread];
-        if ((st = pm_exr_read(paths[nread], tiles[nread], &err)) != PM_OK) goto out;
-        if (nread > 0 && (st = check_tile(tiles[nread], paths[nread], tiles[0], paths[0], &err)) != PM_OK) {
-            nread++;
-            goto out;
-        }
+    if ((st = pm_exr_read(paths[0], &ref, &err)) != PM_OK) goto out;
+    const char *names[PM_MAX_LAYERS];
+    for (int l = 0; l < ref.nlayers; l++) names[l] = ref.layer_names[l];
+    if ((st = pm_film_init(&full, ref.full_width, ref.full_height, 0, 0, ref.full_width, ref.full_height, names, ref.nlayers,
+                           &err)) != PM_OK)
+        goto out;
+    copy_pixels(&ref, &full);
+    for (int l = 0; l < ref.nlayers; l++) { /* its pixels are in full now; its metadata stays */
+        free(ref.layers[l]);
+        ref.layers[l] = NULL;
     }
-    if ((st = check_cover(tiles, paths, n, &err)) != PM_OK) goto out;
-    if ((st = assemble(tiles, n, &full, &err)) != PM_OK) goto out;
+    wins[0] = win_of(&ref);
+    nan = nan_of(&ref);
+    for (int k = 0; k < ref.nmeta; k++) agree[k] = true;
+    for (int i = 1; i < n; i++) {
+        if ((st = pm_exr_read(paths[i], &tile, &err)) != PM_OK) goto out;
+        if ((st = check_tile(&tile, paths[i], &ref, paths[0], &err)) != PM_OK) goto out;
+        wins[i] = win_of(&tile);
+        if ((st = check_overlap(wins, paths, i, &err)) != PM_OK) goto out;
+        copy_pixels(&tile, &full);
+        nan += nan_of(&tile);
+        for (int k = 0; k < ref.nmeta; k++) {
+            const char *v = pm_film_get_meta(&tile, ref.meta_keys[k]);
+            agree[k] = agree[k] && v && strcmp(v, ref.meta_values[k]) == 0;
+        }
+        pm_film_free(&tile);
+    }
+    if ((st = check_cover(wins, n, ref.full_width, ref.full_height, &err)) != PM_OK) goto out;
+    merged_meta(&ref, agree, nan, n, &full);
     if ((st = pm_exr_write(out_path, &full, half, &err)) != PM_OK) goto out;
     if (!quiet)
         printf("merged %d tile%s into %s (%dx%d, %d layer%s)\n", n, n == 1 ? "" : "s", out_path, full.width, full.height,
                full.nlayers, full.nlayers == 1 ? "" : "s");
 out:
     if (st != PM_OK) pm_cli_print_error(&err);
-    for (int i = 0; i < nread; i++) pm_film_free(tiles[i]);
+    pm_film_free(&ref);
+    pm_film_free(&tile);
     pm_film_free(&full);
-    free(tiles);
-    free(store);
+    free(wins);
     return st == PM_OK ? PM_EXIT_OK : pm_cli_exit_code(st);
 }
