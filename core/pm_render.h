@@ -79,7 +79,15 @@ typedef struct {
         uint64_t photons_per_pass; /* photons emitted per SPPM pass */
         float alpha;               /* radius reduction (Hachisuka & Jensen 2009) */
         float initial_radius;      /* < 0: chosen from the scene */
-        int no_region;             /* internal (no parameter): visible points gather in the whole disc (auto's pilot) */
+        /* Internal, not a parameter: no row in render_params.c, so JSON and --set refuse it
+         * ("unknown key"), the keys do not hash it and the docs do not list it; a job always
+         * has 0 (pm_render_settings_default). Non-zero: every visible point gathers in the
+         * whole disc, without the wall-cut region (sppm.c) and its rays. Set only by the auto
+         * integrator's sppm pilot (auto_pilot.c): the pilot's ray cap has no room for the
+         * regions' rays, so it reads sppm's bias beside walls as it was without them
+         * (pessimistic) and auto_predict.c charges the job's passes with the regions' ray
+         * bound. Checked in test_sppm_walls.c (no region rays, the lower reading). */
+        int no_region;
     } sppm;
     struct {
         int enabled;      /* per-pixel adaptive sampling */

@@ -172,7 +172,7 @@ static void gather_row(void *ctx, int64_t row, int thread_index)
         sppm_pixel *sp = &c->px[i];
         if (sp->valid && c->map) {
             /* the region of surface around the visible point within R (see the top; not on
-             * glossy-only surfaces) */
+             * glossy-only surfaces, nor in auto's pilot: sppm.no_region, pm_render.h) */
             pm_region reg;
             float R = sqrtf(sp->r2), wreg = 1.0f;
             gather_acc g = {sp, NULL, f3s(0), f3s(0), 0.0};

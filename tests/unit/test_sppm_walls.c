@@ -6,7 +6,8 @@
  * corner once divided its photons by the whole disc, half of which lies in the wall: sppm's
  * indirect layer must have path's energy within 2% and its beauty within 1% (the region,
  * pm_photon_region.h, cuts the disc at the walls). Measured: before the region indirect 0.961,
- * beauty 0.973; with it 0.9987 and 0.9992 (path 256 spp). */
+ * beauty 0.973; with it 0.9987 and 0.9992 (path 256 spp). One pass with sppm.no_region
+ * (auto's pilot: the whole disc) casts no region rays and reads lower than with the region. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -79,6 +80,23 @@ static void test_corridor_against_path(void **state)
     assert_true(ref_i > 0.2 * ref_b); /* the case is about indirect light */
     assert_true(fabs(ri - 1.0) < 0.02);
     assert_true(fabs(rb - 1.0) < 0.01);
+    pm_film_free(&sp.film);
+    /* sppm.no_region (internal, auto's sppm pilot only: pm_render.h): one pass with and without
+     * the region, the same photons and visible points (same seed): without it no region rays,
+     * and the whole disc reads lower beside the walls (the pilot's pessimistic reading) */
+    rs.spp = 1;
+    rf_render(&sp, s, &rs, g_pool2);
+    double ri1 = rf_layer_mean(&sp.film, 4) / ref_i;
+    uint64_t region_rays = sp.stats.rays.visibility_rays;
+    pm_film_free(&sp.film);
+    rs.sppm.no_region = 1;
+    rf_render(&sp, s, &rs, g_pool2);
+    double ri0 = rf_layer_mean(&sp.film, 4) / ref_i;
+    print_message("one pass: indirect ratio %.4f with the region (%llu region rays), %.4f with sppm.no_region (%llu)\n",
+                  ri1, (unsigned long long)region_rays, ri0, (unsigned long long)sp.stats.rays.visibility_rays);
+    assert_true(region_rays > 0);
+    assert_int_equal(sp.stats.rays.visibility_rays, 0);
+    assert_true(ri0 < ri1);
     pm_film_free(&sp.film);
     pm_scene_free(s);
 }
