@@ -15,24 +15,7 @@
 lib_init photond-aim curl python3 timeout
 lib_need "$PHOTON" "$PHOTOND"
 
-SCENE=$ROOT/scenes/cornell-specular.json
-CLIOPT=(--integrator photonmap --spp 1 --seed 7 --threads 2 --set image.width=24 --set image.height=24
-        --set render.photons.global=3000 --set render.photons.caustic=2000 --set render.photons.max_emitted=100000
-        --set render.final_gather.rays=4 --set render.irradiance_cache.enabled=false
-        --set render.photons.max_radius=40 --set render.photons.caustic_max_radius=40)
-# cli NAME EXTRA...: photon render into $TMP/NAME.exr, summary in $TMP/NAME.out; status in RC
-cli() {
-    local n=$1
-    shift
-    timeout 120 "$PHOTON" render "$SCENE" -o "$TMP/$n.exr" "${CLIOPT[@]}" "$@" >"$TMP/$n.out" 2>"$TMP/$n.err"
-    RC=$?
-}
-# key NAME: the photon key in $TMP/NAME.exr's metadata (read once: python starts slowly)
-key() { [ -e "$TMP/$1.key" ] || exr_meta "$TMP/$1.exr" photond:photon_key >"$TMP/$1.key"; cat "$TMP/$1.key"; }
-decided() { grep -q "^decision: .*$2" "$TMP/$1.out"; }
-# rejected GOT WANT FIELD FILE: the status is WANT and FILE names FIELD (else FILE's start is shown)
-rejected() { [ "$1" = "$2" ] && grep -qF -- "$3" "$4" || { echo "     $(head -c 200 "$4")"; return 1; }; }
-in_exr() { exr_meta "$TMP/$1.exr" photond:decisions | grep -- "$2" >/dev/null; }
+. "$(dirname "$0")/photonmap_small.sh"
 
 echo "# photons.caustic_aim / importon_aim test (tmp $TMP)"
 
@@ -80,25 +63,10 @@ cli noimoff --set render.photons.importon_aim=false
 check "CLI importon_aim=false without importons: exit 0, the default's key ($RC)" [ $RC = 0 -a "$(key noimoff)" = "$(key def)" ]
 
 # bad values: exit 2, the message names the field
-for bad in 'caustic_aim="yes"' 'caustic_aim=null' 'importon_aim=0' 'caustic_aimed=false'; do
-    f=render.photons.${bad%%=*}
-    cli bad --set "render.photons.$bad"
-    check "CLI render.photons.$bad: exit 2 ($RC), the message names $f" rejected "$RC" 2 "$f" "$TMP/bad.err"
-done
+cli_rejects 'caustic_aim="yes"' 'caustic_aim=null' 'importon_aim=0' 'caustic_aimed=false'
 
 # ---- daemon ----
 start_daemon || { bad "the daemon did not start"; summary; exit 1; }
-# job NAME PHOTONS_JSON_EXTRA: submit, wait, the status in $TMP/NAME.json, the result in $TMP/NAME.exr
-job() {
-    local n=$1 extra=$2
-    post_job '{"scene_name":"cornell-specular","image":{"width":24,"height":24},"outputs":["exr"],"render":{"integrator":"photonmap","spp":1,"seed":7,"photons":{"global":3000,"caustic":2000,"max_emitted":100000,"max_radius":40,"caustic_max_radius":40'"$extra"'},"final_gather":{"rays":4},"irradiance_cache":{"enabled":false}}}'
-    [ "$CODE" = 201 ] || [ "$CODE" = 202 ] || [ "$CODE" = 200 ] || { echo "     POST: $CODE $(head -c 200 "$TMP/body")"; return 1; }
-    wait_for "$ID" 120 done failed cancelled >/dev/null
-    cp "$TMP/w.json" "$TMP/$n.json"
-    curl -s -o "$TMP/$n.exr" --max-time 20 "$BASE/v1/jobs/$ID/result.exr"
-}
-src() { [ -e "$TMP/$1.src" ] || jget "$TMP/$1.json" 'd["state"]+"/"+d["stats"]["photon_maps"]+"/"+d["stats"]["photon_cache"]' >"$TMP/$1.src"; cat "$TMP/$1.src"; }
-said() { jget "$TMP/$1.json" '"\n".join(d["stats"]["skipped"])' | grep -- "$2" >/dev/null; }
 
 job ja ''
 check "daemon default: done, maps traced ($(src ja))" [ "$(src ja)" = done/traced/miss ]
@@ -119,12 +87,7 @@ check "daemon importon_aim=false: done, maps traced anew ($(src je))" [ "$(src j
 check "daemon importon_aim=false: not aimed (skipped)" said je "photons.importon_aim off"
 check "daemon importon_aim=false: another photon key" [ -n "$(key je)" -a "$(key je)" != "$(key jd)" ]
 
-for bad in '"caustic_aim":"yes"' '"caustic_aim":1' '"importon_aim":null' '"importon_aim":"off"' '"importon_aimed":false'; do
-    f=${bad%%:*}
-    f=render.photons.${f//\"/}
-    post_job '{"scene_name":"cornell-specular","image":{"width":24,"height":24},"render":{"integrator":"photonmap","photons":{'"$bad"'}}}'
-    check "POST photons {$bad}: 400 ($CODE), the answer names $f" rejected "$CODE" 400 "$f" "$TMP/body"
-done
+post_rejects '"caustic_aim":"yes"' '"caustic_aim":1' '"importon_aim":null' '"importon_aim":"off"' '"importon_aimed":false'
 stop_daemon
 
 summary
