@@ -174,6 +174,8 @@ typedef struct {
     uint64_t primary_rays, shadow_rays, bounce_rays; /* incremented per thread, summed by render */
     uint64_t visibility_rays; /* density estimates' wall tests (estimate regions, irradiance-record checks) */
     uint64_t shadow_skipped;  /* shadow rays not cast because shadow photons decided visibility */
+    uint64_t chain_rays;      /* of primary + bounce: progressive photonmap's extra eye chains (eye_split.c),
+                               * plain ray casts without estimates (auto prices them apart) */
 } pm_ray_counts;
 
 /* Build: Embree geometry, triangulated quads/boxes, light tables. */

@@ -198,6 +198,7 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
         job->stats.rays.bounce_rays += threads[t].rays.bounce_rays;
         job->stats.rays.visibility_rays += threads[t].rays.visibility_rays;
         job->stats.rays.shadow_skipped += threads[t].rays.shadow_skipped;
+        job->stats.rays.chain_rays += threads[t].rays.chain_rays;
     }
     job->stats.total_s = secs_since(t_start);
     st = PM_OK;

@@ -10,7 +10,9 @@
  * Cost. Everything is measured in counted work, never in wall time, so that the choice (and so
  * the pixels) does not depend on machine load or thread count: rays cast (primary, shadow,
  * bounce) plus a price per emitted photon. A budget of B seconds is worth AUTO_RAYS_PER_S·B
- * of work (a nominal rate); the pilot may spend at most PILOT_SHARE of it. Without a budget it
+ * of work (a nominal rate, 2e6 rays/s: a 2-core machine under moderate load, auto_internal.h; a
+ * constant, so every node of a farm split makes the same choice); the pilot may spend at most
+ * PILOT_SHARE of it, and the job's samples and passes are predicted from the rest. Without a budget it
  * may spend PILOT_SHARE of the work a path-traced job at the job's spp would take, and never
  * more than PILOT_CAP_ABS. Every stage's cost is bounded before it runs (photon counts by
  * construction, camera rays from the measured rays per sample); a stage that does not fit the
@@ -29,7 +31,11 @@
  *     centred window rarely sees; every prediction adds the image's rim at its own sample count.
  *  3. the photon candidates (auto_predict.c): sppm; photonmap as it will run — progressive
  *     (photons.progressive on, or auto under a budget: consistent, its error keeps falling) or
- *     with one set of maps (biased: must bound its bias below 2%).
+ *     with one set of maps (biased: must bound its bias below 2%). Progressive photonmap's
+ *     extra eye chains through delta surfaces (eye_split.c) are counted on their own and priced
+ *     as plain rays, and scaled from the pilot window to the image by the rim probe's share of
+ *     first hits on delta surfaces; their effect on noise is in the pilot's images (it runs
+ *     them).
  *
  * The choice. Each candidate predicts its relative error at the job, sqrt(noise² + bias²),
  * with a 1-sigma relative uncertainty (the standard errors of the pilot's noise and bias
@@ -54,7 +60,7 @@ enum { PILOT_SIDE = 48, MIN_SIDE = 8, PATH_SPP = 4, NCAND = 3 };
 #define PROBE_HITS_BOUND 16.0   /* stored hits per photon assumed when bounding the probe */
 #define PHOTON_RAYS 3.0         /* work of one emitted photon before the probe prices it, in rays */
 #define PILOT_SHARE 0.05        /* of the job's work */
-#define PILOT_CAP_ABS 4.0e5     /* without a budget: at most about a nominal second */
+#define PILOT_CAP_ABS 4.0e5     /* without a budget: at most this many rays (0.2 nominal seconds) */
 #define RPS_BOUND 32.0          /* rays per path sample assumed before the probe measures it */
 #define PROBE_PHOTONS 1024.0    /* photon probe: stored hits per emitted photon */
 /* sppm: a photon's deposit into the visible points' grid, in rays. Calibrated on the 20-s
@@ -288,8 +294,9 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
 
 chosen:
     pm_stats_decide(stt, "auto: chose %s - %s", pick, why);
-    pm_stats_decide(stt, "auto: pilot work %.0f rays of a cap of %.0f (%.0f%% of %s); window %dx%d", c.spent, c.cap,
-                    100.0 * PILOT_SHARE, budget > 0.0 ? "the budget at a nominal 4e5 rays/s" : "the path job, at most 4e5", c.ww, c.wh);
+    pm_stats_decide(stt, "auto: pilot work %.0f rays of a cap of %.0f (%.0f%% of %s %.3g%s); window %dx%d", c.spent, c.cap,
+                    100.0 * PILOT_SHARE, budget > 0.0 ? "the budget at a nominal" : "the path job, at most", budget > 0.0 ? AUTO_RAYS_PER_S : PILOT_CAP_ABS,
+                    budget > 0.0 ? " rays/s" : "", c.ww, c.wh);
     pm_stats_decide(stt, "auto: pilot wall time %.3f s (path %.2f, sppm %.2f, photonmap %.2f; not used for the choice)",
                     (double)(pm_now_ns() - t0) * 1e-9, path_wall, cd[C_SPPM].wall, cd[C_PM].wall);
     pm_stats_decide(stt, "auto: pilot work: path %.0f, sppm %.0f, photonmap %.0f", pa.work + pb.work, cd[C_SPPM].work, cd[C_PM].work);

@@ -12,11 +12,16 @@
 #include "pm_render.h"
 
 enum { AUTO_NL = 5, AUTO_BIAS_BLOCK = 2 /* pixels a side of the blocks bias is measured on */ };
-/* Rays per second a budget is worth: what path tracing gets on the shared 2-core build machine
- * under its usual load (2.7e5..4.9e5 rays/s on the real bench scenes at load ~19; ~4e6 idle),
- * so that the pilot stays a small share of the wall time even under load (on an idle machine
- * it is a smaller one), and photon methods' fixed costs are not under-rated. */
-#define AUTO_RAYS_PER_S 4.0e5
+/* Rays per second a budget is worth: what path tracing gets on a 2-core machine under a moderate
+ * load, the nominal rate that sizes the pilot's cap (PILOT_SHARE of it) and predicts the samples
+ * and passes of the job. Measured on this shared 2-core build machine (bench-real scenes, 128x128,
+ * 5-s renders, path's own "rays:" line): ~4e6 idle (the idle bench's path samples were 1.0-1.75x
+ * what 4e6 predicts), 2.0e6 at load 7 (gap), 1.2-1.8e6 at load 3.5 (glass), 2.7e5..4.9e5 at load
+ * 19. It was 4e5 (the load-19 rate): that predicted sppm at 1 pass in 5 s on gap where it runs 18
+ * (the unshrunk first radius's bias then decided) and left progressive photonmap no pilot. A
+ * constant, never a measured rate: the choice stays the same on every node of a farm and for
+ * any load or thread count. */
+#define AUTO_RAYS_PER_S 2.0e6
 /* Photon-map builds and look-ups are not rays: the photonmap pilot's wall time per counted ray
  * was 1.7x (floor) to 3.5x (gap) path's; its work (and the job's, predicted) is counted so. */
 #define AUTO_PM_OVERHEAD 2.5
@@ -31,6 +36,13 @@ enum { AUTO_NL = 5, AUTO_BIAS_BLOCK = 2 /* pixels a side of the blocks bias is m
  * and bench-real gap/window at 128x128, before and after the regions: 8.5e6 region rays/s
  * against 2.2e6 path rays/s in the same minutes, load 3; docs/BENCHMARKS.md, auto). */
 #define AUTO_REGION_RAY 0.26
+/* A ray of progressive photonmap's extra eye chains (eye_split.c: up to PM_MAX_EYE_SPLIT a pixel a
+ * pass where the camera sees delta surfaces; each follows only the delta vertices, with no light
+ * sample, lookup or gather) costs this many path rays: counted on their own (pm_ray_counts
+ * .chain_rays) and priced apart from AUTO_PROG_OVERHEAD, which prices a pass's kd-tree builds and
+ * look-ups. Priced as a path ray (one closest hit, a BSDF sample), which also has light samples
+ * and shadow rays and so is, if anything, dearer. */
+#define AUTO_CHAIN_RAY 1.0
 /* a photon method must predict below path by this many sigma of the predictions' uncertainty */
 #define AUTO_Z 2.0
 
@@ -39,6 +51,7 @@ typedef struct {
     double work;         /* counted work: rays + photon_rays per emitted photon */
     double rays, photons;
     double short_rays;   /* of rays: the lookup regions' occlusion rays (AUTO_REGION_RAY) */
+    double chain_rays;   /* of rays: progressive photonmap's extra eye chains (AUTO_CHAIN_RAY) */
     double wall;         /* seconds it took: reported, never used for the choice */
 } auto_img;
 
@@ -87,6 +100,10 @@ typedef struct {
     auto_rim_px *px;
     size_t n;
     double work;       /* rays */
+    unsigned char *chain; /* stage A's grid (gw x gh, every grid-th pixel): the first hit goes on
+                           * through a delta (or non-gathering) surface, as a progressive pass's
+                           * eye chains do (auto_rim_chain_share) */
+    int gw, gh;
 } auto_rim;
 /* What stages 0-2 found, shared by the photon candidates. */
 typedef struct {
@@ -133,6 +150,9 @@ pm_status auto_sub_window(const auto_ctx *c, int sw, int sh, auto_window *sub, f
 /* thresh: a luminance step that counts as a rim; share: the rays it may cast */
 pm_status auto_rim_probe(const pm_render_job *job, double thresh, double share, auto_rim *r, pm_error *err);
 void auto_rim_free(auto_rim *r);
+/* the share of stage A's grid points in the region (x0,y0)-(x1,y1) whose first hit goes on
+ * through a delta surface (-1: the probe did not run or no point falls in the region) */
+double auto_rim_chain_share(const auto_rim *r, int x0, int y0, int x1, int y1);
 /* the rim's mean squared error (per channel) over the region's pixels at N camera samples */
 double auto_rim_mse(const auto_rim *r, int kind, int x0, int y0, int x1, int y1, double N);
 

@@ -99,7 +99,9 @@ pm_status auto_pilot(const pm_render_job *job, const auto_window *win, const cha
     out->rays = (double)(r->primary_rays + r->shadow_rays + r->bounce_rays + r->visibility_rays);
     out->photons = (double)sj.stats.photons_emitted;
     out->short_rays = (double)r->visibility_rays;
-    out->work = out->rays - (1.0 - AUTO_REGION_RAY) * out->short_rays + o->photon_rays * out->photons;
+    out->chain_rays = (double)r->chain_rays;
+    out->work = out->rays - (1.0 - AUTO_REGION_RAY) * out->short_rays - (1.0 - AUTO_CHAIN_RAY) * out->chain_rays +
+                o->photon_rays * out->photons;
     pm_film_free(&sj.film);
     if (st != PM_OK) auto_img_free(out);
     out->wall = (double)(pm_now_ns() - t0) * 1e-9;

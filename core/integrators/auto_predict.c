@@ -25,7 +25,12 @@
 
 enum { SPPM_PASSES = 2, PROG_PASSES = 2, PM_MIN_SIDE = 24, PROG_MIN_SIDE = 16, PM_FG_RAYS = 16 };
 #define PHOTON_DIV 8         /* photonmap pilot maps are this much smaller than the job's */
-#define SPPM_DIV 4           /* sppm pilot photons per pass: this much fewer (at least) */
+/* sppm pilot photons per pass: this much fewer (at least). Its bias is measured against path's
+ * pilot, whose noise sets the floor of that measurement, and scaled back by 1/div: a pilot with
+ * fewer photons (a larger first radius, a larger bias) resolves the job's bias better. At 4 with
+ * the larger cap of AUTO_RAYS_PER_S 2e6 the gap pilot (12500 photons a pass) read 1.55 ±2.2 and
+ * vetoed sppm at 20 s; at 32 (3125) 4.86 ±2.26, and sppm, the better method there. */
+#define SPPM_DIV 32
 #define SPPM_MIN_PP 256      /* ... but not fewer than this (its automatic radius holds ~20 of them) */
 #define PROG_MIN_GLOBAL 512  /* progressive pilot: stored global photons per pass, at least (k = 16 of them) */
 #define PROG_MIN_CAUSTIC 256
@@ -294,10 +299,17 @@ static void prog_job_counts(const auto_ctx *c, uint64_t *g, uint64_t *cs)
 
 /* Progressive photonmap's camera-side rays of a pilot in path-ray units before
  * AUTO_PROG_OVERHEAD (which prices its kd-tree builds and look-ups): the lookup regions'
- * short rays at AUTO_REGION_RAY each, not at the overhead. */
+ * short rays at AUTO_REGION_RAY each and the extra eye chains' rays at AUTO_CHAIN_RAY, not at
+ * the overhead. */
 static double prog_cam_rays(const auto_img *a)
 {
-    return a->rays - a->short_rays * (1.0 - AUTO_REGION_RAY / AUTO_PROG_OVERHEAD);
+    return a->rays - a->short_rays * (1.0 - AUTO_REGION_RAY / AUTO_PROG_OVERHEAD) - a->chain_rays * (1.0 - AUTO_CHAIN_RAY / AUTO_PROG_OVERHEAD);
+}
+
+/* A progressive pilot's counted work: its camera side and its photons at the overhead. */
+static double prog_work(const auto_img *a, double photon_rays)
+{
+    return AUTO_PROG_OVERHEAD * (prog_cam_rays(a) + photon_rays * a->photons);
 }
 
 pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
@@ -318,8 +330,9 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
                            (double)gr * (2.0 + 2.0 * PM_FG_CLOSE_DEPTH + (PM_REGION_SECTORS + 1.0) * AUTO_REGION_RAY / AUTO_PROG_OVERHEAD)) *
                           1.25 * PROG_PASSES;
     /* with delta surfaces, up to PM_MAX_EYE_SPLIT camera chains a pixel through them (eye_split.c;
-     * a few rays each): in the bound, so that the cost probe below measures them */
-    if (dlt) per_px_bound += PM_MAX_EYE_SPLIT * 4.0 * 1.25 * PROG_PASSES;
+     * a few rays each, priced at AUTO_CHAIN_RAY: plain ray casts, no look-ups): in the bound, so
+     * that the cost probe below measures them */
+    if (dlt) per_px_bound += PM_MAX_EYE_SPLIT * 4.0 * 1.25 * PROG_PASSES * AUTO_CHAIN_RAY / AUTO_PROG_OVERHEAD;
     /* the pilot's per-pass maps: the job's divided by a power of two, at the largest window
      * that fits with the least of them, then as many as fit there */
     double gs = c->global_share > 0.0 ? c->global_share : 1.0;
@@ -349,7 +362,7 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
             qo.max_emitted = (uint64_t)fmax(1.0, fixed_min / (4.0 * c->photon_rays));
             auto_img q = {0};
             if ((qs = auto_pilot(c->job, &pw_win, "photonmap", 1, c->seed_a ^ 0x2545f4914f6cdd1dULL, &qo, &q, err)) != PM_OK) return qs;
-            double w = AUTO_PROG_OVERHEAD * q.work;
+            double w = prog_work(&q, c->photon_rays);
             c->spent += w, out->work += w, out->wall += q.wall;
             double meas = prog_cam_rays(&q) / ((double)PROBE_SIDE * PROBE_SIDE) * PROG_PASSES * PROG_COST_MARGIN;
             auto_img_free(&q);
@@ -385,8 +398,9 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     if ((st = auto_pilot(c->job, &sub, "photonmap", PROG_PASSES, c->seed_a, &po, &a, err)) != PM_OK ||
         (st = auto_pilot(c->job, &sub, "photonmap", PROG_PASSES, c->seed_b, &po, &b, err)) != PM_OK)
         goto out;
-    out->work += AUTO_PROG_OVERHEAD * (a.work + b.work), out->wall += a.wall + b.wall;
-    c->spent += AUTO_PROG_OVERHEAD * (a.work + b.work);
+    double wk = prog_work(&a, c->photon_rays) + prog_work(&b, c->photon_rays);
+    out->work += wk, out->wall += a.wall + b.wall;
+    c->spent += wk;
     out->ran = true;
     double u;
     double d2 = auto_msd(a.img[0], b.img[0], ns, &u);
@@ -398,6 +412,14 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     double emit_pass = 0.5 * (a.photons + b.photons) / PROG_PASSES;
     double div = (double)(jg + jc) / (double)(pg + pc);
     double cam_px = 0.5 * (prog_cam_rays(&a) + prog_cam_rays(&b)) / ((double)PROG_PASSES * sw * sh);
+    /* the eye chains are cast where the camera sees delta surfaces: the centred window (a glass
+     * object in view) holds more of those than the image. Their rays are scaled to the image by
+     * the share of the rim probe's first hits that go on through a delta surface, over the image
+     * against over the window (bench glass: 12% of the image's pixels, most of the window's) */
+    double chain_px = 0.5 * (a.chain_rays + b.chain_rays) * (AUTO_CHAIN_RAY / AUTO_PROG_OVERHEAD) / ((double)PROG_PASSES * sw * sh);
+    double sh_img = auto_rim_chain_share(&c->rim, 0, 0, c->W, c->H), sh_win = auto_rim_chain_share(&c->rim, sub.x0, sub.y0, sub.x1, sub.y1);
+    double chain_scale = chain_px > 0.0 && sh_img >= 0.0 && sh_win > 0.0 ? fmin(sh_img / sh_win, 1.0 / sh_win) : 1.0;
+    cam_px += chain_px * (chain_scale - 1.0);
     double per_pass = AUTO_PROG_OVERHEAD * (c->photon_rays * emit_pass * div + cam_px * c->npx_full);
     double N = c->budget > 0.0 ? fmax(1.0, c->work_budget / per_pass) : (double)rs->spp;
     out->spp_at = N;
@@ -415,6 +437,10 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     pm_stats_decide(c->stt, "auto: progressive photonmap pilot on %dx%d, %d passes of %llu + %llu photons, %.1f camera rays a pixel a "
                     "pass: rel. noise² %.3g (±%.0f%%, %.0f%% direct), squared rel. bias %.3g ±%.3g", sw, sh, PROG_PASSES,
                     (unsigned long long)pg, (unsigned long long)pc, cam_px, rel, 100.0 * u, 100.0 * f_dir, bs.sys, bs.sd);
+    if (chain_px > 0.0)
+        pm_stats_decide(c->stt, "auto: progressive photonmap's eye chains: %.1f of the pilot's camera rays a pixel a pass (priced %.2g path "
+                        "rays each), x%.2f for the image (delta first hits: %.0f%% of the image, %.0f%% of the pilot window)",
+                        chain_px, AUTO_CHAIN_RAY, chain_scale, 100.0 * sh_img, 100.0 * sh_win);
     pm_stats_decide(c->stt, "auto: progressive photonmap at the job: %llu global + %llu caustic photons a pass, %.0f passes, bias %.3g, "
                     "emitter rim %.3g", (unsigned long long)jg, (unsigned long long)jc, N, out->bias, sqrt(rim2));
 out:

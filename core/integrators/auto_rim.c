@@ -33,12 +33,16 @@
 
 enum { RIM_K = 16, RIM_FIRST = 4 };
 
-static rgb first_hit_emission(const pm_scene *scene, const pm_camera *cam, float px, float py, pm_float2 lens)
+/* *chain (may be NULL): the first hit's material has a delta lobe or does not gather, so a
+ * progressive pass's camera path goes on through it (photonmap_progressive.c's li) */
+static rgb first_hit_emission(const pm_scene *scene, const pm_camera *cam, float px, float py, pm_float2 lens, bool *chain)
 {
     float3 o, d;
     pm_camera_ray(cam, px, py, lens, &o, &d);
     pm_hit hit;
-    return pm_scene_intersect(scene, o, d, INFINITY, &hit) ? pm_hit_emission(scene, &hit, d) : pm_escaped_radiance(scene, d);
+    bool h = pm_scene_intersect(scene, o, d, INFINITY, &hit);
+    if (chain) *chain = h && hit.mat && (!pm_material_gathers(hit.mat) || (pm_material_flags(hit.mat) & PM_BSDF_SPECULAR));
+    return h ? pm_hit_emission(scene, &hit, d) : pm_escaped_radiance(scene, d);
 }
 
 static float lum(rgb c) { return (c.x + c.y + c.z) * (1.0f / 3.0f); }
@@ -52,12 +56,27 @@ static rgb pixel_emission(const pm_scene *scene, const pm_camera *cam, uint64_t 
                              : pm_sampler_make(seed, PM_DOMAIN_PIXEL, pixel, si);
     pm_float2 pf = pm_next2(&s);
     pm_float2 pl = cam->aperture > 0.0f ? pm_next2(&s) : (pm_float2){0.5f, 0.5f};
-    return first_hit_emission(scene, cam, (float)x + pf.u, (float)y + pf.v, pl);
+    return first_hit_emission(scene, cam, (float)x + pf.u, (float)y + pf.v, pl, NULL);
 }
 
 void auto_rim_free(auto_rim *r)
 {
     free(r->px), r->px = NULL, r->n = 0;
+    free(r->chain), r->chain = NULL;
+}
+
+double auto_rim_chain_share(const auto_rim *r, int x0, int y0, int x1, int y1)
+{
+    if (!r->ran || !r->chain) return -1.0;
+    size_t in = 0, ch = 0;
+    for (int j = 0; j < r->gh; j++)
+        for (int i = 0; i < r->gw; i++) {
+            int x = i * r->grid, y = j * r->grid;
+            if (x < x0 || x >= x1 || y < y0 || y >= y1) continue;
+            in++;
+            ch += r->chain[(size_t)j * r->gw + i];
+        }
+    return in ? (double)ch / (double)in : -1.0;
 }
 
 pm_status auto_rim_probe(const pm_render_job *job, double thresh, double share, auto_rim *r, pm_error *err)
@@ -76,13 +95,18 @@ pm_status auto_rim_probe(const pm_render_job *job, double thresh, double share, 
     if ((double)gw * gh > 0.25 * share) return PM_OK; /* not run: r->ran stays false */
     float *G = malloc((size_t)gw * gh * sizeof *G);
     unsigned char *cand = calloc((size_t)W * H, 1);
-    if (!G || !cand) {
-        free(G), free(cand);
+    r->chain = malloc((size_t)gw * gh);
+    if (!G || !cand || !r->chain) {
+        free(G), free(cand), free(r->chain), r->chain = NULL;
         return pm_error_set(err, PM_ERR_NOMEM, "render.integrator", "out of memory for the auto pilot");
     }
     for (int j = 0; j < gh; j++)
-        for (int i = 0; i < gw; i++)
-            G[(size_t)j * gw + i] = lum(first_hit_emission(scene, &cam, (float)(i * g) + 0.5f, (float)(j * g) + 0.5f, (pm_float2){0.5f, 0.5f}));
+        for (int i = 0; i < gw; i++) {
+            bool ch;
+            G[(size_t)j * gw + i] = lum(first_hit_emission(scene, &cam, (float)(i * g) + 0.5f, (float)(j * g) + 0.5f, (pm_float2){0.5f, 0.5f}, &ch));
+            r->chain[(size_t)j * gw + i] = ch;
+        }
+    r->gw = gw, r->gh = gh;
     r->work += (double)gw * gh;
     size_t nc = 0;
     for (int j = 0; j < gh; j++)

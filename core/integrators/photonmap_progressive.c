@@ -279,6 +279,7 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
         for (int l = 0; l < 5; l++) esum[l] = first ? f3s(0.0f) : emit[l];
         pm_sampler es = pm_sampler_make(pm_hash3(rs->seed, PM_DOMAIN_PASS, (uint64_t)c->pass), PM_DOMAIN_PIXEL, pixel, 0);
         rgb dummy[5];
+        uint64_t rc0 = thread_rays(tc);
         for (int j = 0; j < n; j++) {
             es.index = (uint32_t)j;
             es.dim = 0;
@@ -286,6 +287,7 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
             if (f3_is_finite(emit[0])) pm_eye_split_sample(&c->split, px, emit[0], crays, chain);
             for (int l = 0; l < 5; l++) esum[l] = f3_add(esum[l], emit[l]);
         }
+        tc->rays.chain_rays += thread_rays(tc) - rc0; /* the extra chains' rays, counted apart too (auto's pricing) */
         bool bad = false;
         for (int l = 0; l < 5; l++)
             if (!f3_is_finite(out[l]) || out[l].x < 0.0f || out[l].y < 0.0f || out[l].z < 0.0f || !f3_is_finite(esum[l]) ||

@@ -15,7 +15,7 @@
  *  - lights with no power: path, no pilot;
  *  - under a budget photonmap is modelled as it will run, progressive (its prediction is in
  *    the decision as "photonmap (progressive)"), without one with one set of maps;
- * and the pilot's counted work stays under its cap (5% of the budget's nominal work, or of the
+ * and the pilot's counted work stays under its cap (5% of the budget's nominal work at 2e6 rays/s, or of the
  * path job's work without a budget, at most 4e5 rays); a job too small for a pilot gets path at
  * zero cost; the choice and the numbers behind it do not depend on the thread count. Only
  * pm_render_resolve runs (it makes the choice); rendering the chosen integrator is tested
@@ -301,7 +301,7 @@ static void test_rim_probe_half_covered_column(void **state)
     pm_scene_free((pm_scene *)job.scene);
 }
 
-/* The cap: 5% of the budget at the nominal 4e5 rays/s; without a budget 5% of the path job's
+/* The cap: 5% of the budget at the nominal AUTO_RAYS_PER_S (2e6 rays/s); without a budget 5% of the path job's
  * work and at most 4e5 rays; a 16x16 1-spp job is too small for any pilot. */
 static void test_pilot_cost_under_cap(void **state)
 {
@@ -313,14 +313,14 @@ static void test_pilot_cost_under_cap(void **state)
             static const float bb[] = {5.0f, 20.0f};
             choice c;
             choose(scenes[s], g_pool2, bb[i], 0, 0, &c);
-            assert_float_equal(c.cap, 0.05 * 4e5 * bb[i], 1.0);
+            assert_float_equal(c.cap, 0.05 * AUTO_RAYS_PER_S * bb[i], 1.0);
             assert_true(c.spent > 0.0 && c.spent <= c.cap);
         }
     static const float budgets[] = {5.0f, 20.0f};
     for (int i = 0; i < 2; i++) {
         choice c;
         choose("scenes/bench-real/gap.json", g_pool2, budgets[i], 0, 0, &c);
-        assert_float_equal(c.cap, 0.05 * 4e5 * budgets[i], 1.0);
+        assert_float_equal(c.cap, 0.05 * AUTO_RAYS_PER_S * budgets[i], 1.0);
         assert_true(c.spent > 0.0 && c.spent <= c.cap);
     }
     choice c;
@@ -348,6 +348,57 @@ static void test_choice_independent_of_threads(void **state)
     }
 }
 
+/* Progressive photonmap's extra eye chains (eye_split.c) are counted on their own
+ * (pm_ray_counts.chain_rays), so auto prices them as plain rays (AUTO_CHAIN_RAY), not at the
+ * progressive overhead, and scales them to the image by the rim probe's delta first hits.
+ * Closed form: a 64x64 view, its left or right 32 columns a mirror facing the camera (the
+ * reflection leaves the scene: a chain is exactly 2 rays, camera to mirror and out), the other
+ * 32 a diffuse wall. In the first pass a pixel whose sample 0 met a delta vertex takes
+ * PM_MAX_EYE_SPLIT chains, every other pixel one (1 ray, ending on the wall): one pass casts
+ * 2048 x 64 x 2 + 2048 x 1 chain rays. The probe's grid sees half the image as delta, all of
+ * the mirror's half, none of the wall's. */
+static void test_eye_chain_rays_counted(void **state)
+{
+    static const char scene[] =
+        "{\"camera\": {\"position\": [0, 0, -5], \"look_at\": [0, 0, 0], \"up\": [0, 1, 0], \"fov_y_deg\": 45},"
+        " \"image\": {\"width\": 64, \"height\": 64},"
+        " \"materials\": {\"grey\": {\"type\": \"lambert\", \"albedo\": [0.5, 0.5, 0.5]},"
+        "  \"mirror\": {\"type\": \"mirror\", \"reflectance\": [0.9, 0.9, 0.9]}},"
+        " \"shapes\": [{\"type\": \"quad\", \"origin\": [-100, -100, 0], \"edge1\": [0, 200, 0], \"edge2\": [100, 0, 0], \"material\": \"mirror\"},"
+        "  {\"type\": \"quad\", \"origin\": [0, -100, 0], \"edge1\": [0, 200, 0], \"edge2\": [100, 0, 0], \"material\": \"grey\"}],"
+        " \"lights\": [{\"type\": \"point\", \"position\": [1, 0, -3], \"intensity\": [20, 20, 20]}],"
+        " \"render\": {\"spp\": 4, \"seed\": 1}}";
+    pm_render_job job;
+    memset(&job, 0, sizeof job);
+    job.scene = parse(scene, ".", &job.settings);
+    job.pool = g_pool2;
+    pm_error err = {0};
+    auto_window win = {0, 0, 64, 64, (size_t)64 * 64 * 3};
+    auto_opts o = {0};
+    o.progressive = true, o.prog_global = 512, o.prog_caustic = 256, o.photon_rays = 1.0, o.max_emitted = 20000;
+    auto_img a = {0}, path = {0};
+    if (auto_pilot(&job, &win, "photonmap", 1, 7, &o, &a, &err) != PM_OK) fail_msg("pilot: %s", err.message);
+    const double want = 2048.0 * PM_MAX_EYE_SPLIT * 2.0 + 2048.0;
+    print_message("eye chains: %.0f chain rays of %.0f (closed form %.0f), work %.0f\n", a.chain_rays, a.rays, want, a.work);
+    assert_true(a.chain_rays == want);
+    assert_true(a.rays > a.chain_rays);
+    /* priced as AUTO_CHAIN_RAY path rays each, within the pilot's work */
+    assert_true(a.work >= AUTO_CHAIN_RAY * a.chain_rays);
+    /* path casts no chains */
+    if (auto_pilot(&job, &win, "path", 1, 7, &o, &path, &err) != PM_OK) fail_msg("pilot: %s", err.message);
+    assert_true(path.chain_rays == 0.0 && path.rays > 0.0);
+    auto_img_free(&a), auto_img_free(&path);
+    auto_rim r;
+    if (auto_rim_probe(&job, 1.0, 1e5, &r, &err) != PM_OK) fail_msg("rim probe: %s", err.message);
+    double all = auto_rim_chain_share(&r, 0, 0, 64, 64), left = auto_rim_chain_share(&r, 0, 0, 32, 64),
+           right = auto_rim_chain_share(&r, 32, 0, 64, 64);
+    print_message("delta first hits: %.3f of the image, %.3f / %.3f of its halves\n", all, left, right);
+    assert_true(all == 0.5);
+    assert_true((left == 1.0 && right == 0.0) || (left == 0.0 && right == 1.0));
+    auto_rim_free(&r);
+    pm_scene_free((pm_scene *)job.scene);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -361,6 +412,7 @@ int main(void)
         cmocka_unit_test(test_black_lights_path),
         cmocka_unit_test(test_pilot_cost_under_cap),
         cmocka_unit_test(test_choice_independent_of_threads),
+        cmocka_unit_test(test_eye_chain_rays_counted),
     };
     return cmocka_run_group_tests(tests, rf_setup, rf_teardown);
 }
