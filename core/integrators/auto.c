@@ -294,9 +294,9 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
 
 chosen:
     pm_stats_decide(stt, "auto: chose %s - %s", pick, why);
-    pm_stats_decide(stt, "auto: pilot work %.0f rays of a cap of %.0f (%.0f%% of %s %.3g%s); window %dx%d", c.spent, c.cap,
-                    100.0 * PILOT_SHARE, budget > 0.0 ? "the budget at a nominal" : "the path job, at most", budget > 0.0 ? AUTO_RAYS_PER_S : PILOT_CAP_ABS,
-                    budget > 0.0 ? " rays/s" : "", c.ww, c.wh);
+    pm_stats_decide(stt, "auto: pilot work %.0f rays of a cap of %.0f (%.0f%% of %s %.3g million%s); window %dx%d", c.spent, c.cap,
+                    100.0 * PILOT_SHARE, budget > 0.0 ? "the budget at a nominal" : "the path job, at most",
+                    1e-6 * (budget > 0.0 ? AUTO_RAYS_PER_S : PILOT_CAP_ABS), budget > 0.0 ? " rays/s" : " rays", c.ww, c.wh);
     pm_stats_decide(stt, "auto: pilot wall time %.3f s (path %.2f, sppm %.2f, photonmap %.2f; not used for the choice)",
                     (double)(pm_now_ns() - t0) * 1e-9, path_wall, cd[C_SPPM].wall, cd[C_PM].wall);
     pm_stats_decide(stt, "auto: pilot work: path %.0f, sppm %.0f, photonmap %.0f", pa.work + pb.work, cd[C_SPPM].work, cd[C_PM].work);

@@ -96,6 +96,9 @@ typedef struct {
     long rim_cand, rim_px; /* the emitter-rim probe's candidate and rim pixels (-1: no probe) */
 } choice;
 
+/* a farm band for choose() (render.split.index/count; count 0: the whole image) */
+static int g_split_index, g_split_count;
+
 /* Resolve the scene's job (a file, or inline text if rel starts with '{') with the default
  * integrator; budget 0 = none; spp, w > 0 override the scene's. */
 static void choose(const char *rel, pm_pool *pool, float budget, int spp, int w, choice *out)
@@ -124,6 +127,7 @@ static void choose(const char *rel, pm_pool *pool, float budget, int spp, int w,
     assert_string_equal(job.settings.integrator, "auto");
     job.settings.stop.max_seconds = budget;
     if (spp > 0) job.settings.spp = spp;
+    job.settings.split_index = g_split_index, job.settings.split_count = g_split_count;
     job.pool = pool;
     job.reserve_s = -1.0;
     pm_error err = {0};
@@ -334,7 +338,8 @@ static void test_pilot_cost_under_cap(void **state)
     assert_true(c.spent == 0.0);
 }
 
-/* Counted work, not wall time: the same decisions with 1 and 2 threads, budget or not. */
+/* Counted work, not wall time: the same decisions with 1 and 2 threads, budget or not, and for
+ * a band of a farm split. */
 static void test_choice_independent_of_threads(void **state)
 {
     static const float budgets[] = {5.0f, 0.0f};
@@ -346,6 +351,15 @@ static void test_choice_independent_of_threads(void **state)
         assert_string_equal(a.chose, b.chose);
         assert_string_equal(a.work, b.work);
     }
+    /* every band of a farm split resolves auto alike (the pilot is of the whole image, and the
+     * nominal rate is a constant, never measured): bands of one frame render one method */
+    choice w, band;
+    choose("scenes/cornell-refraction.json", g_pool2, 5.0f, 0, 0, &w);
+    g_split_index = 1, g_split_count = 3;
+    choose("scenes/cornell-refraction.json", g_pool1, 5.0f, 0, 0, &band);
+    g_split_index = g_split_count = 0;
+    assert_string_equal(w.chose, band.chose);
+    assert_string_equal(w.work, band.work);
 }
 
 /* Progressive photonmap's extra eye chains (eye_split.c) are counted on their own
