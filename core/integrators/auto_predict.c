@@ -437,12 +437,14 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     pm_stats_decide(c->stt, "auto: progressive photonmap pilot on %dx%d, %d passes of %llu + %llu photons, %.1f camera rays a pixel a "
                     "pass: rel. noise² %.3g (±%.0f%%, %.0f%% direct), squared rel. bias %.3g ±%.3g", sw, sh, PROG_PASSES,
                     (unsigned long long)pg, (unsigned long long)pc, cam_px, rel, 100.0 * u, 100.0 * f_dir, bs.sys, bs.sd);
+
+    /* (one decision: a job has PM_MAX_DECISIONS, and the chosen method's own come after these) */
+    char chains[80] = "";
     if (chain_px > 0.0)
-        pm_stats_decide(c->stt, "auto: progressive photonmap's eye chains: %.1f of the pilot's camera rays a pixel a pass (priced %.2g path "
-                        "rays each), x%.2f for the image (delta first hits: %.0f%% of the image, %.0f%% of the pilot window)",
-                        chain_px, AUTO_CHAIN_RAY, chain_scale, 100.0 * sh_img, 100.0 * sh_win);
-    pm_stats_decide(c->stt, "auto: progressive photonmap at the job: %llu global + %llu caustic photons a pass, %.0f passes, bias %.3g, "
-                    "emitter rim %.3g", (unsigned long long)jg, (unsigned long long)jc, N, out->bias, sqrt(rim2));
+        snprintf(chains, sizeof chains, "; eye chains %.1f/px x%.2f (delta %.0f%% vs %.0f%%)", chain_px, chain_scale,
+                 100.0 * sh_img, 100.0 * sh_win);
+    pm_stats_decide(c->stt, "auto: progressive photonmap at the job: %llu + %llu photons a pass, %.0f passes, bias %.3g, emitter rim %.3g%s",
+                    (unsigned long long)jg, (unsigned long long)jc, N, out->bias, sqrt(rim2), chains);
 out:
     auto_img_free(&a), auto_img_free(&b);
     free(pa_s), free(pb_s);
