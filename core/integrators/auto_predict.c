@@ -418,7 +418,7 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
      * against over the window (bench glass: 12% of the image's pixels, most of the window's) */
     double chain_px = 0.5 * (a.chain_rays + b.chain_rays) * (AUTO_CHAIN_RAY / AUTO_PROG_OVERHEAD) / ((double)PROG_PASSES * sw * sh);
     double sh_img = auto_rim_chain_share(&c->rim, 0, 0, c->W, c->H), sh_win = auto_rim_chain_share(&c->rim, sub.x0, sub.y0, sub.x1, sub.y1);
-    double chain_scale = chain_px > 0.0 && sh_img >= 0.0 && sh_win > 0.0 ? fmin(sh_img / sh_win, 1.0 / sh_win) : 1.0;
+    double chain_scale = chain_px > 0.0 && sh_img >= 0.0 && sh_win > 0.0 ? sh_img / sh_win : 1.0; /* no grid point: as measured */
     cam_px += chain_px * (chain_scale - 1.0);
     double per_pass = AUTO_PROG_OVERHEAD * (c->photon_rays * emit_pass * div + cam_px * c->npx_full);
     double N = c->budget > 0.0 ? fmax(1.0, c->work_budget / per_pass) : (double)rs->spp;

@@ -19,6 +19,9 @@
  *     (sppm.c, photonmap_progressive.c): for N = 1, 2, 4, 8 the squared error of the aligned
  *     N-sample block means against the pixel's other samples, averaged over blocks.
  * Candidates and rim pixels beyond the probe's share are thinned (every k-th, weighted k).
+ * Stage A also keeps which grid points' first hit goes on through a delta (or non-gathering)
+ * surface, where progressive photonmap casts its extra eye chains: auto_rim_chain_share gives
+ * their share over a region (auto_predict.c scales the pilot window's chain rays to the image).
  * auto_rim_mse gives a region's rim mean squared error (per channel, as auto_msd) at N camera
  * samples: interpolated in log N between the measured levels, beyond 8 extrapolated with the
  * slope between N = 2 and 8 (bounded to [1, 2]). */
