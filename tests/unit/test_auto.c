@@ -17,7 +17,9 @@
  *    the decision as "photonmap (progressive)"), without one with one set of maps;
  * and the pilot's counted work stays under its cap (5% of the budget's nominal work at 2e6 rays/s, or of the
  * path job's work without a budget, at most 4e5 rays); a job too small for a pilot gets path at
- * zero cost; the choice and the numbers behind it do not depend on the thread count. Only
+ * zero cost; the choice and the numbers behind it do not depend on the thread count (nor on
+ * the band of a farm split); progressive photonmap's eye chains are counted on their own
+ * (against a closed form) for their price, and the rim probe's delta share is exact. Only
  * pm_render_resolve runs (it makes the choice); rendering the chosen integrator is tested
  * elsewhere. Run from the repository root (or set PM_SOURCE_DIR). */
 #include <limits.h>
