@@ -37,10 +37,10 @@
 /* Textures per scene and pixels per image texture (stored as float RGB: 16 Mpixel = 192 MB). */
 /* One metadata value of a film (EXR header attribute): room for all of a render's decisions
  * (PM_MAX_DECISIONS of 160 characters and their separators, render_meta.c). A film has 32 of
- * them, 128 KB (sizeof (pm_film) 133,480 bytes), per film, not per tile: a render's tiles share
- * its one film (a 4096 x 4096 job: 128 KB beside 1 GB of pixels), and `photon merge` holds the
+ * them, 208 KB (sizeof (pm_film) 215,400 bytes), per film, not per tile: a render's tiles share
+ * its one film (a 4096 x 4096 job: 208 KB beside 1 GB of pixels), and `photon merge` holds the
  * first tile, the one it copies and the full image, not every tile (cmd_merge.c). */
-#define PM_META_VALUE_BYTES 4096
+#define PM_META_VALUE_BYTES 6656
 #define PM_MAX_TEXTURES 256
 #define PM_MAX_TEXTURE_PIXELS (16LL * 1024 * 1024)
 

@@ -147,7 +147,9 @@ static inline void pm_progress_set_phase(pm_progress *p, int phase)
     if (p->on_phase) p->on_phase(p->on_phase_ctx);
 }
 
-enum { PM_MAX_DECISIONS = 24, PM_MAX_CURVE = 512 };
+/* Decisions a job keeps: auto's (up to ~15) and then the chosen method's own (~10-15). When
+ * they run out, the last one kept says how many were not (pm_stats_decide). */
+enum { PM_MAX_DECISIONS = 40, PM_MAX_CURVE = 512 };
 
 /* One point of the run-time-against-error curve (after each pass). */
 typedef struct {
@@ -167,6 +169,7 @@ typedef struct {
     uint64_t photons_emitted, photons_global, photons_caustic;
     float global_radius, caustic_radius; /* the radii used */
     int ndecisions;
+    int decisions_dropped;         /* decisions past PM_MAX_DECISIONS (the last kept says so) */
     char decisions[PM_MAX_DECISIONS][160];  /* "skipped caustic map: no specular surface" */
     int passes;
     int spp_done;                  /* samples per pixel taken (max over pixels) */

@@ -18,7 +18,13 @@ const char *pm_phase_name(pm_phase p) { return (unsigned)p < 6 ? phase_names[p] 
 
 void pm_stats_decide(pm_render_stats *st, const char *fmt, ...)
 {
-    if (st->ndecisions >= PM_MAX_DECISIONS) return;
+    if (st->ndecisions >= PM_MAX_DECISIONS) {
+        /* never silently: the last slot gives way to a note of how many were not kept */
+        st->decisions_dropped++;
+        snprintf(st->decisions[PM_MAX_DECISIONS - 1], sizeof st->decisions[0],
+                 "(%d more decisions not kept: a job keeps at most %d)", st->decisions_dropped + 1, PM_MAX_DECISIONS);
+        return;
+    }
     va_list ap;
     va_start(ap, fmt);
     vsnprintf(st->decisions[st->ndecisions++], sizeof st->decisions[0], fmt, ap);
@@ -112,12 +118,12 @@ pm_status pm_render_run(pm_render_job *job, pm_error *err)
     const pm_render_settings *rs = &job->settings; /* read-only from here on */
     /* The statistics start afresh, keeping the decisions pm_render_resolve made. */
     {
-        int nd = job->stats.ndecisions;
+        int nd = job->stats.ndecisions, dropped = job->stats.decisions_dropped;
         char kept[PM_MAX_DECISIONS][sizeof job->stats.decisions[0]];
         memcpy(kept, job->stats.decisions, sizeof kept);
         memset(&job->stats, 0, sizeof job->stats);
         memcpy(job->stats.decisions, kept, sizeof kept);
-        job->stats.ndecisions = nd;
+        job->stats.ndecisions = nd, job->stats.decisions_dropped = dropped;
     }
     int64_t t_start = job->start_ns; /* the job's clock (its budget counts from here) */
     const pm_integrator_type *it = pm_integrator_variant(pm_integrator_find(rs->integrator), rs);

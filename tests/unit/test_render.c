@@ -736,6 +736,27 @@ static pm_status hooked_render(const pm_scene *s, hook_log *h, int keep_film, in
     return pm_render_run(job, &err);
 }
 
+/* A job keeps PM_MAX_DECISIONS decisions; past that the last one kept says how many were not,
+ * (render_meta.c asserts at compile time that the metadata has room for all of them). */
+static void test_decisions_overflow_said(void **state)
+{
+    (void)state;
+    pm_render_stats st;
+    memset(&st, 0, sizeof st);
+    for (int i = 0; i < PM_MAX_DECISIONS - 1; i++) pm_stats_decide(&st, "decision %d", i);
+    assert_int_equal(st.ndecisions, PM_MAX_DECISIONS - 1);
+    pm_stats_decide(&st, "the last that fits");
+    assert_string_equal(st.decisions[PM_MAX_DECISIONS - 1], "the last that fits");
+    for (int i = 0; i < 3; i++) pm_stats_decide(&st, "late %d", i);
+    assert_int_equal(st.ndecisions, PM_MAX_DECISIONS);
+    assert_int_equal(st.decisions_dropped, 3);
+    char want[160];
+    snprintf(want, sizeof want, "(4 more decisions not kept: a job keeps at most %d)", PM_MAX_DECISIONS);
+    assert_string_equal(st.decisions[PM_MAX_DECISIONS - 1], want);
+    snprintf(want, sizeof want, "decision %d", PM_MAX_DECISIONS - 2);
+    assert_string_equal(st.decisions[PM_MAX_DECISIONS - 2], want);
+}
+
 static void test_render_hooks(void **state)
 {
     pm_scene_desc d;
@@ -788,6 +809,7 @@ int main(void)
         cmocka_unit_test(test_path_convergence),
         cmocka_unit_test(test_no_self_intersection),
         cmocka_unit_test(test_render_hooks),
+        cmocka_unit_test(test_decisions_overflow_said),
     };
     return cmocka_run_group_tests(tests, rf_setup, rf_teardown);
 }
