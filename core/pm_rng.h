@@ -67,8 +67,12 @@ static inline uint32_t pm_reverse_bits32(uint32_t x)
     x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
     x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
     x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
+#if defined(__GNUC__) || defined(__clang__)
+    return __builtin_bswap32(x); /* the byte order: one instruction instead of two swap steps */
+#else
     x = ((x >> 8) & 0x00ff00ffu) | ((x & 0x00ff00ffu) << 8);
     return (x >> 16) | (x << 16);
+#endif
 }
 /* Laine-Karras style hash permutation: each bit depends only on lower bits. */
 static inline uint32_t pm_lk_permute(uint32_t x, uint32_t seed)
@@ -85,14 +89,23 @@ static inline uint32_t pm_owen_scramble(uint32_t x, uint32_t seed)
 {
     return pm_reverse_bits32(pm_lk_permute(pm_reverse_bits32(x), seed));
 }
-/* Second Sobol dimension (primitive polynomial x + 1). */
-static inline uint32_t pm_sobol_dim1(uint32_t index)
+/* Second Sobol dimension (primitive polynomial x + 1), bit-reversed: its direction numbers
+ * v_j = v_(j-1) ^ (v_(j-1) >> 1), v_0 = 2^31, reversed are w_j = w_(j-1) ^ (w_(j-1) << 1),
+ * w_0 = 1, whose bit m is C(j, m) mod 2: 1 iff m's bits are a subset of j's (Lucas). So bit m
+ * of Σ_j index_j w_j (over GF(2)) is the parity of index's set bits j ⊇ m: the superset
+ * transform, five shift-xor steps instead of a loop over the index's bits (test_rng checks
+ * it against the direction numbers). */
+static inline uint32_t pm_sobol_dim1_reversed(uint32_t index)
 {
-    uint32_t r = 0, v = 1u << 31;
-    for (; index; index >>= 1, v ^= v >> 1)
-        if (index & 1) r ^= v;
-    return r;
+    uint32_t x = index;
+    x ^= (x >> 1) & 0x55555555u;
+    x ^= (x >> 2) & 0x33333333u;
+    x ^= (x >> 4) & 0x0f0f0f0fu;
+    x ^= (x >> 8) & 0x00ff00ffu;
+    x ^= (x >> 16) & 0x0000ffffu;
+    return x;
 }
+static inline uint32_t pm_sobol_dim1(uint32_t index) { return pm_reverse_bits32(pm_sobol_dim1_reversed(index)); }
 static inline float pm_u32_to_unit(uint32_t x) { return (float)(x >> 8) * (1.0f / 16777216.0f); }
 
 /* The next stratified 2D sample of this stream. */
@@ -101,15 +114,23 @@ static inline pm_float2 pm_next2(pm_sampler *s)
     uint64_t h = pm_mix64(s->key + 0x632be59bd9b4e019ULL * (uint64_t)(s->dim + 1));
     s->dim++;
     uint32_t i = pm_owen_scramble(s->index, (uint32_t)h);
-    uint32_t x = pm_reverse_bits32(i);
-    uint32_t y = pm_sobol_dim1(i);
+    /* u = Owen(reverse(i)) and v = Owen(Sobol_1(i)); Owen(x) = reverse(LK(reverse(x))), so the
+     * reversals cancel: u = reverse(LK(i)), v = reverse(LK(reverse(Sobol_1(i)))) (the same
+     * bits as scrambling the two points, four bit reversals instead of seven) */
     pm_float2 r;
-    r.u = pm_u32_to_unit(pm_owen_scramble(x, (uint32_t)(h >> 32)));
-    r.v = pm_u32_to_unit(pm_owen_scramble(y, (uint32_t)(h >> 16) ^ 0x9e3779b9u));
+    r.u = pm_u32_to_unit(pm_reverse_bits32(pm_lk_permute(i, (uint32_t)(h >> 32))));
+    r.v = pm_u32_to_unit(pm_reverse_bits32(pm_lk_permute(pm_sobol_dim1_reversed(i), (uint32_t)(h >> 16) ^ 0x9e3779b9u)));
     return r;
 }
-/* The next 1D sample (the first coordinate of a fresh pair, still stratified in the index). */
-static inline float pm_next1(pm_sampler *s) { return pm_next2(s).u; }
+/* The next 1D sample (the first coordinate of a fresh pair, still stratified in the index):
+ * pm_next2(s).u without computing the pair's second coordinate. */
+static inline float pm_next1(pm_sampler *s)
+{
+    uint64_t h = pm_mix64(s->key + 0x632be59bd9b4e019ULL * (uint64_t)(s->dim + 1));
+    s->dim++;
+    uint32_t i = pm_owen_scramble(s->index, (uint32_t)h);
+    return pm_u32_to_unit(pm_reverse_bits32(pm_lk_permute(i, (uint32_t)(h >> 32))));
+}
 
 /* Plain hash-based uniform number for uses that need no stratification. */
 static inline float pm_hash_unit(uint64_t a, uint64_t b, uint64_t c)
