@@ -55,8 +55,11 @@
 #define PM_MAX_BUNDLE_RATIO 50
 #define PM_BUNDLE_RATIO_FREE (16LL * 1024 * 1024)
 
-/* Camera samples per pixel and pass that progressive photonmap spends on emission seen
- * through delta chains (core/integrators/eye_split.c). */
+/* Camera chains per pixel and pass that progressive photonmap spends on emission seen
+ * through delta chains (core/integrators/eye_split.c): a pixel whose samples met a delta
+ * vertex takes PM_MAX_EYE_SPLIT until one of its chains has reached emission through it, then
+ * PM_MAX_EYE_SPLIT_SEEN (the most any pixel takes). */
 #define PM_MAX_EYE_SPLIT 64
+#define PM_MAX_EYE_SPLIT_SEEN 256
 
 #endif

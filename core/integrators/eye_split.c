@@ -24,15 +24,27 @@
  *   - its samples never met a delta vertex nor a light: N_p = 0 (sample 0 alone; a chain that
  *     stops at the first diffuse vertex would see nothing);
  *   - they met a light but no delta vertex: N_p = clamp(round(N*), 1, PM_MAX_EYE_SPLIT);
- *   - they met a delta vertex: N_p = PM_MAX_EYE_SPLIT. There N* from the pixel's own samples
- *     falls far short: a firefly seen rarely (or not yet) leaves B unknown or low, and C in
- *     rays leaves out what dominates a pass (photon tracing, lookups); with the equal-weight
- *     mean a firefly in a pass of few chains then weighs a whole pass. Measured on bench
- *     glass, seeds 1-2, beauty RMSE: N* at least sqrt(C/c) (Neyman's for B = A) 0.43, 0.47
- *     at 5 s (the pooled decision of before: 0.12, 0.20); 64 while no emission is seen, then
- *     N* at least sqrt(C/c): 0.167, 0.205 at 7 passes; always 64: 0.096, 0.122 at 7 passes
- *     (pooled: 0.107, 0.132). The cost: a
- *     delta pixel that never sees a light (a mirror showing a wall) keeps 64 chains.
+ *   - they met a delta vertex but none reached emission yet: N_p = PM_MAX_EYE_SPLIT (64);
+ *   - they met a delta vertex and one of them reached emission: N_p = PM_MAX_EYE_SPLIT_SEEN
+ *     (256), from the decision after that pass on.
+ *   There N* from the pixel's own samples falls far short: a firefly seen rarely (or not yet)
+ *   leaves B unknown or low, and C in rays leaves out what dominates a pass (photon tracing,
+ *   lookups); with the equal-weight mean a firefly in a pass of few chains then weighs a whole
+ *   pass. Measured on bench glass, seeds 1-2, beauty RMSE: N* at least sqrt(C/c) (Neyman's for
+ *   B = A) 0.43, 0.47 at 5 s (the pooled decision of before: 0.12, 0.20); 64 while no emission
+ *   is seen, then N* at least sqrt(C/c): 0.167, 0.205 at 7 passes; always 64: 0.096, 0.122 at 7
+ *   passes (pooled: 0.107, 0.132). And (h31; seeds 1-3, 8 passes of 128x128; the chains are
+ *   ~30% of a pass's CPU time there): always 64 0.088, 0.110, 0.093 (1.02M chains); 64, 128 once
+ *   emission is seen 0.080, 0.094, 0.087 (1.12M); 64, 256 0.076, 0.091, 0.079 (1.31M, ~+10% CPU);
+ *   64, 512 0.074, 0.089, 0.079 (+15-30% CPU); 64, max(64, N*) up to 255 0.078, 0.096, 0.084
+ *   (1.17M): the pixels that have seen a light through glass carry the squared error (their
+ *   B = L² p (1 - p) is the largest), more chains there pay, and their own N* is too noisy to
+ *   choose how many. Fewer chains for delta pixels that saw no emission lose: on glass 83% of
+ *   them see none in 16 passes, but 16% of the emission of those that do comes first after
+ *   260-1040 chains (cornell-refraction: 42%), and such a late firefly in a pass of few chains
+ *   weighs far more: 16 chains after two passes unseen 0.115, 0.133, 0.115; 64 sqrt(128 / M), at
+ *   least 8, after M >= 128 unseen 0.090, 0.112, 0.096 at ~5% less CPU (no gain per second).
+ *   The cost: a delta pixel that never sees a light (a mirror showing a wall) keeps 64 chains.
  * The first pass has no history: there each pixel's chains follow its own sample 0 (1, or
  * PM_MAX_EYE_SPLIT if sample 0 met a delta vertex), and that pass's emission is the mean of its
  * chains alone (independent of sample 0, so unbiased though their count is not).
@@ -49,8 +61,7 @@ pm_status pm_eye_split_init(pm_eye_split *es, size_t npx, pm_error *err)
 {
     *es = (pm_eye_split){.npx = npx};
     es->frays = calloc(npx, sizeof *es->frays);
-    es->nx = malloc(npx * sizeof *es->nx);
-    if (es->nx) memset(es->nx, 1, npx * sizeof *es->nx);
+    es->nx = calloc(npx, sizeof *es->nx);
     es->sd = calloc(npx, sizeof *es->sd);
     es->sd2 = calloc(npx, sizeof *es->sd2);
     es->se = calloc(npx, sizeof *es->se);
@@ -60,7 +71,7 @@ pm_status pm_eye_split_init(pm_eye_split *es, size_t npx, pm_error *err)
     es->crays = calloc(npx, sizeof *es->crays);
     es->flag = calloc(npx, sizeof *es->flag);
     bool oom = false;
-    for (int l = 0; l < 5; l++) oom = oom || !(es->em[l] = calloc(npx * 3, sizeof(double)));
+    for (int l = 0; l < 3; l++) oom = oom || !(es->em[l] = calloc(npx * 3, sizeof(double)));
     es->emodd = calloc(npx * 3, sizeof(double));
     es->nem = calloc(npx, sizeof *es->nem);
     es->nemodd = calloc(npx, sizeof *es->nemodd);
@@ -82,7 +93,7 @@ void pm_eye_split_free(pm_eye_split *es)
     free(es->flag);
     free(es->frays);
     free(es->nx);
-    for (int l = 0; l < 5; l++) free(es->em[l]);
+    for (int l = 0; l < 3; l++) free(es->em[l]);
     free(es->emodd);
     free(es->nem);
     free(es->nemodd);
@@ -117,7 +128,7 @@ void pm_eye_split_emit(pm_eye_split *es, size_t px, const rgb *sum, int n, bool 
 {
     size_t i = px * 3;
     double w = 1.0 / (n > 0 ? n : 1); /* this pass's own mean: passes weigh the same */
-    for (int l = 0; l < 5; l++) {
+    for (int l = 0; l < 3; l++) { /* emission reaches beauty, direct and specular only (pm_camera_vertex) */
         es->em[l][i] += sum[l].x * w;
         es->em[l][i + 1] += sum[l].y * w;
         es->em[l][i + 2] += sum[l].z * w;
@@ -133,7 +144,7 @@ void pm_eye_split_emit(pm_eye_split *es, size_t px, const rgb *sum, int n, bool 
 
 double pm_eye_split_mean(const pm_eye_split *es, size_t px, int layer, int ch)
 {
-    return es->nem[px] ? es->em[layer][px * 3 + ch] / es->nem[px] : 0.0;
+    return es->nem[px] && layer < 3 ? es->em[layer][px * 3 + ch] / es->nem[px] : 0.0;
 }
 
 void pm_eye_split_halves(const pm_eye_split *es, size_t px, int ch, double *even, double *odd)
@@ -156,7 +167,9 @@ static double sample_var(double s, double s2, uint32_t n)
 static int pixel_n(const pm_eye_split *es, size_t px)
 {
     if (!es->flag[px] || es->nd[px] == 0 || es->ne[px] == 0) return 0;
-    if (es->flag[px] & 2) return PM_MAX_EYE_SPLIT; /* met a delta vertex */
+    if (es->flag[px] & 2) { /* met a delta vertex: the most, more once emission came through it */
+        return es->flag[px] & 1 ? PM_MAX_EYE_SPLIT_SEEN : PM_MAX_EYE_SPLIT;
+    }
     double C = (double)es->frays[px] / es->nd[px], c = (double)es->crays[px] / es->ne[px];
     if (c <= 0.0) c = 1.0;
     double A = sample_var(es->sd[px], es->sd2[px], es->nd[px]), B = sample_var(es->se[px], es->se2[px], es->ne[px]);
@@ -171,7 +184,7 @@ int pm_eye_split_decide(pm_eye_split *es, int *nsplit, double *mean_n)
     double sum = 0.0;
     for (size_t px = 0; px < es->npx; px++) {
         int n = pixel_n(es, px);
-        es->nx[px] = (uint8_t)n;
+        es->nx[px] = (uint16_t)n;
         if (n > top) top = n;
         if (n > 0) {
             split++;

@@ -88,8 +88,9 @@ typedef struct {
     uint32_t *nd, *ne;           /* their counts */
     uint64_t *crays, *frays;     /* rays of the chains counted in ne, of the full samples counted in nd */
     uint8_t *flag;               /* met a delta vertex or emission: may be split */
-    uint8_t *nx;                 /* this pass's camera samples per pixel (1: not split) */
-    double *em[5], *emodd;       /* per pixel and layer: Σ over passes of each pass's mean emission (emodd: beauty, odd passes) */
+    uint16_t *nx;                /* this pass's chains per pixel (0: sample 0 alone) */
+    double *em[3], *emodd;       /* per pixel, layers beauty, direct, specular (emission lands in no other): Σ over passes
+                                  * of each pass's mean emission (emodd: beauty, odd passes) */
     uint32_t *nem, *nemodd;      /* passes in em, emodd */
 } pm_eye_split;
 pm_status pm_eye_split_init(pm_eye_split *es, size_t npx, pm_error *err);
@@ -100,7 +101,8 @@ int pm_eye_split_count(const pm_eye_split *es, size_t px);
 void pm_eye_split_sample(pm_eye_split *es, size_t px, rgb emitted, int chain_rays, bool chain);
 /* The pixel's per-pass estimate without emission, and the rays its full sample took. */
 void pm_eye_split_pass(pm_eye_split *es, size_t px, rgb rest, uint64_t rays);
-/* A pass's n emission samples of pixel px: their sums per layer, kept as the pass's mean (odd: an odd pass). */
+/* A pass's n emission samples of pixel px: their sums per layer (0..4; the caustic and indirect
+ * layers hold no emission and are not kept), kept as the pass's mean (odd: an odd pass). */
 void pm_eye_split_emit(pm_eye_split *es, size_t px, const rgb *sum, int n, bool odd);
 /* The pixel's emission: the equal-weight mean of its passes' means (layer 0..4, channel 0..2)... */
 double pm_eye_split_mean(const pm_eye_split *es, size_t px, int layer, int ch);

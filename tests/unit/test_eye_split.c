@@ -12,8 +12,9 @@
  *       that ratio is 1 ± 0.1), and above 0 (independent pixel streams); the same
  *       pixels with one thread as with two, and each band of a 2-band split (render.split)
  *       bit for bit the whole image's rows;
- *   - N: per pixel from its own hand-made statistics: the most for pixels that met a delta
- *     vertex, Neyman's allocation sqrt(B C / (A c)) (at least 1) for a light seen directly, 0
+ *   - N: per pixel from its own hand-made statistics: PM_MAX_EYE_SPLIT for pixels that met a
+ *     delta vertex, PM_MAX_EYE_SPLIT_SEEN once one of their samples also reached emission (only
+ *     from the decision after that pass), Neyman's allocation sqrt(B C / (A c)) (at least 1) for a light seen directly, 0
  *     for the rest; the emission the equal-weight mean of the passes' means. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -153,14 +154,15 @@ static void test_decide(void **state)
             assert_int_equal(pm_eye_split_count(&es, 3), 1);
         }
     }
-    /* per pixel: 0 and 2: met a delta vertex: the most; 1: none; 3: emission seen directly,
-     * A = 0 and B = 0: 1 */
+    /* per pixel: 0: met a delta vertex and, in the second pass, emission: the most a pixel
+     * takes; 2: met a delta vertex, no emission yet: PM_MAX_EYE_SPLIT; 1: none; 3: emission
+     * seen directly, A = 0 and B = 0: 1 */
     int nsplit;
     double mean_n;
-    assert_int_equal(pm_eye_split_decide(&es, &nsplit, &mean_n), PM_MAX_EYE_SPLIT);
+    assert_int_equal(pm_eye_split_decide(&es, &nsplit, &mean_n), PM_MAX_EYE_SPLIT_SEEN);
     assert_int_equal(nsplit, 3);
-    assert_true(fabs(mean_n - (2.0 * PM_MAX_EYE_SPLIT + 1.0) / 3.0) < 1e-12);
-    assert_int_equal(pm_eye_split_count(&es, 0), PM_MAX_EYE_SPLIT);
+    assert_true(fabs(mean_n - (PM_MAX_EYE_SPLIT_SEEN + PM_MAX_EYE_SPLIT + 1.0) / 3.0) < 1e-12);
+    assert_int_equal(pm_eye_split_count(&es, 0), PM_MAX_EYE_SPLIT_SEEN);
     assert_int_equal(pm_eye_split_count(&es, 1), 0);
     assert_int_equal(pm_eye_split_count(&es, 2), PM_MAX_EYE_SPLIT);
     assert_int_equal(pm_eye_split_count(&es, 3), 1);
@@ -183,6 +185,7 @@ static void test_decide(void **state)
     assert_true(fabs(pm_eye_split_mean(&es, 0, 0, 0) - 4.0) < 1e-12); /* (2 + 6) / 2, not 12 / 4 */
     assert_true(fabs(pm_eye_split_mean(&es, 0, 2, 1) - 4.0) < 1e-12);
     assert_true(fabs(pm_eye_split_mean(&es, 0, 1, 0)) < 1e-12);
+    assert_true(pm_eye_split_mean(&es, 0, 3, 0) == 0.0 && pm_eye_split_mean(&es, 0, 4, 2) == 0.0); /* no emission there */
     double ev, od;
     pm_eye_split_halves(&es, 0, 0, &ev, &od);
     assert_true(fabs(ev - 2.0) < 1e-12 && fabs(od - 6.0) < 1e-12);
