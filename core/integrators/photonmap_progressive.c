@@ -166,10 +166,11 @@ static int li(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, float3 o, flo
         int elayer = through_specular ? PM_LAYER_SPECULAR : PM_LAYER_DIRECT;
         if (!pm_camera_vertex(rc, tc, k, o, d, beta, elayer, &hit, emit)) return k;
         if (!hit.mat || k > rs->max_depth) return k;
-        pm_shade sh;
-        pm_shade_init(&sh, &hit, f3_neg(d));
         unsigned flags = pm_material_flags(hit.mat);
         bool gathers = pm_material_gathers(hit.mat);
+        if (!full && gathers && !(flags & PM_BSDF_SPECULAR)) return k; /* a chain ends here: no shading */
+        pm_shade sh;
+        pm_shade_init(&sh, &hit, f3_neg(d));
         if (gathers && full) {
             rgb ld = pm_estimate_direct(rc, tc, s, &hit, &sh, rs->shadow_rays, false);
             rgb lc = f3s(0.0f), lg = f3s(0.0f);
