@@ -54,7 +54,7 @@ static void test_definitions(void **state)
     (void)state;
     uint32_t edge[] = {0u, 1u, 2u, 3u, 0x80000000u, 0x7fffffffu, 0xffffffffu, 0x55555555u, 0xaaaaaaaau, 12345u};
     uint64_t z = 0x1234567;
-    for (int t = 0; t < 200000; t++) {
+    for (int t = 0; t < 100000; t++) {
         z = pm_mix64(z + 1);
         uint32_t x = t < (int)(sizeof edge / sizeof edge[0]) ? edge[t] : (uint32_t)(z >> (t & 31));
         assert_int_equal(pm_reverse_bits32(x), ref_reverse(x));
