@@ -326,13 +326,19 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     int gr = ps->progressive_gather_rays > 0 ? ps->progressive_gather_rays : 4;
     /* a gather ray: its rays, a light sample and a bounce per passed near hit, and its global
      * lookup's region (PM_REGION_SECTORS + 1 rays, photonmap_progressive.c) */
-    double per_px_bound = (3.0 + rs->shadow_rays +
-                           (double)gr * (2.0 + 2.0 * PM_FG_CLOSE_DEPTH + (PM_REGION_SECTORS + 1.0) * AUTO_REGION_RAY / AUTO_PROG_OVERHEAD)) *
-                          1.25 * PROG_PASSES;
-    /* with delta surfaces, up to PM_MAX_EYE_SPLIT camera chains a pixel through them (eye_split.c;
-     * a few rays each, priced at AUTO_CHAIN_RAY: plain ray casts, no look-ups): in the bound, so
-     * that the cost probe below measures them */
-    if (dlt) per_px_bound += PM_MAX_EYE_SPLIT * 4.0 * 1.25 * PROG_PASSES * AUTO_CHAIN_RAY / AUTO_PROG_OVERHEAD;
+    double pass_base = (3.0 + rs->shadow_rays +
+                        (double)gr * (2.0 + 2.0 * PM_FG_CLOSE_DEPTH + (PM_REGION_SECTORS + 1.0) * AUTO_REGION_RAY / AUTO_PROG_OVERHEAD)) *
+                       1.25;
+    /* with delta surfaces, camera chains a pixel through them (eye_split.c; a few rays each,
+     * priced at AUTO_CHAIN_RAY: plain ray casts, no look-ups): in the bound, so that the cost
+     * probe below measures them. The bound counts PM_MAX_EYE_SPLIT a pass, what a first pass
+     * takes; in the pilot's second pass a pixel whose chains saw a light takes up to
+     * PM_MAX_EYE_SPLIT_SEEN. Bounding every pixel by that put glass's pilot over the cap,
+     * where 17% of the pixels behind glass see a light (a second pass's chains ~1.5x the
+     * first's, ~1.15x the pair): PROG_COST_MARGIN covers that, and the pilot's work is said
+     * against its cap in the decisions. */
+    double first_chains = dlt ? PM_MAX_EYE_SPLIT * 4.0 * 1.25 * AUTO_CHAIN_RAY / AUTO_PROG_OVERHEAD : 0.0;
+    double per_px_bound = (pass_base + first_chains) * PROG_PASSES;
     /* the pilot's per-pass maps: the job's divided by a power of two, at the largest window
      * that fits with the least of them, then as many as fit there */
     double gs = c->global_share > 0.0 ? c->global_share : 1.0;
