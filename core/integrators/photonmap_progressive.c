@@ -30,7 +30,7 @@
 #include "pm_sampling.h"
 #include "photon_common.h"
 #include "photon/pm_photon_shrunk.h"
-#include "photon/pm_region_scene.h"
+#include "photon/pm_photon_region.h"
 
 /* Squared radius scale of pass i: s_0² = 1, s_(i+1)² = s_i² (i + 1 + α) / (i + 2). */
 double pm_pm_progressive_scale2(int pass, double alpha)
@@ -73,14 +73,35 @@ static rgb brdf(void *ctx, float3 wi_world)
     return b->mat->type->eval(b->mat->params, &b->sh->sctx, b->sh->wo_local, wi);
 }
 
+/* The region's ray probe (pm_photon_region.h), counting the rays it casts (1 up, 16 tangent,
+ * 16 support probes, and 4 bisection steps per tangent ray where the surface ends). */
+typedef struct {
+    const pm_scene *scene;
+    uint64_t rays;
+} region_probe_ctx;
+
+static float region_probe(void *ctx, float3 o, float3 d, float tmax, float3 *ng)
+{
+    region_probe_ctx *p = ctx;
+    p->rays++;
+    pm_hit hit;
+    if (!pm_scene_intersect(p->scene, o, d, tmax, &hit)) return INFINITY;
+    *ng = hit.ng;
+    return hit.t;
+}
+
 /* The shrunk-radius estimate described at the top (pm_photon_shrunk.h): reflected radiance
  * toward wo. The global map's estimate at a gather hit counts only the photons within the
- * region on this side of what stands on the surface around the hit and divides by that
- * region's area, as photonmap's gather estimate does (pm_pm_estimate_gather: PM_REGION_SECTORS
- * + 1 rays cut the disc at walls); the plain disc overstated the area beside every wall and
- * read low in every pass, which shrinking the radius removes only as fast as r itself falls
- * (i^((alpha - 1) / 2)): measured on bench-real window -1.8% and gap -3% indirect at 16 passes,
- * -0.1% and -1.6% with the region. The caustic map keeps the plain disc (as in photonmap). */
+ * region of surface around the hit, cut at what stands on it (walls) and where the surface
+ * itself ends or curves away out of the disc's lens (a mesh's rim, a strip, a small curved
+ * object: pm_region_probe's support), each photon counted by the cosine between its normal and
+ * the hit's (PM_SHRUNK_SURFACE_AREA), and divides by that region's area. Without the walls the
+ * disc overstated the area beside every wall (window -1.8%, gap -3% indirect at 16 passes);
+ * without the support it hung past the surface of every mesh small against the lookup radius
+ * (bench-real env -16% indirect at any pass count, floor -1.8%, glass -1.7%: the estimates on
+ * the meshes read as low as 0.57 of a uniform density, test_photon_curved); with the support
+ * but per projected area, the curved surfaces read bright (+3%). The caustic map keeps the
+ * plain disc (as in photonmap). */
 static rgb prog_estimate(const prog_ctx *c, pm_thread_ctx *tc, const pm_photon_map *map, int k, float max_radius,
                          const pm_hit *hit, const pm_shade *sh)
 {
@@ -93,9 +114,11 @@ static rgb prog_estimate(const prog_ctx *c, pm_thread_ctx *tc, const pm_photon_m
     const pm_region *rg = NULL;
     if (map == c->maps->global) {
         float3 ng = f3_dot(hit->ng, wo) >= 0.0f ? hit->ng : f3_neg(hit->ng);
-        pm_region_of_scene(&reg, c->rc->scene, hit->p, ng, max_radius, false);
-        tc->rays.visibility_rays += PM_REGION_SECTORS + 1;
+        region_probe_ctx pc = {c->rc->scene, 0};
+        pm_region_probe(&reg, hit->p, ng, max_radius, pm_scene_eps(c->rc->scene, hit->p), true, region_probe, &pc);
+        tc->rays.visibility_rays += pc.rays;
         rg = &reg;
+        envelope |= PM_SHRUNK_SURFACE_AREA;
     }
     brdf_ctx b = {hit->mat, sh};
     return pm_photon_estimate_shrunk(map, hit->p, n, k, max_radius, c->s2, envelope, rg, brdf, &b, &c->scratch[tc->index]);

@@ -7,7 +7,11 @@
 rgb pm_photon_estimate_shrunk(const pm_photon_map *map, float3 x, float3 n, int k, float max_radius, float s2,
                               int envelope, const pm_region *reg, pm_brdf_fn f, void *ctx, pm_knn_scratch *ks)
 {
+    bool tilt = (envelope & PM_SHRUNK_SURFACE_AREA) != 0;
+    envelope &= ~PM_SHRUNK_SURFACE_AREA;
     if (envelope != PM_ENVELOPE_DISC) envelope = PM_ENVELOPE_SPHERE;
+    tilt = tilt && envelope == PM_ENVELOPE_DISC;
+    float3 nq = tilt ? pm_normal_decode(pm_normal_encode(n)) : n;
     if (reg && !reg->bounded) reg = NULL; /* nothing cut: the plain disc */
     float r2;
     int found = pm_photon_map_knn_region(map, x, n, k, max_radius, envelope, reg, ks, &r2);
@@ -27,6 +31,10 @@ rgb pm_photon_estimate_shrunk(const pm_photon_map *map, float3 x, float3 n, int 
             if (h * h * inv > lim * lim) continue;
         }
         rgb c = pm_photon_power(p);
+        if (tilt && (p->flags & PM_PHOTON_NORMAL)) {
+            float cs = f3_dot(pm_normal_decode(pm_photon_normal_code(p)), nq);
+            c = f3_scale(c, pm_clampf(cs, 0.0f, 1.0f));
+        }
         if (f) c = f3_mul(c, f(ctx, pm_photon_dir(p)));
         sum = f3_add(sum, c);
     }

@@ -20,6 +20,16 @@
  * s max_radius is Poisson with mean rho A(s max_radius). Without the region the disc's area
  * overstates A next to a wall and the estimate reads low there, in every pass (half, on the
  * wall's foot). envelope: PM_ENVELOPE_SPHERE or PM_ENVELOPE_DISC (its lens). */
+/* OR'ed into the envelope (with PM_ENVELOPE_DISC): each photon that carries a normal counts
+ * cos(n_p, n) (both quantised alike, so a flat surface counts 1), turning the disc's projected
+ * area into the area of the surface over it. On a curved surface the photons over a projected
+ * area A lie on a larger surface (A / cos), so a uniform surface density counted per projected
+ * area reads bright by 1 / cos: on a sphere of radius R over a disc of radius 0.4 R, +4.4%. The
+ * disc's lens used to hide that by dropping the rim photons of a surface curving away (dark);
+ * with the region cut where the surface leaves the lens (pm_region_probe's support) only the
+ * brightening was left (issue 16: progressive photonmap's indirect light on meshes). */
+#define PM_SHRUNK_SURFACE_AREA 0x400
+
 rgb pm_photon_estimate_shrunk(const pm_photon_map *map, float3 x, float3 n, int k, float max_radius, float s2,
                               int envelope, const pm_region *reg, pm_brdf_fn f, void *ctx, pm_knn_scratch *ks);
 
