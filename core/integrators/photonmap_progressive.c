@@ -78,6 +78,7 @@ static rgb brdf(void *ctx, float3 wi_world)
 typedef struct {
     const pm_scene *scene;
     uint64_t rays;
+    float3 x, n; /* the lookup's point and the normal its region was cast for */
 } region_probe_ctx;
 
 static float region_probe(void *ctx, float3 o, float3 d, float tmax, float3 *ng)
@@ -88,6 +89,13 @@ static float region_probe(void *ctx, float3 o, float3 d, float tmax, float3 *ng)
     if (!pm_scene_intersect(p->scene, o, d, tmax, &hit)) return INFINITY;
     *ng = hit.ng;
     return hit.t;
+}
+
+/* After the lookup: where the surface ends within the radius it uses (pm_region_cut_support). */
+static bool region_cut(void *ctx, pm_region *reg, float rho)
+{
+    region_probe_ctx *p = ctx;
+    return pm_region_cut_support(reg, p->x, p->n, rho, region_probe, p);
 }
 
 /* The shrunk-radius estimate described at the top (pm_photon_shrunk.h): reflected radiance
@@ -110,18 +118,19 @@ static rgb prog_estimate(const prog_ctx *c, pm_thread_ctx *tc, const pm_photon_m
     float3 wo = pm_frame_to_world(&sh->frame, sh->wo_local);
     if (f3_dot(wo, n) < 0.0f) n = f3_neg(n); /* gather on the side the viewer is on */
     int envelope = ps->envelope == PM_ENVELOPE_DISC ? PM_ENVELOPE_DISC : PM_ENVELOPE_SPHERE;
-    pm_region reg;
-    const pm_region *rg = NULL;
-    if (map == c->maps->global) {
-        float3 ng = f3_dot(hit->ng, wo) >= 0.0f ? hit->ng : f3_neg(hit->ng);
-        region_probe_ctx pc = {c->rc->scene, 0};
-        pm_region_probe(&reg, hit->p, ng, max_radius, pm_scene_eps(c->rc->scene, hit->p), true, region_probe, &pc);
-        tc->rays.visibility_rays += pc.rays;
-        rg = &reg;
-        envelope |= PM_SHRUNK_SURFACE_AREA;
-    }
     brdf_ctx b = {hit->mat, sh};
-    return pm_photon_estimate_shrunk(map, hit->p, n, k, max_radius, c->s2, envelope, rg, brdf, &b, &c->scratch[tc->index]);
+    if (map != c->maps->global)
+        return pm_photon_estimate_shrunk(map, hit->p, n, k, max_radius, c->s2, envelope, NULL, brdf, &b, &c->scratch[tc->index]);
+    /* walls first (17 rays); where the surface ends only within the radius the lookup then
+     * uses (16 support probes there, 4 bisection steps each where the surface ends) */
+    float3 ng = f3_dot(hit->ng, wo) >= 0.0f ? hit->ng : f3_neg(hit->ng);
+    region_probe_ctx pc = {c->rc->scene, 0, hit->p, ng};
+    pm_region reg;
+    pm_region_probe(&reg, hit->p, ng, max_radius, pm_scene_eps(c->rc->scene, hit->p), false, region_probe, &pc);
+    rgb e = pm_photon_estimate_shrunk_cut(map, hit->p, n, k, max_radius, c->s2, envelope | PM_SHRUNK_SURFACE_AREA, &reg,
+                                          region_cut, &pc, brdf, &b, &c->scratch[tc->index]);
+    tc->rays.visibility_rays += pc.rays;
+    return e;
 }
 
 /* One final-gather ray: radiance from the global map at the first non-specular hit. As in

@@ -4,8 +4,9 @@
 
 #include "pm_render.h"
 
-rgb pm_photon_estimate_shrunk(const pm_photon_map *map, float3 x, float3 n, int k, float max_radius, float s2,
-                              int envelope, const pm_region *reg, pm_brdf_fn f, void *ctx, pm_knn_scratch *ks)
+static rgb shrunk(const pm_photon_map *map, float3 x, float3 n, int k, float max_radius, float s2, int envelope,
+                  const pm_region *reg, pm_region *cut_reg, pm_region_cut_fn cut, void *cut_ctx, pm_brdf_fn f, void *ctx,
+                  pm_knn_scratch *ks)
 {
     bool tilt = (envelope & PM_SHRUNK_SURFACE_AREA) != 0;
     envelope &= ~PM_SHRUNK_SURFACE_AREA;
@@ -17,12 +18,16 @@ rgb pm_photon_estimate_shrunk(const pm_photon_map *map, float3 x, float3 n, int 
     int found = pm_photon_map_knn_region(map, x, n, k, max_radius, envelope, reg, ks, &r2);
     if (found == 0 || !(r2 > 0.0f) || isinf(r2)) return f3s(0.0f);
     float rr2 = s2 * r2, inv = 1.0f / rr2;
+    /* the region for the radius used; what it leaves out is counted on neither side */
+    const pm_region *in = NULL;
+    if (cut && cut_reg && cut(cut_ctx, cut_reg, sqrtf(rr2)) && cut_reg->bounded) reg = in = cut_reg;
     const pm_photon *ph = pm_photon_map_photons(map);
     rgb sum = f3s(0.0f);
     for (int i = 1; i <= found; i++) {
         /* strictly inside: the k-th photon (at r0 exactly) only defines the radius */
         if (!(ks->heap[i].d2 < rr2)) continue;
         const pm_photon *p = &ph[ks->heap[i].index];
+        if (in && !pm_region_contains(in, p->pos[0] - x.x, p->pos[1] - x.y, p->pos[2] - x.z)) continue;
         if (envelope == PM_ENVELOPE_DISC) { /* the lens of the shrunk disc (pm_photon_map.h) */
             float dx = p->pos[0] - x.x, dy = p->pos[1] - x.y, dz = p->pos[2] - x.z;
             float h = dx * n.x + dy * n.y + dz * n.z;
@@ -42,4 +47,17 @@ rgb pm_photon_estimate_shrunk(const pm_photon_map *map, float3 x, float3 n, int 
     float area = reg ? pm_region_area(reg, rr2) : PM_PI * rr2;
     if (!(area > 0.0f)) return f3s(0.0f);
     return f3_scale(sum, 1.0f / area);
+}
+
+rgb pm_photon_estimate_shrunk(const pm_photon_map *map, float3 x, float3 n, int k, float max_radius, float s2,
+                              int envelope, const pm_region *reg, pm_brdf_fn f, void *ctx, pm_knn_scratch *ks)
+{
+    return shrunk(map, x, n, k, max_radius, s2, envelope, reg, NULL, NULL, NULL, f, ctx, ks);
+}
+
+rgb pm_photon_estimate_shrunk_cut(const pm_photon_map *map, float3 x, float3 n, int k, float max_radius, float s2,
+                                  int envelope, pm_region *reg, pm_region_cut_fn cut, void *cut_ctx, pm_brdf_fn f,
+                                  void *ctx, pm_knn_scratch *ks)
+{
+    return shrunk(map, x, n, k, max_radius, s2, envelope, reg, reg, cut, cut_ctx, f, ctx, ks);
 }

@@ -14,7 +14,8 @@ void pm_region_disc(pm_region *g, float3 n, float rmax)
     g->t = fr.t;
     g->rmax = rmax;
     g->bounded = 0;
-    for (int j = 0; j < PM_REGION_SECTORS; j++) g->r2[j] = rmax * rmax;
+    g->lift = 0.0f;
+    for (int j = 0; j < PM_REGION_SECTORS; j++) g->r2[j] = rmax * rmax, g->hit[j] = INFINITY;
 }
 
 float pm_region_ray_length(const pm_region *g) { return g->rmax / (float)cos(0.5 * SECTOR_ANGLE); }
@@ -92,9 +93,10 @@ void pm_region_probe(pm_region *g, float3 x, float3 n, float rmax, float eps, bo
     if (lift < 2.0f * eps) lift = 2.0f * eps;
     float3 o = f3_madd(x, n, lift);
     float len = pm_region_ray_length(g), t[PM_REGION_SECTORS];
+    g->lift = lift;
     for (int j = 0; j < PM_REGION_SECTORS; j++) {
         float3 m = pm_region_ray(g, j);
-        t[j] = probe(ctx, o, m, len, &ng);
+        t[j] = g->hit[j] = probe(ctx, o, m, len, &ng);
         /* where the surface ends along ray j, short of what it hit: the sectors are cut at the
          * nearer of their two rays' ends (times cos(pi/M)), as for a wall, so a straight edge
          * never leaves uncovered area inside a sector */
@@ -108,4 +110,28 @@ void pm_region_probe(pm_region *g, float3 x, float3 n, float rmax, float eps, bo
         t[j] = lo;
     }
     pm_region_from_hits(g, t);
+}
+
+bool pm_region_cut_support(pm_region *g, float3 x, float3 n, float rho, pm_probe_fn probe, void *ctx)
+{
+    if (!(g->rmax > 0.0f) || isinf(g->rmax) || !probe || !(rho > 0.0f)) return false;
+    const float3 o = f3_madd(x, n, g->lift);
+    const float len = pm_region_ray_length(g), reach = fminf(len, rho / (float)cos(0.5 * SECTOR_ANGLE));
+    float t[PM_REGION_SECTORS];
+    bool cut = false;
+    for (int j = 0; j < PM_REGION_SECTORS; j++) {
+        t[j] = g->hit[j];
+        float3 m = pm_region_ray(g, j);
+        float hi = fminf(fminf(t[j], len), reach) * 0.999f, lo = 0.0f;
+        if (supported(o, n, m, hi, g->lift, probe, ctx)) continue;
+        for (int b = 0; b < PM_REGION_BISECT; b++) {
+            float mid = 0.5f * (lo + hi);
+            if (supported(o, n, m, mid, g->lift, probe, ctx)) lo = mid;
+            else hi = mid;
+        }
+        t[j] = lo;
+        cut = true;
+    }
+    if (cut) pm_region_from_hits(g, t);
+    return cut;
 }

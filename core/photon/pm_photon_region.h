@@ -31,6 +31,10 @@ typedef struct {
     float r2[PM_REGION_SECTORS];   /* squared radius of each sector */
     float rmax;                    /* the lookup radius the rays were cast for */
     int bounded;                   /* how many sectors are cut short of rmax */
+    /* pm_region_probe's: the tangent rays' hit distances and their lift off the surface (for
+     * pm_region_cut_support after the lookup) */
+    float hit[PM_REGION_SECTORS];
+    float lift;
 } pm_region;
 
 static inline int pm_region_sector(float a, float b)
@@ -86,5 +90,13 @@ typedef float (*pm_probe_fn)(void *ctx, float3 o, float3 d, float tmax, float3 *
 #define PM_REGION_DEPTH 0.2f
 /* support = false: the tangent rays only (walls), not where the surface ends. */
 void pm_region_probe(pm_region *g, float3 x, float3 n, float rmax, float eps, bool support, pm_probe_fn probe, void *ctx);
+/* The support cut of pm_region_probe (where the surface ends) after the fact, only as far as
+ * radius rho: g from pm_region_probe without support (same x, n, probe); each tangent ray's
+ * reach is tested at min(its hit, rho / cos(pi / M)) and bisected where no surface is there, so
+ * within rho the region is the one pm_region_probe with support would have built up to that
+ * reach. For a lookup that knows its radius (rho <= rmax) this casts the PM_REGION_SECTORS
+ * support probes at the radius it uses, and bisects only where the surface ends within it.
+ * Returns whether a sector was cut. */
+bool pm_region_cut_support(pm_region *g, float3 x, float3 n, float rho, pm_probe_fn probe, void *ctx);
 
 #endif

@@ -33,4 +33,17 @@
 rgb pm_photon_estimate_shrunk(const pm_photon_map *map, float3 x, float3 n, int k, float max_radius, float s2,
                               int envelope, const pm_region *reg, pm_brdf_fn f, void *ctx, pm_knn_scratch *ks);
 
+/* Refines the region for the radius the estimate will use (rho = s r0, after the lookup): may
+ * only take area away (pm_region_cut_support); returns whether it did. */
+typedef bool (*pm_region_cut_fn)(void *ctx, pm_region *reg, float rho);
+/* pm_photon_estimate_shrunk with the region refined after the lookup: the k nearest photons
+ * inside reg define r0, then cut(cut_ctx, reg, s r0) may shrink reg's sectors, and the photons
+ * within s r0 inside the refined region are summed and divided by its area within s r0. Still
+ * exact in expectation for a uniform density over the surface when what the cut removes holds
+ * no surface: given r0 the k - 1 nearer photons are uniform over the surface in reg within r0,
+ * so a sub-region of it within s r0 holds its area's share of them. */
+rgb pm_photon_estimate_shrunk_cut(const pm_photon_map *map, float3 x, float3 n, int k, float max_radius, float s2,
+                                  int envelope, pm_region *reg, pm_region_cut_fn cut, void *cut_ctx, pm_brdf_fn f,
+                                  void *ctx, pm_knn_scratch *ks);
+
 #endif

@@ -3,9 +3,10 @@
  * indirect light read 15% dark on bench-real env, whose meshes are small against the lookup
  * radius). A sphere of radius 1 carries a uniform photon density rho = N / (4 pi) with unit
  * powers, each photon with its normal: the exact irradiance everywhere is rho. The estimate at
- * points of the sphere within the region pm_region_probe measures from the analytic sphere
- * (where the surface leaves the disc's lens: support) and counting each photon by the cosine
- * between its normal and the query's (PM_SHRUNK_SURFACE_AREA) must read rho on average, for
+ * points of the sphere within the region cut, after the lookup, where the analytic sphere
+ * leaves the disc's lens (pm_photon_estimate_shrunk_cut with pm_region_cut_support, as
+ * progressive photonmap runs it), counting each photon by the cosine between its normal and
+ * the query's (PM_SHRUNK_SURFACE_AREA), must read rho on average, for
  * lookup radii from a fifth of the sphere's radius to all of it and for the radius scales the
  * passes use. The estimate before the fix (the region cut at walls only, photons counted per
  * projected area) reads dark there: the disc hangs past the surface curving away. */
@@ -48,6 +49,16 @@ static float probe(void *ctx, float3 o, float3 d, float tmax, float3 *ng)
     return t;
 }
 
+/* The cut after the lookup (pm_photon_estimate_shrunk_cut), as progressive photonmap runs it. */
+typedef struct {
+    float3 x, n;
+} cut_ctx;
+static bool cut(void *ctx, pm_region *reg, float rho)
+{
+    const cut_ctx *c = ctx;
+    return pm_region_cut_support(reg, c->x, c->n, rho, probe, NULL);
+}
+
 enum { K = 16, MAPS = 48, QUERIES = 100 };
 
 static pm_photon_map *build(int n, uint64_t seed)
@@ -82,9 +93,11 @@ static double mean_ratio(int n, float rmax, float s2, bool support, bool tilt, d
         for (int q = 0; q < QUERIES; q++) {
             float3 x = on_sphere(&r), nn = x;
             pm_region reg;
-            pm_region_probe(&reg, x, nn, rmax, 1e-5f, support, probe, NULL);
+            pm_region_probe(&reg, x, nn, rmax, 1e-5f, false, probe, NULL);
             int env = PM_ENVELOPE_DISC | (tilt ? PM_SHRUNK_SURFACE_AREA : 0);
-            rgb e = pm_photon_estimate_shrunk(m, x, nn, K, rmax, s2, env, &reg, NULL, NULL, &ks);
+            cut_ctx cc = {x, nn};
+            rgb e = support ? pm_photon_estimate_shrunk_cut(m, x, nn, K, rmax, s2, env, &reg, cut, &cc, NULL, NULL, &ks)
+                            : pm_photon_estimate_shrunk(m, x, nn, K, rmax, s2, env, &reg, NULL, NULL, &ks);
             ms += e.x / rho;
         }
         ms /= QUERIES;
