@@ -12,7 +12,9 @@
  * The estimates: the k nearest photons (k = photons.progressive_estimate / caustic_estimate, within the
  * resolved max radius) define the pass's base radius r0(x); of those, the photons within
  * s_i r0(x) are summed and divided by π s_i² r0(x)² (the global map's, at a gather hit: only
- * those within the region walls leave around x, divided by its area; pm_photon_shrunk.h), with
+ * those within the region of surface around x that walls leave and that does not end or curve
+ * out of the disc within s_i r0, each counted by cos(n_p, n), divided by its area;
+ * pm_photon_shrunk.h, prog_estimate), with
  * s_0 = 1 and
  *   s_(i+1)² = s_i² (i + 1 + α) / (i + 2)           (r_(j+1)² = r_j² (j + α)/(j + 1), j = i + 1).
  * The k-th photon only defines r0 and is never counted, so in pass 0 this is the (k-1)/(π r²)
