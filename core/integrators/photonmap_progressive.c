@@ -12,7 +12,9 @@
  * The estimates: the k nearest photons (k = photons.progressive_estimate / caustic_estimate, within the
  * resolved max radius) define the pass's base radius r0(x); of those, the photons within
  * s_i r0(x) are summed and divided by π s_i² r0(x)² (the global map's, at a gather hit: only
- * those within the region walls leave around x, divided by its area; pm_photon_shrunk.h), with
+ * those within the region of surface around x that walls leave and that does not end or curve
+ * out of the disc within s_i r0, each counted by cos(n_p, n), divided by its area;
+ * pm_photon_shrunk.h, prog_estimate), with
  * s_0 = 1 and
  *   s_(i+1)² = s_i² (i + 1 + α) / (i + 2)           (r_(j+1)² = r_j² (j + α)/(j + 1), j = i + 1).
  * The k-th photon only defines r0 and is never counted, so in pass 0 this is the (k-1)/(π r²)
@@ -30,7 +32,7 @@
 #include "pm_sampling.h"
 #include "photon_common.h"
 #include "photon/pm_photon_shrunk.h"
-#include "photon/pm_region_scene.h"
+#include "photon/pm_photon_region.h"
 
 /* Squared radius scale of pass i: s_0² = 1, s_(i+1)² = s_i² (i + 1 + α) / (i + 2). */
 double pm_pm_progressive_scale2(int pass, double alpha)
@@ -73,14 +75,43 @@ static rgb brdf(void *ctx, float3 wi_world)
     return b->mat->type->eval(b->mat->params, &b->sh->sctx, b->sh->wo_local, wi);
 }
 
+/* The region's ray probe (pm_photon_region.h), counting the rays it casts (1 up, 16 tangent,
+ * 16 support probes, and 4 bisection steps per tangent ray where the surface ends). */
+typedef struct {
+    const pm_scene *scene;
+    uint64_t rays;
+    float3 x, n; /* the lookup's point and the normal its region was cast for */
+} region_probe_ctx;
+
+static float region_probe(void *ctx, float3 o, float3 d, float tmax, float3 *ng)
+{
+    region_probe_ctx *p = ctx;
+    p->rays++;
+    pm_hit hit;
+    if (!pm_scene_intersect(p->scene, o, d, tmax, &hit)) return INFINITY;
+    *ng = hit.ng;
+    return hit.t;
+}
+
+/* After the lookup: where the surface ends within the radius it uses (pm_region_cut_support). */
+static bool region_cut(void *ctx, pm_region *reg, float rho)
+{
+    region_probe_ctx *p = ctx;
+    return pm_region_cut_support(reg, p->x, p->n, rho, region_probe, p);
+}
+
 /* The shrunk-radius estimate described at the top (pm_photon_shrunk.h): reflected radiance
  * toward wo. The global map's estimate at a gather hit counts only the photons within the
- * region on this side of what stands on the surface around the hit and divides by that
- * region's area, as photonmap's gather estimate does (pm_pm_estimate_gather: PM_REGION_SECTORS
- * + 1 rays cut the disc at walls); the plain disc overstated the area beside every wall and
- * read low in every pass, which shrinking the radius removes only as fast as r itself falls
- * (i^((alpha - 1) / 2)): measured on bench-real window -1.8% and gap -3% indirect at 16 passes,
- * -0.1% and -1.6% with the region. The caustic map keeps the plain disc (as in photonmap). */
+ * region of surface around the hit, cut at what stands on it (walls) and where the surface
+ * itself ends or curves away out of the disc's lens (a mesh's rim, a strip, a small curved
+ * object: pm_region_probe's support), each photon counted by the cosine between its normal and
+ * the hit's (PM_SHRUNK_SURFACE_AREA), and divides by that region's area. Without the walls the
+ * disc overstated the area beside every wall (window -1.8%, gap -3% indirect at 16 passes);
+ * without the support it hung past the surface of every mesh small against the lookup radius
+ * (bench-real env -16% indirect at any pass count, floor -1.8%, glass -1.7%: the estimates on
+ * the meshes read as low as 0.57 of a uniform density, test_photon_curved); with the support
+ * but per projected area, the curved surfaces read bright (+3%). The caustic map keeps the
+ * plain disc (as in photonmap). */
 static rgb prog_estimate(const prog_ctx *c, pm_thread_ctx *tc, const pm_photon_map *map, int k, float max_radius,
                          const pm_hit *hit, const pm_shade *sh)
 {
@@ -89,16 +120,19 @@ static rgb prog_estimate(const prog_ctx *c, pm_thread_ctx *tc, const pm_photon_m
     float3 wo = pm_frame_to_world(&sh->frame, sh->wo_local);
     if (f3_dot(wo, n) < 0.0f) n = f3_neg(n); /* gather on the side the viewer is on */
     int envelope = ps->envelope == PM_ENVELOPE_DISC ? PM_ENVELOPE_DISC : PM_ENVELOPE_SPHERE;
-    pm_region reg;
-    const pm_region *rg = NULL;
-    if (map == c->maps->global) {
-        float3 ng = f3_dot(hit->ng, wo) >= 0.0f ? hit->ng : f3_neg(hit->ng);
-        pm_region_of_scene(&reg, c->rc->scene, hit->p, ng, max_radius, false);
-        tc->rays.visibility_rays += PM_REGION_SECTORS + 1;
-        rg = &reg;
-    }
     brdf_ctx b = {hit->mat, sh};
-    return pm_photon_estimate_shrunk(map, hit->p, n, k, max_radius, c->s2, envelope, rg, brdf, &b, &c->scratch[tc->index]);
+    if (map != c->maps->global)
+        return pm_photon_estimate_shrunk(map, hit->p, n, k, max_radius, c->s2, envelope, NULL, brdf, &b, &c->scratch[tc->index]);
+    /* walls first (17 rays); where the surface ends only within the radius the lookup then
+     * uses (16 support probes there, 4 bisection steps each where the surface ends) */
+    float3 ng = f3_dot(hit->ng, wo) >= 0.0f ? hit->ng : f3_neg(hit->ng);
+    region_probe_ctx pc = {c->rc->scene, 0, hit->p, ng};
+    pm_region reg;
+    pm_region_probe(&reg, hit->p, ng, max_radius, pm_scene_eps(c->rc->scene, hit->p), false, region_probe, &pc);
+    rgb e = pm_photon_estimate_shrunk_cut(map, hit->p, n, k, max_radius, c->s2, envelope | PM_SHRUNK_SURFACE_AREA, &reg,
+                                          region_cut, &pc, brdf, &b, &c->scratch[tc->index]);
+    tc->rays.visibility_rays += pc.rays;
+    return e;
 }
 
 /* One final-gather ray: radiance from the global map at the first non-specular hit. As in
