@@ -112,26 +112,47 @@ void pm_region_probe(pm_region *g, float3 x, float3 n, float rmax, float eps, bo
     pm_region_from_hits(g, t);
 }
 
+#define SUPPORT_ANGLE (2.0 * M_PI / PM_REGION_SUPPORT)
+#define SUPPORT_STEP (PM_REGION_SECTORS / PM_REGION_SUPPORT)
+
 bool pm_region_cut_support(pm_region *g, float3 x, float3 n, float rho, pm_probe_fn probe, void *ctx)
 {
     if (!(g->rmax > 0.0f) || isinf(g->rmax) || !probe || !(rho > 0.0f)) return false;
     const float3 o = f3_madd(x, n, g->lift);
-    const float len = pm_region_ray_length(g), reach = fminf(len, rho / (float)cos(0.5 * SECTOR_ANGLE));
-    float t[PM_REGION_SECTORS];
+    const float cw = (float)cos(0.5 * SUPPORT_ANGLE), reach = rho / cw;
+    /* e[w]: where the surface ends along support ray w (tangent ray SUPPORT_STEP w), INFINITY
+     * where it was found at rho / cos(pi / P) (nothing to cut within rho), or the wall's foot
+     * where a wall stands nearer and the surface reaches it */
+    float e[PM_REGION_SUPPORT];
     bool cut = false;
-    for (int j = 0; j < PM_REGION_SECTORS; j++) {
-        t[j] = g->hit[j];
+    for (int w = 0; w < PM_REGION_SUPPORT; w++) {
+        int j = SUPPORT_STEP * w;
         float3 m = pm_region_ray(g, j);
-        float hi = fminf(fminf(t[j], len), reach) * 0.999f, lo = 0.0f;
-        if (supported(o, n, m, hi, g->lift, probe, ctx)) continue;
+        float wall = g->hit[j] * 0.999f, hi = fminf(wall, reach), lo = 0.0f;
+        if (supported(o, n, m, hi, g->lift, probe, ctx)) {
+            e[w] = wall < reach ? hi : INFINITY;
+            continue;
+        }
         for (int b = 0; b < PM_REGION_BISECT; b++) {
             float mid = 0.5f * (lo + hi);
             if (supported(o, n, m, mid, g->lift, probe, ctx)) lo = mid;
             else hi = mid;
         }
-        t[j] = lo;
+        e[w] = lo;
         cut = true;
     }
-    if (cut) pm_region_from_hits(g, t);
-    return cut;
+    if (!cut) return false;
+    /* wedge w (between support rays w and w + 1, sectors SUPPORT_STEP w ...) keeps
+     * cos(pi / P) min(e_w, e_(w+1)): a straight edge crossing the wedge beyond both ends is no
+     * nearer to x than that anywhere in it (pm_photon_region.h) */
+    g->bounded = 0;
+    for (int w = 0; w < PM_REGION_SUPPORT; w++) {
+        float r = cw * fminf(e[w], e[(w + 1) % PM_REGION_SUPPORT]);
+        for (int i = 0; i < SUPPORT_STEP; i++) {
+            int j = SUPPORT_STEP * w + i;
+            if (r * r < g->r2[j]) g->r2[j] = r * r;
+            if (g->r2[j] < g->rmax * g->rmax) g->bounded++;
+        }
+    }
+    return true;
 }

@@ -91,12 +91,21 @@ typedef float (*pm_probe_fn)(void *ctx, float3 o, float3 d, float tmax, float3 *
 /* support = false: the tangent rays only (walls), not where the surface ends. */
 void pm_region_probe(pm_region *g, float3 x, float3 n, float rmax, float eps, bool support, pm_probe_fn probe, void *ctx);
 /* The support cut of pm_region_probe (where the surface ends) after the fact, only as far as
- * radius rho: g from pm_region_probe without support (same x, n, probe); each tangent ray's
- * reach is tested at min(its hit, rho / cos(pi / M)) and bisected where no surface is there, so
- * within rho the region is the one pm_region_probe with support would have built up to that
- * reach. For a lookup that knows its radius (rho <= rmax) this casts the PM_REGION_SECTORS
- * support probes at the radius it uses, and bisects only where the surface ends within it.
+ * radius rho, with PM_REGION_SUPPORT support probes (every PM_REGION_SECTORS /
+ * PM_REGION_SUPPORT-th tangent ray) instead of one per tangent ray: g from pm_region_probe
+ * without support (same x, n, probe). Support ray w (tangent ray j = 2 w) is tested at
+ * e = min(its hit, rho / cos(pi / P)), P = PM_REGION_SUPPORT, and bisected PM_REGION_BISECT
+ * times where no surface is there; if any is cut, the wedge between support rays w and w + 1
+ * (2 pi / P wide: sectors 2 w and 2 w + 1) keeps at most cos(pi / P) min(e_w, e_(w+1)) (a
+ * support ray found at rho / cos(pi / P) counts as no end). That is the sectors' wall rule with
+ * P wedges: a straight edge crossing the wedge beyond both rays' e is nowhere in the wedge
+ * nearer to x than cos(pi / P) min(e_w, e_(w+1)), so it still never leaves area without surface
+ * within rho; the price of the wider wedges is area cut short of the edge (up to
+ * 1 - cos(pi / 8) = 7.6% of the distance instead of 1.9%, only in wedges that end within rho),
+ * which the estimate does not count on either side. Halves the probes: 8 a lookup plus 4 for
+ * each support ray that ends (issue 16: the 16 probes cost +15..+43% CPU a progressive pass).
  * Returns whether a sector was cut. */
+#define PM_REGION_SUPPORT 8
 bool pm_region_cut_support(pm_region *g, float3 x, float3 n, float rho, pm_probe_fn probe, void *ctx);
 
 #endif
