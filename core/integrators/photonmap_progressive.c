@@ -76,7 +76,7 @@ static rgb brdf(void *ctx, float3 wi_world)
 }
 
 /* The region's ray probe (pm_photon_region.h), counting the rays it casts (1 up, 16 tangent,
- * 16 support probes, and 4 bisection steps per tangent ray where the surface ends). */
+ * 4 to 8 support probes, and 4 bisection steps per support ray where the surface ends). */
 typedef struct {
     const pm_scene *scene;
     uint64_t rays;
@@ -124,7 +124,8 @@ static rgb prog_estimate(const prog_ctx *c, pm_thread_ctx *tc, const pm_photon_m
     if (map != c->maps->global)
         return pm_photon_estimate_shrunk(map, hit->p, n, k, max_radius, c->s2, envelope, NULL, brdf, &b, &c->scratch[tc->index]);
     /* walls first (17 rays); where the surface ends only within the radius the lookup then
-     * uses (16 support probes there, 4 bisection steps each where the surface ends) */
+     * uses (4 support probes there where the surface goes on past it all around, else up to 8,
+     * 4 bisection steps each where the surface ends: pm_region_cut_support) */
     float3 ng = f3_dot(hit->ng, wo) >= 0.0f ? hit->ng : f3_neg(hit->ng);
     region_probe_ctx pc = {c->rc->scene, 0, hit->p, ng};
     pm_region reg;

@@ -73,12 +73,15 @@ float pm_region_area(const pm_region *g, float r2) { return pm_region_norm(g, r2
 
 /* Is there a surface facing within 45 degrees of n under the lifted point at in-plane offset
  * rho along m, no deeper than PM_REGION_DEPTH rho below x? */
-static bool supported(float3 o, float3 n, float3 m, float rho, float lift, pm_probe_fn probe, void *ctx)
+static bool supported_to(float3 o, float3 n, float3 m, float rho, float depth, pm_probe_fn probe, void *ctx)
 {
-    float depth = lift + PM_REGION_DEPTH * rho;
     float3 ng;
     float t = probe(ctx, f3_madd(o, m, rho), f3_neg(n), depth, &ng);
     return t < depth && fabsf(f3_dot(ng, n)) >= PM_PHOTON_NORMAL_COS;
+}
+static bool supported(float3 o, float3 n, float3 m, float rho, float lift, pm_probe_fn probe, void *ctx)
+{
+    return supported_to(o, n, m, rho, lift + PM_REGION_DEPTH * rho, probe, ctx);
 }
 
 void pm_region_probe(pm_region *g, float3 x, float3 n, float rmax, float eps, bool support, pm_probe_fn probe, void *ctx)
@@ -124,8 +127,24 @@ bool pm_region_cut_support(pm_region *g, float3 x, float3 n, float rho, pm_probe
      * where it was found at rho / cos(pi / P) (nothing to cut within rho), or the wall's foot
      * where a wall stands nearer and the surface reaches it */
     float e[PM_REGION_SUPPORT];
-    bool cut = false;
+    bool done[PM_REGION_SUPPORT], cut = false;
+    /* first every other support ray at rho / cos(2 pi / P) (P / 2 wedges of 4 pi / P): where
+     * all of them find surface and no wall nearer, a straight edge lies beyond rho everywhere
+     * and nothing is cut; a ray that finds it there has no end within rho / cos(pi / P) either
+     * (the surface between x and a point of it, for a straight edge); tested no deeper than the
+     * probes at rho / cos(pi / P) are, so that a surface curving away or stepping down passes
+     * no more often than there */
+    const float reach2 = rho / (float)cos(SUPPORT_ANGLE);
+    int screened = 0;
     for (int w = 0; w < PM_REGION_SUPPORT; w++) {
+        done[w] = false;
+        if (w % 2 || !(g->hit[SUPPORT_STEP * w] * 0.999f >= reach2)) continue;
+        if (supported_to(o, n, pm_region_ray(g, SUPPORT_STEP * w), reach2, g->lift + PM_REGION_DEPTH * reach, probe, ctx))
+            done[w] = true, e[w] = INFINITY, screened++;
+    }
+    if (screened == PM_REGION_SUPPORT / 2) return false;
+    for (int w = 0; w < PM_REGION_SUPPORT; w++) {
+        if (done[w]) continue;
         int j = SUPPORT_STEP * w;
         float3 m = pm_region_ray(g, j);
         float wall = g->hit[j] * 0.999f, hi = fminf(wall, reach), lo = 0.0f;

@@ -102,9 +102,14 @@ void pm_region_probe(pm_region *g, float3 x, float3 n, float rmax, float eps, bo
  * nearer to x than cos(pi / P) min(e_w, e_(w+1)), so it still never leaves area without surface
  * within rho; the price of the wider wedges is area cut short of the edge (up to
  * 1 - cos(pi / 8) = 7.6% of the distance instead of 1.9%, only in wedges that end within rho),
- * which the estimate does not count on either side. Halves the probes: 8 a lookup plus 4 for
- * each support ray that ends (issue 16: the 16 probes cost +15..+43% CPU a progressive pass).
- * Returns whether a sector was cut. */
+ * which the estimate does not count on either side. First the even support rays alone are
+ * tested at rho / cos(2 pi / P) (P / 2 wedges of 90 degrees, where no wall is nearer on them):
+ * if all find surface there, a straight edge lies beyond rho everywhere and nothing is cut
+ * (P / 2 probes, most lookups on a large surface); a ray that found it there keeps no end
+ * within rho / cos(pi / P) either (x and a point beyond it on the surface: a straight edge
+ * crosses the ray farther out), so only the others are then tested as above. At most P probes
+ * plus PM_REGION_BISECT for each support ray that ends (issue 16: 16 probes a lookup cost
+ * +15..+43% CPU a progressive pass). Returns whether a sector was cut. */
 #define PM_REGION_SUPPORT 8
 bool pm_region_cut_support(pm_region *g, float3 x, float3 n, float rho, pm_probe_fn probe, void *ctx);
 
