@@ -33,6 +33,7 @@
 #include "photon_common.h"
 #include "photon/pm_photon_shrunk.h"
 #include "photon/pm_photon_region.h"
+#include "photon/pm_region_scene.h"
 
 /* Squared radius scale of pass i: s_0² = 1, s_(i+1)² = s_i² (i + 1 + α) / (i + 2). */
 double pm_pm_progressive_scale2(int pass, double alpha)
@@ -75,29 +76,18 @@ static rgb brdf(void *ctx, float3 wi_world)
     return b->mat->type->eval(b->mat->params, &b->sh->sctx, b->sh->wo_local, wi);
 }
 
-/* The region's ray probe (pm_photon_region.h), counting the rays it casts (1 up, 16 tangent,
- * 4 to 8 support probes, and 4 bisection steps per support ray where the surface ends). */
+/* The region's ray probe counts the rays it casts (pm_scene_probe: 1 up, 16 tangent, 4 to 8
+ * support probes, and 4 bisection steps per support ray where the surface ends). */
 typedef struct {
-    const pm_scene *scene;
-    uint64_t rays;
+    pm_scene_probe cast;
     float3 x, n; /* the lookup's point and the normal its region was cast for */
 } region_probe_ctx;
-
-static float region_probe(void *ctx, float3 o, float3 d, float tmax, float3 *ng)
-{
-    region_probe_ctx *p = ctx;
-    p->rays++;
-    pm_hit hit;
-    if (!pm_scene_intersect(p->scene, o, d, tmax, &hit)) return INFINITY;
-    *ng = hit.ng;
-    return hit.t;
-}
 
 /* After the lookup: where the surface ends within the radius it uses (pm_region_cut_support). */
 static bool region_cut(void *ctx, pm_region *reg, float rho)
 {
     region_probe_ctx *p = ctx;
-    return pm_region_cut_support(reg, p->x, p->n, rho, region_probe, p);
+    return pm_region_cut_support(reg, p->x, p->n, rho, pm_scene_probe_cast, &p->cast);
 }
 
 /* The shrunk-radius estimate described at the top (pm_photon_shrunk.h): reflected radiance
@@ -127,12 +117,12 @@ static rgb prog_estimate(const prog_ctx *c, pm_thread_ctx *tc, const pm_photon_m
      * uses (4 support probes there where the surface goes on past it all around, else up to 8,
      * 4 bisection steps each where the surface ends: pm_region_cut_support) */
     float3 ng = f3_dot(hit->ng, wo) >= 0.0f ? hit->ng : f3_neg(hit->ng);
-    region_probe_ctx pc = {c->rc->scene, 0, hit->p, ng};
+    region_probe_ctx pc = {{c->rc->scene, 0}, hit->p, ng};
     pm_region reg;
-    pm_region_probe(&reg, hit->p, ng, max_radius, pm_scene_eps(c->rc->scene, hit->p), false, region_probe, &pc);
+    pm_region_probe(&reg, hit->p, ng, max_radius, pm_scene_eps(c->rc->scene, hit->p), false, pm_scene_probe_cast, &pc.cast);
     rgb e = pm_photon_estimate_shrunk_cut(map, hit->p, n, k, max_radius, c->s2, envelope | PM_SHRUNK_SURFACE_AREA, &reg,
                                           region_cut, &pc, brdf, &b, &c->scratch[tc->index]);
-    tc->rays.visibility_rays += pc.rays;
+    tc->rays.visibility_rays += pc.cast.rays;
     return e;
 }
 

@@ -37,6 +37,7 @@
 #include "pm_sampling.h"
 #include "pm_integrator.h"
 #include "photon/pm_photon_region.h"
+#include "photon/pm_region_scene.h"
 
 typedef struct {
     /* this pass's visible point */
@@ -145,23 +146,6 @@ static void visit_photon(void *ctx, const pm_photon *p, uint32_t index, float d2
     g->m += 1.0;
 }
 
-/* The region's ray probe (pm_photon_region.h), counting the rays it casts: at most
- * SPPM_REGION_RAYS a visible point. */
-typedef struct {
-    const pm_scene *scene;
-    uint64_t rays;
-} region_probe_ctx;
-
-static float region_probe(void *ctx, float3 o, float3 d, float tmax, float3 *ng)
-{
-    region_probe_ctx *p = ctx;
-    p->rays++;
-    pm_hit hit;
-    if (!pm_scene_intersect(p->scene, o, d, tmax, &hit)) return INFINITY;
-    *ng = hit.ng;
-    return hit.t;
-}
-
 static void gather_row(void *ctx, int64_t row, int thread_index)
 {
     sppm_ctx *c = ctx;
@@ -179,8 +163,8 @@ static void gather_row(void *ctx, int64_t row, int thread_index)
             unsigned fl = pm_material_flags(sp->mat);
             bool glossy_only = ((fl & PM_BSDF_GLOSSY) && !(fl & PM_BSDF_DIFFUSE)) || c->rc->settings->sppm.no_region;
             if (!glossy_only) {
-                region_probe_ctx pc = {c->rc->scene, 0};
-                pm_region_probe(&reg, sp->p, sp->ng, R, pm_scene_eps(c->rc->scene, sp->p), true, region_probe, &pc);
+                pm_scene_probe pc = {c->rc->scene, 0}; /* counts its rays (pm_region_scene.h) */
+                pm_region_probe(&reg, sp->p, sp->ng, R, pm_scene_eps(c->rc->scene, sp->p), true, pm_scene_probe_cast, &pc);
                 c->rc->threads[thread_index].rays.visibility_rays += pc.rays;
             }
             if (!glossy_only && reg.bounded) {

@@ -10,6 +10,13 @@ static float probe(void *ctx, float3 o, float3 d, float tmax, float3 *ng)
     return hit.t;
 }
 
+float pm_scene_probe_cast(void *ctx, float3 o, float3 d, float tmax, float3 *ng)
+{
+    pm_scene_probe *p = ctx;
+    p->rays++;
+    return probe((void *)p->scene, o, d, tmax, ng);
+}
+
 void pm_region_of_scene(pm_region *g, const pm_scene *scene, float3 x, float3 n, float rmax, bool support)
 {
     pm_region_probe(g, x, n, rmax, pm_scene_eps(scene, x), support, probe, (void *)scene);
