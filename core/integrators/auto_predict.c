@@ -325,7 +325,10 @@ pm_status auto_cand_progressive(auto_ctx *c, auto_cand *out, pm_error *err)
     if (!pn.global) jg = 0;
     int gr = ps->progressive_gather_rays > 0 ? ps->progressive_gather_rays : 4;
     /* a gather ray: its rays, a light sample and a bounce per passed near hit, and its global
-     * lookup's region (PM_REGION_SECTORS + 1 rays, photonmap_progressive.c) */
+     * lookup's region (PM_REGION_SECTORS + 1 rays, photonmap_progressive.c). Not in the bound:
+     * the lookup's support cut after it (4 to 8 probes, 4 bisection steps where the surface
+     * ends: pm_region_cut_support), which the cost probe below measures with the rest; a bound
+     * at its worst case (40 more rays) would put most pilots over the cap. */
     double pass_base = (3.0 + rs->shadow_rays +
                         (double)gr * (2.0 + 2.0 * PM_FG_CLOSE_DEPTH + (PM_REGION_SECTORS + 1.0) * AUTO_REGION_RAY / AUTO_PROG_OVERHEAD)) *
                        1.25;
