@@ -92,12 +92,47 @@ float pm_hull_area(float *p, int n, float *work, int *vertices)
     return hull_area(p, n, work, vertices, &in, c);
 }
 
+/* A lower bound on the convex hull's area of n points without sorting them: the polygon through
+ * the extreme points in PM_HULL_PROBE_DIRS directions (in angular order) is the hull of a subset
+ * of the points, so it lies inside the hull. Cost O(n * directions) instead of a sort. */
+#define PM_HULL_PROBE_DIRS 16
+static float hull_area_lower_bound(const float *p, int n)
+{
+    static const float dir[PM_HULL_PROBE_DIRS][2] = {
+        {1.0f, 0.0f},           {0.92387953f, 0.38268343f},   {0.70710678f, 0.70710678f},
+        {0.38268343f, 0.92387953f}, {0.0f, 1.0f},           {-0.38268343f, 0.92387953f},
+        {-0.70710678f, 0.70710678f}, {-0.92387953f, 0.38268343f}, {-1.0f, 0.0f},
+        {-0.92387953f, -0.38268343f}, {-0.70710678f, -0.70710678f}, {-0.38268343f, -0.92387953f},
+        {0.0f, -1.0f},          {0.38268343f, -0.92387953f}, {0.70710678f, -0.70710678f},
+        {0.92387953f, -0.38268343f}};
+    if (n < 3) return 0.0f;
+    int best[PM_HULL_PROBE_DIRS];
+    float bd[PM_HULL_PROBE_DIRS];
+    for (int k = 0; k < PM_HULL_PROBE_DIRS; k++) best[k] = 0, bd[k] = dir[k][0] * p[0] + dir[k][1] * p[1];
+    for (int i = 1; i < n; i++) {
+        float x = p[2 * i], y = p[2 * i + 1];
+        for (int k = 0; k < PM_HULL_PROBE_DIRS; k++) {
+            float d = dir[k][0] * x + dir[k][1] * y;
+            if (d > bd[k]) bd[k] = d, best[k] = i;
+        }
+    }
+    /* extreme points of directions in ccw order are hull vertices in ccw order (repeats add 0) */
+    double area = 0.0;
+    for (int k = 0; k < PM_HULL_PROBE_DIRS; k++) {
+        const float *a = p + 2 * best[k], *b = p + 2 * best[(k + 1) % PM_HULL_PROBE_DIRS];
+        area += (double)a[0] * b[1] - (double)b[0] * a[1];
+    }
+    return area > 0.0 ? (float)(0.5 * area) : 0.0f;
+}
+
+float pm_hull_area_lower_bound(const float *p, int n) { return hull_area_lower_bound(p, n); }
+
 /* The area the m photons that pass the lens cover on the surface (see PM_HULL_FRACTION):
  * *hull_area the Efron-corrected hull area when it is clearly smaller than pi r^2 (else -1),
  * *wmean their mean filter weight, and the return value their mean cos(n_p, n) (1 without
  * normals), which turns a projected area into the area of the surface there. */
 static float covered_area(const pm_photon *ph, pm_knn_scratch *s, float3 x, float3 n, float r2, float area,
-                          int disc, int filter, float inv_cone_k, float *hull_out, float *wmean)
+                          int disc, int filter, float inv_cone_k, bool want_hull, float *hull_out, float *wmean)
 {
     *hull_out = -1.0f;
     *wmean = 1.0f;
@@ -142,7 +177,11 @@ static float covered_area(const pm_photon *ph, pm_knn_scratch *s, float3 x, floa
     double mc = fmin((cs + (double)(m - withn)) / (double)m, 1.0);
     if (!(mc > 0.25)) mc = 1.0;
     *wmean = (float)(ws / m);
-    if (m < PM_HULL_MIN) return (float)mc;
+    if (m < PM_HULL_MIN || !want_hull) return (float)mc;
+    /* The hull is used only when its Efron-corrected area, which is >= its area, is below
+     * PM_HULL_FRACTION of the disc's: a lower bound at or above that settles it without the sort
+     * (most lookups, inside filled discs). The output is the same as with the sort. */
+    if (hull_area_lower_bound(pts, m) >= PM_HULL_FRACTION * area) return (float)mc;
     /* the photons' mean and covariance in the tangent plane (before the hull sorts them) */
     double mx = 0.0, my = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;
     for (int i = 0; i < m; i++) mx += pts[2 * i], my += pts[2 * i + 1];
@@ -258,11 +297,11 @@ static rgb estimate(const pm_photon_map *m, float3 x, float3 n, int k, float max
     float norm = reg ? pm_region_norm(reg, r2, filter, cone_k) : pm_filter_normalisation(filter, cone_k) * PM_PI * r2;
     float area = reg ? pm_region_area(reg, r2) : PM_PI * r2;
     if (!(norm > 0.0f)) return f3s(0.0f);
-    float hull, wmean;
-    float mc = covered_area(ph, s, x, n, r2, area, envelope == PM_ENVELOPE_DISC, filter, ick, &hull, &wmean);
     /* fewer than k within the maximum radius: the region is the whole ball and the photons are
      * too sparse for their hull to tell its shape */
     if (cnt < k && cnt < s->kmax) no_hull = true;
+    float hull, wmean;
+    float mc = covered_area(ph, s, x, n, r2, area, envelope == PM_ENVELOPE_DISC, filter, ick, !no_hull, &hull, &wmean);
     if (hull > 0.0f && wmean > 0.0f && !no_hull) norm = wmean * hull;
     norm /= mc;
     return f3_scale(sum, 1.0f / norm);

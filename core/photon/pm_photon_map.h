@@ -329,6 +329,9 @@ rgb pm_photon_irradiance_region(const pm_photon_map *m, float3 x, float3 n, int 
 /* Convex hull area of n 2D points (xy interleaved in p, sorted in place; work holds 2 n floats);
  * *vertices receives the hull's vertex count. Exposed for tests. */
 float pm_hull_area(float *p, int n, float *work, int *vertices);
+/* A lower bound on that area without a sort (the hull of the extreme points in 16 directions);
+ * the estimate skips the hull when the bound already rules it out. Exposed for tests. */
+float pm_hull_area_lower_bound(const float *p, int n);
 
 /* c_W above (exposed for tests and for integrators that splat with the same kernels). */
 float pm_filter_normalisation(int filter, float cone_k);

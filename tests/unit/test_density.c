@@ -273,10 +273,47 @@ static void test_hull_area(void **state)
     assert_int_equal(v, 3);
 }
 
+/* The sort-free lower bound never exceeds the hull (random clouds, degenerate ones), is exact
+ * for a square, and is close for a filled disc (where it lets the estimate skip the sort). */
+static void test_hull_lower_bound(void **state)
+{
+    (void)state;
+    enum { N = 200 };
+    float p[2 * N], q[2 * N], w[2 * N];
+    int v;
+    float sq[] = {0, 0, 2, 0, 2, 2, 0, 2, 1, 1};
+    assert_float_equal(pm_hull_area_lower_bound(sq, 5), 4.0f, 1e-6f);
+    unsigned s = 12345u;
+    double worst_disc = 1.0;
+    for (int trial = 0; trial < 300; trial++) {
+        int n = 3 + trial % (N - 3), kind = trial % 4;
+        for (int i = 0; i < n; i++) {
+            s = s * 1664525u + 1013904223u;
+            float a = (float)(s >> 8) / 16777216.0f;
+            s = s * 1664525u + 1013904223u;
+            float b = (float)(s >> 8) / 16777216.0f;
+            if (kind == 0) p[2 * i] = a, p[2 * i + 1] = b;                        /* square */
+            if (kind == 1) p[2 * i] = a, p[2 * i + 1] = 0.5f * a + 0.01f * b;     /* thin strip */
+            if (kind == 2) p[2 * i] = a, p[2 * i + 1] = 2.0f * a;                 /* collinear */
+            if (kind == 3) {                                                     /* disc */
+                float r = sqrtf(a), t = 6.2831853f * b;
+                p[2 * i] = r * cosf(t), p[2 * i + 1] = r * sinf(t);
+            }
+        }
+        memcpy(q, p, sizeof(float) * 2 * (size_t)n);
+        float lb = pm_hull_area_lower_bound(p, n), hull = pm_hull_area(q, n, w, &v);
+        assert_true(lb >= 0.0f);
+        assert_true(lb <= hull * (1.0f + 1e-5f) + 1e-7f);
+        if (kind == 3 && n >= 50) worst_disc = fmin(worst_disc, lb / hull);
+    }
+    print_message("filled discs (n >= 50): lower bound / hull >= %.3f\n", worst_disc);
+    assert_true(worst_disc > 0.9);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_hull_area),     cmocka_unit_test(test_thin_strip),     cmocka_unit_test(test_small_sphere),
+        cmocka_unit_test(test_hull_area), cmocka_unit_test(test_hull_lower_bound),     cmocka_unit_test(test_thin_strip),     cmocka_unit_test(test_small_sphere),
         cmocka_unit_test(test_convex_corner), cmocka_unit_test(test_concave_corner), cmocka_unit_test(test_triangle_mesh),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
