@@ -59,7 +59,9 @@ typedef struct {
     int nscratch;                      /* scratch initialised */
     double last_photons_s;             /* the last pass's photon tracing */
     pm_eye_split split;                /* extra chain samples for emission through delta chains (eye_split.c) */
-    bool split_on;                     /* the scene has delta surfaces: emission from extra chains */
+    bool split_on;                     /* emission from extra chains (delta chains, edges of what is seen) */
+    uint8_t *edge;                     /* pass 0: per pixel of the region plus a 1-pixel rim, 1 where a
+                                        * probe ray saw emission (see edge_row); NULL after */
     int split_pixels, split_top;       /* the most pixels split after a pass, the largest n */
     double split_mean;                 /* the last mean n of the split pixels */
 } prog_ctx;
@@ -271,6 +273,47 @@ static int camera_sample(const prog_ctx *c, pm_thread_ctx *tc, pm_sampler *s, in
     return li(c, tc, s, o, d, out, emit, full, chain);
 }
 
+/* Pass 0's edge probe: one camera ray per pixel of the region and of a 1-pixel rim around it
+ * (full-image coordinates, clamped; its own sampler stream, never part of the image), which
+ * records whether it saw emission. A pixel whose probe and its 8 neighbours' do not agree sits
+ * on the edge of a light it sees (a lamp's rim, a window onto the sky): there pass 0, which has
+ * no history to size its chains from, takes PM_MAX_EYE_SPLIT chains instead of 1 (its emission
+ * is its chains' mean alone, independent of the probes, so unbiased for any count), and so does
+ * pass 1, whose one pass of history cannot yet tell the variance of the rest (eye_split.c then
+ * gives 1). Without it a visible lamp's rim carried one- and two-sample passes at equal weight
+ * with the later ones: on cornell-diffuse, 5 passes, RMSE 0.058 with the rim, 0.0078 without. */
+static void edge_row(void *ctx, int64_t row, int thread_index)
+{
+    prog_ctx *c = ctx;
+    const pm_render_ctx *rc = c->rc;
+    const pm_film *f = c->film;
+    pm_thread_ctx *tc = &rc->threads[thread_index];
+    int ew = f->width + 2;
+    int fy = f->y0 + (int)row - 1;
+    fy = fy < 0 ? 0 : fy >= f->full_height ? f->full_height - 1 : fy;
+    for (int i = 0; i < ew; i++) {
+        int fx = f->x0 + i - 1;
+        fx = fx < 0 ? 0 : fx >= f->full_width ? f->full_width - 1 : fx;
+        uint64_t pixel = (uint64_t)fy * (uint64_t)f->full_width + (uint64_t)fx;
+        pm_sampler s = pm_sampler_make(pm_hash3(rc->settings->seed, PM_DOMAIN_PASS, UINT64_MAX), PM_DOMAIN_PIXEL, pixel, 0);
+        rgb out[5], emit[5];
+        bool chain;
+        camera_sample(c, tc, &s, fx, fy, out, emit, false, &chain);
+        c->edge[(size_t)row * ew + i] = f3_is_zero(emit[0]) ? 0 : 1;
+    }
+}
+
+/* Region pixel (x, y) sits on the edge of a light it sees (edge_row). */
+static bool on_edge(const prog_ctx *c, int x, int y)
+{
+    int ew = c->film->width + 2;
+    uint8_t v = c->edge[(size_t)(y + 1) * ew + x + 1];
+    for (int dy = 0; dy <= 2; dy++)
+        for (int dx = 0; dx <= 2; dx++)
+            if (c->edge[(size_t)(y + dy) * ew + x + dx] != v) return true;
+    return false;
+}
+
 static void pass_row(void *ctx, int64_t row, int thread_index)
 {
     prog_ctx *c = ctx;
@@ -295,13 +338,16 @@ static void pass_row(void *ctx, int64_t row, int thread_index)
          * unbiased whatever n). Every emission sample feeds the pixel's statistics. Without
          * delta surfaces, sample 0's emission, as it was. */
         int n = c->split_on ? pm_eye_split_count(&c->split, px) : 0;
+        /* pass 1 sizes its chains from one pass, too few for the variance of the rest (eye_split.c
+         * gives such pixels 1 chain): on a light's edge, the most (edge_row) */
+        if (c->pass == 1 && c->edge && on_edge(c, x, y) && n < PM_MAX_EYE_SPLIT) n = PM_MAX_EYE_SPLIT;
         uint64_t r0 = thread_rays(tc);
         int rays = camera_sample(c, tc, &s, fx, fy, out, emit, true, &chain);
         pm_eye_split_pass(&c->split, px, out[0], thread_rays(tc) - r0);
         if (f3_is_finite(emit[0])) pm_eye_split_sample(&c->split, px, emit[0], rays, chain);
         /* the first pass has no history: n from this sample 0, whose emission is then left out */
         bool first = c->split_on && c->pass == 0;
-        if (first) n = chain ? PM_MAX_EYE_SPLIT : 1;
+        if (first) n = chain || (c->edge && on_edge(c, x, y)) ? PM_MAX_EYE_SPLIT : 1;
         for (int l = 0; l < 5; l++) esum[l] = first ? f3s(0.0f) : emit[l];
         pm_sampler es = pm_sampler_make(pm_hash3(rs->seed, PM_DOMAIN_PASS, (uint64_t)c->pass), PM_DOMAIN_PIXEL, pixel, 0);
         rgb dummy[5];
@@ -408,6 +454,7 @@ static void cleanup(pm_render_ctx *rc)
     if (!c) return;
     for (int i = 0; i < c->nscratch; i++) pm_knn_scratch_release(&c->scratch[i]);
     free(c->scratch);
+    free(c->edge);
     pm_eye_split_free(&c->split);
     for (int l = 0; l < 5; l++) free(c->sum[l]);
     free(c->odd);
@@ -436,7 +483,7 @@ static pm_status begin(pm_render_ctx *rc, pm_film *film, pm_error *err)
     c->rc = rc;
     c->film = film;
     c->needs = needs;
-    c->split_on = delta;
+    c->split_on = true;
     c->gather_rays = pm_pm_progressive_gather_rays(ps);
     c->k_global = pm_pm_progressive_k(ps);
     int nthreads = pm_pool_size(rc->pool);
@@ -494,7 +541,16 @@ static pm_status pass(pm_render_ctx *rc, pm_film *film, int pass, int64_t deadli
     c->deadline_ns = deadline_ns;
     c->use_global = maps && maps->global && pm_photon_map_count(maps->global) > 0;
     c->use_caustic = maps && maps->caustic && pm_photon_map_count(maps->caustic) > 0;
+    if (c->split_on && pass == 0) {
+        c->edge = malloc((size_t)(film->width + 2) * (size_t)(film->height + 2));
+        if (!c->edge) return pm_error_set(err, PM_ERR_NOMEM, "render", "out of memory for the edge probe");
+        pm_pool_run(rc->pool, film->height + 2, edge_row, c, cancel);
+    }
     pm_pool_run(rc->pool, film->height, pass_row, c, cancel);
+    if (pass >= 1) {
+        free(c->edge);
+        c->edge = NULL;
+    }
     if (c->split_on) {
         int nsplit;
         double mean_n;
@@ -529,7 +585,7 @@ static void end(pm_render_ctx *rc, pm_film *film)
         pm_stats_decide(rst, "progressive: %d passes; last radius scale %.3g of the first", rst->passes,
                         sqrt(pm_pm_progressive_scale2(rst->passes - 1, rc->settings->photons.progressive_alpha)));
     if (c->split_pixels > 0) /* eye_split.c */
-        pm_stats_decide(rst, "progressive: up to %d pixels seeing light through delta chains took more eye chains per pass "
+        pm_stats_decide(rst, "progressive: up to %d pixels seeing light (through delta chains, or a light's edge) took more eye chains per pass "
                         "for it (mean %.3g, max %d)", c->split_pixels, c->split_mean, c->split_top);
     size_t npx = (size_t)film->width * film->height;
     uint64_t total = 0;

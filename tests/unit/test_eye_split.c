@@ -213,11 +213,68 @@ static void test_decide(void **state)
     pm_eye_split_free(&es);
 }
 
+/* A lamp's edge seen directly (no delta surface): the lamp (radiance LE, z = 5, facing the
+ * camera) covers x >= EDGE_X, which covers 0.3 of one pixel column; the rest of the
+ * view above the floor is black. That column's pixels (the rows by the lamp, away from the
+ * horizon) all have the same expectation LE f (f their covered fraction), and one camera
+ * sample's emission is Bernoulli: variance v1 = LE² f (1 - f). Pass 0 has no history and pass
+ * 1 one pass of it; with one emission sample each at equal weight the pixels' spread after P
+ * passes is of the order of v1 (1 + 1/2) / P² (0.094 v1 for P = 4; the code before the edge
+ * probe measured 0.16 v1, its sample 0 stratified over the passes only). With the probe's
+ * PM_MAX_EYE_SPLIT chains in both it is ~v1 (4 / 65) / P² before the chains' stratification
+ * (measured 2e-4 v1): the test asks for below 0.025 v1 (0.1 v1 / P). */
+#define EDGE_X (-0.3f * 2.0f * 5.0f * 0.17632698f / RES) /* 0.3 of a pixel right of the centre at z = 5 */
+static void test_lamp_edge(void **state)
+{
+    (void)state;
+    pm_scene_desc d;
+    memset(&d, 0, sizeof d);
+    int floor = ts_add_lambert(&d, "floor", 0.3f, 0.3f, 0.3f);
+    ts_add_quad(&d, f3(-3, -0.4f, 0), f3(0, 0, 6), f3(6, 0, 0), floor);           /* normal +y */
+    ts_add_area_light(&d, f3(EDGE_X, -3, 5), f3(0, 6, 0), f3(3, 0, 0), f3s(LE)); /* emits toward -z */
+    ts_set_camera(&d, f3(0, 0, 0), f3(0, 0, 1), f3(0, 1, 0), 20.0f, RES, RES);
+    pm_scene *s = rf_build(&d);
+    pm_render_settings rs;
+    pm_render_settings_default(&rs);
+    snprintf(rs.integrator, sizeof rs.integrator, "photonmap");
+    rs.photons.progressive = PM_PROGRESSIVE_ON;
+    enum { P = 4 };
+    rs.spp = P;
+    rs.seed = 5;
+    rs.photons.global = 5000;
+    pm_render_job job;
+    rf_render(&job, s, &rs, g_pool2);
+    /* the image's left is +x: the edge column is the one whose mean is between 0 and LE */
+    int col = -1;
+    double best = 1.0;
+    for (int x = 0; x < RES; x++) {
+        double m = 0.0;
+        for (int y = 0; y < RES / 2 - 2; y++) m += job.film.layers[0][((size_t)y * RES + x) * 3 + 1];
+        m /= (RES / 2 - 2) * LE;
+        if (fabs(m - 0.3) < best) best = fabs(m - 0.3), col = x;
+    }
+    double sum = 0.0, sum2 = 0.0;
+    int n = 0;
+    for (int y = 0; y < RES / 2 - 2; y++) {
+        double v = job.film.layers[0][((size_t)y * RES + col) * 3 + 1];
+        sum += v, sum2 += v * v, n++;
+    }
+    double mean = sum / n, var = (sum2 - sum * sum / n) / (n - 1), f = mean / LE;
+    double v1 = (double)LE * LE * f * (1.0 - f);
+    printf("lamp edge: column %d covered %.3f, spread %.3g (one sample per pass %.3g, bound %.3g)\n", col, f, var,
+           v1 / P, 0.1 * v1 / P);
+    assert_true(f > 0.2 && f < 0.4);
+    assert_true(var < 0.1 * v1 / P);
+    pm_film_free(&job.film);
+    pm_scene_free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_decide),
         cmocka_unit_test(test_slab_emission),
+        cmocka_unit_test(test_lamp_edge),
     };
     return cmocka_run_group_tests(tests, rf_setup, rf_teardown);
 }
