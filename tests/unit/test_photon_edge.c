@@ -35,72 +35,131 @@ enum { NLIT = 20000, K = 16, ROWS = 96, COLS = 64, MAPS = 16 };
  * -LX is farther from every query than the lookup bound */
 static const float LX = 0.25f, LY = 16.0f;
 
-static pm_photon_map *build(uint64_t seed)
+/* ndark photons on the dark side [0, LX] too (its own dimmer light, density rho ndark / NLIT) */
+static pm_photon_map *build(uint64_t seed, int ndark)
 {
-    pm_photon *ph = malloc(NLIT * sizeof *ph);
+    pm_photon *ph = malloc((NLIT + ndark) * sizeof *ph);
     assert_non_null(ph);
     trng r = {seed};
-    for (int i = 0; i < NLIT; i++) {
-        ph[i] = pm_photon_make(f3(-LX * trng_f(&r), LY * (trng_f(&r) - 0.5f), 0.0f), f3s(1.0f), f3(0.3f, 0.2f, 1.0f), 0);
+    for (int i = 0; i < NLIT + ndark; i++) {
+        float px = i < NLIT ? -LX * trng_f(&r) : LX * trng_f(&r);
+        ph[i] = pm_photon_make(f3(px, LY * (trng_f(&r) - 0.5f), 0.0f), f3s(1.0f), f3(0.3f, 0.2f, 1.0f), 0);
         pm_photon_set_normal(&ph[i], f3(0.0f, 0.0f, 1.0f));
     }
-    pm_photon_map *m = pm_photon_map_build(ph, NLIT);
+    pm_photon_map *m = pm_photon_map_build(ph, NLIT + ndark);
     free(ph);
     assert_non_null(m);
     return m;
 }
 
-/* One map's excess (integral of estimate - exact over [-W, W], per unit edge length) / (rho r_k):
+/* One map's excess (integral of estimate - exact over [-W, W], per unit edge length) / (rho r_k),
+ * with the edge rule (ex[0]) and without it (ex[1], PM_SHRUNK_NO_EDGE) at the same points:
  * ROWS rows along the edge (apart by more than twice the lookup bound: independent), COLS
  * stratified points across it in each. */
-static double excess(const pm_photon_map *m, pm_knn_scratch *ks, float rmax, float w, float rk, float s2, int envelope,
-                     uint64_t seed)
+static void excess(const pm_photon_map *m, pm_knn_scratch *ks, float rmax, float w, float rk, float s2, int ndark,
+                   uint64_t seed, double ex[2])
 {
-    const double rho = NLIT / (double)(LX * LY);
+    const double rho = NLIT / (double)(LX * LY), dark = rho * ndark / NLIT;
     trng r = {seed};
-    double sum = 0.0;
+    double sum[2] = {0.0, 0.0};
     for (int row = 0; row < ROWS; row++) {
         float y = 0.95f * LY * ((row + 0.5f) / ROWS - 0.5f);
         for (int c = 0; c < COLS; c++) {
             float xq = -w + 2.0f * w * (c + trng_f(&r)) / COLS;
-            rgb e = pm_photon_estimate_shrunk(m, f3(xq, y, 0.0f), f3(0.0f, 0.0f, 1.0f), K, rmax, s2, envelope, NULL, NULL,
-                                              NULL, ks);
-            sum += e.x - (xq < 0.0f ? rho : 0.0);
+            for (int v = 0; v < 2; v++) {
+                /* a flat plane: the disc envelope's lens and the sphere find the same photons */
+                int env = PM_ENVELOPE_DISC | (v ? PM_SHRUNK_NO_EDGE : 0);
+                rgb e = pm_photon_estimate_shrunk(m, f3(xq, y, 0.0f), f3(0.0f, 0.0f, 1.0f), K, rmax, s2, env, NULL,
+                                                  NULL, NULL, ks);
+                sum[v] += e.x - (xq < 0.0f ? rho : dark);
+            }
         }
     }
-    return sum / (ROWS * COLS) * (2.0 * w) / (rho * rk);
+    for (int v = 0; v < 2; v++) ex[v] = sum[v] / (ROWS * COLS) * (2.0 * w) / (rho * rk);
 }
 
-static void test_half_lit_plane_conserves(void **state)
+/* Means over the maps (independent) and their standard errors: [0] with the edge rule, [1]
+ * without, [2] the difference (paired: the same photons and points). */
+static void excess_stats(pm_photon_map *const *m, pm_knn_scratch *ks, float rmax, float w, float rk, float s2,
+                         int ndark, double mean[3], double se[3])
 {
-    (void)state;
+    double s[3] = {0}, ss[3] = {0};
+    for (int j = 0; j < MAPS; j++) {
+        double x[3];
+        excess(m[j], ks, rmax, w, rk, s2, ndark, 5 + (uint64_t)j, x);
+        x[2] = x[0] - x[1];
+        for (int v = 0; v < 3; v++) s[v] += x[v], ss[v] += x[v] * x[v];
+    }
+    for (int v = 0; v < 3; v++) {
+        mean[v] = s[v] / MAPS;
+        se[v] = sqrt(fmax(ss[v] / MAPS - mean[v] * mean[v], 0.0) / (MAPS - 1));
+    }
+}
+
+/* dark: the dark side's own light in photons (0: black; NLIT / 25: as on window beside the
+ * sunlit patch; NLIT: no edge at all, a uniform plane) */
+static void run(int ndark)
+{
     pm_photon_map *m[MAPS];
-    for (int i = 0; i < MAPS; i++) m[i] = build(11 + 7919 * (uint64_t)i);
+    for (int i = 0; i < MAPS; i++) m[i] = build(11 + 7919 * (uint64_t)i, ndark);
     pm_knn_scratch ks;
     pm_error err;
     assert_int_equal(pm_knn_scratch_init(&ks, K, &err), PM_OK);
-    const float rk = sqrtf((float)K * LX * LY / (PM_PI * NLIT)); /* 0.032 */
+    const float rk = sqrtf((float)K * LX * LY / (PM_PI * NLIT)); /* 0.032 on the lit side */
     const float rmax = 2.5f * rk, w = 1.2f * rmax;
-    const float s2s[] = {1.0f, 0.5f, 0.25f};
-    const int envs[] = {PM_ENVELOPE_DISC, PM_ENVELOPE_SPHERE};
-    for (int e = 0; e < 2; e++)
-        for (int i = 0; i < 3; i++) {
-            double s = 0.0, ss = 0.0;
-            for (int j = 0; j < MAPS; j++) {
-                double x = excess(m[j], &ks, rmax, w, rk, s2s[i], envs[e], 5 + (uint64_t)j);
-                s += x, ss += x * x;
-            }
-            double mean = s / MAPS, se = sqrt(fmax(ss / MAPS - mean * mean, 0.0) / (MAPS - 1));
-            print_message("envelope %d s^2 %.2f: edge excess %.4f r_k (+- %.4f)\n", envs[e], s2s[i], mean, se);
+    const float s2s[] = {1.0f, 0.5f}; /* pass 0, ~pass 6 at alpha 2/3 */
+    for (int i = 0; i < 2; i++) {
+        double mean[3], se[3];
+        excess_stats(m, &ks, rmax, w, rk, s2s[i], ndark, mean, se);
+        print_message("dark side %d photons, s^2 %.2f: edge excess %.4f r_k (+- %.4f); with the k-NN radius %.4f "
+                      "(+- %.4f); difference %.4f (+- %.4f)\n",
+                      ndark, s2s[i], mean[0], se[0], mean[1], se[1], mean[2], se[2]);
+        if (ndark < NLIT) {
+            /* 3 standard errors of the mean (~0.015-0.02 r_k) plus what a finite k leaves of the
+             * blur's asymmetry at a straight edge (the mirror point's radius is correlated with
+             * the photons x counts, and the dark side's own photons hide the edge from some
+             * lookups: 0.05 r_k at s^2 = 1 on a black dark side, 0.11 on a dim one, ~0.0 and
+             * 0.03 at s^2 = 0.5) */
+            double bound = 3.0 * se[0] + (ndark == 0 ? 0.04 : 0.07) * s2s[i];
+            assert_true(mean[0] < bound);
+            assert_true(mean[0] > -3.0 * se[0] - 0.02); /* no overcorrection */
+            /* the test can fail: the k-NN radius on the dark side reads 0.21-0.24 r_k bright */
+            if (s2s[i] == 1.0f) assert_true(mean[1] > bound && mean[2] < -0.4 * mean[1]);
+        } else {
+            /* no edge: the rule must leave a uniform density as it was (exact: test_photon_shrunk);
+             * paired, the difference's noise is small */
+            assert_true(fabs(mean[2]) < 3.0 * se[2] + 0.005);
+            assert_true(fabs(mean[0]) < 3.0 * se[0] + 0.01);
         }
+    }
     pm_knn_scratch_release(&ks);
     for (int i = 0; i < MAPS; i++) pm_photon_map_free(m[i]);
+}
+
+static void test_black_dark_side(void **state)
+{
+    (void)state;
+    run(0);
+}
+
+static void test_dim_dark_side(void **state)
+{
+    (void)state;
+    run(NLIT / 25);
+}
+
+static void test_uniform_plane_unchanged(void **state)
+{
+    (void)state;
+    run(NLIT);
 }
 
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_half_lit_plane_conserves),
+        cmocka_unit_test(test_black_dark_side),
+        cmocka_unit_test(test_dim_dark_side),
+        cmocka_unit_test(test_uniform_plane_unchanged),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,0 +1,62 @@
+/* photon_edge.c — the radius of a k-NN lookup on the dark side of a hard light edge
+ * (pm_photon_edge_radius2, pm_photon_shrunk.h): the radius the lit side would use at the same
+ * distance from the edge, so that the blur across the edge keeps the light's power (issue 16:
+ * progressive photonmap read bench-real window's sunlit patch +1.4% bright in indirect light). */
+#include "pm_photon_shrunk.h"
+
+#include <stdlib.h>
+
+#include "pm_render.h"
+
+static int cmp_float(const void *a, const void *b)
+{
+    float p = *(const float *)a, q = *(const float *)b;
+    return (p > q) - (p < q);
+}
+
+float pm_photon_edge_radius2(const pm_photon_map *map, float3 x, float3 n, int k, float max_radius, int envelope,
+                             pm_knn_scratch *ks, float r2, bool *queried)
+{
+    *queried = false;
+    int m = ks->count, stray = PM_EDGE_STRAYS(m);
+    if (m < 2 * stray + 3 || !ks->pts) return r2;
+    const pm_photon *ph = pm_photon_map_photons(map);
+    pm_frame fr = pm_frame_from_normal(n);
+    /* the photons' directions around x in the tangent plane, sorted, then again + 2 pi */
+    float *ang = ks->pts;
+    for (int i = 1; i <= m; i++) {
+        const pm_photon *p = ph + ks->heap[i].index;
+        float3 d = f3(p->pos[0] - x.x, p->pos[1] - x.y, p->pos[2] - x.z);
+        ang[i - 1] = atan2f(f3_dot(d, fr.t), f3_dot(d, fr.s));
+    }
+    qsort(ang, (size_t)m, sizeof *ang, cmp_float);
+    for (int i = 0; i < m; i++) ang[m + i] = ang[i] + 2.0f * PM_PI;
+    /* the half-plane through x (its edge on a photon's direction) holding the most photons: all
+     * but at most PM_EDGE_STRAYS(m) of them, or x is not on the dark side of an edge */
+    int best = 0, start = 0;
+    for (int i = 0, j = 0; i < m; i++) {
+        if (j < i) j = i;
+        while (j + 1 < i + m && ang[j + 1] - ang[i] <= PM_PI) j++;
+        if (j - i + 1 > best) best = j - i + 1, start = i;
+    }
+    if (best < m - stray) return r2;
+    /* u: toward those photons (the bisector of their directions); depth: how far the nearest of
+     * them lies along u, i.e. the edge */
+    float mid = 0.5f * (ang[start] + ang[start + best - 1]);
+    float3 u = f3_add(f3_scale(fr.s, cosf(mid)), f3_scale(fr.t, sinf(mid)));
+    float depth = INFINITY;
+    for (int i = 1; i <= m; i++) {
+        const pm_photon *p = ph + ks->heap[i].index;
+        float3 d = f3(p->pos[0] - x.x, p->pos[1] - x.y, p->pos[2] - x.z);
+        float a = f3_dot(d, u);
+        if (a > 0.0f) depth = fminf(depth, a);
+    }
+    if (isinf(depth)) return r2;
+    /* the mirror point: as deep on the photons' side as x is on the other */
+    float3 xm = f3_add(x, f3_scale(u, 2.0f * depth));
+    float rm2;
+    *queried = true;
+    int found = pm_photon_map_knn_region(map, xm, n, k, max_radius, envelope, NULL, ks, &rm2);
+    if (found < k || !(rm2 > 0.0f)) return r2;
+    return fminf(r2, rm2);
+}
