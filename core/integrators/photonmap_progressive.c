@@ -14,7 +14,9 @@
  * s_i r0(x) are summed and divided by π s_i² r0(x)² (the global map's, at a gather hit: only
  * those within the region of surface around x that walls leave and that does not end or curve
  * out of the disc within s_i r0, each counted by cos(n_p, n), divided by its area;
- * pm_photon_shrunk.h, prog_estimate), with
+ * pm_photon_shrunk.h, prog_estimate; where x lies on the dark side of a hard light edge, r0 is
+ * the lit side's at x's mirror point, so the blur across the edge keeps the light's power:
+ * pm_photon_edge_radius2), with
  * s_0 = 1 and
  *   s_(i+1)² = s_i² (i + 1 + α) / (i + 2)           (r_(j+1)² = r_j² (j + α)/(j + 1), j = i + 1).
  * The k-th photon only defines r0 and is never counted, so in pass 0 this is the (k-1)/(π r²)

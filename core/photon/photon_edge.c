@@ -40,18 +40,24 @@ float pm_photon_edge_radius2(const pm_photon_map *map, float3 x, float3 n, int k
         if (j - i + 1 > best) best = j - i + 1, start = i;
     }
     if (best < m - stray) return r2;
-    /* u: toward those photons (the bisector of their directions); depth: how far the nearest of
-     * them lies along u, i.e. the edge */
+    /* u: toward those photons (the bisector of their directions); depth: how far they begin
+     * along u, i.e. the edge */
     float mid = 0.5f * (ang[start] + ang[start + best - 1]);
     float3 u = f3_add(f3_scale(fr.s, cosf(mid)), f3_scale(fr.t, sinf(mid)));
-    float depth = INFINITY;
+    /* the (strays + 1)-th nearest along u: the dark side's own photons between x and the edge
+     * would put the edge too near (the dim half-plane's excess at s^2 = 1: 0.11 r_k with the
+     * nearest, 0.073 with the third) */
+    float *pr = ks->pts + 2 * m;
+    int np = 0;
     for (int i = 1; i <= m; i++) {
         const pm_photon *p = ph + ks->heap[i].index;
         float3 d = f3(p->pos[0] - x.x, p->pos[1] - x.y, p->pos[2] - x.z);
         float a = f3_dot(d, u);
-        if (a > 0.0f) depth = fminf(depth, a);
+        if (a > 0.0f) pr[np++] = a;
     }
-    if (isinf(depth)) return r2;
+    if (np <= stray) return r2;
+    qsort(pr, (size_t)np, sizeof *pr, cmp_float);
+    float depth = pr[stray];
     /* the mirror point: as deep on the photons' side as x is on the other */
     float3 xm = f3_add(x, f3_scale(u, 2.0f * depth));
     float rm2;

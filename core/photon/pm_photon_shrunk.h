@@ -51,24 +51,27 @@ rgb pm_photon_estimate_shrunk_cut(const pm_photon_map *map, float3 x, float3 n, 
 
 /* The squared base radius for a lookup at x (unit normal n) whose k nearest photons (in ks
  * after the query: heap[1..count], r2 the k-th's squared distance) lie, all but at most
- * PM_EDGE_STRAYS(count) of them, on one side of a line through x in the tangent plane (the dark side of
- * a hard light edge: the density drops between x and them; the strays are the dark side's own
- * light): the k-NN radius at x's mirror point, as deep on the photons' side (twice the nearest
- * of them along their bisector), when that is smaller than r2; otherwise r2. The k-NN radius
- * on the dark side is larger than on the lit side at the same distance from the edge (there
- * the k nearest fill a segment of the disc, here most of it), so the dark side gained more of
- * the blur than the lit side lost: over a half-lit plane the estimate's integral was bright by
- * 0.26 r_k of width per unit of edge at s^2 = 1, 0.15 at 0.5 (tests/unit/test_photon_edge.c).
- * With the lit side's radius at the same depth, what one side gains is what the other loses
- * (a straight edge). On the lit side the photons fill a half-disc or more around x, so nothing
- * changes there. When it queried the mirror point (*queried), ks holds that query's photons, no
+ * PM_EDGE_STRAYS(count) of them, on one side of a line through x in the tangent plane (the dark
+ * side of a hard light edge: the density drops between x and them; the strays are the dark
+ * side's own light): the k-NN radius at x's mirror point, as deep on the photons' side (twice
+ * how far along their bisector they begin: the (strays + 1)-th nearest along it), when that is
+ * smaller than r2; otherwise r2. The k-NN radius on the dark side is larger than on the lit
+ * side at the same distance from the edge (there the k nearest fill a segment of the disc,
+ * here most of it), so the dark side gained more of the blur than the lit side lost: over a
+ * half-lit plane the estimate's integral was bright by 0.24 r_k of width per unit of edge at
+ * s^2 = 1, 0.13 at 0.5 (black dark side; 0.22 / 0.11 with 1/25 of the light there), and
+ * 0.05 / 0.0 (0.07 / 0.01) with this radius (tests/unit/test_photon_edge.c). With the lit
+ * side's radius at the same depth, what one side gains is what the other loses (a straight
+ * edge). On the lit side the photons fill a half-disc or more around x, so nothing changes
+ * there. When it queried the mirror point (*queried), ks holds that query's photons, no
  * longer x's. */
 /* Strays allowed on x's side: the dark side has light of its own (bench-real window: the room's
  * bounced light beside the sunlit patch, ~1/25 of its density). A uniform density puts k / 8 or
  * fewer of 16 on one side of some line through x in ~7% of the lookups; there the mirror point
- * is x's near neighbour and the radius barely moves (the test's uniform plane). On a half-lit
- * plane with 1/25 of the light on the dark side, 0, 1, 2, 3 strays of 16 left 0.16, 0.12, 0.11,
- * 0.11 r_k of the 0.22 (s^2 = 1) and 0.066, 0.039, 0.031, 0.030 of the 0.11 (s^2 = 0.5). */
+ * is x's near neighbour and the radius barely moves (the test's uniform plane: +0.003 r_k at
+ * s^2 = 1, within noise at 0.5). On the dim half-plane (1/25), 0, 1, 2, 3 strays of 16 (with the
+ * nearest along the bisector as the edge) left 0.16, 0.12, 0.11, 0.11 r_k of the 0.22 at
+ * s^2 = 1 and 0.066, 0.039, 0.031, 0.030 of the 0.11 at 0.5. */
 #define PM_EDGE_STRAYS(k) ((k) / 8)
 float pm_photon_edge_radius2(const pm_photon_map *map, float3 x, float3 n, int k, float max_radius, int envelope,
                              pm_knn_scratch *ks, float r2, bool *queried);

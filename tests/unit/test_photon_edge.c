@@ -118,9 +118,9 @@ static void run(int ndark)
             /* 3 standard errors of the mean (~0.015-0.02 r_k) plus what a finite k leaves of the
              * blur's asymmetry at a straight edge (the mirror point's radius is correlated with
              * the photons x counts, and the dark side's own photons hide the edge from some
-             * lookups: 0.05 r_k at s^2 = 1 on a black dark side, 0.11 on a dim one, ~0.0 and
-             * 0.03 at s^2 = 0.5) */
-            double bound = 3.0 * se[0] + (ndark == 0 ? 0.04 : 0.07) * s2s[i];
+             * lookups: measured 0.046 r_k at s^2 = 1 on a black dark side, 0.073 on a dim one,
+             * -0.007 and 0.009 at s^2 = 0.5) */
+            double bound = 3.0 * se[0] + 0.05 * s2s[i];
             assert_true(mean[0] < bound);
             assert_true(mean[0] > -3.0 * se[0] - 0.02); /* no overcorrection */
             /* the test can fail: the k-NN radius on the dark side reads 0.21-0.24 r_k bright */
