@@ -22,13 +22,30 @@ float pm_photon_edge_radius2(const pm_photon_map *map, float3 x, float3 n, int k
     if (m < 2 * stray + 3 || !ks->pts) return r2;
     const pm_photon *ph = pm_photon_map_photons(map);
     pm_frame fr = pm_frame_from_normal(n);
-    /* the photons' directions around x in the tangent plane, sorted, then again + 2 pi */
-    float *ang = ks->pts;
+    /* the photons in the tangent plane; a screen first: a half-plane through x lies within 5
+     * consecutive octants around x, so if no 5 of them hold m - strays photons, none does (most
+     * lookups: a uniform density puts 10 of 16 in 5 octants on average) */
+    float *pt = ks->pts + 2 * m; /* (a, b) pairs; the directions go before them */
+    int oct[8] = {0};
     for (int i = 1; i <= m; i++) {
         const pm_photon *p = ph + ks->heap[i].index;
         float3 d = f3(p->pos[0] - x.x, p->pos[1] - x.y, p->pos[2] - x.z);
-        ang[i - 1] = atan2f(f3_dot(d, fr.t), f3_dot(d, fr.s));
+        float a = f3_dot(d, fr.s), b = f3_dot(d, fr.t);
+        pt[2 * (i - 1)] = a, pt[2 * (i - 1) + 1] = b;
+        int o = a >= 0.0f ? (b >= 0.0f ? (a >= b ? 0 : 1) : (a >= -b ? 7 : 6))
+                          : (b >= 0.0f ? (-a >= b ? 3 : 2) : (-a >= -b ? 4 : 5));
+        oct[o]++;
     }
+    int most = 0;
+    for (int o = 0; o < 8; o++) {
+        int c = 0;
+        for (int j = 0; j < 5; j++) c += oct[(o + j) & 7];
+        if (c > most) most = c;
+    }
+    if (most < m - stray) return r2;
+    /* the photons' directions around x, sorted, then again + 2 pi */
+    float *ang = ks->pts;
+    for (int i = 0; i < m; i++) ang[i] = atan2f(pt[2 * i + 1], pt[2 * i]);
     qsort(ang, (size_t)m, sizeof *ang, cmp_float);
     for (int i = 0; i < m; i++) ang[m + i] = ang[i] + 2.0f * PM_PI;
     /* the half-plane through x (its edge on a photon's direction) holding the most photons: all
