@@ -5,6 +5,7 @@
 #include "pm_photon_shrunk.h"
 
 #include <stdlib.h>
+#include <string.h>
 
 #include "pm_render.h"
 
@@ -15,9 +16,8 @@ static int cmp_float(const void *a, const void *b)
 }
 
 float pm_photon_edge_radius2(const pm_photon_map *map, float3 x, float3 n, int k, float max_radius, int envelope,
-                             pm_knn_scratch *ks, float r2, bool *queried)
+                             pm_knn_scratch *ks, float r2)
 {
-    *queried = false;
     int m = ks->count, stray = PM_EDGE_STRAYS(m);
     if (m < 2 * stray + 3 || !ks->pts) return r2;
     const pm_photon *ph = pm_photon_map_photons(map);
@@ -77,9 +77,15 @@ float pm_photon_edge_radius2(const pm_photon_map *map, float3 x, float3 n, int k
     float depth = pr[stray];
     /* the mirror point: as deep on the photons' side as x is on the other */
     float3 xm = f3_add(x, f3_scale(u, 2.0f * depth));
+    /* x's photons kept aside during the mirror point's query (2 m floats of pts) and put back:
+     * those within s times a smaller radius are among them */
+    pm_knn_entry *keep = (pm_knn_entry *)(void *)ks->pts;
+    memcpy(keep, ks->heap + 1, (size_t)m * sizeof *keep);
     float rm2;
-    *queried = true;
     int found = pm_photon_map_knn_region(map, xm, n, k, max_radius, envelope, NULL, ks, &rm2);
+    memcpy(ks->heap + 1, keep, (size_t)m * sizeof *keep);
+    ks->count = m;
+    ks->r2 = r2;
     if (found < k || !(rm2 > 0.0f)) return r2;
     return fminf(r2, rm2);
 }

@@ -18,17 +18,9 @@ static rgb shrunk(const pm_photon_map *map, float3 x, float3 n, int k, float max
     float r2;
     int found = pm_photon_map_knn_region(map, x, n, k, max_radius, envelope, reg, ks, &r2);
     if (found == 0 || !(r2 > 0.0f) || isinf(r2)) return f3s(0.0f);
-    /* the dark side of a hard light edge: the radius the lit side uses as deep (pm_photon_edge_radius2),
-     * then the photons within s times it */
-    if (found == k && edge) {
-        bool queried;
-        float re2 = pm_photon_edge_radius2(map, x, n, k, max_radius, envelope, ks, r2, &queried);
-        if (queried) {
-            float d2;
-            r2 = re2;
-            found = pm_photon_map_knn_region(map, x, n, k, sqrtf(s2 * r2), envelope, reg, ks, &d2);
-        }
-    }
+    /* the dark side of a hard light edge: the radius the lit side uses as deep (pm_photon_edge_radius2);
+     * the photons within s times it are among the k found */
+    if (found == k && edge) r2 = pm_photon_edge_radius2(map, x, n, k, max_radius, envelope, ks, r2);
     float rr2 = s2 * r2, inv = 1.0f / rr2;
     /* the region for the radius used; what it leaves out is counted on neither side */
     const pm_region *in = NULL;

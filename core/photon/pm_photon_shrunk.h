@@ -63,8 +63,7 @@ rgb pm_photon_estimate_shrunk_cut(const pm_photon_map *map, float3 x, float3 n, 
  * 0.05 / 0.0 (0.07 / 0.01) with this radius (tests/unit/test_photon_edge.c). With the lit
  * side's radius at the same depth, what one side gains is what the other loses (a straight
  * edge). On the lit side the photons fill a half-disc or more around x, so nothing changes
- * there. When it queried the mirror point (*queried), ks holds that query's photons, no
- * longer x's. */
+ * there. ks keeps x's photons (the mirror point's query uses it and puts them back). */
 /* Strays allowed on x's side: the dark side has light of its own (bench-real window: the room's
  * bounced light beside the sunlit patch, ~1/25 of its density). A uniform density puts k / 8 or
  * fewer of 16 on one side of some line through x in ~7% of the lookups; there the mirror point
@@ -74,6 +73,6 @@ rgb pm_photon_estimate_shrunk_cut(const pm_photon_map *map, float3 x, float3 n, 
  * s^2 = 1 and 0.066, 0.039, 0.031, 0.030 of the 0.11 at 0.5. */
 #define PM_EDGE_STRAYS(k) ((k) / 8)
 float pm_photon_edge_radius2(const pm_photon_map *map, float3 x, float3 n, int k, float max_radius, int envelope,
-                             pm_knn_scratch *ks, float r2, bool *queried);
+                             pm_knn_scratch *ks, float r2);
 
 #endif
