@@ -9,10 +9,40 @@
 
 #include "pm_render.h"
 
-static int cmp_float(const void *a, const void *b)
+static void sort_floats(float *v, int n) /* insertion sort: n is k (16 by default) */
 {
-    float p = *(const float *)a, q = *(const float *)b;
-    return (p > q) - (p < q);
+    for (int i = 1; i < n; i++) {
+        float t = v[i];
+        int j = i;
+        for (; j > 0 && v[j - 1] > t; j--) v[j] = v[j - 1];
+        v[j] = t;
+    }
+}
+
+/* The direction of (a, b) as a diamond angle in [0, 4): monotone in the angle, a quarter turn
+ * per unit, and opposite directions exactly 2 apart, so it sorts and compares half-turns as the
+ * angle does without trigonometry. */
+static inline float diamond(float a, float b)
+{
+    if (b >= 0.0f) return a >= 0.0f ? (a + b > 0.0f ? b / (a + b) : 0.0f) : 1.0f - a / (b - a);
+    return a < 0.0f ? 2.0f - b / (-a - b) : 3.0f + a / (a - b);
+}
+
+/* A unit vector (in the plane) in the direction of diamond angle p (any real). */
+static inline void undiamond(float p, float *a, float *b)
+{
+    p = fmodf(p, 4.0f);
+    if (p < 0.0f) p += 4.0f;
+    int q = (int)p;
+    float f = p - (float)q, x, y;
+    switch (q & 3) {
+    case 0: x = 1.0f - f, y = f; break;
+    case 1: x = -f, y = 1.0f - f; break;
+    case 2: x = f - 1.0f, y = -f; break;
+    default: x = f, y = f - 1.0f; break;
+    }
+    float l = sqrtf(x * x + y * y);
+    *a = x / l, *b = y / l;
 }
 
 float pm_photon_edge_radius2(const pm_photon_map *map, float3 x, float3 n, int k, float max_radius, int envelope,
@@ -43,24 +73,25 @@ float pm_photon_edge_radius2(const pm_photon_map *map, float3 x, float3 n, int k
         if (c > most) most = c;
     }
     if (most < m - stray) return r2;
-    /* the photons' directions around x, sorted, then again + 2 pi */
+    /* the photons' directions around x (diamond angles), sorted, then again a turn on */
     float *ang = ks->pts;
-    for (int i = 0; i < m; i++) ang[i] = atan2f(pt[2 * i + 1], pt[2 * i]);
-    qsort(ang, (size_t)m, sizeof *ang, cmp_float);
-    for (int i = 0; i < m; i++) ang[m + i] = ang[i] + 2.0f * PM_PI;
+    for (int i = 0; i < m; i++) ang[i] = diamond(pt[2 * i], pt[2 * i + 1]);
+    sort_floats(ang, m);
+    for (int i = 0; i < m; i++) ang[m + i] = ang[i] + 4.0f;
     /* the half-plane through x (its edge on a photon's direction) holding the most photons: all
      * but at most PM_EDGE_STRAYS(m) of them, or x is not on the dark side of an edge */
     int best = 0, start = 0;
     for (int i = 0, j = 0; i < m; i++) {
         if (j < i) j = i;
-        while (j + 1 < i + m && ang[j + 1] - ang[i] <= PM_PI) j++;
+        while (j + 1 < i + m && ang[j + 1] - ang[i] <= 2.0f) j++;
         if (j - i + 1 > best) best = j - i + 1, start = i;
     }
     if (best < m - stray) return r2;
     /* u: toward those photons (the bisector of their directions); depth: how far they begin
      * along u, i.e. the edge */
-    float mid = 0.5f * (ang[start] + ang[start + best - 1]);
-    float3 u = f3_add(f3_scale(fr.s, cosf(mid)), f3_scale(fr.t, sinf(mid)));
+    float ua, ub;
+    undiamond(0.5f * (ang[start] + ang[start + best - 1]), &ua, &ub);
+    float3 u = f3_add(f3_scale(fr.s, ua), f3_scale(fr.t, ub));
     /* the (strays + 1)-th nearest along u: the dark side's own photons between x and the edge
      * would put the edge too near (the dim half-plane's excess at s^2 = 1: 0.11 r_k with the
      * nearest, 0.073 with the third) */
@@ -73,7 +104,7 @@ float pm_photon_edge_radius2(const pm_photon_map *map, float3 x, float3 n, int k
         if (a > 0.0f) pr[np++] = a;
     }
     if (np <= stray) return r2;
-    qsort(pr, (size_t)np, sizeof *pr, cmp_float);
+    sort_floats(pr, np);
     float depth = pr[stray];
     /* the mirror point: as deep on the photons' side as x is on the other */
     float3 xm = f3_add(x, f3_scale(u, 2.0f * depth));
