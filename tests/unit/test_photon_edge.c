@@ -9,7 +9,12 @@
  * on the dark side (there the k nearest lie all across the edge) than at the same distance on
  * the lit side, so the dark side gains more than the lit side loses: the edge reads bright. The
  * excess is reported as a width in units of the k-NN radius r_k (excess / (rho r_k)): the
- * relative brightening of a lit patch of width P with two such edges is 2 excess r_k / P. */
+ * relative brightening of a lit patch of width P with two such edges is 2 excess r_k / P.
+ * With the dark side's radius taken at its mirror point on the lit side
+ * (pm_photon_edge_radius2) the excess must stay within 3 standard errors + 0.05 s^2 r_k, black or
+ * dim (1/25 of the light) dark side, while the k-NN radius (PM_SHRUNK_NO_EDGE, the estimate
+ * before) reads 0.22-0.24 r_k at s^2 = 1, above that bound; and on a uniform plane (no edge) the
+ * rule must leave the estimate as it was (paired difference within 3 standard errors + 0.005). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -30,7 +35,7 @@ static float trng_f(trng *r) /* splitmix64 on core's finaliser */
     return (float)(pm_mix64(r->s += 0x9e3779b97f4a7c15ULL) >> 40) * (1.0f / 16777216.0f);
 }
 
-enum { NLIT = 20000, K = 16, ROWS = 96, COLS = 64, MAPS = 16 };
+enum { NLIT = 20000, K = 16, ROWS = 96, COLS = 40, MAPS = 16 };
 /* lit: a long strip [-LX, 0] x [-LY/2, LY/2], density rho = 5000 (r_k = 0.032); its far edge at
  * -LX is farther from every query than the lookup bound */
 static const float LX = 0.25f, LY = 16.0f;
