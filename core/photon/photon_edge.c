@@ -4,7 +4,6 @@
  * progressive photonmap read bench-real window's sunlit patch +1.4% bright in indirect light). */
 #include "pm_photon_shrunk.h"
 
-#include <stdlib.h>
 #include <string.h>
 
 #include "pm_render.h"
