@@ -55,6 +55,10 @@ rgb pm_pm_estimate(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_m
      * between two rooms sharing one floor), over the area of surface there: the region cut by
      * rays in its tangent plane and where the surface ends (pm_photon_region.h) */
     pm_region reg;
+    /* the caustic map's estimate keeps the plain disc (estimate_in): no region rays for it */
+    const pm_pm_data *d = rc->data;
+    if (d->maps && map == d->maps->caustic)
+        return estimate_in(rc, tc, map, k, radius, hit, sh, NULL);
     pm_region_of_scene(&reg, rc->scene, hit->p, gather_side_normal(hit, sh), radius, PM_PM_SUPPORT);
     tc->rays.visibility_rays += PM_REGION_SECTORS + 1;
     return estimate_in(rc, tc, map, k, radius, hit, sh, &reg);
@@ -95,6 +99,16 @@ static int shadow_visibility(const pm_render_ctx *rc, pm_thread_ctx *tc, const p
     return -1;
 }
 
+/* Does record q serve the hit: its normal agrees (cos > 0.9) and it is in view (one occlusion
+ * ray, counted)? */
+static bool precomputed_serves(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit *hit, float3 ng, float3 n,
+                               const pm_photon *q)
+{
+    if (f3_dot(pm_photon_dir(q), n) < 0.9f) return false;
+    tc->rays.visibility_rays++;
+    return pm_surface_points_visible(rc->scene, hit->p, ng, pm_photon_pos(q), pm_photon_dir(q));
+}
+
 bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit *hit, const pm_shade *sh, rgb *out)
 {
     const pm_pm_data *d = rc->data;
@@ -103,26 +117,34 @@ bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit 
     /* The disc envelope: a record must lie near the tangent plane (|h| < 0.2 r), not merely within
      * r in 3D, or a surface facing the same way across a gap (the inside of a closed box's floor
      * seen from the ground below it) lends its irradiance; the stored normal rejects the rest. */
-    int found = pm_photon_map_knn_surface(d->maps->irradiance, hit->p, n, PM_PRECOMPUTED_CANDIDATES, d->maps->global_radius,
-                                          PM_ENVELOPE_DISC, ks, NULL);
-    if (found < 1) return false;
-    /* The nearest record in view of the hit: a record on the same plane behind a wall (the lit
-     * corridor's floor seen from the dark room's) is nearer than any in a sparse room, and its
-     * normal matches. Candidates in order of distance, each checked by one occlusion ray. */
-    pm_knn_entry c[PM_PRECOMPUTED_CANDIDATES];
-    for (int i = 0; i < found; i++) {
-        pm_knn_entry e = ks->heap[i + 1];
-        int j = i;
-        for (; j > 0 && c[j - 1].d2 > e.d2; j--) c[j] = c[j - 1];
-        c[j] = e;
-    }
     const pm_photon *recs = pm_photon_map_photons(d->maps->irradiance), *rec = NULL;
     float3 ng = f3_dot(hit->ng, n) >= 0.0f ? hit->ng : f3_neg(hit->ng);
-    for (int i = 0; i < found && !rec; i++) {
-        const pm_photon *q = &recs[c[i].index];
-        if (f3_dot(pm_photon_dir(q), n) < 0.9f) continue;
-        tc->rays.visibility_rays++;
-        if (pm_surface_points_visible(rc->scene, hit->p, ng, pm_photon_pos(q), pm_photon_dir(q))) rec = q;
+    /* The nearest record in view of the hit: a record on the same plane behind a wall (the lit
+     * corridor's floor seen from the dark room's) is nearer than any in a sparse room, and its
+     * normal matches. Candidates in order of distance, each checked by one occlusion ray.
+     * The nearest alone first (a 1-NN search costs about half of a 4-NN one, and it is the
+     * one used at most hits); the other candidates only when it does not serve. */
+    int found = pm_photon_map_knn_surface(d->maps->irradiance, hit->p, n, 1, d->maps->global_radius, PM_ENVELOPE_DISC,
+                                          ks, NULL);
+    if (found < 1) return false;
+    uint32_t first = ks->heap[1].index;
+    if (precomputed_serves(rc, tc, hit, ng, n, &recs[first])) {
+        rec = &recs[first];
+    } else {
+        found = pm_photon_map_knn_surface(d->maps->irradiance, hit->p, n, PM_PRECOMPUTED_CANDIDATES, d->maps->global_radius,
+                                          PM_ENVELOPE_DISC, ks, NULL);
+        pm_knn_entry c[PM_PRECOMPUTED_CANDIDATES];
+        for (int i = 0; i < found; i++) {
+            pm_knn_entry e = ks->heap[i + 1];
+            int j = i;
+            for (; j > 0 && c[j - 1].d2 > e.d2; j--) c[j] = c[j - 1];
+            c[j] = e;
+        }
+        /* the nearest was tested above (the same search metric; the 1-NN keeps it) */
+        for (int i = 0; i < found && !rec; i++) {
+            if (c[i].index == first) continue;
+            if (precomputed_serves(rc, tc, hit, ng, n, &recs[c[i].index])) rec = &recs[c[i].index];
+        }
     }
     if (!rec) return false;
     /* A diffuse BRDF is constant: evaluate it once (at normal incidence) and scale E. */

@@ -81,6 +81,19 @@ static inline void heap_sift(pm_knn_entry *h, int k, int j)
 
 enum { KNN_PLAIN = 0, KNN_SPHERE = 1, KNN_DISC = 2 };
 
+/* pm_region_contains with the sector lookup (an atan2f) only where it matters: rin2 and rout2
+ * are the least and the greatest of the sectors' squared radii, so a photon nearer than the
+ * first is inside whatever its sector and one not nearer than the second is outside (the same
+ * answer, NaN included: outside). */
+static inline bool region_contains(const pm_region *g, float rin2, float rout2, float dx, float dy, float dz)
+{
+    float a = dx * g->s.x + dy * g->s.y + dz * g->s.z, b = dx * g->t.x + dy * g->t.y + dz * g->t.z;
+    float q = a * a + b * b;
+    if (q < rin2) return true;
+    if (!(q < rout2)) return false;
+    return q < g->r2[pm_region_sector(a, b)];
+}
+
 #define INV_DISC_T2 (1.0f / (PM_DISC_THICKNESS * PM_DISC_THICKNESS))
 
 typedef struct {
@@ -91,7 +104,7 @@ typedef struct {
 static inline __attribute__((always_inline)) int knn_core(const pm_photon *restrict ph, uint32_t n, float3 x,
                                                           float3 nrm, int k, float maxd2, pm_knn_entry *restrict heap,
                                                           const int mode, const pm_region *reg,
-                                                          float *r2_out)
+                                                          float rin2, float rout2, float *r2_out)
 {
     const float q[3] = {x.x, x.y, x.z};
     /* The disc region {max(t, |h|/T) < R} lies inside the ball of radius R sqrt(1 + T^2). */
@@ -124,7 +137,7 @@ static inline __attribute__((always_inline)) int knn_core(const pm_photon *restr
             if (!(c_ > 0.0f)) break;                                                                   \
             if (!pm_photon_on_surface(p_, x, nrm)) break;                                              \
         }                                                                                              \
-        if (reg && !pm_region_contains(reg, dx_, dy_, dz_)) break;                                     \
+        if (reg && !region_contains(reg, rin2, rout2, dx_, dy_, dz_)) break;                           \
         pm_knn_entry e_ = {d2_, (idx)};                                                                \
         if (found < k) {                                                                               \
             heap[++found] = e_;                                                                        \
@@ -200,7 +213,7 @@ int pm_photon_map_knn(const pm_photon_map *m, float3 x, int k, float max_radius,
     float rr;
     uint32_t n = m ? m->n : 0;
     s->count = knn_core(n ? m->ph : NULL, n, x, f3s(0.0f), clamp_k(k, s), max_r2(max_radius), s->heap, KNN_PLAIN,
-                        NULL, &rr);
+                        NULL, 0.0f, 0.0f, &rr);
     s->r2 = rr;
     if (r2) *r2 = rr;
     return s->count;
@@ -216,10 +229,22 @@ static inline __attribute__((always_inline)) int knn_envelope(const pm_photon_ma
     const pm_photon *ph = n ? m->ph : NULL;
     k = clamp_k(k, s);
     float md2 = max_r2(max_radius);
+    float rin2 = 0.0f, rout2 = 0.0f;
+    if (reg) {
+        bool nan = false;
+        rin2 = INFINITY, rout2 = -INFINITY;
+        for (int j = 0; j < PM_REGION_SECTORS; j++) {
+            float r = reg->r2[j];
+            nan |= isnan(r);
+            rin2 = r < rin2 ? r : rin2;
+            rout2 = r > rout2 ? r : rout2;
+        }
+        if (nan) rin2 = -INFINITY, rout2 = INFINITY; /* a NaN radius: every photon takes the sector test */
+    }
     if (envelope == PM_ENVELOPE_DISC)
-        s->count = knn_core(ph, n, x, nrm, k, md2, s->heap, KNN_DISC, reg, &rr);
+        s->count = knn_core(ph, n, x, nrm, k, md2, s->heap, KNN_DISC, reg, rin2, rout2, &rr);
     else
-        s->count = knn_core(ph, n, x, nrm, k, md2, s->heap, KNN_SPHERE, reg, &rr);
+        s->count = knn_core(ph, n, x, nrm, k, md2, s->heap, KNN_SPHERE, reg, rin2, rout2, &rr);
     s->r2 = rr;
     if (r2) *r2 = rr;
     return s->count;
