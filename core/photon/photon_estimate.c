@@ -106,14 +106,18 @@ static float hull_area_lower_bound(const float *p, int n)
         {0.0f, -1.0f},          {0.38268343f, -0.92387953f}, {0.70710678f, -0.70710678f},
         {0.92387953f, -0.38268343f}};
     if (n < 3) return 0.0f;
+    /* direction k + H is -direction k: its extreme point is where direction k's projection is
+     * least, so half the dot products give all of them */
+    enum { H = PM_HULL_PROBE_DIRS / 2 };
     int best[PM_HULL_PROBE_DIRS];
-    float bd[PM_HULL_PROBE_DIRS];
-    for (int k = 0; k < PM_HULL_PROBE_DIRS; k++) best[k] = 0, bd[k] = dir[k][0] * p[0] + dir[k][1] * p[1];
+    float hi[H], lo[H];
+    for (int k = 0; k < H; k++) best[k] = best[k + H] = 0, hi[k] = lo[k] = dir[k][0] * p[0] + dir[k][1] * p[1];
     for (int i = 1; i < n; i++) {
         float x = p[2 * i], y = p[2 * i + 1];
-        for (int k = 0; k < PM_HULL_PROBE_DIRS; k++) {
+        for (int k = 0; k < H; k++) {
             float d = dir[k][0] * x + dir[k][1] * y;
-            if (d > bd[k]) bd[k] = d, best[k] = i;
+            if (d > hi[k]) hi[k] = d, best[k] = i;
+            if (d < lo[k]) lo[k] = d, best[k + H] = i;
         }
     }
     /* extreme points of directions in ccw order are hull vertices in ccw order (repeats add 0) */
