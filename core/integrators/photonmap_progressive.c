@@ -66,6 +66,7 @@ typedef struct {
                                         * probe ray saw emission (see edge_row); NULL after */
     int split_pixels, split_top;       /* the most pixels split after a pass, the largest n */
     double split_mean;                 /* the last mean n of the split pixels */
+    pm_scene_near_table *near;         /* a small scene's primitives for the region probes, or NULL */
 } prog_ctx;
 
 typedef struct {
@@ -81,9 +82,11 @@ static rgb brdf(void *ctx, float3 wi_world)
 }
 
 /* The region's ray probe counts the rays it casts (pm_scene_probe: 1 up, 16 tangent, 4 to 8
- * support probes, and 4 bisection steps per support ray where the surface ends). */
+ * support probes, and 4 bisection steps per support ray where the surface ends); it answers
+ * those it can prove from the primitives near the lookup (pm_scene_probe_near: on the Cornell
+ * boxes nearly all) without tracing them, and the regions come out the same. */
 typedef struct {
-    pm_scene_probe cast;
+    pm_scene_probe_near cast;
     float3 x, n; /* the lookup's point and the normal its region was cast for */
 } region_probe_ctx;
 
@@ -91,7 +94,7 @@ typedef struct {
 static bool region_cut(void *ctx, pm_region *reg, float rho)
 {
     region_probe_ctx *p = ctx;
-    return pm_region_cut_support(reg, p->x, p->n, rho, pm_scene_probe_cast, &p->cast);
+    return pm_region_cut_support(reg, p->x, p->n, rho, pm_scene_probe_near_cast, &p->cast);
 }
 
 /* The shrunk-radius estimate described at the top (pm_photon_shrunk.h): reflected radiance
@@ -121,12 +124,16 @@ static rgb prog_estimate(const prog_ctx *c, pm_thread_ctx *tc, const pm_photon_m
      * uses (4 support probes there where the surface goes on past it all around, else up to 8,
      * 4 bisection steps each where the surface ends: pm_region_cut_support) */
     float3 ng = f3_dot(hit->ng, wo) >= 0.0f ? hit->ng : f3_neg(hit->ng);
-    region_probe_ctx pc = {{c->rc->scene, 0}, hit->p, ng};
+    region_probe_ctx pc;
+    pc.x = hit->p;
+    pc.n = ng;
+    float eps = pm_scene_eps(c->rc->scene, hit->p);
+    pm_scene_probe_near_init(&pc.cast, c->rc->scene, c->near, hit->p, ng, max_radius, eps, sqrtf(c->s2) * max_radius);
     pm_region reg;
-    pm_region_probe(&reg, hit->p, ng, max_radius, pm_scene_eps(c->rc->scene, hit->p), false, pm_scene_probe_cast, &pc.cast);
+    pm_region_probe(&reg, hit->p, ng, max_radius, eps, false, pm_scene_probe_near_cast, &pc.cast);
     rgb e = pm_photon_estimate_shrunk_cut(map, hit->p, n, k, max_radius, c->s2, envelope | PM_SHRUNK_SURFACE_AREA, &reg,
                                           region_cut, &pc, brdf, &b, &c->scratch[tc->index]);
-    tc->rays.visibility_rays += pc.cast.rays;
+    tc->rays.visibility_rays += pc.cast.cast.rays;
     return e;
 }
 
@@ -457,6 +464,7 @@ static void cleanup(pm_render_ctx *rc)
     for (int i = 0; i < c->nscratch; i++) pm_knn_scratch_release(&c->scratch[i]);
     free(c->scratch);
     free(c->edge);
+    pm_scene_near_table_free(c->near);
     pm_eye_split_free(&c->split);
     for (int l = 0; l < 5; l++) free(c->sum[l]);
     free(c->odd);
@@ -488,6 +496,7 @@ static pm_status begin(pm_render_ctx *rc, pm_film *film, pm_error *err)
     c->split_on = true;
     c->gather_rays = pm_pm_progressive_gather_rays(ps);
     c->k_global = pm_pm_progressive_k(ps);
+    c->near = pm_scene_near_table_build(rc->scene); /* NULL: a larger scene (the point query) */
     int nthreads = pm_pool_size(rc->pool);
     c->scratch = pm_alloc_lines((size_t)nthreads, sizeof *c->scratch);
     for (int l = 0; l < 5; l++) c->sum[l] = calloc(npx * 3, sizeof(double));

@@ -1,5 +1,6 @@
 /* photon_region_scene.c — lookup regions cut by the scene's geometry and point-to-point
  * visibility for precomputed irradiance (pm_region_scene.h). */
+#include "pm_photon_region.h"
 #include "pm_region_scene.h"
 
 static float probe(void *ctx, float3 o, float3 d, float tmax, float3 *ng)
@@ -38,4 +39,36 @@ bool pm_surface_points_visible(const pm_scene *scene, float3 x, float3 nx, float
     float len = f3_len(ab);
     if (!(len > 0.0f)) return true;
     return !pm_scene_occluded(scene, a, f3_scale(ab, 1.0f / len), len * (1.0f - 1e-4f));
+}
+
+void pm_scene_probe_near_init(pm_scene_probe_near *p, const pm_scene *scene, const pm_scene_near_table *table, float3 x,
+                              float3 n, float rmax, float eps, float rho_max)
+{
+    p->cast.scene = scene;
+    p->cast.rays = 0;
+    p->traced = 0;
+    p->n = n;
+    /* pm_region_probe: the up ray to eps + 2 PM_REGION_LIFT rmax, the tangent rays at the lift
+     * to rmax / cos(pi / M); pm_region_cut_support: probes from rho / cos(2 pi / P) along a
+     * tangent ray at the lift down to PM_REGION_DEPTH rho / cos(pi / P) below x */
+    float lift = fmaxf(PM_REGION_LIFT * rmax, 2.0f * eps), up = eps + 2.0f * PM_REGION_LIFT * rmax;
+    float len = rmax / (float)cos(M_PI / PM_REGION_SECTORS);
+    float rs = rho_max > 0.0f ? rho_max / (float)cos(2.0 * M_PI / PM_REGION_SUPPORT) : 0.0f;
+    float ds = rho_max > 0.0f ? PM_REGION_DEPTH * rho_max / (float)cos(M_PI / PM_REGION_SUPPORT) : 0.0f;
+    float reach = fmaxf(up, fmaxf(sqrtf(len * len + lift * lift), sqrtf(rs * rs + fmaxf(lift, ds) * fmaxf(lift, ds))));
+    pm_scene_near_collect(scene, table, x, n, 1.01f * reach + 4.0f * eps, up + eps, &p->near);
+}
+
+float pm_scene_probe_near_cast(void *ctx, float3 o, float3 d, float tmax, float3 *ng)
+{
+    pm_scene_probe_near *p = ctx;
+    p->cast.rays++;
+    float t;
+    if (f3_dot(d, p->n) <= -(float)PM_NEAR_FACING) { /* a support probe: mostly lands on the surface */
+        if (pm_scene_near_hits_facing(&p->near, o, d, tmax, &t, ng)) return t;
+    } else if (pm_scene_near_misses(&p->near, o, d, tmax)) {
+        return INFINITY;
+    }
+    p->traced++;
+    return probe((void *)p->cast.scene, o, d, tmax, ng);
 }

@@ -7,6 +7,7 @@
 
 #include "pm_photon_map.h"
 #include "pm_scene.h"
+#include "pm_scene_near.h"
 
 /* The region (pm_photon_region.h) around surface point x, n its geometric normal on the side
  * the estimate gathers from, for lookup radius rmax: PM_REGION_SECTORS + 1 rays into scene,
@@ -21,6 +22,28 @@ typedef struct {
     uint64_t rays;
 } pm_scene_probe;
 float pm_scene_probe_cast(void *ctx, float3 o, float3 d, float tmax, float3 *ng);
+/* A pm_scene_probe that answers from the primitives near the lookup point (pm_scene_near.h)
+ * where the answer is provable and traces the ray otherwise (issue 16: the region probes were
+ * most of a progressive pass on the Cornell boxes, and there nearly all of them find nothing).
+ * A tangent or upward ray that provably misses returns INFINITY, exactly what the traced ray
+ * returns; a ray along -n (pm_region_cut_support's and pm_region_probe's support probes) that
+ * provably lands on a surface facing it returns that surface's normal and its distance (the
+ * traced ray stops there or at a nearer surface facing it too): both callers only ask whether
+ * it is within tmax and faces n, which the proof decides alike. So the regions, and the images, are the same bit for bit.
+ * .cast.rays counts every probe asked, proved or traced (the per-pixel cost the eye chains
+ * are sized by reads it, so that stays the same too); .traced counts the rays traced. */
+typedef struct {
+    pm_scene_probe cast; /* first: it is a pm_scene_probe */
+    pm_scene_near near;
+    float3 n;            /* hits are proved only for rays along -n */
+    uint64_t traced;
+} pm_scene_probe_near;
+/* List what lies within the reach of pm_region_probe(x, n, rmax, eps) and of
+ * pm_region_cut_support up to rho_max afterwards (table: pm_scene_near_table_build's, or NULL). */
+void pm_scene_probe_near_init(pm_scene_probe_near *p, const pm_scene *scene, const pm_scene_near_table *table, float3 x,
+                              float3 n, float rmax, float eps, float rho_max);
+float pm_scene_probe_near_cast(void *ctx, float3 o, float3 d, float tmax, float3 *ng);
+
 /* Is surface point p (normal np, on the side it was lit from) in view of surface point x
  * (normal nx)? The segment between the two points, each lifted off its surface, is tested for
  * occlusion, both lifted along their normals by PM_VISIBLE_LIFT times their distance: two
