@@ -1,6 +1,8 @@
 /* photon_region.c — the lookup region cut by what blocks the surface around the query
  * (pm_photon_region.h): sector radii from tangent-plane rays, and the region's exact
  * filter-weighted area. */
+#include <pthread.h>
+
 #include "photon_map_internal.h"
 #include "pm_photon_region.h"
 #include "pm_render.h"
@@ -18,17 +20,36 @@ void pm_region_disc(pm_region *g, float3 n, float rmax)
     for (int j = 0; j < PM_REGION_SECTORS; j++) g->r2[j] = rmax * rmax, g->hit[j] = INFINITY;
 }
 
-float pm_region_ray_length(const pm_region *g) { return g->rmax / (float)cos(0.5 * SECTOR_ANGLE); }
+/* The rays' cosines and sines (as floats), computed once: the same values every call computed
+ * (a sin/cos pair per ray was ~5% of a progressive pass on the Cornell boxes). */
+static float ray_cos[PM_REGION_SECTORS], ray_sin[PM_REGION_SECTORS], half_cos;
+static pthread_once_t ray_once = PTHREAD_ONCE_INIT;
+static void ray_init(void)
+{
+    for (int j = 0; j < PM_REGION_SECTORS; j++) {
+        double a = SECTOR_ANGLE * j;
+        ray_cos[j] = (float)cos(a);
+        ray_sin[j] = (float)sin(a);
+    }
+    half_cos = (float)cos(0.5 * SECTOR_ANGLE);
+}
+
+float pm_region_ray_length(const pm_region *g)
+{
+    pthread_once(&ray_once, ray_init);
+    return g->rmax / half_cos;
+}
 
 float3 pm_region_ray(const pm_region *g, int j)
 {
-    double a = SECTOR_ANGLE * j;
-    return f3_add(f3_scale(g->s, (float)cos(a)), f3_scale(g->t, (float)sin(a)));
+    pthread_once(&ray_once, ray_init);
+    return f3_add(f3_scale(g->s, ray_cos[j]), f3_scale(g->t, ray_sin[j]));
 }
 
 void pm_region_from_hits(pm_region *g, const float *t)
 {
-    const float c = (float)cos(0.5 * SECTOR_ANGLE);
+    pthread_once(&ray_once, ray_init);
+    const float c = half_cos;
     const float len = pm_region_ray_length(g);
     g->bounded = 0;
     for (int j = 0; j < PM_REGION_SECTORS; j++) {
