@@ -60,10 +60,15 @@ typedef struct {
     pm_near_prim store[PM_NEAR_MAX]; /* what the point query found */
 } pm_scene_near;
 
-/* Every primitive of a small scene (at most PM_NEAR_SCAN: the Cornell boxes have 14) prepared
- * once: a scan of them is cheaper than the point query's traversal. NULL for larger scenes (or
- * without memory): then the point query. */
-#define PM_NEAR_SCAN 64
+/* The primitives of a scene's small shapes (at most PM_NEAR_SHAPE triangles: quads, boxes,
+ * analytic shapes; at most PM_NEAR_SCAN in all) prepared once, and every shape's bounds: a
+ * collect with the table scans the shapes whose bounds come near and their primitives, and a
+ * large mesh that comes near only bounds `complete` at its box's distance (a floor beside the
+ * bunny stays provable short of it). Cheaper than the point query and its callbacks, which on
+ * the bench-real scenes cost more than the rays they saved (gap: +34% instructions in the
+ * lookups). NULL when the small shapes hold too many primitives (or without memory). */
+#define PM_NEAR_SHAPE 64
+#define PM_NEAR_SCAN 4096
 typedef struct pm_scene_near_table pm_scene_near_table;
 pm_scene_near_table *pm_scene_near_table_build(const pm_scene *s);
 void pm_scene_near_table_free(pm_scene_near_table *t);

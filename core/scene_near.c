@@ -175,32 +175,65 @@ static bool near_add(const pm_scene *s, pm_scene_near *q, unsigned geom, unsigne
     return true;
 }
 
-/* Small scenes: every primitive's data once (the scan below). */
+/* The scene's small shapes' primitives prepared once, and the bounds of every shape. */
+typedef struct {
+    double lo[3], hi[3];
+    int first, count;            /* its primitives in the table; count < 0: a large mesh, bounds only */
+} near_shape;
+
 struct pm_scene_near_table {
-    int n;
+    int nshapes, n;
+    near_shape *shape;
     pm_near_prim prim[];
 };
 
 pm_scene_near_table *pm_scene_near_table_build(const pm_scene *s)
 {
     int total = 0;
-    for (int i = 0; i < s->nshapes && total <= PM_NEAR_SCAN; i++) total += s->shapes[i].p ? (int)s->shapes[i].ntris : 1;
+    for (int i = 0; i < s->nshapes; i++) {
+        int np = s->shapes[i].p ? (int)s->shapes[i].ntris : 1;
+        if (np <= PM_NEAR_SHAPE) total += np;
+    }
     if (total > PM_NEAR_SCAN) return NULL;
     pm_scene_near_table *t = calloc(1, sizeof *t + (size_t)(total > 0 ? total : 1) * sizeof(pm_near_prim));
     if (!t) return NULL;
+    t->shape = calloc((size_t)(s->nshapes > 0 ? s->nshapes : 1), sizeof *t->shape);
+    if (!t->shape) {
+        free(t);
+        return NULL;
+    }
+    t->nshapes = s->nshapes;
     double x[3] = {0, 0, 0};
     for (int i = 0; i < s->nshapes; i++) {
-        int np = s->shapes[i].p ? (int)s->shapes[i].ntris : 1;
+        const pm_shape *sh = &s->shapes[i];
+        near_shape *ns = &t->shape[i];
+        int np = sh->p ? (int)sh->ntris : 1;
+        for (int k = 0; k < 3; k++) ns->lo[k] = INFINITY, ns->hi[k] = -INFINITY;
+        if (np > PM_NEAR_SHAPE) {
+            ns->count = -1;
+            for (uint32_t v = 0; v < sh->nverts; v++) {
+                double c[3] = {sh->p[v].x, sh->p[v].y, sh->p[v].z};
+                for (int k = 0; k < 3; k++) ns->lo[k] = dmin(ns->lo[k], c[k]), ns->hi[k] = dmax(ns->hi[k], c[k]);
+            }
+            continue;
+        }
+        ns->first = t->n;
+        ns->count = np;
         for (int j = 0; j < np; j++) {
             pm_near_prim *p = &t->prim[t->n++];
             prim_bounds(s, (unsigned)i, (unsigned)j, x, p->lo, p->hi);
             near_prim(s, (unsigned)i, (unsigned)j, p);
+            for (int k = 0; k < 3; k++) ns->lo[k] = dmin(ns->lo[k], p->lo[k]), ns->hi[k] = dmax(ns->hi[k], p->hi[k]);
         }
     }
     return t;
 }
 
-void pm_scene_near_table_free(pm_scene_near_table *t) { free(t); }
+void pm_scene_near_table_free(pm_scene_near_table *t)
+{
+    if (t) free(t->shape);
+    free(t);
+}
 
 typedef struct {
     const pm_scene *s;
@@ -234,7 +267,17 @@ void pm_scene_near_collect(const pm_scene *s, const pm_scene_near_table *t, floa
     q->complete = radius > 0.0f && isfinite(radius) && radius >= min_useful ? radius : 0.0;
     if (!(q->complete > 0.0)) return;
     if (t) {
-        for (int i = 0; i < t->n && q->complete > 0.0; i++) near_add(s, q, 0, 0, &t->prim[i]);
+        for (int i = 0; i < t->nshapes && q->complete > 0.0; i++) {
+            const near_shape *ns = &t->shape[i];
+            double lb = box_dist(q->x, ns->lo, ns->hi);
+            if (!(lb < q->complete)) continue;
+            if (ns->count < 0) { /* a large mesh comes this near: the list is complete only short of it */
+                q->complete = lb;
+                if (q->complete < q->min_useful) q->complete = 0.0;
+                continue;
+            }
+            for (int j = 0; j < ns->count && q->complete > 0.0; j++) near_add(s, q, 0, 0, &t->prim[ns->first + j]);
+        }
     } else {
         struct RTCPointQuery pq;
         pq.x = x.x, pq.y = x.y, pq.z = x.z;

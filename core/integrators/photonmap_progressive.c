@@ -128,7 +128,8 @@ static rgb prog_estimate(const prog_ctx *c, pm_thread_ctx *tc, const pm_photon_m
     pc.x = hit->p;
     pc.n = ng;
     float eps = pm_scene_eps(c->rc->scene, hit->p);
-    pm_scene_probe_near_init(&pc.cast, c->rc->scene, c->near, hit->p, ng, max_radius, eps, sqrtf(c->s2) * max_radius);
+    if (c->near) pm_scene_probe_near_init(&pc.cast, c->rc->scene, c->near, hit->p, ng, max_radius, eps, sqrtf(c->s2) * max_radius);
+    else pc.cast = (pm_scene_probe_near){.cast = {c->rc->scene, 0}}; /* near.complete 0: nothing proved */
     pm_region reg;
     pm_region_probe(&reg, hit->p, ng, max_radius, eps, false, pm_scene_probe_near_cast, &pc.cast);
     rgb e = pm_photon_estimate_shrunk_cut(map, hit->p, n, k, max_radius, c->s2, envelope | PM_SHRUNK_SURFACE_AREA, &reg,
@@ -496,7 +497,7 @@ static pm_status begin(pm_render_ctx *rc, pm_film *film, pm_error *err)
     c->split_on = true;
     c->gather_rays = pm_pm_progressive_gather_rays(ps);
     c->k_global = pm_pm_progressive_k(ps);
-    c->near = pm_scene_near_table_build(rc->scene); /* NULL: a larger scene (the point query) */
+    c->near = pm_scene_near_table_build(rc->scene); /* NULL: every probe traced, as before */
     int nthreads = pm_pool_size(rc->pool);
     c->scratch = pm_alloc_lines((size_t)nthreads, sizeof *c->scratch);
     for (int l = 0; l < 5; l++) c->sum[l] = calloc(npx * 3, sizeof(double));

@@ -11,8 +11,9 @@
  *     extra segments around the point too;
  *   - the regions built with the near probe are the same bit for bit as with traced rays, with
  *     the same probe count, and pm_region_cut_support returns the same;
- *   - on the Cornell box most probes are proved (the shortcut works), on the ball's surface
- *     the query gives up cheaply (it still has to agree). */
+ *   - on the Cornell box most probes are proved (the shortcut works); on the ball the table
+ *     keeps the mesh as bounds only, the point query lists its triangles (both must agree).
+ * Each scene with the prepared table (what progressive photonmap uses) and the point query. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -236,12 +237,13 @@ static void test_box_room(void **state)
 {
     (void)state;
     pm_scene *sc = box_room();
-    tally t = run(sc, f3(0.2f, 0.2f, 0.2f), f3(3.8f, 2.6f, 3.8f), 0.3f, 1500, 12, false);
-    assert_null(pm_scene_near_table_build(sc)); /* 86 triangles: the point query */
+    tally t = run(sc, f3(0.2f, 0.2f, 0.2f), f3(3.8f, 2.6f, 3.8f), 0.3f, 1200, 12, true);
+    tally u = run(sc, f3(0.2f, 0.2f, 0.2f), f3(3.8f, 2.6f, 3.8f), 0.3f, 300, 22, false); /* the point query */
+    assert_true(u.proved > u.asked / 4);
     print_message("box room: %ld lookups, %ld of %ld probes proved (%.1f%%), %ld cut\n", t.queries, t.proved, t.asked,
                   100.0 * (double)t.proved / (double)t.asked, t.cut);
     assert_true(t.queries > 1000);
-    assert_true(t.proved > t.asked / 4);
+    assert_true(t.proved > t.asked / 2);
     assert_true(t.cut > 0);
     pm_scene_free(sc);
 }
@@ -250,10 +252,13 @@ static void test_mesh_ball(void **state)
 {
     (void)state;
     pm_scene *sc = mesh_ball();
-    tally t = run(sc, f3(-3, 0.1f, -3), f3(3, 3, 3), 0.25f, 1500, 13, false);
+    tally t = run(sc, f3(-3, 0.1f, -3), f3(3, 3, 3), 0.25f, 1200, 13, true); /* the ball: bounds only */
+    tally u = run(sc, f3(-3, 0.1f, -3), f3(3, 3, 3), 0.25f, 300, 23, false); /* the point query lists its triangles */
+    assert_true(u.queries > 100);
     print_message("mesh ball: %ld lookups, %ld of %ld probes proved (%.1f%%), %ld cut\n", t.queries, t.proved, t.asked,
                   100.0 * (double)t.proved / (double)t.asked, t.cut);
-    assert_true(t.queries > 500);
+    assert_true(t.queries > 400);
+    assert_true(t.proved > t.asked / 4); /* the floor around it */
     assert_true(t.cut > 0);
     pm_scene_free(sc);
 }
