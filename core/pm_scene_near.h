@@ -72,6 +72,9 @@ typedef struct {
 typedef struct pm_scene_near_table pm_scene_near_table;
 pm_scene_near_table *pm_scene_near_table_build(const pm_scene *s);
 void pm_scene_near_table_free(pm_scene_near_table *t);
+/* Is shape one of the table's small shapes (not a large mesh, where its own neighbouring
+ * triangles leave next to nothing provable and the collect would only cost)? */
+bool pm_scene_near_table_small(const pm_scene_near_table *t, int shape);
 
 /* List the primitives within radius of x (n: the surface's normal there, for the quick test
  * of a segment above everything listed: the tangent and upward probes); min_useful: below this

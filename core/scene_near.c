@@ -229,6 +229,11 @@ pm_scene_near_table *pm_scene_near_table_build(const pm_scene *s)
     return t;
 }
 
+bool pm_scene_near_table_small(const pm_scene_near_table *t, int shape)
+{
+    return t && shape >= 0 && shape < t->nshapes && t->shape[shape].count >= 0;
+}
+
 void pm_scene_near_table_free(pm_scene_near_table *t)
 {
     if (t) free(t->shape);

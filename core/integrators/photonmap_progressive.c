@@ -128,7 +128,7 @@ static rgb prog_estimate(const prog_ctx *c, pm_thread_ctx *tc, const pm_photon_m
     pc.x = hit->p;
     pc.n = ng;
     float eps = pm_scene_eps(c->rc->scene, hit->p);
-    if (c->near) pm_scene_probe_near_init(&pc.cast, c->rc->scene, c->near, hit->p, ng, max_radius, eps, sqrtf(c->s2) * max_radius);
+    if (pm_scene_near_table_small(c->near, hit->shape)) pm_scene_probe_near_init(&pc.cast, c->rc->scene, c->near, hit->p, ng, max_radius, eps, sqrtf(c->s2) * max_radius);
     else pc.cast = (pm_scene_probe_near){.cast = {c->rc->scene, 0}}; /* near.complete 0: nothing proved */
     pm_region reg;
     pm_region_probe(&reg, hit->p, ng, max_radius, eps, false, pm_scene_probe_near_cast, &pc.cast);
