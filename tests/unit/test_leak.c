@@ -208,7 +208,7 @@ static float face_extent(int f, int axis) /* extent of u (axis 0) or v (axis 1) 
     return e[f][axis];
 }
 
-static void add_box(pm_scene_desc *d, float3 lo, float3 hi, int m);
+static void ts_add_box(pm_scene_desc *d, float3 lo, float3 hi, int m);
 
 static void test_box_room_edges(void **state)
 {
@@ -217,12 +217,12 @@ static void test_box_room_edges(void **state)
     memset(&d, 0, sizeof d);
     int m = ts_add_lambert(&d, "white", 0.5f, 0.5f, 0.5f);
     const float w = 0.1f;
-    add_box(&d, f3(-w, -w, -w), f3(RX + w, 0, RZ + w), m);
-    add_box(&d, f3(-w, RY, -w), f3(RX + w, RY + w, RZ + w), m);
-    add_box(&d, f3(-w, 0, -w), f3(0, RY, RZ + w), m);
-    add_box(&d, f3(RX, 0, -w), f3(RX + w, RY, RZ + w), m);
-    add_box(&d, f3(0, 0, -w), f3(RX, RY, 0), m);
-    add_box(&d, f3(0, 0, RZ), f3(RX, RY, RZ + w), m);
+    ts_add_box(&d, f3(-w, -w, -w), f3(RX + w, 0, RZ + w), m);
+    ts_add_box(&d, f3(-w, RY, -w), f3(RX + w, RY + w, RZ + w), m);
+    ts_add_box(&d, f3(-w, 0, -w), f3(0, RY, RZ + w), m);
+    ts_add_box(&d, f3(RX, 0, -w), f3(RX + w, RY, RZ + w), m);
+    ts_add_box(&d, f3(0, 0, -w), f3(RX, RY, 0), m);
+    ts_add_box(&d, f3(0, 0, RZ), f3(RX, RY, RZ + w), m);
     ts_set_camera(&d, f3(1, 1, 1), f3(2, 1, 2), f3(0, 1, 0), 40.0f, 8, 8);
     pm_scene *sc = NULL;
     pm_error err;
@@ -281,13 +281,6 @@ static void test_box_room_edges(void **state)
 
 /* ---- a closed room on a floor that runs on outside, lit only outside ---- */
 
-static void add_box(pm_scene_desc *d, float3 lo, float3 hi, int m)
-{
-    pm_shape_desc *s = ts_add_shape(d, PM_SHAPE_BOX, m);
-    s->prm.min = lo;
-    s->prm.max = hi;
-}
-
 static pm_scene *dark_room(void)
 {
     pm_scene_desc d;
@@ -295,11 +288,11 @@ static pm_scene *dark_room(void)
     int m = ts_add_lambert(&d, "white", 0.8f, 0.8f, 0.8f);
     ts_add_quad(&d, f3(-4, 0, -4), f3(0, 0, 8), f3(8, 0, 0), m); /* the floor, both sides, facing +y */
     const float w = 0.1f;
-    add_box(&d, f3(0, 0, -1 - w), f3(w, 1, 1 + w), m);         /* west wall, the lit side beyond */
-    add_box(&d, f3(2, 0, -1 - w), f3(2 + w, 1, 1 + w), m);     /* east */
-    add_box(&d, f3(w, 0, 1), f3(2, 1, 1 + w), m);              /* north */
-    add_box(&d, f3(w, 0, -1 - w), f3(2, 1, -1), m);            /* south */
-    add_box(&d, f3(0, 1, -1 - w), f3(2 + w, 1 + w, 1 + w), m); /* ceiling */
+    ts_add_box(&d, f3(0, 0, -1 - w), f3(w, 1, 1 + w), m);         /* west wall, the lit side beyond */
+    ts_add_box(&d, f3(2, 0, -1 - w), f3(2 + w, 1, 1 + w), m);     /* east */
+    ts_add_box(&d, f3(w, 0, 1), f3(2, 1, 1 + w), m);              /* north */
+    ts_add_box(&d, f3(w, 0, -1 - w), f3(2, 1, -1), m);            /* south */
+    ts_add_box(&d, f3(0, 1, -1 - w), f3(2 + w, 1 + w, 1 + w), m); /* ceiling */
     ts_add_point_light(&d, f3(-0.6f, 0.7f, 0.0f), f3s(4.0f));
     ts_set_camera(&d, f3(1.6f, 0.7f, 0.0f), f3(0.15f, 0.0f, 0.0f), f3(0, 1, 0), 60.0f, 16, 16);
     pm_scene *s = NULL;

@@ -110,6 +110,13 @@ static inline pm_shape_desc *ts_add_shape(pm_scene_desc *d, pm_shape_type type, 
     if (material >= 0) snprintf(s->prm.material, sizeof s->prm.material, "%s", d->materials[material].name);
     return s;
 }
+/* An axis-aligned box [lo, hi] (analytic). */
+static inline void ts_add_box(pm_scene_desc *d, float3 lo, float3 hi, int material)
+{
+    pm_shape_desc *s = ts_add_shape(d, PM_SHAPE_BOX, material);
+    s->prm.min = lo;
+    s->prm.max = hi;
+}
 static inline void ts_add_sphere(pm_scene_desc *d, float3 c, float r, int material)
 {
     pm_shape_desc *s = ts_add_shape(d, PM_SHAPE_SPHERE, material);
