@@ -40,11 +40,16 @@
  * The choice. Each candidate predicts its relative error at the job, sqrt(noise² + bias²),
  * with a 1-sigma relative uncertainty (the standard errors of the pilot's noise and bias
  * estimates, and a model term for extrapolating a two-pass pilot). path's prediction is the
- * most certain (exactly 1/√samples from its own noise). A photon candidate replaces path only
- * when its AUTO_Z-sigma upper bound is below path's AUTO_Z-sigma lower bound (at most the
- * quieter half of path's pilot window's prediction) — on a scene
+ * most certain (exactly 1/√samples from its own noise); for the choice it is at most the
+ * quieter half of its pilot window's (a firefly caught in a few pixels is no evidence against
+ * path). A photon candidate replaces path only when its predicted gain is significant: the log
+ * of path's prediction over its own is at least AUTO_Z standard deviations of that difference
+ * (the two predictions' relative uncertainties in quadrature: auto_gain_sigmas) — on a scene
  * nobody tuned for, a wrong photon method costs more than a missed small gain — and among
- * those the lowest prediction wins (ties: sppm, then photonmap). */
+ * those the lowest prediction wins (ties: sppm, then photonmap). Until 2026-12-18 it took
+ * each side's own AUTO_Z-sigma bound and asked them not to overlap, a test at up to 2.8 sigma
+ * of the difference; it left progressive photonmap out on bench glass at 5 s (predicted 2.3-3.3x
+ * below path, measured 1.9x) on two seeds of three. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -74,6 +79,21 @@ enum { PILOT_SIDE = 48, MIN_SIDE = 8, PATH_SPP = 4, NCAND = 3 };
 
 static const char *const cand_name[NCAND] = {"path", "sppm", "photonmap"};
 enum { C_PATH = 0, C_SPPM = 1, C_PM = 2 };
+
+double auto_gain_sigmas(double pred, double unc, double ref, double ref_unc)
+{
+    if (!(pred > 0.0) || !(ref > 0.0)) return pred > 0.0 ? -INFINITY : INFINITY;
+    double sd = sqrt(unc * unc + ref_unc * ref_unc);
+    return sd > 0.0 ? log(ref / pred) / sd : (ref > pred ? INFINITY : -INFINITY);
+}
+
+bool auto_halves_disagree(double q0, double q1, double u)
+{
+    double lo = fmin(q0, q1), hi = fmax(q0, q1);
+    if (!(hi > 0.0)) return false;
+    if (!(lo > 0.0)) return true;
+    return log(hi / lo) > AUTO_Z * 2.0 * u;
+}
 
 pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
 {
@@ -236,22 +256,23 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
                                      cd[C_PATH].spp_at, &rim_path);
     double seen_path = c.rim.ran ? auto_rim_mse(&c.rim, AUTO_RIM_PATH, win->x0, win->y0, win->x1, win->y1, psp) / c.m2 : 0.0;
     cd[C_PATH].noise = cd[C_PATH].pred = sqrt(n2_path);
-    /* path: its lower bound. A mean of squared differences is skewed (rare large ones are real
-     * noise, and a small pilot more often misses them than over-counts them): the bound is
-     * multiplicative, not 1 − Z·u (which would reach 0 on the noisiest scenes); the rim term is
-     * counted, not sampled, and is added as it is */
-    cd[C_PATH].pred_hi = sqrt((n2_path - rim_path) / (1.0 + AUTO_Z * u_path) + rim_path);
-    /* ... and a noise estimate that one half of the window does not reproduce is no bound: rare
-     * bright paths (caustics through glass) caught in a few pixels make path look several times
-     * worse than its job will be, so the lower bound is also at most the quieter half's */
+    /* path's prediction for the choice. A noise estimate that one half of the window does not
+     * reproduce is no evidence: rare bright paths (caustics through glass) caught in a few
+     * pixels make path look several times worse than its job will be (bench glass at 20 s: one
+     * half's noise 336x the other's). When the halves differ by more than AUTO_Z standard
+     * deviations of their log ratio (each half's relative standard error is √2 u_path, so the
+     * log ratio's is 2 u_path), the quieter half's prediction is used, with its uncertainty.
+     * Not otherwise: the smaller of two noisy halves reads low by construction. */
+    double path_ref = cd[C_PATH].pred, path_unc = cd[C_PATH].unc;
     if (c.wh >= 2) {
         size_t half = (size_t)(c.wh / 2) * (size_t)c.ww * 3;
         double q0 = auto_msd(pa.img[0], pb.img[0], half, NULL), q1 = auto_msd(pa.img[0] + (n - half), pb.img[0] + (n - half), half, NULL);
         double quiet = sqrt(fmax(0.5 * fmin(q0, q1) / c.m2 - seen_path, 0.0) * law_path + rim_path);
-        if (quiet < cd[C_PATH].pred_hi) {
-            pm_stats_decide(stt, "auto: path's lower bound %.3g from the quieter half of its pilot window (the other half's noise is %.1fx)",
-                            quiet, fmin(q0, q1) > 0.0 ? fmax(q0, q1) / fmin(q0, q1) : 0.0);
-            cd[C_PATH].pred_hi = quiet;
+        double ratio = fmin(q0, q1) > 0.0 ? fmax(q0, q1) / fmin(q0, q1) : INFINITY;
+        if (quiet < path_ref && auto_halves_disagree(q0, q1, u_path)) {
+            pm_stats_decide(stt, "auto: path's prediction for the choice %.3g from the quieter half of its pilot window (the other half's noise is "
+                            "%.1fx, over %.0f sigma)", quiet, ratio, AUTO_Z);
+            path_ref = quiet, path_unc = 0.5 * sqrt(2.0) * u_path;
         }
     }
 
@@ -265,11 +286,12 @@ pm_status pm_auto_choose(pm_render_job *job, pm_error *err)
         for (int k = C_SPPM; k < NCAND; k++) {
             auto_cand *q = &cd[k];
             if (!q->ran || q->skip) continue;
-            /* robust: even at its upper bound it beats path at path's lower bound */
-            if (q->pred_hi >= cd[C_PATH].pred_hi) {
-                snprintf(notes[k - 1], sizeof notes[k - 1], "auto: not %s: its %.0f-sigma upper bound %.3g is not below path's lower "
-                         "bound %.3g (predictions %.3g, path %.3g)", cand_name[k], AUTO_Z, q->pred_hi, cd[C_PATH].pred_hi, q->pred,
-                         cd[C_PATH].pred);
+            /* robust: its predicted gain over path is AUTO_Z sigmas of the two predictions */
+            double z = auto_gain_sigmas(q->pred, q->unc, path_ref, path_unc);
+            if (z < AUTO_Z) {
+                snprintf(notes[k - 1], sizeof notes[k - 1], "auto: not %s: predicted %.3g against path's %.3g, a gain of %.2f sigma "
+                         "(needs %.0f; uncertainties %.0f%%, %.0f%%)", cand_name[k], q->pred, path_ref, z, AUTO_Z, 100.0 * q->unc,
+                         100.0 * path_unc);
                 continue;
             }
             if (q->pred < cd[best].pred) best = k;

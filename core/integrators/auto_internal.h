@@ -45,6 +45,15 @@ enum { AUTO_NL = 5, AUTO_BIAS_BLOCK = 2 /* pixels a side of the blocks bias is m
 #define AUTO_CHAIN_RAY 1.0
 /* a photon method must predict below path by this many sigma of the predictions' uncertainty */
 #define AUTO_Z 2.0
+/* The significance of a candidate's predicted gain over a reference: ln(ref / pred) over the
+ * standard deviation of that log ratio, the two relative 1-sigma uncertainties in quadrature
+ * (independent pilots). +inf when the reference is positive and pred is 0. */
+double auto_gain_sigmas(double pred, double unc, double ref, double ref_unc);
+/* Whether two halves' mean squared differences q0, q1 of one pilot pair differ by more than
+ * AUTO_Z standard deviations of their log ratio, u being the relative standard error of the
+ * whole window's (each half's is √2 u, the log ratio's 2 u): one half then holds noise the
+ * other does not reproduce (a firefly) and path's prediction is the quieter half's. */
+bool auto_halves_disagree(double q0, double q1, double u);
 
 typedef struct {
     float *img[AUTO_NL]; /* beauty and the component layers of the window (NULL: not rendered) */
@@ -77,7 +86,6 @@ typedef struct {
     const char *skip;   /* why it has no prediction */
     double noise, bias; /* relative, at the job */
     double pred;        /* sqrt(noise² + bias²) */
-    double pred_hi;     /* Z-sigma upper bound of pred (path: pred_lo, its lower bound) */
     double unc;         /* 1-sigma relative uncertainty of pred (pilot statistics + model) */
     double spp_at;      /* samples (passes) the job reaches */
     double work;        /* pilot work it took */

@@ -10,7 +10,7 @@
  * job as if bias grew only linearly with the radius (boundary bias and light leaking through
  * walls do; r² would be optimistic) and shrinking with the passes; sd, scaled the same, goes
  * into the prediction's uncertainty, so a candidate whose bias the pilot cannot resolve has
- * to win by more (auto.c compares upper bounds with path's lower bound). At the few passes
+ * to win by more (auto.c tests its gain over path in sigmas of both predictions). At the few passes
  * of a short budget the radius has hardly shrunk: the bias charged is then the initial
  * radius's. photonmap with one set of maps (no budget) does not converge: it is charged with
  * the bound and must bound it below AUTO_PM_BIAS_MAX. */
@@ -53,7 +53,7 @@ static void charge_bias(const auto_bias *b, double k2, double *b2, double *sd_b2
     *sd_b2 = b->sd * k2;
 }
 
-/* pred, its relative uncertainty and its AUTO_Z-sigma upper bound from noise² (relative
+/* pred and its relative uncertainty from noise² (relative
  * standard error u of its estimate) and bias² (with its spread), and the model term. */
 static void combine(auto_cand *o, double n2, double u, double b2, double sd_b2)
 {
@@ -63,7 +63,6 @@ static void combine(auto_cand *o, double n2, double u, double b2, double sd_b2)
     double sd_p2 = sqrt(n2 * u * n2 * u + sd_b2 * sd_b2);
     double r = p2 > 0.0 ? 0.5 * sd_p2 / p2 : 1.0;
     o->unc = sqrt(r * r + MODEL_UNC * MODEL_UNC);
-    o->pred_hi = sqrt(p2 + AUTO_Z * sd_p2) * (1.0 + AUTO_Z * MODEL_UNC);
 }
 
 /* The noise law of a consistent photon method from its 2-pass pilot pair (a, b): the share f

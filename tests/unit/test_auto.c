@@ -21,8 +21,14 @@
  * the band of a farm split); progressive photonmap's eye chains are counted on their own
  * (against a closed form) for their price, and the rim probe's delta share is exact. Only
  * pm_render_resolve runs (it makes the choice); rendering the chosen integrator is tested
- * elsewhere. Run from the repository root (or set PM_SOURCE_DIR). */
+ * elsewhere. The choice rule's statistics: a candidate equal to path in truth, whose and
+ * path's predictions scatter lognormally by their stated uncertainties, is picked at the
+ * normal tail's rate of AUTO_Z sigma (2.3%), and a true 2.5x gain at the bench glass pilot's
+ * uncertainties (39% and 20%) is picked most of the time; two halves of a window with the
+ * same noise are called different at about the two-sided tail's rate, one with a few pixels
+ * of 300x noise always. Run from the repository root (or set PM_SOURCE_DIR). */
 #include <limits.h>
+#include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -33,6 +39,7 @@
 
 #include "pm_proto.h"
 #include "pm_render.h"
+#include "pm_rng.h"
 #include "integrators/auto_internal.h"
 #include "render_fixture.h"
 
@@ -415,6 +422,73 @@ static void test_eye_chain_rays_counted(void **state)
     pm_scene_free((pm_scene *)job.scene);
 }
 
+static uint64_t next64(uint64_t *st)
+{
+    *st += 0x9e3779b97f4a7c15ULL;
+    return pm_mix64(*st);
+}
+
+static double gauss(uint64_t *st)
+{
+    double u1 = ((double)(next64(st) >> 11) + 0.5) / 9007199254740992.0, u2 = (double)(next64(st) >> 11) / 9007199254740992.0;
+    return sqrt(-2.0 * log(u1)) * cos(6.283185307179586 * u2);
+}
+
+static void test_gain_rule_rates(void **state)
+{
+    /* closed form: ln 2 over sqrt(0.3² + 0.4²) */
+    assert_float_equal(auto_gain_sigmas(0.5, 0.3, 1.0, 0.4), log(2.0) / 0.5, 1e-12);
+    assert_true(auto_gain_sigmas(0.0, 0.3, 1.0, 0.4) == INFINITY && auto_gain_sigmas(1.0, 0.3, 0.0, 0.4) == -INFINITY);
+    uint64_t st = 12345;
+    enum { T = 40000 };
+    int false_picks = 0, true_picks = 0;
+    for (int t = 0; t < T; t++) {
+        double sc = 0.39, sp = 0.20;
+        double path = exp(sp * gauss(&st)), cand = exp(sc * gauss(&st)); /* both 1 in truth */
+        false_picks += auto_gain_sigmas(cand, sc, path, sp) >= AUTO_Z;
+        double gain = 0.4 * exp(sc * gauss(&st)); /* 2.5x below path in truth */
+        true_picks += auto_gain_sigmas(gain, sc, path, sp) >= AUTO_Z;
+    }
+    double fr = (double)false_picks / T, tr = (double)true_picks / T;
+    print_message("gain rule: false picks %.4f (normal tail 0.0228), a true 2.5x gain picked %.3f\n", fr, tr);
+    /* binomial sd at 0.0228 over 40000: 0.00075; 4 sd either side */
+    assert_true(fr > 0.0228 - 0.003 && fr < 0.0228 + 0.003);
+    /* P(ln 2.5 + N(0, 0.438) > 2 x 0.438) = Phi((0.916 - 0.876) / 0.438) = 0.536 */
+    assert_true(tr > 0.536 - 0.01 && tr < 0.536 + 0.01);
+}
+
+static void test_halves_rule_rates(void **state)
+{
+    enum { W = 48, H = 48, N = W * H * 3, T = 600 };
+    float *a = malloc(N * sizeof *a), *b = malloc(N * sizeof *b);
+    assert_non_null(a), assert_non_null(b);
+    uint64_t st = 777;
+    int flagged = 0;
+    for (int t = 0; t < T; t++) {
+        for (int i = 0; i < N; i++) a[i] = (float)(1.0 + 0.3 * gauss(&st)), b[i] = (float)(1.0 + 0.3 * gauss(&st));
+        double u;
+        (void)auto_msd(a, b, N, &u);
+        size_t half = N / 2;
+        flagged += auto_halves_disagree(auto_msd(a, b, half, NULL), auto_msd(a + half, b + half, half, NULL), u);
+    }
+    double fr = (double)flagged / T;
+    print_message("halves rule: same noise flagged %.4f (two-sided tail 0.0455)\n", fr);
+    assert_true(fr < 0.0455 + 0.035); /* binomial sd 0.0085 over 600: 4 sd */
+    /* a few pixels in one half with 300x the noise's variance: always flagged */
+    for (int t = 0; t < 20; t++) {
+        for (int i = 0; i < N; i++) a[i] = (float)(1.0 + 0.3 * gauss(&st)), b[i] = (float)(1.0 + 0.3 * gauss(&st));
+        for (int k = 0; k < 30; k++) {
+            int i = (int)(next64(&st) % (N / 2));
+            a[i] = (float)(1.0 + 0.3 * sqrt(300.0) * gauss(&st));
+        }
+        double u;
+        (void)auto_msd(a, b, N, &u);
+        size_t half = N / 2;
+        assert_true(auto_halves_disagree(auto_msd(a, b, half, NULL), auto_msd(a + half, b + half, half, NULL), u));
+    }
+    free(a), free(b);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -429,6 +503,8 @@ int main(void)
         cmocka_unit_test(test_pilot_cost_under_cap),
         cmocka_unit_test(test_choice_independent_of_threads),
         cmocka_unit_test(test_eye_chain_rays_counted),
+        cmocka_unit_test(test_gain_rule_rates),
+        cmocka_unit_test(test_halves_rule_rates),
     };
     return cmocka_run_group_tests(tests, rf_setup, rf_teardown);
 }
