@@ -208,8 +208,6 @@ static float face_extent(int f, int axis) /* extent of u (axis 0) or v (axis 1) 
     return e[f][axis];
 }
 
-static void ts_add_box(pm_scene_desc *d, float3 lo, float3 hi, int m);
-
 static void test_box_room_edges(void **state)
 {
     (void)state;
@@ -217,12 +215,7 @@ static void test_box_room_edges(void **state)
     memset(&d, 0, sizeof d);
     int m = ts_add_lambert(&d, "white", 0.5f, 0.5f, 0.5f);
     const float w = 0.1f;
-    ts_add_box(&d, f3(-w, -w, -w), f3(RX + w, 0, RZ + w), m);
-    ts_add_box(&d, f3(-w, RY, -w), f3(RX + w, RY + w, RZ + w), m);
-    ts_add_box(&d, f3(-w, 0, -w), f3(0, RY, RZ + w), m);
-    ts_add_box(&d, f3(RX, 0, -w), f3(RX + w, RY, RZ + w), m);
-    ts_add_box(&d, f3(0, 0, -w), f3(RX, RY, 0), m);
-    ts_add_box(&d, f3(0, 0, RZ), f3(RX, RY, RZ + w), m);
+    ts_box_room(&d, RX, RY, RZ, w, m);
     ts_set_camera(&d, f3(1, 1, 1), f3(2, 1, 2), f3(0, 1, 0), 40.0f, 8, 8);
     pm_scene *sc = NULL;
     pm_error err;

@@ -63,12 +63,7 @@ static pm_scene *box_room(void)
     memset(&d, 0, sizeof d);
     int m = ts_add_lambert(&d, "white", 0.5f, 0.5f, 0.5f);
     const float w = 0.1f, X = 4.0f, Y = 2.8f, Z = 4.0f;
-    ts_add_box(&d, f3(-w, -w, -w), f3(X + w, 0, Z + w), m);
-    ts_add_box(&d, f3(-w, Y, -w), f3(X + w, Y + w, Z + w), m);
-    ts_add_box(&d, f3(-w, 0, -w), f3(0, Y, Z + w), m);
-    ts_add_box(&d, f3(X, 0, -w), f3(X + w, Y, Z + w), m);
-    ts_add_box(&d, f3(0, 0, -w), f3(X, Y, 0), m);
-    ts_add_box(&d, f3(0, 0, Z), f3(X, Y, Z + w), m);
+    ts_box_room(&d, X, Y, Z, w, m);
     ts_add_box(&d, f3(1.0f, 0.0f, 1.0f), f3(1.6f, 0.5f, 1.4f), m);                      /* a low block */
     ts_add_quad(&d, f3(2.2f, 0.3f, 2.0f), f3(1.1f, 0.37f, 0.2f), f3(-0.15f, 0.6f, 1.3f), m); /* tilted */
     ts_set_camera(&d, f3(2, 1.4f, 2), f3(2, 1.4f, 3), f3(0, 1, 0), 40.0f, 8, 8);

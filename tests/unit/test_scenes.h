@@ -117,6 +117,17 @@ static inline void ts_add_box(pm_scene_desc *d, float3 lo, float3 hi, int materi
     s->prm.min = lo;
     s->prm.max = hi;
 }
+/* A closed room [0, X] x [0, Y] x [0, Z] (floor at y = 0): six boxes of thickness w, the floor
+ * and ceiling overlapping the walls at the edges so no crack lets light through. */
+static inline void ts_box_room(pm_scene_desc *d, float X, float Y, float Z, float w, int material)
+{
+    ts_add_box(d, f3(-w, -w, -w), f3(X + w, 0, Z + w), material);
+    ts_add_box(d, f3(-w, Y, -w), f3(X + w, Y + w, Z + w), material);
+    ts_add_box(d, f3(-w, 0, -w), f3(0, Y, Z + w), material);
+    ts_add_box(d, f3(X, 0, -w), f3(X + w, Y, Z + w), material);
+    ts_add_box(d, f3(0, 0, -w), f3(X, Y, 0), material);
+    ts_add_box(d, f3(0, 0, Z), f3(X, Y, Z + w), material);
+}
 static inline void ts_add_sphere(pm_scene_desc *d, float3 c, float r, int material)
 {
     pm_shape_desc *s = ts_add_shape(d, PM_SHAPE_SPHERE, material);
