@@ -425,7 +425,8 @@ def equal_methods(quick):
          ("photonmap, no irradiance cache", "photonmap", ["render.irradiance_cache.enabled=false"]),
          ("photonmap, no precomputed irradiance", "photonmap", ["render.final_gather.precomputed=false"]),
          ("photonmap+adaptive", "photonmap", ["render.adaptive.enabled=true", "render.adaptive.min_spp=16",
-                                              "render.adaptive.step=8"])]
+                                              "render.adaptive.step=8"]),
+         ("auto", "auto", [])]  # the default: what a job that names no integrator gets
     return m
 
 
