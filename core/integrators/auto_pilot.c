@@ -140,15 +140,18 @@ double auto_msd(const float *a, const float *b, size_t n, double *rel_se)
  * matters on a scene nobody tuned for is energy (light leaking through walls, dark corners),
  * which is smooth at that scale, while the per-pixel noise of the path reference falls bs²
  * times. sys = e2 − the noise of both means (each from its own pair's spread at block scale);
- * sd its 1-sigma standard error (the spread of the blocks' squared differences and of the
- * noise estimates subtracted); hi = e2 − the candidate's own noise + 2σ, which trusts no
+ * sd its 1-sigma standard error, from the spread of the blocks' own estimates e − d − r (their
+ * squared difference less both noise terms: a firefly in path's pair is in its mean's
+ * difference and in its spread alike and cancels there, while adding the three terms'
+ * standard errors in quadrature, as until 2026-12-18, counted it twice and as if independent);
+ * hi = e2 − the candidate's own noise + 2σ, which trusts no
  * estimate of the reference's noise (heavy-tailed where path tracing struggles). */
 void auto_bias_vs(const float *a, const float *b, const float *pa, const float *pb, int w, int h, int bs, double m2,
                   auto_bias *out)
 {
     int bw = w / bs > 0 ? w / bs : 1, bh = h / bs > 0 ? h / bs : 1;
     if (w < bs || h < bs) bs = 1, bw = w, bh = h;
-    double s_e = 0.0, s_e2 = 0.0, s_d = 0.0, s_d2 = 0.0, s_r = 0.0, s_r2 = 0.0;
+    double s_e = 0.0, s_e2 = 0.0, s_d = 0.0, s_r = 0.0, s_v = 0.0, s_v2 = 0.0;
     size_t nb = 0;
     double inv = 1.0 / ((double)bs * bs);
     for (int by = 0; by < bh; by++)
@@ -163,15 +166,14 @@ void auto_bias_vs(const float *a, const float *b, const float *pa, const float *
                     }
                 A *= inv, D *= inv, R *= inv, E *= inv;
                 double e = (A - R) * (A - R), d = 0.25 * D * D, r = 0.25 * E * E; /* d, r: noise of A, R */
-                s_e += e, s_e2 += e * e, s_d += d, s_d2 += d * d, s_r += r, s_r2 += r * r;
+                s_e += e, s_e2 += e * e, s_d += d, s_r += r, s_v += e - d - r, s_v2 += (e - d - r) * (e - d - r);
                 nb++;
             }
     double N = (double)nb;
     double e2 = s_e / N, nd = s_d / N, nr = s_r / N;
-    double se_e = sqrt(fmax(s_e2 / N - e2 * e2, 0.0) / N), se_d = sqrt(fmax(s_d2 / N - nd * nd, 0.0) / N),
-           se_r = sqrt(fmax(s_r2 / N - nr * nr, 0.0) / N);
+    double se_e = sqrt(fmax(s_e2 / N - e2 * e2, 0.0) / N), mv = s_v / N;
     out->sys = (e2 - nd - nr) / m2;
-    out->sd = sqrt(se_e * se_e + se_d * se_d + se_r * se_r) / m2;
+    out->sd = sqrt(fmax(s_v2 / N - mv * mv, 0.0) / N) / m2;
     out->hi = (e2 - nd + 2.0 * se_e) / m2;
     /* the noise estimates overshoot the difference itself: they are not to be trusted (heavy
      * tails), and the only bound is the raw difference */

@@ -489,6 +489,42 @@ static void test_halves_rule_rates(void **state)
     free(a), free(b);
 }
 
+/* auto_bias_vs's standard error against the spread of its estimate over independent trials:
+ * a candidate pair with a 2% bias and its own noise against path's pair whose noise has rare
+ * bright samples (fireflies: light seen through glass) in 1 pixel of 200. The stated sd (its
+ * rms over the trials: with heavy tails most trials see none of the rare pairs of fireflies
+ * that make the spread) must be the estimate's real spread within 30%, and the estimates'
+ * mean the squared bias; the old sd (the three terms' standard errors in quadrature) was
+ * 5.1x the spread here (1.01x now). */
+static void test_bias_sd_calibrated(void **state)
+{
+    enum { W = 24, H = 24, N = W * H * 3, T = 400 };
+    float *a = malloc(N * sizeof *a), *b = malloc(N * sizeof *b), *pa = malloc(N * sizeof *pa), *pb = malloc(N * sizeof *pb);
+    assert_true(a && b && pa && pb);
+    uint64_t st = 4242;
+    double s = 0.0, s2 = 0.0, sds = 0.0, sd2s = 0.0;
+    for (int t = 0; t < T; t++) {
+        for (int i = 0; i < N; i++) {
+            a[i] = (float)(1.02 + 0.05 * gauss(&st)), b[i] = (float)(1.02 + 0.05 * gauss(&st));
+            for (int k = 0; k < 2; k++) {
+                double v = 1.0 + 0.1 * gauss(&st);
+                if (next64(&st) % 200 == 0) v += 20.0 * (double)(next64(&st) >> 11) / 9007199254740992.0; /* a firefly, mean 10 */
+                (k ? pb : pa)[i] = (float)v;
+            }
+        }
+        /* the fireflies' mean (0.05) is part of path's mean: the bias is against it */
+        auto_bias bs;
+        auto_bias_vs(a, b, pa, pb, W, H, AUTO_BIAS_BLOCK, 1.0, &bs);
+        s += bs.sys, s2 += bs.sys * bs.sys, sds += bs.sd, sd2s += bs.sd * bs.sd;
+    }
+    double mean = s / T, spread = sqrt(fmax(s2 / T - mean * mean, 0.0)), sd = sqrt(sd2s / T);
+    double truth = (1.02 - 1.05) * (1.02 - 1.05); /* path's mean 1 + 0.005 x 10 */
+    print_message("bias: mean %.3g (truth %.3g), spread %.3g, stated sd rms %.3g (ratio %.2f), mean %.3g\n", mean, truth, spread, sd, sd / spread, sds / T);
+    assert_true(sd > 0.7 * spread && sd < 1.3 * spread);
+    assert_true(fabs(mean - truth) < 4.0 * spread / sqrt((double)T) + 1e-5);
+    free(a), free(b), free(pa), free(pb);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -505,6 +541,7 @@ int main(void)
         cmocka_unit_test(test_eye_chain_rays_counted),
         cmocka_unit_test(test_gain_rule_rates),
         cmocka_unit_test(test_halves_rule_rates),
+        cmocka_unit_test(test_bias_sd_calibrated),
     };
     return cmocka_run_group_tests(tests, rf_setup, rf_teardown);
 }
