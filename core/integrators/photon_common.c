@@ -6,6 +6,7 @@
 #include "pm_light.h"
 #include "pm_sampling.h"
 #include "photon_common.h"
+#include "photon/pm_region_near.h"
 #include "photon/pm_region_scene.h"
 
 /* precomputed-irradiance records tried, nearest first, for one in view of the hit */
@@ -59,7 +60,8 @@ rgb pm_pm_estimate(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_m
     const pm_pm_data *d = rc->data;
     if (d->maps && map == d->maps->caustic)
         return estimate_in(rc, tc, map, k, radius, hit, sh, NULL);
-    pm_region_of_scene(&reg, rc->scene, hit->p, gather_side_normal(hit, sh), radius, PM_PM_SUPPORT);
+    pm_region_of_scene_near(&reg, rc->scene, d->near, pm_scene_near_table_small(d->near, hit->shape), hit->p,
+                            gather_side_normal(hit, sh), radius, PM_PM_SUPPORT, NULL);
     tc->rays.visibility_rays += PM_REGION_SECTORS + 1;
     return estimate_in(rc, tc, map, k, radius, hit, sh, &reg);
 }
@@ -71,7 +73,9 @@ rgb pm_pm_estimate_gather(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_p
      * PM_REGION_BISECT) more rays, too many per gather ray (measured on the gap scene: the
      * irradiance-cache fill took 4x as long) */
     pm_region reg;
-    pm_region_of_scene(&reg, rc->scene, hit->p, gather_side_normal(hit, sh), radius, false);
+    const pm_pm_data *d = rc->data;
+    pm_region_of_scene_near(&reg, rc->scene, d->near, pm_scene_near_table_small(d->near, hit->shape), hit->p,
+                            gather_side_normal(hit, sh), radius, false, NULL);
     tc->rays.visibility_rays += PM_REGION_SECTORS + 1;
     return estimate_in(rc, tc, map, k, radius, hit, sh, &reg);
 }
@@ -99,14 +103,34 @@ static int shadow_visibility(const pm_render_ctx *rc, pm_thread_ctx *tc, const p
     return -1;
 }
 
+/* The primitives near a precomputed lookup, listed at its first occlusion test (on the small
+ * shapes of the near table only): the segments they provably leave clear need no ray
+ * (pm_surface_points_visible_near; the same answers). */
+typedef struct {
+    int state; /* 0: not listed yet, 1: listed, -1: not listed (every segment traced) */
+    pm_scene_near q;
+} precomputed_near;
+
 /* Does record q serve the hit: its normal agrees (cos > 0.9) and it is in view (one occlusion
- * ray, counted)? */
+ * test, counted as a ray whether proved or traced)? */
 static bool precomputed_serves(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit *hit, float3 ng, float3 n,
-                               const pm_photon *q)
+                               const pm_photon *q, precomputed_near *pn)
 {
     if (f3_dot(pm_photon_dir(q), n) < 0.9f) return false;
     tc->rays.visibility_rays++;
-    return pm_surface_points_visible(rc->scene, hit->p, ng, pm_photon_pos(q), pm_photon_dir(q));
+    const pm_pm_data *d = rc->data;
+    if (pn->state == 0) {
+        pn->state = -1;
+        if (pm_scene_near_table_small(d->near, hit->shape)) {
+            /* the records lie within r in the tangent plane and 0.2 r off it (the disc search) */
+            float r = 1.02f * d->maps->global_radius;
+            pm_scene_near_collect(rc->scene, d->near, hit->p, ng, pm_surface_points_near_reach(rc->scene, hit->p, r), 0.25f * r,
+                                  &pn->q);
+            pn->state = 1;
+        }
+    }
+    return pm_surface_points_visible_near(rc->scene, pn->state > 0 ? &pn->q : NULL, hit->p, ng, pm_photon_pos(q),
+                                          pm_photon_dir(q), NULL);
 }
 
 bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit *hit, const pm_shade *sh, rgb *out)
@@ -128,7 +152,9 @@ bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit 
                                           ks, NULL);
     if (found < 1) return false;
     uint32_t first = ks->heap[1].index;
-    if (precomputed_serves(rc, tc, hit, ng, n, &recs[first])) {
+    precomputed_near pn;
+    pn.state = 0;
+    if (precomputed_serves(rc, tc, hit, ng, n, &recs[first], &pn)) {
         rec = &recs[first];
     } else {
         found = pm_photon_map_knn_surface(d->maps->irradiance, hit->p, n, PM_PRECOMPUTED_CANDIDATES, d->maps->global_radius,
@@ -143,7 +169,7 @@ bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit 
         /* the nearest was tested above (the same search metric; the 1-NN keeps it) */
         for (int i = 0; i < found && !rec; i++) {
             if (c[i].index == first) continue;
-            if (precomputed_serves(rc, tc, hit, ng, n, &recs[c[i].index])) rec = &recs[c[i].index];
+            if (precomputed_serves(rc, tc, hit, ng, n, &recs[c[i].index], &pn)) rec = &recs[c[i].index];
         }
     }
     if (!rec) return false;
@@ -302,6 +328,12 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
         pm_stats_decide(st, "shadow photons decide visibility where unambiguous (%zu photons)",
                         pm_photon_map_count(d->maps->shadow));
     }
+    /* the region rays' near table: the one the irradiance records were built with, else one
+     * built once here (a scan of the scene's shapes; cheap against one region's rays) */
+    if (d->maps && d->use_global) {
+        d->near = d->maps->near;
+        if (!d->near) d->near = d->near_own = pm_scene_near_table_build(scene);
+    }
     int kmax = ps->estimate > ps->caustic_estimate ? ps->estimate : ps->caustic_estimate;
     if (ps->shadow_estimate > kmax) kmax = ps->shadow_estimate;
     if (rc->settings->fg_guide_photons > kmax) kmax = rc->settings->fg_guide_photons;
@@ -322,6 +354,7 @@ void pm_pm_cleanup(pm_render_ctx *rc)
     for (int i = 0; i < d->nscratch; i++) pm_knn_scratch_release(&d->scratch[i]);
     free(d->scratch);
     pm_ic_free(d->ic);
+    pm_scene_near_table_free(d->near_own);
     free(d);
     rc->data = NULL;
 }

@@ -18,6 +18,10 @@ typedef struct {
     bool glossy;                   /* photonmap: some shape is glossy without a diffuse lobe (metal) */
     /* photonmap: diffuse final-gather hits, and those passed (too close: photonmap.c) */
     _Atomic uint64_t fg_hits, fg_close;
+    /* the scene's small shapes for the estimates' region rays (pm_region_near.h): the maps'
+     * (built with the irradiance records), else near_own, built here; NULL: all traced */
+    const struct pm_scene_near_table *near;
+    struct pm_scene_near_table *near_own;
 } pm_pm_data;
 
 /* A surface final gathering passes instead of reading the global map there: a glossy lobe and

@@ -37,13 +37,14 @@
 #include "pm_sampling.h"
 #include "pm_integrator.h"
 #include "photon/pm_photon_region.h"
-#include "photon/pm_region_scene.h"
+#include "photon/pm_region_near.h"
 
 typedef struct {
     /* this pass's visible point */
     float3 p, n, wo;     /* wo: world direction toward the eye */
     float3 ng;           /* geometric normal on the side of wo */
     const pm_material *mat;
+    int shape;           /* the shape it lies on (pm_hit.shape) */
     pm_shade sh;
     rgb beta;
     bool valid, through_specular;
@@ -62,6 +63,7 @@ typedef struct {
     const pm_photon_map *map;
     float alpha;
     bool black;          /* the lights emit no power: no photon passes */
+    pm_scene_near_table *near; /* the small shapes for the regions' rays (pm_region_near.h), or NULL */
 } sppm_ctx;
 
 /* The eye pass's chain: emission seen and direct light at the visible point go to the
@@ -92,6 +94,7 @@ static pm_chain_next eye_visible(void *ctx, pm_sampler *s, const pm_hit *hit, co
     sp->wo = wo;
     sp->ng = f3_dot(hit->ng, wo) >= 0.0f ? hit->ng : f3_neg(hit->ng);
     sp->mat = hit->mat;
+    sp->shape = hit->shape;
     sp->sh = *sh;
     sp->beta = beta;
     sp->through_specular = spec;
@@ -163,9 +166,11 @@ static void gather_row(void *ctx, int64_t row, int thread_index)
             unsigned fl = pm_material_flags(sp->mat);
             bool glossy_only = ((fl & PM_BSDF_GLOSSY) && !(fl & PM_BSDF_DIFFUSE)) || c->rc->settings->sppm.no_region;
             if (!glossy_only) {
-                pm_scene_probe pc = {c->rc->scene, 0}; /* counts its rays (pm_region_scene.h) */
-                pm_region_probe(&reg, sp->p, sp->ng, R, pm_scene_eps(c->rc->scene, sp->p), true, pm_scene_probe_cast, &pc);
-                c->rc->threads[thread_index].rays.visibility_rays += pc.rays;
+                /* the rays the primitives near the point decide are not traced (the same region:
+                 * pm_region_near.h); every ray asked is counted, as before */
+                c->rc->threads[thread_index].rays.visibility_rays +=
+                    pm_region_of_scene_near(&reg, c->rc->scene, c->near, pm_scene_near_table_small(c->near, sp->shape), sp->p,
+                                            sp->ng, R, true, NULL);
             }
             if (!glossy_only && reg.bounded) {
                 g.reg = &reg;
@@ -220,8 +225,9 @@ static pm_status begin(pm_render_ctx *rc, pm_film *film, pm_error *err)
         free(px);
         return pm_error_set(err, PM_ERR_NOMEM, "render", "out of memory for %zu pixels", npx);
     }
-    *c = (sppm_ctx){rc, film, px, 0, NULL, rs->sppm.alpha, false};
+    *c = (sppm_ctx){rc, film, px, 0, NULL, rs->sppm.alpha, false, NULL};
     rc->data = c;
+    c->near = pm_scene_near_table_build(scene); /* once per render; NULL: every region ray traced */
     uint64_t per_pass = rs->sppm.photons_per_pass;
     float r0 = rs->sppm.initial_radius;
     if (!(r0 > 0.0f)) {
@@ -268,7 +274,10 @@ static pm_status pass(pm_render_ctx *rc, pm_film *film, int pass, int64_t deadli
 static void cleanup(pm_render_ctx *rc)
 {
     sppm_ctx *c = rc->data;
-    if (c) free(c->px);
+    if (c) {
+        free(c->px);
+        pm_scene_near_table_free(c->near);
+    }
     free(c);
     rc->data = NULL;
 }

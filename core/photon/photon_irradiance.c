@@ -6,12 +6,13 @@
 #include <stdlib.h>
 
 #include "photon_trace_internal.h"
-#include "pm_region_scene.h"
+#include "pm_region_near.h"
 
 /* Irradiance at every stride-th global photon, computed in parallel from the finished map. */
 typedef struct {
     const pm_photon_map *global;
     const pm_scene *scene;
+    const pm_scene_near_table *near;
     const raw_vec *raw;
     int stride;
     const pm_photon_settings *ps;
@@ -29,8 +30,11 @@ static void irradiance_chunk(void *ctx, int64_t item, int thread_index)
     for (size_t j = (size_t)item * IRR_CHUNK; j < c->n && j < (size_t)(item + 1) * IRR_CHUNK; j++) {
         const raw_photon *r = &c->raw->v[j * (size_t)c->stride];
         float3 x = f3(r->pos[0], r->pos[1], r->pos[2]);
-        pm_region reg; /* the photons on this side of any wall (pm_region_scene.h) */
-        pm_region_of_scene(&reg, c->scene, x, r->n, c->radius, false);
+        /* the photons on this side of any wall (pm_region_scene.h): the rays the primitives
+         * near x decide are not traced (pm_region_near.h; the same region). A raw photon does
+         * not know its shape: always listed (on a large mesh the list stops at its bounds) */
+        pm_region reg;
+        pm_region_of_scene_near(&reg, c->scene, c->near, true, x, r->n, c->radius, false, NULL);
         rgb e = pm_photon_irradiance_region(c->global, x, r->n, c->ps->estimate, c->radius,
                                             c->ps->envelope | PM_ESTIMATE_K_MINUS_1, c->ps->filter, c->ps->cone_k, &reg,
                                             &c->scratch[thread_index]);
@@ -43,7 +47,7 @@ static void irradiance_chunk(void *ctx, int64_t item, int thread_index)
          * tests/unit/test_sparse_records.c read +3.2% with it counted, +0.3% without). */
         if (c->ps->sparse_support && c->scratch[thread_index].count < c->ps->estimate) {
             pm_region sup;
-            pm_region_of_scene(&sup, c->scene, x, r->n, c->radius, true);
+            pm_region_of_scene_near(&sup, c->scene, c->near, true, x, r->n, c->radius, true, NULL);
             e = pm_photon_irradiance_region(c->global, x, r->n, c->ps->estimate, c->radius,
                                             c->ps->envelope | PM_ESTIMATE_K_MINUS_1, c->ps->filter, c->ps->cone_k, &sup,
                                             &c->scratch[thread_index]);
@@ -55,11 +59,11 @@ static void irradiance_chunk(void *ctx, int64_t item, int thread_index)
     }
 }
 
-pm_photon_map *pm_irradiance_build(const pm_photon_map *global, const pm_scene *scene, const raw_vec *raw,
-                                   const pm_photon_settings *ps, float radius, pm_pool *pool)
+pm_photon_map *pm_irradiance_build(const pm_photon_map *global, const pm_scene *scene, const pm_scene_near_table *near,
+                                   const raw_vec *raw, const pm_photon_settings *ps, float radius, pm_pool *pool)
 {
     int stride = ps->irradiance_stride;
-    irr_ctx c = {global, scene, raw, stride, ps, radius, NULL, raw->n / (size_t)stride, NULL};
+    irr_ctx c = {global, scene, near, raw, stride, ps, radius, NULL, raw->n / (size_t)stride, NULL};
     int nt = pm_pool_size(pool);
     c.out = malloc((c.n ? c.n : 1) * sizeof *c.out);
     c.scratch = pm_alloc_lines((size_t)nt, sizeof *c.scratch);

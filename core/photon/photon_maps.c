@@ -55,6 +55,7 @@ void pm_photon_maps_free(struct pm_photon_maps *m)
     pm_photon_map_free(m->importons);
     pm_photon_map_free(m->global);
     pm_photon_map_free(m->caustic);
+    pm_scene_near_table_free(m->near);
     free(m);
 }
 
@@ -228,7 +229,8 @@ pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *
     pm_photon_maps_radii(m, scene, ps, gv.n, cv.n);
     if (m->global && ps->irradiance_stride > 0) {
         if (progress) pm_progress_set_phase(progress, PM_PHASE_PREPROCESS);
-        m->irradiance = pm_irradiance_build(m->global, scene, &gv, ps, m->global_radius, pool);
+        m->near = pm_scene_near_table_build(scene); /* NULL: every region ray traced */
+        m->irradiance = pm_irradiance_build(m->global, scene, m->near, &gv, ps, m->global_radius, pool);
         if (!m->irradiance) {
             st = pm_error_set(err, PM_ERR_NOMEM, "", "out of memory precomputing irradiance");
             goto fail;

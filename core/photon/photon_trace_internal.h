@@ -7,6 +7,7 @@
 #include "pm_integrator.h"
 #include "pm_light.h"
 #include "pm_photon_trace.h"
+#include "pm_scene_near.h"
 
 /* Emitted photons per batch (one pool item). */
 enum { PM_PHOTON_BATCH = 2048 };
@@ -88,9 +89,10 @@ pm_status pm_importons_build(const pm_scene *scene, const pm_photon_settings *ps
 float pm_importons_area(const pm_photon_map *imp, pm_knn_scratch *ks);
 
 /* photon_irradiance.c: precomputed irradiance at every stride-th global photon (NULL when
- * out of memory). */
-pm_photon_map *pm_irradiance_build(const pm_photon_map *global, const pm_scene *scene, const raw_vec *raw,
-                                   const pm_photon_settings *ps, float radius, pm_pool *pool);
+ * out of memory); near: the scene's near table (pm_scene_near.h) the records' region rays are
+ * answered from where provable, or NULL (all traced). */
+pm_photon_map *pm_irradiance_build(const pm_photon_map *global, const pm_scene *scene, const pm_scene_near_table *near,
+                                   const raw_vec *raw, const pm_photon_settings *ps, float radius, pm_pool *pool);
 
 /* photon_radius.c: the lookup-radius heuristics. */
 /* The distance from an importon within which photons are kept (the global lookup radius the

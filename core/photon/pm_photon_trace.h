@@ -52,6 +52,11 @@ struct pm_photon_maps {
     float global_radius;       /* lookup radii resolved from the settings and the scene */
     float caustic_radius;
     double trace_s, build_s, importon_s;
+    /* The scene's small shapes (pm_scene_near.h) the irradiance records' regions were cast
+     * through, kept for the integrators' region rays (photon_common.c): built once with the
+     * maps. NULL without records, when the scene has too many small primitives, or after a
+     * load from a file. */
+    struct pm_scene_near_table *near;
 };
 
 typedef struct {

@@ -1,0 +1,65 @@
+/* photon_region_near.c — lookup regions cast through the primitives near the lookup
+ * (pm_region_near.h). */
+#include "pm_photon_region.h"
+#include "pm_region_near.h"
+
+uint64_t pm_region_of_scene_near(pm_region *g, const pm_scene *scene, const pm_scene_near_table *table, bool use_near,
+                                 float3 x, float3 n, float rmax, bool support, uint64_t *traced)
+{
+    float eps = pm_scene_eps(scene, x);
+    pm_scene_probe_near p;
+    if (!table || !use_near || !(rmax > 0.0f) || isinf(rmax)) {
+        pm_scene_probe pc = {scene, 0};
+        pm_region_probe(g, x, n, rmax, eps, support, pm_scene_probe_cast, &pc);
+        if (traced) *traced = pc.rays;
+        return pc.rays;
+    }
+    if (!support) {
+        pm_scene_probe_near_init(&p, scene, table, x, n, rmax, eps, 0.0f);
+    } else {
+        /* pm_region_probe's reach (pm_scene_probe_near_init's for the up and tangent rays): the
+         * up ray to eps + 2 PM_REGION_LIFT rmax; the tangent rays at a lift h of at most
+         * max(PM_REGION_LIFT rmax, 2 eps) to len = rmax / cos(pi / M); its support probes from
+         * h above x at rho < len down to PM_REGION_DEPTH rho below x */
+        p.cast.scene = scene;
+        p.cast.rays = 0;
+        p.traced = 0;
+        p.n = n;
+        float lift = fmaxf(PM_REGION_LIFT * rmax, 2.0f * eps), up = eps + 2.0f * PM_REGION_LIFT * rmax;
+        float len = rmax / (float)cos(M_PI / PM_REGION_SECTORS);
+        float h = fmaxf(lift, PM_REGION_DEPTH * len);
+        float reach = fmaxf(up, sqrtf(len * len + h * h));
+        pm_scene_near_collect(scene, table, x, n, 1.01f * reach + 4.0f * eps, up + eps, &p.near);
+    }
+    pm_region_probe(g, x, n, rmax, eps, support, pm_scene_probe_near_cast, &p);
+    if (traced) *traced = p.traced;
+    return p.cast.rays;
+}
+
+bool pm_surface_points_visible_near(const pm_scene *scene, const pm_scene_near *q, float3 x, float3 nx, float3 p, float3 np,
+                                    uint64_t *traced)
+{
+    /* the segment of pm_surface_points_visible (photon_region_scene.c), the same float maths */
+    float3 d = f3_sub(p, x);
+    float dist = f3_len(d);
+    float ex = pm_scene_eps(scene, x), ep = pm_scene_eps(scene, p);
+    if (!(dist > 4.0f * (ex + ep))) return true;
+    float lift = fmaxf(PM_VISIBLE_LIFT * dist, 2.0f * fmaxf(ex, ep));
+    float3 a = f3_madd(x, nx, lift), b = f3_madd(p, np, lift);
+    float3 ab = f3_sub(b, a);
+    float len = f3_len(ab);
+    if (!(len > 0.0f)) return true;
+    float3 dir = f3_scale(ab, 1.0f / len);
+    float tmax = len * (1.0f - 1e-4f);
+    if (q && pm_scene_near_misses(q, a, dir, tmax)) return true;
+    if (traced) (*traced)++;
+    return !pm_scene_occluded(scene, a, dir, tmax);
+}
+
+float pm_surface_points_near_reach(const pm_scene *scene, float3 x, float r)
+{
+    /* the far end p + lift np: |p - x| <= r, lift max(PM_VISIBLE_LIFT r, 2 eps) (eps at p
+     * about eps at x: twice that covers it) */
+    float eps = pm_scene_eps(scene, x);
+    return 1.01f * (r + fmaxf(PM_VISIBLE_LIFT * r, 4.0f * eps)) + 4.0f * eps;
+}
