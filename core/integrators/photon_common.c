@@ -103,34 +103,15 @@ static int shadow_visibility(const pm_render_ctx *rc, pm_thread_ctx *tc, const p
     return -1;
 }
 
-/* The primitives near a precomputed lookup, listed at its first occlusion test (on the small
- * shapes of the near table only): the segments they provably leave clear need no ray
- * (pm_surface_points_visible_near; the same answers). */
-typedef struct {
-    int state; /* 0: not listed yet, 1: listed, -1: not listed (every segment traced) */
-    pm_scene_near q;
-} precomputed_near;
-
 /* Does record q serve the hit: its normal agrees (cos > 0.9) and it is in view (one occlusion
- * test, counted as a ray whether proved or traced)? */
+ * ray, counted)? (Tested from the near table like the region rays, pm_region_near.h, it cost
+ * more than the ray: a collect per lookup for one segment, +5% instructions on cornell-specular.) */
 static bool precomputed_serves(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit *hit, float3 ng, float3 n,
-                               const pm_photon *q, precomputed_near *pn)
+                               const pm_photon *q)
 {
     if (f3_dot(pm_photon_dir(q), n) < 0.9f) return false;
     tc->rays.visibility_rays++;
-    const pm_pm_data *d = rc->data;
-    if (pn->state == 0) {
-        pn->state = -1;
-        if (pm_scene_near_table_small(d->near, hit->shape)) {
-            /* the records lie within r in the tangent plane and 0.2 r off it (the disc search) */
-            float r = 1.02f * d->maps->global_radius;
-            pm_scene_near_collect(rc->scene, d->near, hit->p, ng, pm_surface_points_near_reach(rc->scene, hit->p, r), 0.25f * r,
-                                  &pn->q);
-            pn->state = 1;
-        }
-    }
-    return pm_surface_points_visible_near(rc->scene, pn->state > 0 ? &pn->q : NULL, hit->p, ng, pm_photon_pos(q),
-                                          pm_photon_dir(q), NULL);
+    return pm_surface_points_visible(rc->scene, hit->p, ng, pm_photon_pos(q), pm_photon_dir(q));
 }
 
 bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit *hit, const pm_shade *sh, rgb *out)
@@ -152,9 +133,7 @@ bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit 
                                           ks, NULL);
     if (found < 1) return false;
     uint32_t first = ks->heap[1].index;
-    precomputed_near pn;
-    pn.state = 0;
-    if (precomputed_serves(rc, tc, hit, ng, n, &recs[first], &pn)) {
+    if (precomputed_serves(rc, tc, hit, ng, n, &recs[first])) {
         rec = &recs[first];
     } else {
         found = pm_photon_map_knn_surface(d->maps->irradiance, hit->p, n, PM_PRECOMPUTED_CANDIDATES, d->maps->global_radius,
@@ -169,7 +148,7 @@ bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit 
         /* the nearest was tested above (the same search metric; the 1-NN keeps it) */
         for (int i = 0; i < found && !rec; i++) {
             if (c[i].index == first) continue;
-            if (precomputed_serves(rc, tc, hit, ng, n, &recs[c[i].index], &pn)) rec = &recs[c[i].index];
+            if (precomputed_serves(rc, tc, hit, ng, n, &recs[c[i].index])) rec = &recs[c[i].index];
         }
     }
     if (!rec) return false;

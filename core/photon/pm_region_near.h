@@ -22,13 +22,4 @@
 uint64_t pm_region_of_scene_near(pm_region *g, const pm_scene *scene, const pm_scene_near_table *table, bool use_near,
                                  float3 x, float3 n, float rmax, bool support, uint64_t *traced);
 
-/* pm_surface_points_visible (pm_region_scene.h), its segment first tested against q (listed
- * around x by pm_scene_near_collect, or q NULL): provably clear of every primitive -> visible
- * without a ray; else the ray is traced. The same answer bit for bit. *traced (may be NULL)
- * counts the rays traced. */
-bool pm_surface_points_visible_near(const pm_scene *scene, const pm_scene_near *q, float3 x, float3 nx, float3 p, float3 np,
-                                    uint64_t *traced);
-/* The collect radius for such segments from x to points within r of it. */
-float pm_surface_points_near_reach(const pm_scene *scene, float3 x, float r);
-
 #endif
