@@ -76,6 +76,13 @@ void pm_scene_near_table_free(pm_scene_near_table *t);
  * triangles leave next to nothing provable and the collect would only cost)? */
 bool pm_scene_near_table_small(const pm_scene_near_table *t, int shape);
 
+/* Provably no hit along o + t d, t in (0, tmax), from the table alone (no list, no ball): the
+ * segment is apart from the bounds of every shape but the small ones, and separated (as in
+ * pm_scene_near_misses, margin PM_NEAR_MARGIN eps) from every primitive of those whose bounds
+ * it comes near. Cheaper than a collect for one segment (precomputed irradiance's occlusion
+ * test, pm_region_near.h). False also for a table of another scene (shape count). */
+bool pm_scene_near_table_misses(const pm_scene_near_table *t, const pm_scene *s, float3 o, float3 d, float tmax);
+
 /* List the primitives within radius of x (n: the surface's normal there, for the quick test
  * of a segment above everything listed: the tangent and upward probes); min_useful: below this
  * `complete` nothing the caller asks can be proved, so the query stops (complete = 0). */

@@ -399,3 +399,23 @@ bool pm_scene_near_hits_facing(const pm_scene_near *q, float3 o, float3 d, float
     *ng = f3((float)np->nrm[0], (float)np->nrm[1], (float)np->nrm[2]);
     return true;
 }
+
+bool pm_scene_near_table_misses(const pm_scene_near_table *t, const pm_scene *s, float3 o, float3 d, float tmax)
+{
+    if (!t || t->nshapes != s->nshapes || !(tmax > 0.0f) || !(tmax < INFINITY)) return false;
+    double p0[3] = {o.x, o.y, o.z}, p1[3], lo[3], hi[3], tt = tmax;
+    p1[0] = p0[0] + tt * d.x, p1[1] = p0[1] + tt * d.y, p1[2] = p0[2] + tt * d.z;
+    float3 e = f3((float)p1[0], (float)p1[1], (float)p1[2]);
+    double m = PM_NEAR_MARGIN * dmax(pm_scene_eps(s, o), pm_scene_eps(s, e));
+    for (int k = 0; k < 3; k++) lo[k] = dmin(p0[k], p1[k]) - m, hi[k] = dmax(p0[k], p1[k]) + m;
+    for (int i = 0; i < t->nshapes; i++) {
+        const near_shape *ns = &t->shape[i];
+        bool apart = false;
+        for (int k = 0; k < 3 && !apart; k++) apart = hi[k] < ns->lo[k] || lo[k] > ns->hi[k];
+        if (apart) continue;
+        if (ns->count < 0) return false; /* a large mesh's box: not decided here */
+        for (int j = 0; j < ns->count; j++)
+            if (!separated(&t->prim[ns->first + j], p0, p1, m)) return false;
+    }
+    return true;
+}

@@ -104,14 +104,17 @@ static int shadow_visibility(const pm_render_ctx *rc, pm_thread_ctx *tc, const p
 }
 
 /* Does record q serve the hit: its normal agrees (cos > 0.9) and it is in view (one occlusion
- * ray, counted)? (Tested from the near table like the region rays, pm_region_near.h, it cost
- * more than the ray: a collect per lookup for one segment, +5% instructions on cornell-specular.) */
+ * test, counted as a ray; the segment is first tested against the near table's shapes and
+ * traced only where that proves nothing: pm_surface_points_visible_near, the same answer. A
+ * collect of the primitives near the hit, as for the region rays, cost more than the ray:
+ * +6% instructions on cornell-specular)? */
 static bool precomputed_serves(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit *hit, float3 ng, float3 n,
                                const pm_photon *q)
 {
     if (f3_dot(pm_photon_dir(q), n) < 0.9f) return false;
     tc->rays.visibility_rays++;
-    return pm_surface_points_visible(rc->scene, hit->p, ng, pm_photon_pos(q), pm_photon_dir(q));
+    const pm_pm_data *d = rc->data;
+    return pm_surface_points_visible_near(rc->scene, d->near, hit->p, ng, pm_photon_pos(q), pm_photon_dir(q), NULL);
 }
 
 bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit *hit, const pm_shade *sh, rgb *out)

@@ -22,4 +22,10 @@
 uint64_t pm_region_of_scene_near(pm_region *g, const pm_scene *scene, const pm_scene_near_table *table, bool use_near,
                                  float3 x, float3 n, float rmax, bool support, uint64_t *traced);
 
+/* pm_surface_points_visible (pm_region_scene.h) with its segment first tested against the
+ * table (pm_scene_near_table_misses; table may be NULL): provably clear -> visible without a
+ * ray, else the ray is traced. The same answer. *traced (may be NULL) counts the rays traced. */
+bool pm_surface_points_visible_near(const pm_scene *scene, const pm_scene_near_table *table, float3 x, float3 nx, float3 p,
+                                    float3 np, uint64_t *traced);
+
 #endif
