@@ -13,7 +13,12 @@
  *     the same probe count, and pm_region_cut_support returns the same;
  *   - on the Cornell box most probes are proved (the shortcut works); on the ball the table
  *     keeps the mesh as bounds only, the point query lists its triangles (both must agree).
- * Each scene with the prepared table (what progressive photonmap uses) and the point query. */
+ * Each scene with the prepared table (what progressive photonmap uses) and the point query.
+ * With the table, also what one-map photonmap and sppm use (pm_region_near.h): the region of
+ * pm_region_of_scene_near, with and without support, the same bit for bit and with the same
+ * ray count as the traced one; and pm_scene_near_table_misses on precomputed irradiance's
+ * segments between two nearby surface points (pm_surface_points_visible_near: the same answer
+ * as pm_surface_points_visible) and on random segments: a proved miss is not occluded. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -25,6 +30,7 @@
 
 #include <cmocka.h>
 
+#include "../../core/photon/pm_region_near.h"
 #include "../../core/photon/pm_region_scene.h"
 #include "photon/pm_photon_region.h"
 #include "pm_rng.h"
@@ -157,12 +163,54 @@ static bool same_region(const pm_region *a, const pm_region *b)
 
 typedef struct {
     long asked, proved, queries, cut;
+    long seg, seg_proved; /* pm_scene_near_table_misses: segments tested, proved clear */
 } tally;
+
+/* The one-map regions (pm_region_of_scene_near) against the traced ones, and the table's
+ * segment test against the traced occlusion ray. */
+static void check_one_map(const pm_scene *sc, const pm_scene_near_table *tab, const pm_hit *hit, float3 ng, float3 from,
+                          float3 dir, float r, uint64_t *s, tally *tl)
+{
+    for (int support = 0; support < 2; support++) {
+        pm_region a, b;
+        pm_scene_probe ref = {sc, 0};
+        uint64_t traced = 0;
+        uint64_t asked = pm_region_of_scene_near(&a, sc, tab, true, hit->p, ng, r, support, &traced);
+        pm_region_probe(&b, hit->p, ng, r, pm_scene_eps(sc, hit->p), support, pm_scene_probe_cast, &ref);
+        assert_true(same_region(&a, &b));
+        assert_int_equal(asked, ref.rays);
+        assert_true(traced <= asked);
+    }
+    /* a nearby surface point seen from the same place (mostly the same surface) */
+    for (int i = 0; i < 4; i++) {
+        float3 d2 = f3_norm(f3_madd(dir, rnd_dir(s), 0.2f * rnd(s)));
+        pm_hit h2;
+        if (!pm_scene_intersect(sc, from, d2, INFINITY, &h2)) continue;
+        float3 n2 = f3_dot(h2.ng, d2) <= 0.0f ? h2.ng : f3_neg(h2.ng);
+        uint64_t traced = 0;
+        bool v = pm_surface_points_visible_near(sc, tab, hit->p, ng, h2.p, n2, &traced);
+        assert_int_equal(v, pm_surface_points_visible(sc, hit->p, ng, h2.p, n2));
+        tl->seg++;
+        tl->seg_proved += traced == 0;
+    }
+    /* random segments around x */
+    for (int i = 0; i < 4; i++) {
+        float3 o = f3_madd(f3_madd(hit->p, rnd_dir(s), r * rnd(s)), ng, 0.2f * r * rnd(s));
+        float3 d = rnd_dir(s);
+        float tmax = r * (0.05f + 2.0f * rnd(s));
+        if (pm_scene_near_table_misses(tab, sc, o, d, tmax)) {
+            if (pm_scene_occluded(sc, o, d, tmax))
+                fail_msg("table: proved clear but occluded: o (%g %g %g) d (%g %g %g) tmax %g", o.x, o.y, o.z, d.x, d.y, d.z, tmax);
+            tl->seg_proved++;
+        }
+        tl->seg++;
+    }
+}
 
 /* nq lookups at surface points seen from points inside lo..hi, radius rmax * [0.3, 1.5]. */
 static tally run(const pm_scene *sc, float3 lo, float3 hi, float rmax, int nq, uint64_t seed, bool table)
 {
-    tally tl = {0, 0, 0, 0};
+    tally tl = {0, 0, 0, 0, 0, 0};
     pm_scene_near_table *tab = table ? pm_scene_near_table_build(sc) : NULL;
     if (table) assert_non_null(tab);
     uint64_t s = seed;
@@ -199,6 +247,7 @@ static tally run(const pm_scene *sc, float3 lo, float3 hi, float rmax, int nq, u
         }
         assert_int_equal(cc.proved_miss_bad, 0);
         assert_int_equal(cc.proved_hit_bad, 0);
+        if (tab) check_one_map(sc, tab, &hit, ng, from, dir, r, &s, &tl);
         tl.asked += cc.asked;
         tl.proved += cc.proved;
         tl.queries++;
@@ -223,6 +272,8 @@ static void test_cornell(void **state)
                   100.0 * (double)t.proved / (double)t.asked, t.cut);
     assert_true(t.queries > 1000);
     assert_true(t.proved > t.asked / 2);
+    print_message("cornell: %ld of %ld segments proved clear from the table\n", t.seg_proved, t.seg);
+    assert_true(t.seg_proved > t.seg / 3);
     pm_scene_free(sc);
 }
 
@@ -238,6 +289,8 @@ static void test_box_room(void **state)
     assert_true(t.queries > 1000);
     assert_true(t.proved > t.asked / 2);
     assert_true(t.cut > 0);
+    print_message("box room: %ld of %ld segments proved clear from the table\n", t.seg_proved, t.seg);
+    assert_true(t.seg_proved > t.seg / 4);
     pm_scene_free(sc);
 }
 
