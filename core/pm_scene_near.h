@@ -27,6 +27,7 @@
 #define PM_SCENE_NEAR_H
 
 #include <stdbool.h>
+#include <stddef.h>
 
 #include "pm_math.h"
 #include "pm_scene.h"
@@ -72,6 +73,8 @@ typedef struct {
 typedef struct pm_scene_near_table pm_scene_near_table;
 pm_scene_near_table *pm_scene_near_table_build(const pm_scene *s);
 void pm_scene_near_table_free(pm_scene_near_table *t);
+/* Its memory (a cache's accounting: struct pm_photon_maps keeps one). */
+size_t pm_scene_near_table_bytes(const pm_scene_near_table *t);
 /* Is shape one of the table's small shapes (not a large mesh, where its own neighbouring
  * triangles leave next to nothing provable and the collect would only cost)? */
 bool pm_scene_near_table_small(const pm_scene_near_table *t, int shape);

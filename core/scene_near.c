@@ -234,6 +234,12 @@ bool pm_scene_near_table_small(const pm_scene_near_table *t, int shape)
     return t && shape >= 0 && shape < t->nshapes && t->shape[shape].count >= 0;
 }
 
+size_t pm_scene_near_table_bytes(const pm_scene_near_table *t)
+{
+    if (!t) return 0;
+    return sizeof *t + (size_t)(t->n > 0 ? t->n : 1) * sizeof(pm_near_prim) + (size_t)(t->nshapes > 0 ? t->nshapes : 1) * sizeof(near_shape);
+}
+
 void pm_scene_near_table_free(pm_scene_near_table *t)
 {
     if (t) free(t->shape);

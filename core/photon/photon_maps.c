@@ -63,7 +63,8 @@ size_t pm_photon_maps_bytes(const struct pm_photon_maps *m)
 {
     if (!m) return 0;
     return sizeof *m + (m->global ? pm_photon_map_bytes(m->global) : 0) + (m->caustic ? pm_photon_map_bytes(m->caustic) : 0) +
-           (m->irradiance ? pm_photon_map_bytes(m->irradiance) : 0) + (m->shadow ? pm_photon_map_bytes(m->shadow) : 0);
+           (m->irradiance ? pm_photon_map_bytes(m->irradiance) : 0) + (m->shadow ? pm_photon_map_bytes(m->shadow) : 0) +
+           pm_scene_near_table_bytes(m->near);
 }
 
 pm_status pm_photon_maps_build(const pm_scene *scene, const pm_photon_settings *ps, uint64_t seed, pm_photon_needs needs,
