@@ -6,6 +6,7 @@
 #include "pm_light.h"
 #include "pm_sampling.h"
 #include "photon_common.h"
+#include "photon/pm_region_near.h"
 #include "photon/pm_region_scene.h"
 
 /* precomputed-irradiance records tried, nearest first, for one in view of the hit */
@@ -59,7 +60,8 @@ rgb pm_pm_estimate(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_photon_m
     const pm_pm_data *d = rc->data;
     if (d->maps && map == d->maps->caustic)
         return estimate_in(rc, tc, map, k, radius, hit, sh, NULL);
-    pm_region_of_scene(&reg, rc->scene, hit->p, gather_side_normal(hit, sh), radius, PM_PM_SUPPORT);
+    pm_region_of_scene_near(&reg, rc->scene, d->near, pm_scene_near_table_small(d->near, hit->shape), hit->p,
+                            gather_side_normal(hit, sh), radius, PM_PM_SUPPORT, NULL);
     tc->rays.visibility_rays += PM_REGION_SECTORS + 1;
     return estimate_in(rc, tc, map, k, radius, hit, sh, &reg);
 }
@@ -71,7 +73,9 @@ rgb pm_pm_estimate_gather(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_p
      * PM_REGION_BISECT) more rays, too many per gather ray (measured on the gap scene: the
      * irradiance-cache fill took 4x as long) */
     pm_region reg;
-    pm_region_of_scene(&reg, rc->scene, hit->p, gather_side_normal(hit, sh), radius, false);
+    const pm_pm_data *d = rc->data;
+    pm_region_of_scene_near(&reg, rc->scene, d->near, pm_scene_near_table_small(d->near, hit->shape), hit->p,
+                            gather_side_normal(hit, sh), radius, false, NULL);
     tc->rays.visibility_rays += PM_REGION_SECTORS + 1;
     return estimate_in(rc, tc, map, k, radius, hit, sh, &reg);
 }
@@ -100,13 +104,17 @@ static int shadow_visibility(const pm_render_ctx *rc, pm_thread_ctx *tc, const p
 }
 
 /* Does record q serve the hit: its normal agrees (cos > 0.9) and it is in view (one occlusion
- * ray, counted)? */
+ * test, counted as a ray; the segment is first tested against the near table's shapes and
+ * traced only where that proves nothing: pm_surface_points_visible_near, the same answer. A
+ * collect of the primitives near the hit, as for the region rays, cost more than the ray:
+ * +6% instructions on cornell-specular)? */
 static bool precomputed_serves(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit *hit, float3 ng, float3 n,
                                const pm_photon *q)
 {
     if (f3_dot(pm_photon_dir(q), n) < 0.9f) return false;
     tc->rays.visibility_rays++;
-    return pm_surface_points_visible(rc->scene, hit->p, ng, pm_photon_pos(q), pm_photon_dir(q));
+    const pm_pm_data *d = rc->data;
+    return pm_surface_points_visible_near(rc->scene, d->near, hit->p, ng, pm_photon_pos(q), pm_photon_dir(q), NULL);
 }
 
 bool pm_pm_precomputed(const pm_render_ctx *rc, pm_thread_ctx *tc, const pm_hit *hit, const pm_shade *sh, rgb *out)
@@ -302,6 +310,12 @@ pm_status pm_pm_prepare(pm_render_ctx *rc, bool want_caustic, pm_error *err)
         pm_stats_decide(st, "shadow photons decide visibility where unambiguous (%zu photons)",
                         pm_photon_map_count(d->maps->shadow));
     }
+    /* the region rays' near table: the one the irradiance records were built with, else one
+     * built once here (a scan of the scene's shapes; cheap against one region's rays) */
+    if (d->maps && d->use_global) {
+        d->near = d->maps->near;
+        if (!d->near) d->near = d->near_own = pm_scene_near_table_build(scene);
+    }
     int kmax = ps->estimate > ps->caustic_estimate ? ps->estimate : ps->caustic_estimate;
     if (ps->shadow_estimate > kmax) kmax = ps->shadow_estimate;
     if (rc->settings->fg_guide_photons > kmax) kmax = rc->settings->fg_guide_photons;
@@ -322,6 +336,7 @@ void pm_pm_cleanup(pm_render_ctx *rc)
     for (int i = 0; i < d->nscratch; i++) pm_knn_scratch_release(&d->scratch[i]);
     free(d->scratch);
     pm_ic_free(d->ic);
+    pm_scene_near_table_free(d->near_own);
     free(d);
     rc->data = NULL;
 }
