@@ -72,6 +72,7 @@ typedef struct {
 typedef struct {
     const pm_material *mat;
     const pm_shade *sh;
+    rgb lambert; /* brdf_lambert's albedo / pi (0 when the viewer is below the surface) */
 } brdf_ctx;
 
 static rgb brdf(void *ctx, float3 wi_world)
@@ -79,6 +80,25 @@ static rgb brdf(void *ctx, float3 wi_world)
     const brdf_ctx *b = ctx;
     float3 wi = pm_frame_to_local(&b->sh->frame, wi_world);
     return b->mat->type->eval(b->mat->params, &b->sh->sctx, b->sh->wo_local, wi);
+}
+
+/* brdf for a lambert material, the same values: its eval is 0 where wo.z <= 0 or wi.z <= 0 and
+ * albedo / pi (the texture at the hit) otherwise, so per photon only wi.z (the same float as
+ * pm_frame_to_local's) is left; the eval call per photon was ~2% of a Cornell pass. */
+extern const pm_bsdf_type pm_bsdf_lambert;
+static rgb brdf_lambert(void *ctx, float3 wi_world)
+{
+    const brdf_ctx *b = ctx;
+    return f3_dot(wi_world, b->sh->frame.n) <= 0.0f ? f3s(0.0f) : b->lambert;
+}
+
+static pm_brdf_fn brdf_init(brdf_ctx *b, const pm_material *mat, const pm_shade *sh)
+{
+    b->mat = mat;
+    b->sh = sh;
+    if (mat->type != &pm_bsdf_lambert) return brdf;
+    b->lambert = mat->type->eval(mat->params, &sh->sctx, sh->wo_local, f3(0.0f, 0.0f, 1.0f));
+    return brdf_lambert;
 }
 
 /* The region's ray probe counts the rays it casts (pm_scene_probe: 1 up, 16 tangent, 4 to 8
@@ -117,9 +137,10 @@ static rgb prog_estimate(const prog_ctx *c, pm_thread_ctx *tc, const pm_photon_m
     float3 wo = pm_frame_to_world(&sh->frame, sh->wo_local);
     if (f3_dot(wo, n) < 0.0f) n = f3_neg(n); /* gather on the side the viewer is on */
     int envelope = ps->envelope == PM_ENVELOPE_DISC ? PM_ENVELOPE_DISC : PM_ENVELOPE_SPHERE;
-    brdf_ctx b = {hit->mat, sh};
+    brdf_ctx b;
+    pm_brdf_fn f = brdf_init(&b, hit->mat, sh);
     if (map != c->maps->global)
-        return pm_photon_estimate_shrunk(map, hit->p, n, k, max_radius, c->s2, envelope, NULL, brdf, &b, &c->scratch[tc->index]);
+        return pm_photon_estimate_shrunk(map, hit->p, n, k, max_radius, c->s2, envelope, NULL, f, &b, &c->scratch[tc->index]);
     /* walls first (17 rays); where the surface ends only within the radius the lookup then
      * uses (4 support probes there where the surface goes on past it all around, else up to 8,
      * 4 bisection steps each where the surface ends: pm_region_cut_support) */
@@ -133,7 +154,7 @@ static rgb prog_estimate(const prog_ctx *c, pm_thread_ctx *tc, const pm_photon_m
     pm_region reg;
     pm_region_probe(&reg, hit->p, ng, max_radius, eps, false, pm_scene_probe_near_cast, &pc.cast);
     rgb e = pm_photon_estimate_shrunk_cut(map, hit->p, n, k, max_radius, c->s2, envelope | PM_SHRUNK_SURFACE_AREA, &reg,
-                                          region_cut, &pc, brdf, &b, &c->scratch[tc->index]);
+                                          region_cut, &pc, f, &b, &c->scratch[tc->index]);
     tc->rays.visibility_rays += pc.cast.cast.rays;
     return e;
 }
