@@ -40,21 +40,33 @@ float pm_region_ray_length(const pm_region *g)
     return g->rmax / half_cos;
 }
 
+/* Ray j's direction, the table initialised (the callers below take pthread_once once per region,
+ * not once per ray). */
+static inline float3 ray_dir(const pm_region *g, int j)
+{
+    return f3_add(f3_scale(g->s, ray_cos[j]), f3_scale(g->t, ray_sin[j]));
+}
+
 float3 pm_region_ray(const pm_region *g, int j)
 {
     pthread_once(&ray_once, ray_init);
-    return f3_add(f3_scale(g->s, ray_cos[j]), f3_scale(g->t, ray_sin[j]));
+    return ray_dir(g, j);
 }
+
+/* fminf inline (libm's is a call: 3 per sector were ~1% of a progressive Cornell pass): the
+ * smaller, the other if one is NaN; for +0 and -0 either, whose square (all that is kept) is
+ * the same */
+static inline float min_num(float a, float b) { return b < a || a != a ? b : a; }
 
 void pm_region_from_hits(pm_region *g, const float *t)
 {
     pthread_once(&ray_once, ray_init);
     const float c = half_cos;
-    const float len = pm_region_ray_length(g);
+    const float len = g->rmax / half_cos; /* pm_region_ray_length */
     g->bounded = 0;
     for (int j = 0; j < PM_REGION_SECTORS; j++) {
         float a = t[j], b = t[(j + 1) % PM_REGION_SECTORS];
-        float m = fminf(len, fminf(a >= 0.0f ? a : len, b >= 0.0f ? b : len)); /* NaN: no hit */
+        float m = min_num(len, min_num(a >= 0.0f ? a : len, b >= 0.0f ? b : len)); /* NaN: no hit */
         float r = c * m;
         if (!(r < g->rmax)) r = g->rmax;
         else g->bounded++;
@@ -119,7 +131,7 @@ void pm_region_probe(pm_region *g, float3 x, float3 n, float rmax, float eps, bo
     float len = pm_region_ray_length(g), t[PM_REGION_SECTORS];
     g->lift = lift;
     for (int j = 0; j < PM_REGION_SECTORS; j++) {
-        float3 m = pm_region_ray(g, j);
+        float3 m = ray_dir(g, j); /* pm_region_ray_length initialised the table */
         t[j] = g->hit[j] = probe(ctx, o, m, len, &ng);
         /* where the surface ends along ray j, short of what it hit: the sectors are cut at the
          * nearer of their two rays' ends (times cos(pi/M)), as for a wall, so a straight edge
@@ -142,6 +154,7 @@ void pm_region_probe(pm_region *g, float3 x, float3 n, float rmax, float eps, bo
 bool pm_region_cut_support(pm_region *g, float3 x, float3 n, float rho, pm_probe_fn probe, void *ctx)
 {
     if (!(g->rmax > 0.0f) || isinf(g->rmax) || !probe || !(rho > 0.0f)) return false;
+    pthread_once(&ray_once, ray_init); /* for ray_dir */
     const float3 o = f3_madd(x, n, g->lift);
     const float cw = (float)cos(0.5 * SUPPORT_ANGLE), reach = rho / cw;
     /* e[w]: where the surface ends along support ray w (tangent ray SUPPORT_STEP w), INFINITY
@@ -160,14 +173,14 @@ bool pm_region_cut_support(pm_region *g, float3 x, float3 n, float rho, pm_probe
     for (int w = 0; w < PM_REGION_SUPPORT; w++) {
         done[w] = false;
         if (w % 2 || !(g->hit[SUPPORT_STEP * w] * 0.999f >= reach2)) continue;
-        if (supported_to(o, n, pm_region_ray(g, SUPPORT_STEP * w), reach2, g->lift + PM_REGION_DEPTH * reach, probe, ctx))
+        if (supported_to(o, n, ray_dir(g, SUPPORT_STEP * w), reach2, g->lift + PM_REGION_DEPTH * reach, probe, ctx))
             done[w] = true, e[w] = INFINITY, screened++;
     }
     if (screened == PM_REGION_SUPPORT / 2) return false;
     for (int w = 0; w < PM_REGION_SUPPORT; w++) {
         if (done[w]) continue;
         int j = SUPPORT_STEP * w;
-        float3 m = pm_region_ray(g, j);
+        float3 m = ray_dir(g, j);
         float wall = g->hit[j] * 0.999f, hi = fminf(wall, reach), lo = 0.0f;
         if (supported(o, n, m, hi, g->lift, probe, ctx)) {
             e[w] = wall < reach ? hi : INFINITY;
