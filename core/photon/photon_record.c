@@ -3,7 +3,6 @@
  * Decoders are inline in the header.
  * Encoding runs once per stored photon, so it favours exactness over speed (double maths). */
 #include <math.h>
-#include <pthread.h>
 
 #include "pm_photon_map.h"
 
@@ -99,20 +98,9 @@ uint16_t pm_normal_encode(float3 n)
     return (uint16_t)(i | (j << 5));
 }
 
-/* The 1024 codes' unit normals, computed once (the same floats as f3_norm(pm_normal_decode_raw(c)),
- * which the estimates' per-photon cosine paid ~55 instructions for: ~1.5% of a progressive pass). */
-static float3 normal_table[1024];
-static pthread_once_t normal_once = PTHREAD_ONCE_INIT;
-static void normal_init(void)
-{
-    for (unsigned c = 0; c < 1024; c++) normal_table[c] = f3_norm(pm_normal_decode_raw(c));
-}
-
-float3 pm_normal_decode(unsigned c)
-{
-    pthread_once(&normal_once, normal_init);
-    return normal_table[c & 1023u]; /* the raw decoder reads only these 10 bits */
-}
+/* From the table (photon_dir_table.c; the raw decoder reads only these 10 bits): the
+ * estimates' per-photon cosine paid ~55 instructions for f3_norm(pm_normal_decode_raw(c)). */
+float3 pm_normal_decode(unsigned c) { return pm_normal_unit_table[c & 1023u]; }
 
 void pm_photon_set_normal(pm_photon *p, float3 n)
 {

@@ -125,6 +125,10 @@ static inline float3 pm_normal_decode_raw(unsigned c) /* not normalised */
     return f3(u, v, z);
 }
 float3 pm_normal_decode(unsigned c);
+/* pm_normal_decode_raw(c) and f3_norm of it for the 1024 codes, filled before main
+ * (photon_dir_table.c): the lookups' per-photon normal test reads these instead of decoding
+ * (~2.5% of a progressive Cornell pass); the same floats. */
+extern float3 pm_normal_raw_table[1024], pm_normal_unit_table[1024];
 static inline unsigned pm_photon_normal_code(const pm_photon *p)
 {
     return (unsigned)p->normal | ((unsigned)(p->flags & PM_PHOTON_NORMAL_HI) << 2);
@@ -147,7 +151,7 @@ void pm_photon_set_normal(pm_photon *p, float3 n);
 static inline bool pm_photon_on_surface(const pm_photon *p, float3 x, float3 n)
 {
     if (!(p->flags & PM_PHOTON_NORMAL)) return true;
-    float3 m = pm_normal_decode_raw(pm_photon_normal_code(p));
+    float3 m = pm_normal_raw_table[pm_photon_normal_code(p)]; /* the code has 10 bits */
     float m2 = m.x * m.x + m.y * m.y + m.z * m.z;
     float c = m.x * n.x + m.y * n.y + m.z * n.z;
     if (!(c > 0.0f) || c * c < PM_PHOTON_NORMAL_COS * PM_PHOTON_NORMAL_COS * m2) return false;
