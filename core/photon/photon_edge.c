@@ -65,10 +65,9 @@ float pm_photon_edge_radius2(const pm_photon_map *map, float3 x, float3 n, int k
                           : (b >= 0.0f ? (-a >= b ? 3 : 2) : (-a >= -b ? 4 : 5));
         oct[o]++;
     }
-    int most = 0;
-    for (int o = 0; o < 8; o++) {
-        int c = 0;
-        for (int j = 0; j < 5; j++) c += oct[(o + j) & 7];
+    int c = oct[0] + oct[1] + oct[2] + oct[3] + oct[4], most = c; /* 5 octants from o, sliding */
+    for (int o = 1; o < 8; o++) {
+        c += oct[(o + 4) & 7] - oct[o - 1];
         if (c > most) most = c;
     }
     if (most < m - stray) return r2;

@@ -15,6 +15,7 @@
 #include <cmocka.h>
 
 #include "photon/pm_photon_map.h"
+#include "photon/photon_trace_internal.h"
 #include "pm_render.h"
 
 /* ---- deterministic test randomness ---------------------------------------------------- */
@@ -780,6 +781,55 @@ static void test_normal_codec(void **state)
     assert_int_equal(pm_photon_light(&p), 4095);
 }
 
+/* The decode tables (filled before main) hold exactly what the decoders compute, for every
+ * code, and the bits above the 10 of a code are ignored. */
+static void test_normal_tables(void **state)
+{
+    (void)state;
+    for (unsigned c = 0; c < 1024; c++) {
+        float3 raw = pm_normal_decode_raw(c), unit = f3_norm(raw);
+        assert_memory_equal(&pm_normal_raw_table[c], &raw, sizeof raw);
+        float3 d = pm_normal_decode(c), hi = pm_normal_decode(c | 0xfc00u);
+        assert_memory_equal(&d, &unit, sizeof unit);
+        assert_memory_equal(&hi, &unit, sizeof unit);
+        assert_true(fabsf(f3_len(unit) - 1.0f) < 1e-6f);
+    }
+}
+
+/* A finished map's records are pm_photon_make's, with the power's RGBE dithered from the
+ * record's index (unbiased rounding) and the normal set; byte for byte. */
+static void test_finish_map_records(void **state)
+{
+    (void)state;
+    trng r = {77};
+    enum { N = 300 };
+    raw_vec v = {0};
+    pm_photon want[N];
+    const uint64_t emitted = 1234;
+    for (int k = 0; k < N; k++) {
+        raw_photon rp;
+        memset(&rp, 0, sizeof rp);
+        for (int a = 0; a < 3; a++) rp.pos[a] = trng_gauss(&r);
+        rp.flux = f3(trng_f(&r) * 1e3f, trng_f(&r), k % 7 == 0 ? 0.0f : trng_f(&r) * 50.0f);
+        rp.wi = trng_dir(&r);
+        rp.n = k % 5 == 0 ? f3s(0.0f) : trng_dir(&r);
+        rp.flags = (k & 1 ? PM_PHOTON_CAUSTIC : PM_PHOTON_DIRECT) | PM_PHOTON_NORMAL | 0x3;
+        assert_int_equal(pm_raw_push(&v, &rp), 0);
+        rgb power = f3_scale(rp.flux, 1.0f / (float)emitted);
+        want[k] = pm_photon_make(f3(rp.pos[0], rp.pos[1], rp.pos[2]), power, rp.wi, rp.flags);
+        pm_rgbe_encode_dither(power, pm_hash_unit(0x9b1e5c3a7d24f681ULL, (uint64_t)k, emitted), want[k].rgbe);
+        pm_photon_set_normal(&want[k], rp.n);
+    }
+    pm_photon_map *got = pm_raw_finish_map(&v, emitted, 1, false), *ref = pm_photon_map_build(want, N);
+    assert_non_null(got);
+    assert_non_null(ref);
+    assert_int_equal(pm_photon_map_count(got), N);
+    assert_memory_equal(pm_photon_map_photons(got), pm_photon_map_photons(ref), N * sizeof(pm_photon));
+    pm_photon_map_free(got);
+    pm_photon_map_free(ref);
+    free(v.v);
+}
+
 static pm_photon at(float3 pos, float3 n)
 {
     pm_photon p = pm_photon_make(pos, f3s(1.0f), n, 0);
@@ -938,6 +988,8 @@ int main(void)
         cmocka_unit_test(test_back_faces),
         cmocka_unit_test(test_curved_surface),
         cmocka_unit_test(test_normal_codec),
+        cmocka_unit_test(test_normal_tables),
+        cmocka_unit_test(test_finish_map_records),
         cmocka_unit_test(test_surface_test),
         cmocka_unit_test(test_thin_box_no_leak),
     };
