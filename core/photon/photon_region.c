@@ -2,6 +2,7 @@
  * (pm_photon_region.h): sector radii from tangent-plane rays, and the region's exact
  * filter-weighted area. */
 #include <pthread.h>
+#include <string.h>
 
 #include "photon_map_internal.h"
 #include "pm_photon_region.h"
@@ -61,17 +62,22 @@ static inline float min_num(float a, float b) { return b < a || a != a ? b : a; 
 void pm_region_from_hits(pm_region *g, const float *t)
 {
     pthread_once(&ray_once, ray_init);
-    const float c = half_cos;
-    const float len = g->rmax / half_cos; /* pm_region_ray_length */
-    g->bounded = 0;
+    const float c = half_cos, rmax = g->rmax;
+    const float len = rmax / half_cos; /* pm_region_ray_length */
+    /* each ray's reach: its hit, or len where it has none (t < 0 or NaN); then no NaN is left
+     * but len's own, which min_num passes over as fminf did */
+    float m[PM_REGION_SECTORS + 1], r2[PM_REGION_SECTORS];
+    for (int j = 0; j < PM_REGION_SECTORS; j++) m[j] = t[j] >= 0.0f ? t[j] : len;
+    m[PM_REGION_SECTORS] = m[0];
+    int bounded = 0;
     for (int j = 0; j < PM_REGION_SECTORS; j++) {
-        float a = t[j], b = t[(j + 1) % PM_REGION_SECTORS];
-        float m = min_num(len, min_num(a >= 0.0f ? a : len, b >= 0.0f ? b : len)); /* NaN: no hit */
-        float r = c * m;
-        if (!(r < g->rmax)) r = g->rmax;
-        else g->bounded++;
-        g->r2[j] = r * r;
+        float r = c * min_num(len, min_num(m[j], m[j + 1]));
+        if (!(r < rmax)) r = rmax;
+        else bounded++;
+        r2[j] = r * r;
     }
+    memcpy(g->r2, r2, sizeof r2);
+    g->bounded = bounded;
 }
 
 /* F(u) = int_0^u W(s) s ds (2 F(1) = c_W). */
