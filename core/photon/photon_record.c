@@ -98,7 +98,9 @@ uint16_t pm_normal_encode(float3 n)
     return (uint16_t)(i | (j << 5));
 }
 
-float3 pm_normal_decode(unsigned c) { return f3_norm(pm_normal_decode_raw(c)); }
+/* From the table (photon_dir_table.c; the raw decoder reads only these 10 bits): the
+ * estimates' per-photon cosine paid ~55 instructions for f3_norm(pm_normal_decode_raw(c)). */
+float3 pm_normal_decode(unsigned c) { return pm_normal_unit_table[c & 1023u]; }
 
 void pm_photon_set_normal(pm_photon *p, float3 n)
 {
