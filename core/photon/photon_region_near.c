@@ -39,18 +39,9 @@ uint64_t pm_region_of_scene_near(pm_region *g, const pm_scene *scene, const pm_s
 bool pm_surface_points_visible_near(const pm_scene *scene, const pm_scene_near_table *table, float3 x, float3 nx, float3 p,
                                     float3 np, uint64_t *traced)
 {
-    /* the segment of pm_surface_points_visible (photon_region_scene.c), the same float maths */
-    float3 d = f3_sub(p, x);
-    float dist = f3_len(d);
-    float ex = pm_scene_eps(scene, x), ep = pm_scene_eps(scene, p);
-    if (!(dist > 4.0f * (ex + ep))) return true;
-    float lift = fmaxf(PM_VISIBLE_LIFT * dist, 2.0f * fmaxf(ex, ep));
-    float3 a = f3_madd(x, nx, lift), b = f3_madd(p, np, lift);
-    float3 ab = f3_sub(b, a);
-    float len = f3_len(ab);
-    if (!(len > 0.0f)) return true;
-    float3 dir = f3_scale(ab, 1.0f / len);
-    float tmax = len * (1.0f - 1e-4f);
+    float3 a, dir;
+    float tmax;
+    if (!pm_surface_points_segment(scene, x, nx, p, np, &a, &dir, &tmax)) return true; /* pm_surface_points_visible's segment */
     if (table && pm_scene_near_table_misses(table, scene, a, dir, tmax)) return true;
     if (traced) (*traced)++;
     return !pm_scene_occluded(scene, a, dir, tmax);

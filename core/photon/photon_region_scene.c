@@ -23,12 +23,12 @@ void pm_region_of_scene(pm_region *g, const pm_scene *scene, float3 x, float3 n,
     pm_region_probe(g, x, n, rmax, pm_scene_eps(scene, x), support, probe, (void *)scene);
 }
 
-bool pm_surface_points_visible(const pm_scene *scene, float3 x, float3 nx, float3 p, float3 np)
+bool pm_surface_points_segment(const pm_scene *scene, float3 x, float3 nx, float3 p, float3 np, float3 *o, float3 *dir, float *tmax)
 {
     float3 d = f3_sub(p, x);
     float dist = f3_len(d);
     float ex = pm_scene_eps(scene, x), ep = pm_scene_eps(scene, p);
-    if (!(dist > 4.0f * (ex + ep))) return true;
+    if (!(dist > 4.0f * (ex + ep))) return false;
     /* lift both ends by a tenth of their distance (at least the scene's epsilon): the chord
      * between two points of a curved surface whose normals agree within 25 degrees sags below
      * it by at most d theta / 8 < 0.06 d, so the lifted segment clears the surface itself but
@@ -37,8 +37,17 @@ bool pm_surface_points_visible(const pm_scene *scene, float3 x, float3 nx, float
     float3 a = f3_madd(x, nx, lift), b = f3_madd(p, np, lift);
     float3 ab = f3_sub(b, a);
     float len = f3_len(ab);
-    if (!(len > 0.0f)) return true;
-    return !pm_scene_occluded(scene, a, f3_scale(ab, 1.0f / len), len * (1.0f - 1e-4f));
+    if (!(len > 0.0f)) return false;
+    *o = a, *dir = f3_scale(ab, 1.0f / len), *tmax = len * (1.0f - 1e-4f);
+    return true;
+}
+
+bool pm_surface_points_visible(const pm_scene *scene, float3 x, float3 nx, float3 p, float3 np)
+{
+    float3 a, dir;
+    float tmax;
+    if (!pm_surface_points_segment(scene, x, nx, p, np, &a, &dir, &tmax)) return true;
+    return !pm_scene_occluded(scene, a, dir, tmax);
 }
 
 void pm_scene_probe_near_init(pm_scene_probe_near *p, const pm_scene *scene, const pm_scene_near_table *table, float3 x,

@@ -51,5 +51,9 @@ float pm_scene_probe_near_cast(void *ctx, float3 o, float3 d, float tmax, float3
  * between them blocks. */
 #define PM_VISIBLE_LIFT 0.1f
 bool pm_surface_points_visible(const pm_scene *scene, float3 x, float3 nx, float3 p, float3 np);
+/* The occlusion segment pm_surface_points_visible tests (both ends lifted off their surfaces):
+ * false when the points are visible without a test (too close, or a zero segment); else its
+ * origin, unit direction and length. */
+bool pm_surface_points_segment(const pm_scene *scene, float3 x, float3 nx, float3 p, float3 np, float3 *o, float3 *dir, float *tmax);
 
 #endif
