@@ -40,9 +40,9 @@
  * The choice. Each candidate predicts its relative error at the job, sqrt(noise² + bias²),
  * with a 1-sigma relative uncertainty (the standard errors of the pilot's noise and bias
  * estimates, and a model term for extrapolating a two-pass pilot). path's prediction is the
- * most certain (exactly 1/√samples from its own noise); for the choice it is at most the
- * quieter half of its pilot window's (a firefly caught in a few pixels is no evidence against
- * path). A photon candidate replaces path only when its predicted gain is significant: the log
+ * most certain (exactly 1/√samples from its own noise); for the choice it is the quieter half
+ * of its pilot window's when the two halves differ beyond their noise (a firefly caught in a
+ * few pixels is no evidence against path). A photon candidate replaces path only when its predicted gain is significant: the log
  * of path's prediction over its own is at least AUTO_Z standard deviations of that difference
  * (the two predictions' relative uncertainties in quadrature: auto_gain_sigmas) — on a scene
  * nobody tuned for, a wrong photon method costs more than a missed small gain — and among

@@ -2,6 +2,7 @@
  * RGBE power, the 2-byte (theta, phi) direction and the 1-byte octahedral surface normal.
  * Decoders are inline in the header.
  * Encoding runs once per stored photon, so it favours exactness over speed (double maths). */
+#include <string.h>
 #include <math.h>
 
 #include "pm_photon_map.h"
@@ -65,17 +66,24 @@ void pm_dir_encode(float3 w, uint8_t *theta, uint8_t *phi)
     *phi = (uint8_t)(pi & 255); /* phi = pi wraps onto bin 0, the same meridian */
 }
 
-pm_photon pm_photon_make(float3 pos, rgb power, float3 wi, unsigned flags)
+pm_photon pm_photon_make_rgbe(float3 pos, const uint8_t rgbe[4], float3 wi, unsigned flags)
 {
     pm_photon p;
     p.pos[0] = pos.x;
     p.pos[1] = pos.y;
     p.pos[2] = pos.z;
-    pm_rgbe_encode(power, p.rgbe);
+    memcpy(p.rgbe, rgbe, sizeof p.rgbe);
     pm_dir_encode(wi, &p.theta, &p.phi);
     p.flags = (uint8_t)(flags & PM_PHOTON_USER_MASK & ~(PM_PHOTON_NORMAL | PM_PHOTON_NORMAL_HI));
     p.normal = 0;
     return p;
+}
+
+pm_photon pm_photon_make(float3 pos, rgb power, float3 wi, unsigned flags)
+{
+    uint8_t rgbe[4];
+    pm_rgbe_encode(power, rgbe);
+    return pm_photon_make_rgbe(pos, rgbe, wi, flags);
 }
 
 /* Octahedral map (Meyer et al. 2010): project onto |x| + |y| + |z| = 1, fold the lower half

@@ -21,15 +21,11 @@ uint64_t pm_region_of_scene_near(pm_region *g, const pm_scene *scene, const pm_s
          * up ray to eps + 2 PM_REGION_LIFT rmax; the tangent rays at a lift h of at most
          * max(PM_REGION_LIFT rmax, 2 eps) to len = rmax / cos(pi / M); its support probes from
          * h above x at rho < len down to PM_REGION_DEPTH rho below x */
-        p.cast.scene = scene;
-        p.cast.rays = 0;
-        p.traced = 0;
-        p.n = n;
         float lift = fmaxf(PM_REGION_LIFT * rmax, 2.0f * eps), up = eps + 2.0f * PM_REGION_LIFT * rmax;
         float len = rmax / (float)cos(M_PI / PM_REGION_SECTORS);
         float h = fmaxf(lift, PM_REGION_DEPTH * len);
         float reach = fmaxf(up, sqrtf(len * len + h * h));
-        pm_scene_near_collect(scene, table, x, n, 1.01f * reach + 4.0f * eps, up + eps, &p.near);
+        pm_scene_probe_near_init_reach(&p, scene, table, x, n, eps, up, reach);
     }
     pm_region_probe(g, x, n, rmax, eps, support, pm_scene_probe_near_cast, &p);
     if (traced) *traced = p.traced;

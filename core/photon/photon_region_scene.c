@@ -53,10 +53,6 @@ bool pm_surface_points_visible(const pm_scene *scene, float3 x, float3 nx, float
 void pm_scene_probe_near_init(pm_scene_probe_near *p, const pm_scene *scene, const pm_scene_near_table *table, float3 x,
                               float3 n, float rmax, float eps, float rho_max)
 {
-    p->cast.scene = scene;
-    p->cast.rays = 0;
-    p->traced = 0;
-    p->n = n;
     /* pm_region_probe: the up ray to eps + 2 PM_REGION_LIFT rmax, the tangent rays at the lift
      * to rmax / cos(pi / M); pm_region_cut_support: probes from rho / cos(2 pi / P) along a
      * tangent ray at the lift down to PM_REGION_DEPTH rho / cos(pi / P) below x */
@@ -65,6 +61,16 @@ void pm_scene_probe_near_init(pm_scene_probe_near *p, const pm_scene *scene, con
     float rs = rho_max > 0.0f ? rho_max / (float)cos(2.0 * M_PI / PM_REGION_SUPPORT) : 0.0f;
     float ds = rho_max > 0.0f ? PM_REGION_DEPTH * rho_max / (float)cos(M_PI / PM_REGION_SUPPORT) : 0.0f;
     float reach = fmaxf(up, fmaxf(sqrtf(len * len + lift * lift), sqrtf(rs * rs + fmaxf(lift, ds) * fmaxf(lift, ds))));
+    pm_scene_probe_near_init_reach(p, scene, table, x, n, eps, up, reach);
+}
+
+void pm_scene_probe_near_init_reach(pm_scene_probe_near *p, const pm_scene *scene, const pm_scene_near_table *table, float3 x,
+                                    float3 n, float eps, float up, float reach)
+{
+    p->cast.scene = scene;
+    p->cast.rays = 0;
+    p->traced = 0;
+    p->n = n;
     pm_scene_near_collect(scene, table, x, n, 1.01f * reach + 4.0f * eps, up + eps, &p->near);
 }
 

@@ -46,17 +46,12 @@ pm_photon_map *pm_raw_finish_map(raw_vec *v, uint64_t emitted, int nthreads, boo
     for (size_t k = 0; k < v->n; k++) {
         const raw_photon *r = &v->v[k];
         rgb power = f3_scale(r->flux, inv);
-        /* pm_photon_make's fields, the power encoded once: unbiased RGBE rounding, a dither from
-         * the record's position in the map (deterministic); pm_photon_make's round-to-nearest
-         * encoding, which this overwrote, cost ~1.5% of a progressive Cornell pass */
-        pm_photon *p = &ph[k];
-        p->pos[0] = r->pos[0];
-        p->pos[1] = r->pos[1];
-        p->pos[2] = r->pos[2];
-        pm_rgbe_encode_dither(power, pm_hash_unit(0x9b1e5c3a7d24f681ULL, k, emitted), p->rgbe);
-        pm_dir_encode(r->wi, &p->theta, &p->phi);
-        p->flags = (uint8_t)(r->flags & PM_PHOTON_USER_MASK & ~(PM_PHOTON_NORMAL | PM_PHOTON_NORMAL_HI));
-        p->normal = 0;
+        /* Unbiased RGBE rounding: a dither from the record's position in the map (deterministic),
+         * encoded once (pm_photon_make's round-to-nearest encoding, which this used to overwrite,
+         * cost ~1.5% of a progressive Cornell pass) */
+        uint8_t rgbe[4];
+        pm_rgbe_encode_dither(power, pm_hash_unit(0x9b1e5c3a7d24f681ULL, k, emitted), rgbe);
+        ph[k] = pm_photon_make_rgbe(f3(r->pos[0], r->pos[1], r->pos[2]), rgbe, r->wi, r->flags);
         pm_photon_set_normal(&ph[k], r->n);
         if (shadow) pm_photon_set_light(&ph[k], r->light);
     }

@@ -137,6 +137,8 @@ static inline unsigned pm_photon_normal_code(const pm_photon *p)
 /* Fill a record. wi: direction the photon came from (normalised here); flags: PM_PHOTON_*.
  * The record has no normal (PM_PHOTON_NORMAL clear) until pm_photon_set_normal. */
 pm_photon pm_photon_make(float3 pos, rgb power, float3 wi, unsigned flags);
+/* The same with the power already encoded (pm_rgbe_encode_dither's, for a map's records). */
+pm_photon pm_photon_make_rgbe(float3 pos, const uint8_t rgbe[4], float3 wi, unsigned flags);
 /* Store the surface normal n (any length > 0; a zero or non-finite n leaves the record without). */
 void pm_photon_set_normal(pm_photon *p, float3 n);
 /* Could the photon lie on the surface through x with unit normal n? Without a stored normal:

@@ -42,6 +42,10 @@ typedef struct {
  * pm_region_cut_support up to rho_max afterwards (table: pm_scene_near_table_build's, or NULL). */
 void pm_scene_probe_near_init(pm_scene_probe_near *p, const pm_scene *scene, const pm_scene_near_table *table, float3 x,
                               float3 n, float rmax, float eps, float rho_max);
+/* The same for a reach the caller computed: every ray cast from within reach of x (up to `up`
+ * above its plane for the quick test), its counters zeroed. */
+void pm_scene_probe_near_init_reach(pm_scene_probe_near *p, const pm_scene *scene, const pm_scene_near_table *table, float3 x,
+                                    float3 n, float eps, float up, float reach);
 float pm_scene_probe_near_cast(void *ctx, float3 o, float3 d, float tmax, float3 *ng);
 
 /* Is surface point p (normal np, on the side it was lit from) in view of surface point x

@@ -11,7 +11,8 @@
  *    direct, which photon maps do not replace) gets path, with the photon pilots ruled out;
  *  - a closed room lit only through a door gap (bench-real/gap: the light is invisible from
  *    the room, so path tracing's next-event estimation never finds it from the room) gets a
- *    photon method; so does a caustic scene (cornell-refraction);
+ *    photon method; so does a caustic scene (cornell-refraction), and bench glass at 5 s
+ *    photonmap (a gain the old, stricter rule did not accept);
  *  - lights with no power: path, no pilot;
  *  - under a budget photonmap is modelled as it will run, progressive (its prediction is in
  *    the decision as "photonmap (progressive)"), without one with one set of maps;
@@ -215,6 +216,17 @@ static void test_caustic_picks_photon_method(void **state)
     choice c;
     choose("scenes/cornell-refraction.json", g_pool2, 20.0f, 0, 0, &c);
     if (strcmp(c.integrator, "photonmap") != 0 && strcmp(c.integrator, "sppm") != 0) fail_msg("chose %s: %s", c.integrator, c.chose);
+}
+
+/* Bench glass at 5 s (seed 1): progressive photonmap is predicted 2.5x below path (0.40 ±39%
+ * against 1.02 ±20%) and measured 1.9-2.1x below it on the idle bench; the old rule, two 2-sigma
+ * bounds that must not overlap, kept path (0.814 against 0.761). The significance test of the
+ * gain takes photonmap. */
+static void test_glass_gain_picks_photonmap(void **state)
+{
+    choice c;
+    choose("scenes/bench-real/glass.json", g_pool2, 5.0f, 0, 0, &c);
+    if (strcmp(c.integrator, "photonmap") != 0) fail_msg("chose %s: %s", c.integrator, c.chose);
 }
 
 static void test_black_lights_path(void **state)
@@ -533,6 +545,7 @@ int main(void)
         cmocka_unit_test(test_progressive_is_modelled_under_budget),
         cmocka_unit_test(test_gap_picks_photon_method),
         cmocka_unit_test(test_caustic_picks_photon_method),
+        cmocka_unit_test(test_glass_gain_picks_photonmap),
         cmocka_unit_test(test_visible_light_rim_counts),
         cmocka_unit_test(test_rim_probe_half_covered_column),
         cmocka_unit_test(test_black_lights_path),
